@@ -81,6 +81,7 @@ def _parser() -> argparse.ArgumentParser:
     cmp_.add_argument("--markdown", metavar="PATH", help="also write the table as Markdown")
     cmp_.add_argument("--json", metavar="PATH", help="also write the table as JSON")
     cmp_.add_argument("--csv", metavar="PATH", help="also write the table as CSV")
+    _peer_args(cmp_)
     cmp_.set_defaults(run=_cmd_compare)
 
     sample = sub.add_parser("sample", help="classify a scene's whole grid into the cache")
@@ -169,6 +170,28 @@ def _planner_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--eager", action="store_true", help="bf/astar: classify the grid first")
     p.add_argument("--max-expansions", type=int, help="stop after this many expansions")
     p.add_argument("--time-limit", type=float, help="stop after this many seconds")
+
+
+def _peer_args(p: argparse.ArgumentParser) -> None:
+    from hdplan.peers import DEFAULT_SEED, DEFAULT_TIME_LIMIT, PEER_NAMES
+
+    p.add_argument(
+        "--peers", action="store_true",
+        help="scenes: add OMPL's planners (the extra hdplan[peers]) with the same collision "
+        "check, joint ranges, start and goal",
+    )  # fmt: skip
+    p.add_argument(
+        "--peer-planners", type=_names,
+        help=f"OMPL planners for --peers, comma-separated (default all: {','.join(PEER_NAMES)})",
+    )  # fmt: skip
+    p.add_argument("--peer-time", type=float, default=DEFAULT_TIME_LIMIT,
+                   help=f"OMPL planning budget [s] (default {DEFAULT_TIME_LIMIT:g})")  # fmt: skip
+    p.add_argument("--peer-seed", type=int, default=DEFAULT_SEED,
+                   help=f"OMPL random seed >= 1 (default {DEFAULT_SEED})")  # fmt: skip
+    p.add_argument(
+        "--peer-simplify", action=argparse.BooleanOptionalAction, default=True,
+        help="simplify OMPL's paths (default on)",
+    )  # fmt: skip
 
 
 def _output_args(p: argparse.ArgumentParser) -> None:
@@ -356,17 +379,24 @@ def _render(
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from hdplan import tables
+    from hdplan import peers, tables
     from hdplan.files import write_text
 
+    peer_names = _peer_names(args)
     target = _load(args)
+    if peer_names and target.scene is None:
+        raise InvalidOption(
+            "--peers plans with OMPL in an MJCF scene's joint space; "
+            f"{target.source.name} is a map file"
+        )
     entries = (
         tables.entries_from_names(_names(args.planners), target.ndim)
         if args.planners
         else tables.default_entries(target.ndim)
     )
     _check_applies(args, [e.planner for e in entries])
-    results = tables.compare(
+    results: list[tuple[tables.Entry, tables.Result]] = []
+    results += tables.compare(
         target.world,
         target.start,
         target.goal,
@@ -378,14 +408,57 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         max_expansions=args.max_expansions,
         time_limit=args.time_limit,
     )
+    extra = None
+    if peer_names:
+        results += _run_peers(args, target, peer_names)
+        assert target.scene is not None and target.resolution is not None
+        extra = peers.grid_columns(
+            target.scene, target.resolution, start_rad=target.q_start_rad,
+            goal_rad=target.q_goal_rad,
+        )  # fmt: skip
     print(target.describe())
-    print(tables.format_text(results))
+    print(tables.format_text(results, extra=extra))
     for flag, fmt in (("markdown", tables.format_markdown), ("json", tables.format_json),
                       ("csv", tables.format_csv)):  # fmt: skip
         path = getattr(args, flag)
         if path:
-            print(f"wrote {write_text(path, fmt(results))}")
+            print(f"wrote {write_text(path, fmt(results, extra=extra))}")
     return 0 if all(r.success for _, r in results) else EXIT_NO_PATH
+
+
+def _peer_names(args: argparse.Namespace) -> list[str]:
+    """The OMPL planners asked for (none without --peers), checked before planning."""
+    from hdplan import peers
+
+    if not args.peers:
+        given = [f for f, v in (("--peer-planners", args.peer_planners),) if v is not None]
+        if given:
+            raise InvalidOption(f"{given[0]} applies with --peers")
+        return []
+    names = list(peers.PEER_NAMES) if args.peer_planners is None else args.peer_planners
+    if not names:
+        raise InvalidOption(f"no OMPL planner named; choose from {', '.join(peers.PEER_NAMES)}")
+    for n in names:
+        peers.peer(n)
+    peers.check_options(args.peer_time, args.peer_seed, peers.MOTION_RESOLUTION)
+    peers.require_ompl()
+    return names
+
+
+def _run_peers(args: argparse.Namespace, target: Target, names: Sequence[str]) -> list[Any]:
+    from hdplan import peers, tables
+
+    assert target.scene is not None and target.resolution is not None
+    assert target.q_start_rad is not None and target.q_goal_rad is not None
+    out = []
+    for n in names:
+        r = peers.plan_peer(
+            target.scene, target.q_start_rad, target.q_goal_rad, planner=n,
+            time_limit=args.peer_time, simplify=args.peer_simplify, seed=args.peer_seed,
+            resolution=target.resolution,
+        )  # fmt: skip
+        out.append((tables.Entry(r.label, f"ompl:{n}"), r))
+    return out
 
 
 def _cmd_sample(args: argparse.Namespace) -> int:

@@ -158,3 +158,22 @@ def validate_cell(cell: Sequence[int], shape: Sequence[int], what: str) -> Cell:
             f"each index must satisfy 0 <= index < size"
         )
     return c
+
+
+def metric_lengths(offsets: npt.ArrayLike) -> npt.NDArray[np.float64]:
+    """The piecewise L2 metric of real-valued offsets [cells]: :func:`distance` off the grid.
+
+    A straight joint-space motion of (d1, ..., dm) cells (not rounded) measures
+    sum_k sqrt(k) * (dk - d(k+1)) over |d| sorted decreasing, the same rule as
+    :func:`distance`, so that a continuous path's length compares with P.
+
+    Args:
+      offsets: (n, m) float, one motion per row [cells].
+
+    Returns:
+      (n,) float [cells].
+    """
+    d = np.sort(np.abs(np.asarray(offsets, dtype=np.float64)), axis=1)[:, ::-1]
+    m = d.shape[1]
+    nxt = np.concatenate([d[:, 1:], np.zeros((d.shape[0], 1))], axis=1)
+    return np.asarray(((d - nxt) * np.sqrt(np.arange(1, m + 1))).sum(axis=1), dtype=np.float64)

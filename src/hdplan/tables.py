@@ -6,13 +6,16 @@ import csv
 import dataclasses
 import io
 import json
-from collections.abc import Sequence
-from typing import Any
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, TypeAlias
 
 from hdplan.api import plan
 from hdplan.planners import PLANNERS
 from hdplan.result import PlanResult
 from hdplan.world import World
+
+if TYPE_CHECKING:
+    from hdplan.peers import PeerResult
 
 
 @dataclasses.dataclass(frozen=True)
@@ -98,11 +101,32 @@ def compare(
 
 COLUMNS = ("planner", "status", "N", "S", "S_lb", "S_route", "P", "checks", "hits", "time_s")
 
+# With OMPL's planners beside (hdplan.peers): checks while simplifying the path, the
+# path's joint-space length [rad], and whether a dense MuJoCo re-check found it free.
+PEER_COLUMNS = (*COLUMNS, "checks_simplify", "P_rad", "dense_ok")
 
-def rows(results: Sequence[tuple[Entry, PlanResult]]) -> list[dict[str, Any]]:
-    """One dict per result with the table's columns."""
-    return [
-        {
+# A row of a comparison: an hdplan planner's result, or an OMPL peer's.
+Result: TypeAlias = "PlanResult | PeerResult"
+
+# Extra columns for an hdplan result (e.g. its path re-checked in joint space).
+Extra = Callable[[PlanResult], Mapping[str, Any]]
+
+
+def rows(
+    results: Sequence[tuple[Entry, Result]], *, extra: Extra | None = None
+) -> list[dict[str, Any]]:
+    """One dict per result with the table's columns.
+
+    Args:
+      results: hdplan results and OMPL peers' (:class:`hdplan.peers.PeerResult`).
+      extra: Adds columns to each hdplan result's row (the peers' columns).
+    """
+    out = []
+    for e, r in results:
+        if not isinstance(r, PlanResult):
+            out.append(r.row())
+            continue
+        row = {
             "planner": e.label,
             "status": r.status.value,
             "N": r.N,
@@ -116,23 +140,34 @@ def rows(results: Sequence[tuple[Entry, PlanResult]]) -> list[dict[str, Any]]:
             "options": r.options,
             "sensing": r.sensing,
         }
-        for e, r in results
-    ]
+        if extra is not None:
+            row.update(extra(r))
+        out.append(row)
+    return out
+
+
+def _columns(table: Sequence[Mapping[str, Any]]) -> tuple[str, ...]:
+    return PEER_COLUMNS if any("P_rad" in r for r in table) else COLUMNS
 
 
 def _fmt(v: Any) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "NO"
     if isinstance(v, float):
         return f"{v:.3f}" if abs(v) < 100 else f"{v:.0f}"
     return str(v)
 
 
-def format_text(results: Sequence[tuple[Entry, PlanResult]]) -> str:
-    """A fixed-width table for the terminal."""
-    table = [[_fmt(r[c]) for c in COLUMNS] for r in rows(results)]
-    widths = [max(len(c), *(len(t[i]) for t in table)) for i, c in enumerate(COLUMNS)]
+def format_text(results: Sequence[tuple[Entry, Result]], *, extra: Extra | None = None) -> str:
+    """A fixed-width table for the terminal (``extra``: as for :func:`rows`)."""
+    table_rows = rows(results, extra=extra)
+    cols = _columns(table_rows)
+    table = [[_fmt(r.get(c)) for c in cols] for r in table_rows]
+    widths = [max(len(c), *(len(t[i]) for t in table)) for i, c in enumerate(cols)]
     line = "  ".join(
-        c.rjust(w) if i else c.ljust(w)
-        for i, (c, w) in enumerate(zip(COLUMNS, widths, strict=True))
+        c.rjust(w) if i else c.ljust(w) for i, (c, w) in enumerate(zip(cols, widths, strict=True))
     )
     out = [line, "-" * len(line)]
     for t in table:
@@ -145,22 +180,25 @@ def format_text(results: Sequence[tuple[Entry, PlanResult]]) -> str:
     return "\n".join(out)
 
 
-def format_markdown(results: Sequence[tuple[Entry, PlanResult]]) -> str:
+def format_markdown(results: Sequence[tuple[Entry, Result]], *, extra: Extra | None = None) -> str:
     """A GitHub Markdown table."""
-    out = ["| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
-    for r in rows(results):
-        out.append("| " + " | ".join(_fmt(r[c]) for c in COLUMNS) + " |")
+    table_rows = rows(results, extra=extra)
+    cols = _columns(table_rows)
+    out = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for r in table_rows:
+        out.append("| " + " | ".join(_fmt(r.get(c)) for c in cols) + " |")
     return "\n".join(out) + "\n"
 
 
-def format_csv(results: Sequence[tuple[Entry, PlanResult]]) -> str:
+def format_csv(results: Sequence[tuple[Entry, Result]], *, extra: Extra | None = None) -> str:
+    table_rows = rows(results, extra=extra)
     buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(COLUMNS), extrasaction="ignore")
+    w = csv.DictWriter(buf, fieldnames=list(_columns(table_rows)), extrasaction="ignore")
     w.writeheader()
-    for r in rows(results):
+    for r in table_rows:
         w.writerow(r)
     return buf.getvalue()
 
 
-def format_json(results: Sequence[tuple[Entry, PlanResult]]) -> str:
-    return json.dumps(rows(results), indent=1) + "\n"
+def format_json(results: Sequence[tuple[Entry, Result]], *, extra: Extra | None = None) -> str:
+    return json.dumps(rows(results, extra=extra), indent=1) + "\n"
