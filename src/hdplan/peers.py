@@ -403,8 +403,12 @@ def _as_path(scene: Scene, path_rad: npt.ArrayLike) -> RealArray:
 # -- planning --------------------------------------------------------------------------------
 
 
-class _CountingChecker:
-    """The scene's single-configuration collision check as OMPL's validity checker."""
+class CountingChecker:
+    """The scene's single-configuration collision check as OMPL's validity checker.
+
+    Attributes:
+      calls: States checked so far.
+    """
 
     def __init__(self, scene: Scene) -> None:
         self.scene = scene
@@ -415,6 +419,57 @@ class _CountingChecker:
         self.calls += 1
         q = np.fromiter((state[i] for i in range(self.m)), dtype=np.float64, count=self.m)
         return not self.scene.in_collision(q)
+
+
+def simple_setup(
+    scene: Scene,
+    start_rad: npt.ArrayLike,
+    goal_rad: npt.ArrayLike,
+    *,
+    planner: str = "rrtconnect",
+    motion_resolution: float = MOTION_RESOLUTION,
+) -> tuple[Any, CountingChecker]:
+    """OMPL's ``SimpleSetup`` for a scene's problem, and its counting validity checker.
+
+    The state space is the planning joints' box (``scene.ranges`` [rad]); a state is
+    valid when :meth:`hdplan.Scene.in_collision` says it is free (the other joints
+    held by the scene's hold pose); motions are checked every ``motion_resolution``
+    of the space's maximum extent; the objective is the path's length. Seed OMPL
+    (``ompl.util.RNG.setSeed``) before calling this for a reproducible run.
+
+    Args:
+      scene, start_rad, goal_rad, planner, motion_resolution: As for :func:`plan_peer`.
+
+    Returns:
+      (the set-up ``ompl.geometric.SimpleSetup``, its :class:`CountingChecker`).
+
+    Raises:
+      MissingExtra: OMPL is not installed.
+    """
+    spec = peer(planner)
+    ob, og, _ = _ompl()
+    q0, q1 = scene._as_config(start_rad), scene._as_config(goal_rad)
+    m = scene.ndim
+    space = ob.RealVectorStateSpace(m)
+    bounds = ob.RealVectorBounds(m)
+    for i, (lo, hi) in enumerate(scene.ranges):
+        bounds.setLow(i, float(lo))
+        bounds.setHigh(i, float(hi))
+    space.setBounds(bounds)
+    ss = og.SimpleSetup(space)
+    checker = CountingChecker(scene)
+    ss.setStateValidityChecker(checker)
+    si = ss.getSpaceInformation()
+    si.setStateValidityCheckingResolution(float(motion_resolution))
+    start, goal = space.allocState(), space.allocState()
+    for i in range(m):
+        start[i] = float(q0[i])
+        goal[i] = float(q1[i])
+    ss.setStartAndGoalStates(start, goal)
+    ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
+    ss.setPlanner(getattr(og, spec.ompl_class)(si))
+    ss.setup()
+    return ss, checker
 
 
 def plan_peer(
@@ -461,7 +516,7 @@ def plan_peer(
     scene.check_range(q0, what="start")
     scene.check_range(q1, what="goal")
     scene.cell_size(resolution)  # validates the resolution before planning
-    ob, og, ou = _ompl()
+    ob, _, ou = _ompl()
 
     level = ou.getLogLevel()
     ou.setLogLevel(ou.LOG_NONE)  # OMPL logs to stdout; hdplan reports through results
@@ -469,25 +524,9 @@ def plan_peer(
         # Every generator OMPL creates from here on is seeded from this seed.
         ou.RNG.setSeed(int(seed))
         m = scene.ndim
-        space = ob.RealVectorStateSpace(m)
-        bounds = ob.RealVectorBounds(m)
-        for i, (lo, hi) in enumerate(scene.ranges):
-            bounds.setLow(i, float(lo))
-            bounds.setHigh(i, float(hi))
-        space.setBounds(bounds)
-        ss = og.SimpleSetup(space)
-        checker = _CountingChecker(scene)
-        ss.setStateValidityChecker(checker)
-        si = ss.getSpaceInformation()
-        si.setStateValidityCheckingResolution(motion_resolution)
-        start, goal = space.allocState(), space.allocState()
-        for i in range(m):
-            start[i] = float(q0[i])
-            goal[i] = float(q1[i])
-        ss.setStartAndGoalStates(start, goal)
-        ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
-        ss.setPlanner(getattr(og, spec.ompl_class)(si))
-        ss.setup()
+        ss, checker = simple_setup(
+            scene, q0, q1, planner=spec.name, motion_resolution=motion_resolution
+        )
 
         t0 = time.perf_counter()
         status = ss.solve(float(time_limit))
@@ -511,7 +550,6 @@ def plan_peer(
             )
         checks_simplify = checker.calls - checks
         result_status = _status(ob, kind, exact)
-        del ss, si, space, start, goal
     finally:
         ou.setLogLevel(level)
 
@@ -528,8 +566,6 @@ def plan_peer(
             checks_simplify=checks_simplify, plan_time=plan_time, simplify_time=simplify_time,
             dense=None, resolution=resolution,
         )  # fmt: skip
-    # OMPL's path starts and ends at the given states; make that exact in the floats.
-    path[0], path[-1] = q0, q1
     length_rad, length_cells = path_lengths(scene, path, resolution)
     return PeerResult(
         planner=spec.name, label=spec.label, options=options, status=result_status,

@@ -1,0 +1,242 @@
+"""OMPL's planners with hdplan's collision check (hdplan.peers), checked against MuJoCo.
+
+Tests that plan need OMPL (the extra ``hdplan[peers]``): they skip without it,
+unless HDPLAN_REQUIRE_PEERS is set (CI sets it): then they fail.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from hdplan import peers
+from hdplan.cli import main
+from hdplan.grid import distance
+from hdplan.result import Status
+from hdplan.scene import Scene
+
+MODELS = Path(__file__).resolve().parents[1] / "models"
+DEFAULT_SCENE = MODELS / "hd_arm" / "scene.xml"
+NO_PATH_SCENE = MODELS / "hd_arm" / "scene_ring.xml"
+RESOLUTION = 7
+SKIP_REASON = f"OMPL is not installed (the extra hdplan[peers]): {peers.INSTALL_HINT}"
+
+
+@pytest.fixture
+def ompl() -> None:
+    """Skip without OMPL, or fail where HDPLAN_REQUIRE_PEERS asks for it."""
+    if os.environ.get("HDPLAN_REQUIRE_PEERS"):
+        peers.require_ompl()  # raises MissingExtra: the test fails
+    else:
+        pytest.importorskip("ompl", reason=SKIP_REASON)
+
+
+@pytest.fixture(scope="module")
+def scene() -> Scene:
+    return Scene.from_file(DEFAULT_SCENE)
+
+
+class FreshMujoco:
+    """An independent collision check: a fresh model, a plain kinematics+collision loop."""
+
+    def __init__(self, path: Path, scene: Scene) -> None:
+        self.m = mujoco.MjModel.from_xml_path(str(path))
+        self.d = mujoco.MjData(self.m)
+        mujoco.mj_resetDataKeyframe(self.m, self.d, self.m.key("start").id)
+        self.adr = [self.m.joint(n).qposadr[0] for n in scene.joint_names]
+
+    def collides(self, q: np.ndarray) -> bool:
+        self.d.qpos[self.adr] = q
+        mujoco.mj_kinematics(self.m, self.d)
+        mujoco.mj_collision(self.m, self.d)
+        return bool(self.d.ncon)
+
+
+def reference_samples(path: np.ndarray, step: np.ndarray) -> np.ndarray:
+    """Each straight motion cut into equal pieces no longer than step on any axis."""
+    out = [path[:1]]
+    for a, b in zip(path[:-1], path[1:], strict=True):
+        n = max(1, math.ceil(float(np.max(np.abs(b - a) / step))))
+        out.append(np.linspace(a, b, n + 1)[1:])
+    return np.concatenate(out)
+
+
+def test_validity_checker_agrees_with_a_fresh_mujoco_and_counts(ompl: None, scene: Scene) -> None:
+    ss, checker = peers.simple_setup(scene, scene.keyframe("start"), scene.keyframe("goal"))
+    si, space = ss.getSpaceInformation(), ss.getStateSpace()
+    ref = FreshMujoco(DEFAULT_SCENE, scene)
+    rng = np.random.default_rng(18)
+    qs = rng.uniform(scene.ranges[:, 0], scene.ranges[:, 1], size=(300, scene.ndim))
+    state = space.allocState()
+    answers = []
+    for q in qs:
+        for i in range(scene.ndim):
+            state[i] = float(q[i])
+        answers.append(si.isValid(state))
+    expected = [not ref.collides(q) for q in qs]
+    assert answers == expected
+    assert answers == [not scene.in_collision(q) for q in qs]
+    assert 30 < sum(answers) < 270  # both kinds of configuration were asked about
+    assert checker.calls == len(qs)
+
+
+def test_path_runs_start_to_goal_and_its_dense_recheck_is_true(ompl: None, scene: Scene) -> None:
+    q0, q1 = scene.keyframe("start"), scene.keyframe("goal")
+    ref = FreshMujoco(DEFAULT_SCENE, scene)
+    step = peers.DENSE_STEP_CELLS * scene.cell_size(RESOLUTION)
+    verdicts = []
+    for planner, seed in (("rrtconnect", 1), ("rrtconnect", 2), ("bitstar", 1)):
+        r = peers.plan_peer(scene, q0, q1, planner=planner, seed=seed, time_limit=0.2)
+        assert r.status is Status.SUCCESS, r.summary()
+        path = np.array(r.path_rad)
+        np.testing.assert_array_equal(path[0], q0)
+        np.testing.assert_array_equal(path[-1], q1)
+        assert all(not ref.collides(q) for q in path)  # every waypoint is free
+        samples = reference_samples(path, step)
+        ref_hits = sum(ref.collides(q) for q in samples)
+        assert r.dense is not None
+        assert r.dense.samples == len(samples)
+        assert r.dense.collisions == ref_hits
+        assert r.collision_free == (ref_hits == 0)
+        verdicts.append(r.collision_free)
+        # lengths: joint space and the grid's metric, recomputed here
+        assert r.length_rad == pytest.approx(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+        assert r.P >= r.length_rad / scene.cell_size(RESOLUTION).max() - 1e-9
+    # seed 1's RRTConnect path is free at every dense sample: the re-check can say yes
+    assert verdicts[0] is True
+
+
+def test_dense_check_finds_the_collision_of_a_straight_motion_through_the_obstacle(
+    scene: Scene,
+) -> None:
+    q0, q1 = scene.keyframe("start"), scene.keyframe("goal")
+    straight = np.stack([q0, q1])
+    ref = FreshMujoco(DEFAULT_SCENE, scene)
+    samples = reference_samples(straight, 0.25 * scene.cell_size(RESOLUTION))
+    hits = sum(ref.collides(q) for q in samples)
+    assert hits > 0  # the shipped problem's straight motion crosses the obstacle
+    check = peers.dense_check(scene, straight, RESOLUTION)
+    assert (check.samples, check.collisions) == (len(samples), hits)
+    assert not check.collision_free
+
+
+def test_cell_metric_of_a_path_through_cell_centres_is_the_grid_metric(scene: Scene) -> None:
+    rng = np.random.default_rng(7)
+    cells = [tuple(int(v) for v in rng.integers(0, 128, size=3)) for _ in range(6)]
+    q = scene.configs(np.array(cells), RESOLUTION)
+    rad, length = peers.path_lengths(scene, q, RESOLUTION)
+    expected = sum(distance(a, b) for a, b in zip(cells, cells[1:], strict=False))
+    assert length == pytest.approx(expected, rel=1e-12)
+    assert rad == pytest.approx(np.linalg.norm(np.diff(q, axis=0), axis=1).sum(), rel=1e-12)
+
+
+def test_checks_are_counted_planning_and_simplifying_apart(ompl: None, scene: Scene) -> None:
+    calls = 0
+    check = scene.in_collision
+
+    def counted(q: np.ndarray) -> bool:
+        nonlocal calls
+        calls += 1
+        return check(q)
+
+    scene.in_collision = counted  # type: ignore[method-assign]
+    try:
+        q0, q1 = scene.keyframe("start"), scene.keyframe("goal")
+        plain = peers.plan_peer(scene, q0, q1, seed=4, simplify=False, time_limit=0.5)
+        assert plain.success and plain.checks == calls and plain.checks_simplify == 0
+        calls = 0
+        simple = peers.plan_peer(scene, q0, q1, seed=4, simplify=True, time_limit=0.5)
+        assert simple.success and simple.checks + simple.checks_simplify == calls
+    finally:
+        del scene.in_collision
+    assert simple.checks == plain.checks > 0  # the same seed plans the same
+    assert simple.checks_simplify > 0
+    assert simple.length_rad < plain.length_rad  # simplifying shortened the path
+
+
+def test_no_path_scene_is_a_status_within_the_budget(ompl: None) -> None:
+    ring = Scene.from_file(NO_PATH_SCENE)
+    r = peers.plan_peer(
+        ring, ring.keyframe("start"), ring.keyframe("goal"), planner="rrtconnect",
+        time_limit=0.2,
+    )  # fmt: skip
+    assert r.status is Status.TIME_LIMIT
+    assert r.path_rad == () and r.P == 0 and r.dense is None and r.collision_free is None
+    assert 0.15 < r.plan_time < 2.0
+    assert r.checks > 0
+
+
+def test_colliding_start_is_invalid_start(ompl: None, scene: Scene) -> None:
+    rng = np.random.default_rng(3)
+    qs = rng.uniform(scene.ranges[:, 0], scene.ranges[:, 1], size=(200, scene.ndim))
+    bad = next(q for q in qs if scene.in_collision(q))
+    r = peers.plan_peer(scene, bad, scene.keyframe("goal"), time_limit=0.2)
+    assert r.status is Status.INVALID_START and r.path_rad == ()
+
+
+def test_seeded_runs_reproduce(ompl: None, scene: Scene) -> None:
+    q0, q1 = scene.keyframe("start"), scene.keyframe("goal")
+    a = peers.plan_peer(scene, q0, q1, seed=5, time_limit=0.5)
+    b = peers.plan_peer(scene, q0, q1, seed=5, time_limit=0.5)
+    c = peers.plan_peer(scene, q0, q1, seed=6, time_limit=0.5)
+    assert a.path_rad == b.path_rad and (a.checks, a.checks_simplify) == (
+        b.checks,
+        b.checks_simplify,
+    )
+    assert a.path_rad != c.path_rad
+
+
+def test_bad_options_are_clear_errors(scene: Scene) -> None:
+    from hdplan.errors import InvalidOption, UnknownName
+
+    q0, q1 = scene.keyframe("start"), scene.keyframe("goal")
+    with pytest.raises(UnknownName, match="rrtconnect"):
+        peers.plan_peer(scene, q0, q1, planner="rrt*")
+    with pytest.raises(InvalidOption, match="seed"):
+        peers.plan_peer(scene, q0, q1, seed=0)
+    with pytest.raises(InvalidOption, match="time_limit"):
+        peers.plan_peer(scene, q0, q1, time_limit=float("nan"))
+
+
+def test_missing_ompl_names_the_extra(monkeypatch: pytest.MonkeyPatch, scene: Scene) -> None:
+    monkeypatch.setitem(sys.modules, "ompl.base", None)  # import ompl.base raises ImportError
+    assert not peers.have_ompl()
+    with pytest.raises(peers.MissingExtra, match=r'pip install -e "\.\[peers\]"'):
+        peers.plan_peer(scene, scene.keyframe("start"), scene.keyframe("goal"))
+
+
+def test_cli_compare_prints_peer_rows_beside_hdplans(
+    ompl: None, capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    out_json = tmp_path / "t.json"
+    rc = main(["compare", "scene", "--planners", "hdi", "--peers", "--peer-planners",
+               "rrtconnect", "--peer-time", "0.5", "--json", str(out_json)])  # fmt: skip
+    text = capsys.readouterr().out
+    assert rc == 0, text
+    lines = text.splitlines()
+    assert "P_rad" in lines[1] and "dense_ok" in lines[1]
+    assert lines[3].startswith("HD-I") and lines[4].startswith("OMPL RRTConnect")
+    import json
+
+    table = json.loads(out_json.read_text())
+    assert [r["planner"] for r in table] == ["HD-I", "OMPL RRTConnect"]
+    assert table[1]["status"] == "success" and table[1]["N"] is None
+    assert table[0]["dense_ok"] in (True, False) and table[0]["P_rad"] > 0
+
+
+def test_cli_peers_refuses_maps_and_unknown_names(
+    ompl: None, capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    tiny = tmp_path / "tiny.map"
+    tiny.write_text("type octile\nheight 2\nwidth 2\nmap\n..\n..\n")
+    assert main(["compare", str(tiny), "--start", "0,0", "--goal", "1,1", "--peers"]) == 2
+    assert "map file" in capsys.readouterr().err
+    assert main(["compare", "scene", "--peers", "--peer-planners", "rrt*"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown OMPL planner 'rrt*'" in err and "bitstar" in err
