@@ -13,7 +13,9 @@ On the default scene at resolution 7 (128^3 = 2097152 cells):
 3. HD-I planning lazily against classifying the whole grid first (no cache), then
    planning: time and collision checks;
 4. rendering: frames per second of ``hdplan.render.ArmRenderer`` at 640x480, fast
-   and quality mode, ``--frames`` frames each.
+   and quality mode, ``--frames`` frames each;
+5. OMPL side by side (``scripts/bench_peers.py``, skipped with ``--no-peers`` or
+   without the extra hdplan[peers]): every shipped scene, medians of 10 seeds.
 
 Times are the best of ``--repeat`` runs (other processes on the machine add noise).
 
@@ -39,6 +41,7 @@ def main() -> None:
     parser.add_argument("--frames", type=int, default=60, help="frames per rendering mode")
     parser.add_argument("--repeat", type=int, default=3, help="best of this many runs")
     parser.add_argument("--no-render", action="store_true", help="skip the rendering benchmark")
+    parser.add_argument("--no-peers", action="store_true", help="skip the OMPL side by side")
     parser.add_argument("--out", type=Path, default=None, help="folder (renders/tables)")
     args = parser.parse_args()
 
@@ -60,6 +63,16 @@ def main() -> None:
     print("\n".join(reproduce.bench_lines(doc)))
     for p in reproduce.write_bench(doc, args.out):
         print(f"wrote {p}")
+    if not args.no_peers:
+        from hdplan import peers
+
+        if not peers.have_ompl():
+            print(f"[5] OMPL side by side skipped: {peers.INSTALL_HINT} installs OMPL")
+            return
+        import bench_peers  # scripts/bench_peers.py, beside this file
+
+        print("\n[5] OMPL side by side")
+        bench_peers.main(["--out", str(args.out)] if args.out else [])
 
 
 if __name__ == "__main__":

@@ -6,6 +6,7 @@ unless HDPLAN_REQUIRE_PEERS is set (CI sets it): then they fail.
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import sys
@@ -61,7 +62,7 @@ class FreshMujoco:
 def reference_samples(path: np.ndarray, step: np.ndarray) -> np.ndarray:
     """Each straight motion cut into equal pieces no longer than step on any axis."""
     out = [path[:1]]
-    for a, b in zip(path[:-1], path[1:], strict=True):
+    for a, b in itertools.pairwise(path):
         n = max(1, math.ceil(float(np.max(np.abs(b - a) / step))))
         out.append(np.linspace(a, b, n + 1)[1:])
     return np.concatenate(out)
@@ -131,7 +132,7 @@ def test_cell_metric_of_a_path_through_cell_centres_is_the_grid_metric(scene: Sc
     cells = [tuple(int(v) for v in rng.integers(0, 128, size=3)) for _ in range(6)]
     q = scene.configs(np.array(cells), RESOLUTION)
     rad, length = peers.path_lengths(scene, q, RESOLUTION)
-    expected = sum(distance(a, b) for a, b in zip(cells, cells[1:], strict=False))
+    expected = sum(distance(a, b) for a, b in itertools.pairwise(cells))
     assert length == pytest.approx(expected, rel=1e-12)
     assert rad == pytest.approx(np.linalg.norm(np.diff(q, axis=0), axis=1).sum(), rel=1e-12)
 
@@ -240,3 +241,31 @@ def test_cli_peers_refuses_maps_and_unknown_names(
     assert main(["compare", "scene", "--peers", "--peer-planners", "rrt*"]) == 2
     err = capsys.readouterr().err
     assert "unknown OMPL planner 'rrt*'" in err and "bitstar" in err
+
+
+def test_side_by_side_rows_are_medians_over_seeds_one_to_n(ompl: None, tmp_path: Path) -> None:
+    from hdplan.reproduce import side_by_side as sbs
+
+    doc = sbs.run_side_by_side(
+        ["scene"], seeds=3, time_limit=0.3, resolution=5, planners=["rrtconnect"],
+        cache_dir=tmp_path,
+    )  # fmt: skip
+    rows = doc["scenes"][0]["rows"]
+    assert [r["planner"] for r in rows] == [
+        "hdplan A* (classified grid)", "hdplan HD-I (lazy)", "OMPL RRTConnect"
+    ]  # fmt: skip
+    assert rows[0]["checks"] == 32**3 and rows[0]["whole_map"] and not rows[1]["whole_map"]
+    scene = Scene.from_file(DEFAULT_SCENE)
+    runs = [
+        peers.plan_peer(scene, scene.keyframe("start"), scene.keyframe("goal"), seed=s,
+                        time_limit=0.3, resolution=5)
+        for s in (1, 2, 3)
+    ]  # fmt: skip
+    assert rows[2]["successes"] == 3
+    assert rows[2]["checks"] == sorted(r.checks for r in runs)[1]
+    assert rows[2]["P"] == pytest.approx(sorted(r.P for r in runs)[1])
+    assert rows[2]["dense_free"] == sum(bool(r.collision_free) for r in runs)
+    text = sbs.side_by_side_markdown(doc)
+    assert "| OMPL RRTConnect | yes | 3/3 |" in text
+    written = sbs.write_side_by_side(doc, tmp_path)
+    assert [p.name for p in written] == ["peers.md", "peers.json"]
