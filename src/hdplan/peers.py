@@ -31,12 +31,13 @@ machine's speed.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import importlib
 import itertools
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from types import MappingProxyType, ModuleType
 from typing import TYPE_CHECKING, Any
 
@@ -447,8 +448,32 @@ def simple_setup(
       MissingExtra: OMPL is not installed.
     """
     spec = peer(planner)
-    ob, og, _ = _ompl()
+    ob, og, ou = _ompl()
     q0, q1 = scene._as_config(start_rad), scene._as_config(goal_rad)
+    with _quiet(ou):
+        return _simple_setup(ob, og, scene, spec, q0, q1, motion_resolution)
+
+
+@contextlib.contextmanager
+def _quiet(ou: ModuleType) -> Iterator[None]:
+    """OMPL's log off (it writes to stdout); hdplan reports through its results."""
+    level = ou.getLogLevel()
+    ou.setLogLevel(ou.LOG_NONE)
+    try:
+        yield
+    finally:
+        ou.setLogLevel(level)
+
+
+def _simple_setup(
+    ob: ModuleType,
+    og: ModuleType,
+    scene: Scene,
+    spec: PeerSpec,
+    q0: RealArray,
+    q1: RealArray,
+    motion_resolution: float,
+) -> tuple[Any, CountingChecker]:
     m = scene.ndim
     space = ob.RealVectorStateSpace(m)
     bounds = ob.RealVectorBounds(m)
@@ -518,9 +543,7 @@ def plan_peer(
     scene.cell_size(resolution)  # validates the resolution before planning
     ob, _, ou = _ompl()
 
-    level = ou.getLogLevel()
-    ou.setLogLevel(ou.LOG_NONE)  # OMPL logs to stdout; hdplan reports through results
-    try:
+    with _quiet(ou):
         # Every generator OMPL creates from here on is seeded from this seed.
         ou.RNG.setSeed(int(seed))
         m = scene.ndim
@@ -550,8 +573,6 @@ def plan_peer(
             )
         checks_simplify = checker.calls - checks
         result_status = _status(ob, kind, exact)
-    finally:
-        ou.setLogLevel(level)
 
     options = {
         "time_limit": float(time_limit),
