@@ -34,7 +34,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 def default_benchmarks() -> Path:
     env = os.environ.get("HDPLAN_BENCHMARKS")
-    return Path(env) if env else REPO.parent / "shared" / "benchmarks"
+    return Path(env) if env else REPO / "models" / "maps" / "movingai"
 
 
 def boxes_map_3d(seed: int, side: int, n_boxes: int, max_box: int) -> tuple[np.ndarray, str]:

@@ -4,7 +4,7 @@
 
 Table 1 (2-D, 512x512): BF, A*, Class1 CW and CCW, HD-I at alpha = 0.03 on the
 shipped map ``models/maps/paper512.png`` and on the Moving AI maze ``maze512-1-1``
-(its last problem; skipped when ``../shared/benchmarks`` or ``$HDPLAN_BENCHMARKS``
+(its last problem; skipped when ``models/maps/movingai`` or ``$HDPLAN_BENCHMARKS``
 does not have it). Table 2 (3-DOF arm, 128^3): BF, A*, HD-I at alpha = 0.5 on the
 shipped scenes ``scene`` and ``scene_mesh``, planned lazily. Beside each row the
 paper's numbers, below each table the paper's relations, held or not, with the

@@ -19,4 +19,5 @@ with contextlib.suppress(RenderError):
 
 REPO = Path(__file__).resolve().parents[1]
 MODELS = REPO / "models"
-BENCHMARKS = Path(os.environ.get("HDPLAN_BENCHMARKS", REPO.parent / "shared" / "benchmarks"))
+# The Moving AI maps: shipped under models/maps/movingai/, or $HDPLAN_BENCHMARKS.
+BENCHMARKS = Path(os.environ.get("HDPLAN_BENCHMARKS", MODELS / "maps" / "movingai"))

@@ -28,11 +28,11 @@ TOL = 1e-6
 
 
 def benchmarks_dir() -> Path:
-    """The shared Moving AI benchmark folder: $HDPLAN_BENCHMARKS or ../shared/benchmarks."""
+    """The Moving AI benchmark folder: $HDPLAN_BENCHMARKS, else the shipped models/maps/movingai."""
     env = os.environ.get("HDPLAN_BENCHMARKS")
     if env:
         return Path(env)
-    return Path(__file__).resolve().parents[1].parent / "shared" / "benchmarks"
+    return Path(__file__).resolve().parents[1] / "models" / "maps" / "movingai"
 
 
 # -- the 3^m - 1 neighbourhood, rebuilt ------------------------------------------------

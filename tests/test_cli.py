@@ -53,7 +53,7 @@ def recheck_collision_free(scene_path: Path, joint_names: list[str], q_rows: lis
 def test_plan_scene_json_path_is_collision_free(tmp_path: Path, planner: str) -> None:
     out = tmp_path / "r.json"
     r = hdplan_cmd("plan", str(DEFAULT_SCENE), "-l", str(RES), "--planner", planner,
-                   "--json", str(out), cwd=tmp_path)  # fmt: skip
+                   f"--json={out}", cwd=tmp_path)  # fmt: skip
     assert r.returncode == 0, r.stderr
     assert f"{planner}: success" in r.stdout
     doc = json.loads(out.read_text())
@@ -81,8 +81,8 @@ def test_plan_map_scenario_matches_optimal(tmp_path: Path) -> None:
     scen = maps.load_scenarios(ARENA.with_name("arena.map.scen"))
     out = tmp_path / "a.json"
     r = hdplan_cmd("plan", str(ARENA), "--scenario", "120", "--planner", "astar",
-                   "--no-corner-cutting", "--json", str(out), "--picture",
-                   str(tmp_path / "a.png"))  # fmt: skip
+                   "--no-corner-cutting", f"--json={out}",
+                   f"--picture={tmp_path / 'a.png'}")  # fmt: skip
     assert r.returncode == 0, r.stderr
     doc = json.loads(out.read_text())
     assert doc["P"] == pytest.approx(scen[120].optimal, abs=1e-3)
@@ -111,16 +111,16 @@ def test_compare_scene_prints_every_planner(tmp_path: Path) -> None:
 
 def test_render_saved_result_and_scenes_and_sample(tmp_path: Path) -> None:
     out = tmp_path / "hdi.json"
-    r = hdplan_cmd("plan", "scene", "-l", str(RES), "--json", str(out), cwd=tmp_path)
+    r = hdplan_cmd("plan", "scene", "-l", str(RES), f"--json={out}", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     strip = tmp_path / "strip.png"
-    r = hdplan_cmd("render", str(out), "--strip", str(strip), cwd=tmp_path)
+    r = hdplan_cmd("render", str(out), f"--strip={strip}", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert strip.stat().st_size > 10_000
 
     free = tmp_path / "free.png"
     camera = ["--azimuth", "80", "--elevation=-20", "--distance", "2.2", "--lookat", "0,0,0.5"]
-    r = hdplan_cmd("render", str(out), "--strip", str(free), *camera, cwd=tmp_path)
+    r = hdplan_cmd("render", str(out), f"--strip={free}", *camera, cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert free.stat().st_size > 10_000
 
@@ -147,8 +147,11 @@ def test_default_outputs_go_under_renders_in_a_fresh_folder(tmp_path: Path) -> N
     r = hdplan_cmd("plan", str(png), "--start", "20,2", "--goal", "20,38", "--planner", "class1",
                    "--picture", "--json", cwd=tmp_path)  # fmt: skip
     assert r.returncode == 0, r.stderr
-    assert (tmp_path / "renders" / "room" / "class1_map.png").stat().st_size > 0
-    assert (tmp_path / "renders" / "room" / "class1.json").is_file()
+    # A user's file gets renders/<stem>-<8 hex>/: never the folder of a shipped scene.
+    (folder,) = (tmp_path / "renders").glob("room-*")
+    assert len(folder.name) == len("room-") + 8
+    assert (folder / "class1_map.png").stat().st_size > 0
+    assert (folder / "class1.json").is_file()
     r = hdplan_cmd("compare", str(png), "--start", "20,2", "--goal", "20,38", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
 

@@ -13,8 +13,8 @@ from conftest import REPO
 README = (REPO / "README.md").read_text()
 
 
-# The example reads the maze as ../shared/benchmarks/, relative to the repository.
-MAZE = REPO.parent / "shared" / "benchmarks" / "maze512-1-1.map"
+# The example reads the shipped maze, relative to the repository.
+MAZE = REPO / "models" / "maps" / "movingai" / "maze512-1-1.map"
 
 
 @pytest.mark.skipif(not MAZE.is_file(), reason=f"benchmark maps absent ({MAZE.parent})")

@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import dataclasses
+import math
+import numbers
+import time
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from hdplan.errors import InvalidProblem, UnknownName
+from hdplan.errors import InvalidOption, InvalidProblem, TimeLimitReached, UnknownName
 from hdplan.grid import validate_cell
 from hdplan.planners import PLANNERS, Problem
 from hdplan.result import PlanResult, Status
@@ -41,8 +45,12 @@ def plan(
       eager: Classify the whole grid before planning (model-based planners on a
         known map); every cell then counts as a collision check.
       max_expansions: Stop with ``Status.EXPANSION_LIMIT`` after this many
-        expansions (None: no limit).
-      time_limit: Stop with ``Status.TIME_LIMIT`` after this many seconds [s].
+        expansions, an integer >= 1 (None: no limit).
+      time_limit: Stop with ``Status.TIME_LIMIT`` after this many seconds [s], a
+        finite number > 0 (None: no limit). It bounds every phase: eager
+        classification, straight moves, boundary search and tracing; the run
+        stops within about 10 % or 0.1 s of it (``scripts/bench_limits.py``), and
+        ``wall_time`` includes eager classification.
       check_endpoints: Raise :class:`hdplan.errors.InvalidProblem` when start or
         goal is Obs (True), or return ``INVALID_START``/``INVALID_GOAL`` (False).
       **options: Planner options: ``alpha``, ``lookahead`` (hdi); ``direction``,
@@ -50,7 +58,15 @@ def plan(
 
     Returns:
       The :class:`PlanResult`; "no path" is its status, not an exception.
+
+    Raises:
+      InvalidOption: A limit or flag of the wrong type or out of range (NaN, a
+        negative or zero limit, ``max_expansions=2.5``, ``corner_cutting="no"``).
     """
+    t0 = time.perf_counter()
+    _check_flags(corner_cutting=corner_cutting, eager=eager, check_endpoints=check_endpoints)
+    max_expansions = _check_max_expansions(max_expansions)
+    time_limit = _check_time_limit(time_limit)
     if not isinstance(world, World):
         world = ArrayWorld(np.asarray(world))
     if planner not in PLANNERS:
@@ -65,23 +81,70 @@ def plan(
         shape=shape,
         start=s,
         goal=g,
-        corner_cutting=corner_cutting,
+        corner_cutting=bool(corner_cutting),
         max_expansions=max_expansions,
         time_limit=time_limit,
     )
-    sensor = Sensor(world, eager=eager)
+    deadline = None if time_limit is None else t0 + time_limit
+    try:
+        sensor = Sensor(world, eager=bool(eager), deadline=deadline)
+    except TimeLimitReached:  # eager classification did not finish in time
+        return _invalid(spec.name, problem, Sensor(world), Status.TIME_LIMIT, started=t0)
     endpoints = ((s, "start", Status.INVALID_START), (g, "goal", Status.INVALID_GOAL))
     for cell, what, status in endpoints:
         if sensor.is_obs(cell):
             if check_endpoints:
                 raise InvalidProblem(f"the {what} cell {cell} is Obs; choose a Free cell")
             return _invalid(spec.name, problem, sensor, status)
-    return spec.run(problem, sensor, **options)
+    if not eager:
+        return spec.run(problem, sensor, **options)
+    # Eager: the planner gets what is left of the time limit, and its wall time
+    # includes the classification.
+    before = time.perf_counter() - t0
+    if deadline is not None:
+        left = deadline - time.perf_counter()
+        if left <= 0:
+            return _invalid(spec.name, problem, sensor, Status.TIME_LIMIT, started=t0)
+        problem = dataclasses.replace(problem, time_limit=left)
+    result = spec.run(problem, sensor, **options)
+    return dataclasses.replace(result, wall_time=result.wall_time + before)
 
 
-def _invalid(planner: str, problem: Problem, sensor: Sensor, status: Status) -> PlanResult:
-    import time
+def _check_flags(**flags: Any) -> None:
+    for name, value in flags.items():
+        if not isinstance(value, bool | np.bool_):
+            raise InvalidOption(f"{name} must be True or False, got {value!r}")
 
+
+def _check_max_expansions(value: Any) -> int | None:
+    if value is None:
+        return None
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Integral):
+        raise InvalidOption(f"max_expansions must be an integer >= 1 or None, got {value!r}")
+    if value < 1:
+        raise InvalidOption(f"max_expansions must be an integer >= 1 or None, got {value!r}")
+    return int(value)
+
+
+def _check_time_limit(value: Any) -> float | None:
+    if value is None:
+        return None
+    ok = isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
+    if not ok or not math.isfinite(value) or value <= 0:
+        raise InvalidOption(
+            f"time_limit must be a finite number of seconds > 0 or None, got {value!r}"
+        )
+    return float(value)
+
+
+def _invalid(
+    planner: str,
+    problem: Problem,
+    sensor: Sensor,
+    status: Status,
+    *,
+    started: float | None = None,
+) -> PlanResult:
     from hdplan.planners.base import make_result
 
     return make_result(
@@ -97,5 +160,5 @@ def _invalid(planner: str, problem: Problem, sensor: Sensor, status: Status) -> 
         S_lb=0.0,
         S_route=0.0,
         expansions=0,
-        started=time.perf_counter(),
+        started=time.perf_counter() if started is None else started,
     )

@@ -21,7 +21,10 @@ EXIT_ERROR = 2
 EXIT_NO_PATH = 1
 RENDERS = Path("renders")
 
-_DEFAULT = object()  # an output flag given without a path: use its default under renders/
+# Output options take their PATH only after '=' (`--json=out.json`); a bare `--json`
+# writes the default file. So `hdplan plan --json mine.xml` plans mine.xml: an output
+# option never swallows the positional input that follows it.
+_DEFAULT = ""  # an output flag given without a path: use its default file
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -46,10 +49,44 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse, with usage errors in two lines instead of the whole usage text."""
+    """argparse, with usage errors in two lines instead of the whole usage text, and
+    output options whose PATH comes only after '=' (see :func:`_add_output_flag`)."""
 
     def error(self, message: str) -> NoReturn:
+        if message.startswith("unrecognized arguments") and self._bare_output_given:
+            message += " (output options take their file after '=': --json=PATH)"
         self.exit(EXIT_ERROR, f"{self.prog}: error: {message}\nsee '{self.prog} -h'\n")
+
+    _bare_output_given = False
+
+    def parse_known_args(  # type: ignore[override]
+        self, args: Sequence[str] | None = None, namespace: argparse.Namespace | None = None
+    ) -> tuple[argparse.Namespace, list[str]]:
+        argv = list(sys.argv[1:] if args is None else args)
+        return super().parse_known_args(self._bind_output_flags(argv), namespace)
+
+    def _bind_output_flags(self, argv: list[str]) -> list[str]:
+        """A bare output flag (or an abbreviation of one) becomes ``FLAG=``: it then
+        takes no following argument, and its value "" means "the default file"."""
+        flags = {s: a for a in self._actions if getattr(a, "equals_only", False)
+                 for s in a.option_strings}  # fmt: skip
+        if not flags:
+            return argv
+        every = [s for a in self._actions for s in a.option_strings]
+        out: list[str] = []
+        for i, tok in enumerate(argv):
+            if tok == "--":
+                return out + argv[i:]
+            if tok.startswith("--") and "=" not in tok:
+                full = tok if tok in every else None
+                if full is None and self.allow_abbrev:
+                    matches = {s for s in every if s.startswith(tok)}
+                    full = matches.pop() if len(matches) == 1 else None
+                if full in flags:
+                    tok = f"{full}="
+                    _Parser._bare_output_given = True
+            out.append(tok)
+        return out
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -69,7 +106,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     _planner_args(plan)
     _output_args(plan)
-    plan.add_argument("--json", nargs="?", const=_DEFAULT, metavar="PATH", help="result JSON")
+    _add_output_flag(plan, "--json", "result JSON")
     plan.set_defaults(run=_cmd_plan)
 
     cmp_ = sub.add_parser("compare", help="run every applicable planner and print the table")
@@ -127,6 +164,24 @@ def _camera(args: argparse.Namespace) -> Any:
     return FreeCamera(**free)
 
 
+# Rendering options, their defaults, and the outputs they shape.
+_RENDER_DEFAULTS: dict[str, Any] = {
+    "show": "path", "width": 640, "height": 480, "fps": 30.0, "joint_speed": 90.0,
+}  # fmt: skip
+_RENDER_USERS = {
+    "show": ("video", "strip"), "width": ("video",), "height": ("video",), "fps": ("video",),
+    "joint_speed": ("video", "strip"), "camera": ("video", "strip"),
+    "azimuth": ("video", "strip"), "elevation": ("video", "strip"),
+    "distance": ("video", "strip"), "lookat": ("video", "strip"), "quality": ("video",),
+    "gl": ("video", "strip"),
+}  # fmt: skip
+
+
+def _render_option(args: argparse.Namespace, name: str) -> Any:
+    v = getattr(args, name, None)
+    return _RENDER_DEFAULTS[name] if v is None else v
+
+
 def _names(text: str) -> list[str]:
     return [t.strip() for t in text.split(",") if t.strip()]
 
@@ -171,22 +226,36 @@ def _planner_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--time-limit", type=float, help="stop after this many seconds")
 
 
+def _add_output_flag(p: argparse.ArgumentParser, flag: str, what: str) -> None:
+    """An output option: bare for its default file, ``FLAG=PATH`` for another one.
+
+    The PATH is taken only after '=' so that the option never swallows the
+    positional input after it (``plan --json mine.xml`` plans mine.xml).
+    """
+    action = p.add_argument(
+        flag, nargs="?", const=_DEFAULT, metavar="PATH",
+        help=f"{what}; bare: the default file, {flag}=PATH: another one",
+    )  # fmt: skip
+    action.equals_only = True  # type: ignore[attr-defined]
+
+
 def _output_args(p: argparse.ArgumentParser) -> None:
     for flag, what in (
         ("--video", "MP4 or GIF of the arm's motion"),
-        ("--strip", "Fig. 11 strip of ghosted poses (PNG)"),
-        ("--cspace", "Fig. 10 C-space view (PNG)"),
-        ("--picture", "2-D maps: Fig. 2-6 picture (PNG)"),
+        ("--strip", "Fig. 11 strip of ghosted poses (PNG, JPEG, SVG or PDF)"),
+        ("--cspace", "Fig. 10 C-space view (PNG, JPEG, SVG or PDF)"),
+        ("--picture", "2-D maps: Fig. 2-6 picture (PNG, JPEG, SVG or PDF)"),
     ):
-        p.add_argument(
-            flag, nargs="?", const=_DEFAULT, metavar="PATH", help=f"{what}; default under renders/"
-        )
-    p.add_argument("--show", choices=("path", "motion"), default="path",
+        _add_output_flag(p, flag, what)
+    p.add_argument("--show", choices=("path", "motion"),
                    help="what the video and strip replay (default path)")  # fmt: skip
-    p.add_argument("--width", type=int, default=640, help="video width [px]")
-    p.add_argument("--height", type=int, default=480, help="video height [px]")
-    p.add_argument("--fps", type=float, default=30.0, help="video frame rate [1/s]")
-    p.add_argument("--joint-speed", type=float, default=90.0, help="replay speed [deg/s]")
+    p.add_argument(
+        "--width", type=int, help=f"video width [px] (default {_RENDER_DEFAULTS['width']})"
+    )
+    p.add_argument("--height", type=int,
+                   help=f"video height [px] (default {_RENDER_DEFAULTS['height']})")  # fmt: skip
+    p.add_argument("--fps", type=float, help="video frame rate [1/s] (default 30)")
+    p.add_argument("--joint-speed", type=float, help="replay speed [deg/s] (default 90)")
     p.add_argument("--camera", help="a camera of the scene (default: free camera on the arm)")
     p.add_argument("--azimuth", type=float, help="free camera: azimuth [deg]")
     p.add_argument("--elevation", type=float, help="free camera: elevation [deg], < 0 looks down")
@@ -232,11 +301,49 @@ def _renders_arm(args: argparse.Namespace) -> bool:
     return getattr(args, "video", None) is not None or getattr(args, "strip", None) is not None
 
 
+def _check_render_options(args: argparse.Namespace) -> None:
+    """Refuse rendering options that no requested output uses (they would be ignored)."""
+    for name, users in _RENDER_USERS.items():
+        v = getattr(args, name, None)
+        if v is None or v is False:
+            continue
+        if not any(getattr(args, u, None) is not None for u in users):
+            flag = f"--{name.replace('_', '-')}"
+            need = " or ".join(f"--{u}" for u in users)
+            raise InvalidOption(f"{flag} shapes {need}, which this command does not write")
+
+
 def _check_positive(args: argparse.Namespace) -> None:
     for name in ("width", "height", "fps", "joint_speed"):
         v = getattr(args, name, None)
         if v is not None and not (math.isfinite(v) and v > 0):
             raise InvalidOption(f"--{name.replace('_', '-')} must be a number > 0, got {v}")
+    for name in ("width", "height"):
+        v = getattr(args, name, None)
+        if v is not None and v > _MAX_SIDE:
+            raise InvalidOption(f"--{name} must be at most {_MAX_SIDE} pixels, got {v}")
+    margin = getattr(args, "margin", None)
+    if margin is not None and not (math.isfinite(margin) and margin >= 0):
+        raise InvalidOption(f"--margin must be a number >= 0 [m], got {margin}")
+    _check_limits(args)
+
+
+def _check_limits(args: argparse.Namespace) -> None:
+    t = getattr(args, "time_limit", None)
+    if t is not None and not (math.isfinite(t) and t > 0):
+        raise InvalidOption(f"--time-limit must be a number of seconds > 0, got {t}")
+    n = getattr(args, "max_expansions", None)
+    if n is not None and n < 1:
+        raise InvalidOption(f"--max-expansions must be an integer >= 1, got {n}")
+    k = getattr(args, "lookahead", None)
+    if k is not None and k < 0:
+        raise InvalidOption(f"--lookahead must be an integer >= 0, got {k}")
+    a = getattr(args, "alpha", None)
+    if a is not None and not (math.isfinite(a) and 0 < a < 1):
+        raise InvalidOption(f"--alpha must lie in (0, 1), got {a}")
+
+
+_MAX_SIDE = 8192  # the largest video side [px] (MuJoCo's off-screen buffer grows with it)
 
 
 def _planner_options(args: argparse.Namespace) -> dict[str, Any]:
@@ -274,7 +381,7 @@ def _check_applies(args: argparse.Namespace, planners: Sequence[str]) -> None:
 
 def _cmd_plan(args: argparse.Namespace) -> int:
     from hdplan.api import plan
-    from hdplan.outputs import result_document, write_json
+    from hdplan.outputs import default_output_dir, result_document, write_json
     from hdplan.planners import PLANNERS
 
     if args.planner not in PLANNERS:
@@ -282,9 +389,12 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
         raise UnknownName("planner", args.planner, PLANNERS)
     opts = _planner_options(args)
+    _check_render_options(args)
     camera = _camera(args)
     target = _load(args)
-    _check_outputs(args, target)
+    stem = default_output_dir(target.source, RENDERS) / args.planner
+    outs = _chosen_outputs(args, stem, ("json", "video", "strip", "cspace", "picture"))
+    _check_outputs(args, target, outs, target.inputs)
     result = plan(
         target.world,
         target.start,
@@ -300,66 +410,76 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     print(result.summary())
     if not result.success:
         print(f"  {result.message}")
-    stem = RENDERS / target.name / result.planner
-    if args.json is not None:
-        path = _out(args.json, stem.with_suffix(".json"))
+    if "json" in outs:
+        path = outs.pop("json")
         write_json(path, result_document(target, result, relative_to=path.parent))
         print(f"wrote {path}")
-    for p in _render(args, target, result, stem, camera):
+    for p in _render(args, target, result, outs, camera):
         print(f"wrote {p}")
     return 0 if result.success else EXIT_NO_PATH
 
 
-def _out(value: object, default: Path) -> Path:
-    return default if value is _DEFAULT else Path(str(value))
+def _chosen_outputs(args: argparse.Namespace, stem: Path, kinds: Sequence[str]) -> dict[str, Path]:
+    """The file of each output option given: its own PATH, or its default from stem."""
+    from hdplan.outputs import default_output_names
+
+    defaults = default_output_names(stem, show=_render_option(args, "show"))
+    chosen = {}
+    for kind in kinds:
+        value = getattr(args, kind, None)
+        if value is not None:
+            chosen[kind] = defaults[kind] if value == _DEFAULT else Path(value)
+    return chosen
 
 
-def _check_outputs(args: argparse.Namespace, target: Target) -> None:
-    from hdplan.outputs import check_outputs
+def _check_outputs(
+    args: argparse.Namespace, target: Target, outs: dict[str, Path], inputs: Sequence[Path]
+) -> None:
+    """Everything about the outputs that can be checked before planning."""
+    from hdplan.outputs import check_output_paths, check_outputs
 
     check_outputs(
-        target, video=args.video, strip=args.strip, cspace=args.cspace, picture=args.picture,
-        show=args.show,
+        target, video=outs.get("video"), strip=outs.get("strip"), cspace=outs.get("cspace"),
+        picture=outs.get("picture"), show=_render_option(args, "show"),
+        fps=_render_option(args, "fps"), joint_speed_deg=_render_option(args, "joint_speed"),
+        width=_render_option(args, "width"), height=_render_option(args, "height"),
     )  # fmt: skip
+    check_output_paths(outs, inputs)
 
 
 def _render(
-    args: argparse.Namespace, target: Target, result: Any, stem: Path, camera: Any
+    args: argparse.Namespace, target: Target, result: Any, outs: dict[str, Path], camera: Any
 ) -> list[Path]:
     from hdplan.outputs import render_outputs
 
-    outs = {
-        "video": (args.video, stem.with_suffix(".mp4")),
-        "strip": (args.strip, stem.with_name(stem.name + "_strip.png")),
-        "cspace": (args.cspace, stem.with_name(stem.name + "_cspace.png")),
-        "picture": (args.picture, stem.with_name(stem.name + "_map.png")),
-    }
-    chosen = {k: _out(v, d) for k, (v, d) in outs.items() if v is not None}
-    if not chosen:
+    if not outs:
         return []
     return render_outputs(
         target,
         result,
-        show=args.show,
-        width=args.width,
-        height=args.height,
-        fps=args.fps,
-        joint_speed_deg=args.joint_speed,
+        show=_render_option(args, "show"),
+        width=_render_option(args, "width"),
+        height=_render_option(args, "height"),
+        fps=_render_option(args, "fps"),
+        joint_speed_deg=_render_option(args, "joint_speed"),
         camera=camera,
         quality=True if args.quality else None,
         gl=args.gl,
-        video=chosen.get("video"),
-        strip=chosen.get("strip"),
-        cspace=chosen.get("cspace"),
-        picture=chosen.get("picture"),
+        video=outs.get("video"),
+        strip=outs.get("strip"),
+        cspace=outs.get("cspace"),
+        picture=outs.get("picture"),
     )
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
     from hdplan import tables
     from hdplan.files import write_text
+    from hdplan.outputs import check_output_paths
 
     target = _load(args)
+    outs = {k: Path(getattr(args, k)) for k in ("markdown", "json", "csv") if getattr(args, k)}
+    check_output_paths(outs, target.inputs)
     entries = (
         tables.entries_from_names(_names(args.planners), target.ndim)
         if args.planners
@@ -382,9 +502,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     print(tables.format_text(results))
     for flag, fmt in (("markdown", tables.format_markdown), ("json", tables.format_json),
                       ("csv", tables.format_csv)):  # fmt: skip
-        path = getattr(args, flag)
-        if path:
-            print(f"wrote {write_text(path, fmt(results))}")
+        if flag in outs:
+            print(f"wrote {write_text(outs[flag], fmt(results))}")
     return 0 if all(r.success for _, r in results) else EXIT_NO_PATH
 
 
@@ -399,8 +518,10 @@ def _cmd_sample(args: argparse.Namespace) -> int:
             f"sample classifies the C-space of an MJCF scene; {path.name} is a map file, "
             "whose cells are already known"
         )
+    _check_positive(args)
     scene = Scene.from_file(path, joints=args.joints, hold=args.hold, margin=args.margin)
     world = scene.world(args.resolution, lazy=True, cache_dir=args.cache_dir)
+    world.progress_lines = True  # progress on stderr when it is not a terminal, too
     t0 = time.perf_counter()
     occ = world.occupancy()
     dt = time.perf_counter() - t0
@@ -408,39 +529,34 @@ def _cmd_sample(args: argparse.Namespace) -> int:
     how = "from the cache" if world.cache_hit else f"{world.classified} configurations classified"
     print(f"{path.name}: {occ.shape} cells, {occ.size - obs} Free, {obs} Obs "
           f"({100 * obs / occ.size:.1f}% Obs); {how} in {dt:.2f} s")  # fmt: skip
-    print(f"cache: {world.cache_path}")
+    if world.cache_saved or world.cache_hit:
+        print(f"cache: {world.cache_path}")
+    else:
+        print(f"cache: not written ({world.cache_error})", file=sys.stderr)
     return 0
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
-    from hdplan.outputs import read_result
-    from hdplan.targets import load_target
+    from hdplan.outputs import check_result, read_result, result_target
 
     _check_positive(args)
+    _check_render_options(args)
+    camera = _camera(args)
+    outs = _chosen_outputs(
+        args, Path(args.result).with_suffix(""), ("video", "strip", "cspace", "picture")
+    )
+    if not outs:
+        raise InvalidOption("nothing to render: give --video, --strip, --cspace or --picture")
     doc, result = read_result(args.result)
-    src = doc.get("source", {})
     if _renders_arm(args):
         import hdplan.render as hr
 
         hr.select_backend(args.gl)
-    if src.get("kind") == "scene":
-        target = load_target(
-            src["path"],
-            resolution=int(src["resolution"]),
-            joints=src.get("joints"),
-            hold=src.get("hold"),
-            start=src.get("start"),
-            goal=src.get("goal"),
-            margin=float(src.get("margin", 0.0)),
-        )
-    else:
-        start, goal = (",".join(str(v) for v in doc[k]) for k in ("start", "goal"))
-        target = load_target(src["path"], start=start, goal=goal)
-    stem = Path(args.result).with_suffix("")
-    written = _render(args, target, result, stem, _camera(args))
-    if not written:
-        raise InvalidOption("nothing to render: give --video, --strip, --cspace or --picture")
-    for p in written:
+    target = result_target(doc)
+    _check_outputs(args, target, outs, (Path(args.result), *target.inputs))
+    for warning in check_result(doc, result, target):
+        print(f"hdplan render: warning: {warning}", file=sys.stderr)
+    for p in _render(args, target, result, outs, camera):
         print(f"wrote {p}")
     return 0
 

@@ -42,3 +42,11 @@ class UnknownName(HdplanError):
 
 class RenderError(HdplanError):
     """No off-screen rendering back end works, or a render request is invalid."""
+
+
+class TimeLimitReached(Exception):
+    """Raised inside hdplan when a time limit passes during eager classification.
+
+    :func:`hdplan.plan` turns it into ``Status.TIME_LIMIT``; it never reaches a
+    caller of the public API.
+    """

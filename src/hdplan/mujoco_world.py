@@ -17,7 +17,7 @@ import logging
 import math
 import os
 import sys
-import tempfile
+import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -25,7 +25,8 @@ import mujoco
 import numpy as np
 import numpy.typing as npt
 
-from hdplan.errors import InvalidOption
+from hdplan.errors import InvalidOption, TimeLimitReached
+from hdplan.files import atomic_output
 from hdplan.scene import BATCH_SIZE, _check_resolution
 
 if TYPE_CHECKING:
@@ -38,6 +39,9 @@ CACHE_FORMAT = 1
 
 # An eager grid may take at most this share of physical memory.
 MEMORY_SHARE = 0.25
+
+# Seconds between progress lines when stderr is not a terminal (progress_lines).
+PROGRESS_EVERY = 10.0
 
 Cell = tuple[int, ...]
 
@@ -86,6 +90,10 @@ class MujocoWorld:
       classified: Configurations this world ran through MuJoCo (0 after a cache hit).
       cache_hit: Whether the eager grid came from the cache; None until classified.
       cache_path: The cache file of the eager grid; None until classified.
+      cache_saved: Whether the classified grid was written to the cache.
+      cache_error: Why it was not (the OS error), or None.
+      progress_lines: Also report progress as a line every
+        :data:`PROGRESS_EVERY` seconds when stderr is not a terminal (logs).
 
     Raises:
       InvalidOption: An eager grid would not fit in memory (the message says how
@@ -111,6 +119,9 @@ class MujocoWorld:
         self.classified = 0
         self.cache_hit: bool | None = None
         self.cache_path: Path | None = None
+        self.cache_saved = False
+        self.cache_error: str | None = None
+        self.progress_lines = False
         self._grid: npt.NDArray[np.bool_] | None = None
         if not lazy:
             self.occupancy()
@@ -148,26 +159,32 @@ class MujocoWorld:
 
     # -- eager classification ----------------------------------------------------------
 
-    def occupancy(self) -> npt.NDArray[np.bool_]:
+    def occupancy(self, *, deadline: float | None = None) -> npt.NDArray[np.bool_]:
         """The whole grid, True = Obs, from the cache or classified now (and cached).
+
+        Args:
+          deadline: A ``time.perf_counter()`` value: stop classifying when it passes.
 
         Returns:
           (2**l,) * m bool, read-only.
 
         Raises:
           InvalidOption: The grid would not fit in memory.
+          TimeLimitReached: The deadline passed before the grid was classified
+            (nothing is cached; a later call starts again).
         """
         if self._grid is not None:
             return self._grid
-        self._check_memory()
+        self.check_memory()
         key = self.cache_key()
         path = self.cache_dir / f"{self.scene.name}-l{self.resolution}-{key[:16]}.npz"
         self.cache_path = path
         grid = _load(path, key, self.shape)
         self.cache_hit = grid is not None
         if grid is None:
-            grid = self._classify_all()
-            _save(path, key, grid)
+            grid = self._classify_all(deadline)
+            self.cache_error = _save(path, key, grid)
+            self.cache_saved = self.cache_error is None
         grid.flags.writeable = False
         self._grid = grid
         return grid
@@ -189,7 +206,8 @@ class MujocoWorld:
         h.update(s.collision_model_bytes())
         return h.hexdigest()
 
-    def _check_memory(self) -> None:
+    def check_memory(self, *, what: str = "an eager grid") -> None:
+        """Raise InvalidOption when the eager grid would not fit in memory."""
         # The grid (1 byte a cell), its packed copy for the cache, and one chunk.
         need = self.ncells * (1 + 1 / 8) + BATCH_SIZE * 8 * (len(self.shape) + 2)
         phys = physical_memory()
@@ -197,17 +215,25 @@ class MujocoWorld:
             return
         m = len(self.shape)
         fits = int(math.log2(MEMORY_SHARE * phys / (1 + 1 / 8)) // m)
+        hint = (
+            "or plan lazily (lazy=True with a sensor-based or lazy planner)"
+            if what == "an eager grid"
+            else f"or leave out {what}"
+        )
         raise InvalidOption(
-            f"an eager grid at resolution {self.resolution} ({self.shape[0]}^{m} = "
-            f"{self.ncells:,} cells) needs {_format_bytes(need)}, more than "
-            f"{MEMORY_SHARE:.0%} of this machine's {_format_bytes(phys)}: use resolution "
-            f"<= {fits}, or plan lazily (lazy=True with a sensor-based or lazy planner)"
+            f"{what} needs the whole grid classified: at resolution {self.resolution} "
+            f"({self.shape[0]}^{m} = {self.ncells:,} cells) that takes {_format_bytes(need)}, "
+            f"more than {MEMORY_SHARE:.0%} of this machine's {_format_bytes(phys)}: use "
+            f"resolution <= {fits}, {hint}"
         )
 
-    def _classify_all(self) -> npt.NDArray[np.bool_]:
+    def _classify_all(self, deadline: float | None = None) -> npt.NDArray[np.bool_]:
         from tqdm.auto import tqdm
 
-        show = sys.stderr.isatty() if self.progress is None else self.progress
+        tty = sys.stderr is not None and sys.stderr.isatty()
+        show = tty if self.progress is None else self.progress
+        lines = self.progress_lines and not tty and self.progress is not False
+        t0 = last = time.perf_counter()
         n = self.ncells
         flat = np.empty(n, dtype=bool)
         with tqdm(
@@ -223,8 +249,17 @@ class MujocoWorld:
                 cells = np.stack(np.unravel_index(np.arange(lo, hi), self.shape), axis=1)
                 q = self.scene.configs(cells, self.resolution)
                 flat[lo:hi] = self.scene.in_collision_many(q)
+                self.classified += hi - lo
                 bar.update(hi - lo)
-        self.classified += n
+                now = time.perf_counter()
+                if deadline is not None and now > deadline and hi < n:
+                    raise TimeLimitReached(f"classified {hi:,} of {n:,} cells")
+                if lines and now - last >= PROGRESS_EVERY:
+                    last = now
+                    sys.stderr.write(
+                        f"{bar.desc}: {hi:,}/{n:,} cells ({100 * hi / n:.0f}%), {now - t0:.0f} s\n"
+                    )
+                    sys.stderr.flush()
         return flat.reshape(self.shape)
 
     def __repr__(self) -> str:
@@ -263,25 +298,24 @@ def _load(path: Path, key: str, shape: tuple[int, ...]) -> npt.NDArray[np.bool_]
     return np.unpackbits(bits, count=n).astype(bool).reshape(shape)
 
 
-def _save(path: Path, key: str, grid: npt.NDArray[np.bool_]) -> None:
-    """Write the grid atomically; a cache that cannot be written is only logged."""
+def _save(path: Path, key: str, grid: npt.NDArray[np.bool_]) -> str | None:
+    """Write the grid atomically; return None, or why it could not be written.
+
+    A cache that cannot be written is only logged. The temporary file of a killed
+    run is removed by the next write into the folder (:mod:`hdplan.files`).
+    """
     bits = np.packbits(grid.reshape(-1))
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.stem, suffix=".tmp")
-        try:
-            with os.fdopen(fd, "wb") as f:
-                np.savez_compressed(
-                    f,
-                    format=np.int64(CACHE_FORMAT),
-                    key=np.str_(key),
-                    shape=np.asarray(grid.shape, dtype=np.int64),
-                    bits=bits,
-                    sha256=np.str_(_digest(bits)),
-                )
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        with atomic_output(path) as tmp, open(tmp, "wb") as f:
+            np.savez_compressed(
+                f,
+                format=np.int64(CACHE_FORMAT),
+                key=np.str_(key),
+                shape=np.asarray(grid.shape, dtype=np.int64),
+                bits=bits,
+                sha256=np.str_(_digest(bits)),
+            )
     except OSError as exc:
         logger.warning("cannot write cache file %s (%s); continuing without it", path, exc)
+        return str(exc)
+    return None

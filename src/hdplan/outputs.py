@@ -6,22 +6,127 @@ place when complete, so a re-run never half-overwrites a good file.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import os
-from collections.abc import Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from hdplan.errors import InvalidOption
 from hdplan.files import write_text
+from hdplan.render._files import PICTURE_SUFFIXES
+from hdplan.render.video import VIDEO_SUFFIXES
 from hdplan.result import PlanResult
-from hdplan.targets import Target
+from hdplan.targets import Target, models_dir
 
 if TYPE_CHECKING:
     from hdplan.render import CameraSpec
 
 FORMAT = "hdplan-result/1"
+
+#: The suffixes each kind of output may be written as (the format follows the suffix).
+OUTPUT_SUFFIXES: dict[str, tuple[str, ...]] = {
+    "json": (".json",),
+    "video": VIDEO_SUFFIXES,
+    "strip": PICTURE_SUFFIXES,
+    "cspace": PICTURE_SUFFIXES,
+    "picture": PICTURE_SUFFIXES,
+    "markdown": (".md", ".markdown"),
+    "csv": (".csv",),
+}
+
+
+# -- where outputs go ------------------------------------------------------------------
+
+
+def default_output_dir(source: str | os.PathLike[str], renders: str | os.PathLike[str]) -> Path:
+    """The folder of a target's default outputs.
+
+    A shipped model (under :func:`hdplan.targets.models_dir`) keeps
+    ``renders/<stem>/``; any other file gets ``renders/<stem>-<8 hex digits>/``,
+    the digits from a sha256 of its resolved path, so two user files of one name
+    (or a user file named like a shipped scene) never share a folder.
+    """
+    src = Path(source).resolve()
+    if src.is_relative_to(models_dir().resolve()):
+        return Path(renders) / src.stem
+    tag = hashlib.sha256(str(src).encode()).hexdigest()[:8]
+    return Path(renders) / f"{src.stem}-{tag}"
+
+
+def default_output_names(stem: str | os.PathLike[str], *, show: str = "path") -> dict[str, Path]:
+    """Each output kind's default file from a stem (``renders/scene/hdi``): one name a kind.
+
+    ``show="motion"`` replays the whole motion: its video and strip get ``_motion``
+    in their names, so they never replace the path's (``hdi_motion.mp4``).
+    """
+    base = Path(stem)
+    motion = "_motion" if show == "motion" else ""
+    return {
+        "json": base.with_name(base.name + ".json"),
+        "video": base.with_name(f"{base.name}{motion}.mp4"),
+        "strip": base.with_name(f"{base.name}{motion}_strip.png"),
+        "cspace": base.with_name(base.name + "_cspace.png"),
+        "picture": base.with_name(base.name + "_map.png"),
+    }
+
+
+def check_output_paths(
+    outputs: Mapping[str, str | os.PathLike[str]], inputs: Iterable[str | os.PathLike[str]]
+) -> None:
+    """Refuse outputs that would destroy an input, each other, or be the wrong format.
+
+    Args:
+      outputs: Kind (a key of :data:`OUTPUT_SUFFIXES`) to the file it will write.
+      inputs: Every file the command reads (scene, map, scenario, result JSON).
+
+    Raises:
+      InvalidOption: A suffix the kind cannot write, a path that is (or resolves
+        to) an input or a folder, or two outputs on one file.
+    """
+    read = [Path(p) for p in inputs]
+    seen: dict[Path, str] = {}
+    for kind, value in outputs.items():
+        path = Path(value)
+        flag = f"--{kind}"
+        allowed = OUTPUT_SUFFIXES[kind]
+        if path.suffix.lower() not in allowed:
+            raise InvalidOption(
+                f"{flag} cannot write {str(path)!r}: give a file ending in "
+                f"{' or '.join(allowed)} (the format follows the suffix)"
+            )
+        if path.is_dir():
+            raise InvalidOption(f"{flag} {str(path)!r} is a folder; give a file name")
+        for src in read:
+            if _same_file(path, src):
+                raise InvalidOption(
+                    f"{flag} {str(path)!r} is an input of this command ({src}); "
+                    "refusing to overwrite it: choose another file"
+                )
+        key = path.resolve()
+        if key in seen:
+            raise InvalidOption(f"--{seen[key]} and {flag} both write {str(path)!r}")
+        seen[key] = kind
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    if a.resolve() == b.resolve():
+        return True
+    try:
+        return a.exists() and b.exists() and os.path.samefile(a, b)
+    except OSError:
+        return False
+
+
+def file_sha256(path: str | os.PathLike[str]) -> str:
+    """sha256 (hex) of a file's bytes."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
 
 
 def result_document(
@@ -29,19 +134,32 @@ def result_document(
 ) -> dict[str, Any]:
     """The result's ``to_dict()`` plus the grid, the source and the path in joint values.
 
+    The source is recorded portably: its path relative to the document's folder
+    (``relative_to``; default the current folder), its sha256, for a shipped model
+    also its path under ``models/``, and for a scene the sha256 of the compiled
+    collision model. Never an absolute path of the machine that wrote it.
+
     Args:
       relative_to: The folder the document will be written to: the source file's
         path is stored relative to it, so that a folder of results and models can
-        move (:func:`read_result` resolves it back). None: an absolute path.
+        move (:func:`read_result` resolves it back).
     """
     doc = result.to_dict()
     doc["format"] = FORMAT
     doc["grid"] = target.grid_info()
     source = target.source.resolve()
-    path = (
-        str(source) if relative_to is None else os.path.relpath(source, Path(relative_to).resolve())
-    )
-    doc["source"] = {"kind": target.kind, "path": path, "abs_path": str(source), **target.settings}
+    folder = Path("." if relative_to is None else relative_to).resolve()
+    info: dict[str, Any] = {
+        "kind": target.kind,
+        "path": Path(os.path.relpath(source, folder)).as_posix(),
+        "sha256": file_sha256(source),
+    }
+    models = models_dir().resolve()
+    if source.is_relative_to(models):
+        info["shipped"] = source.relative_to(models).as_posix()
+    if target.scene is not None:
+        info["model_sha256"] = hashlib.sha256(target.scene.collision_model_bytes()).hexdigest()
+    doc["source"] = {**info, **target.settings}
     doc["path_q_rad"] = target.path_q_rad(result.path)
     if target.q_start_rad is not None and target.q_goal_rad is not None:
         doc["q_start_rad"] = target.q_start_rad.tolist()
@@ -65,15 +183,27 @@ def read_result(path: str | os.PathLike[str]) -> tuple[dict[str, Any], PlanResul
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
         raise InvalidOption(f"{p} is not an hdplan result (written by 'hdplan plan --json')")
     source = doc.get("source", {})
-    if "path" in source:  # stored relative to the document's folder, absolute as a fallback
+    if not isinstance(source, dict):
+        raise InvalidOption(f"{p} is not a complete hdplan result (no 'source' object)")
+    if isinstance(source.get("path"), str):  # relative to the document's folder
         beside = (p.parent / source["path"]).resolve()
-        source["path"] = str(beside if beside.exists() else source.get("abs_path", beside))
+        shipped = source.get("shipped")
+        if not beside.exists() and isinstance(shipped, str) and (models_dir() / shipped).exists():
+            beside = models_dir() / shipped  # a shipped model, wherever this clone is
+        elif not beside.exists() and isinstance(source.get("abs_path"), str):
+            beside = Path(source["abs_path"])  # written before results were portable
+        source["path"] = str(beside)
     try:
         return doc, PlanResult.from_dict(doc)
     except (KeyError, ValueError, TypeError) as e:
         raise InvalidOption(
             f"{p} is not a complete hdplan result ({type(e).__name__}: {e})"
         ) from None
+
+
+#: The longest replay rendered: frames (strip and video), and frames x pixels (video).
+MAX_FRAMES = 100_000
+MAX_VIDEO_PIXELS = 36_000 * 640 * 480  # 20 minutes at 30 fps of 640x480
 
 
 def check_outputs(
@@ -84,8 +214,17 @@ def check_outputs(
     cspace: object = None,
     picture: object = None,
     show: str = "path",
+    fps: float = 30.0,
+    joint_speed_deg: float = 90.0,
+    width: int = 640,
+    height: int = 480,
 ) -> None:
-    """Raise InvalidOption for outputs the target cannot have (before planning)."""
+    """Raise InvalidOption for outputs the target cannot have (before planning).
+
+    Checks the kinds of output against the target, the memory an eager grid for
+    ``cspace``/``picture`` needs, and the shortest replay any path could have
+    (straight from start to goal) against the render limits.
+    """
     if show not in ("path", "motion"):
         raise InvalidOption(f"show must be 'path' or 'motion', got {show!r}")
     if (video is not None or strip is not None) and target.scene is None:
@@ -97,6 +236,145 @@ def check_outputs(
             f"--picture draws 2-D maps; this one has {target.ndim} dimensions "
             "(use --cspace for 3-D scenes)"
         )
+    for name, v in (("fps", fps), ("joint_speed", joint_speed_deg)):
+        if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+            raise InvalidOption(f"--{name.replace('_', '-')} must be a number > 0, got {v!r}")
+    if (cspace is not None or picture is not None) and target.occupancy is None:
+        from hdplan.mujoco_world import MujocoWorld
+
+        if isinstance(target.world, MujocoWorld):
+            target.world.check_memory(what="--cspace" if cspace is not None else "--picture")
+    if (video is not None or strip is not None) and target.q_start_rad is not None:
+        assert target.q_goal_rad is not None
+        check_render_length(
+            [target.q_start_rad, target.q_goal_rad], fps=fps, joint_speed_deg=joint_speed_deg,
+            width=width, height=height, video=video is not None, shortest=True,
+        )  # fmt: skip
+
+
+def check_render_length(
+    waypoints_rad: Sequence[Any],
+    *,
+    fps: float,
+    joint_speed_deg: float,
+    width: int,
+    height: int,
+    video: bool,
+    shortest: bool = False,
+) -> int:
+    """The frames a replay through these waypoints takes; InvalidOption above the limits.
+
+    Args:
+      shortest: The waypoints are only start and goal (before planning): the
+        message says that any path takes at least this many frames.
+    """
+    import numpy as np
+
+    wp = np.asarray(waypoints_rad, dtype=np.float64)
+    seconds = float(np.abs(np.diff(wp, axis=0)).max(axis=1, initial=0.0).sum()) / math.radians(
+        joint_speed_deg
+    )
+    frames = math.floor(seconds * fps) + 2
+    pixels = frames * width * height
+    if frames > MAX_FRAMES or (video and pixels > MAX_VIDEO_PIXELS):
+        least = "at least " if shortest else ""
+        size = f" of {width}x{height}" if video else ""
+        limit = (
+            f"{MAX_FRAMES:,} frames"
+            if frames > MAX_FRAMES
+            else f"{MAX_VIDEO_PIXELS:,} frame pixels ({MAX_VIDEO_PIXELS // (width * height):,} "
+            f"frames at {width}x{height})"
+        )
+        raise InvalidOption(
+            f"the replay would take {least}{frames:,} frames{size} ({seconds:,.1f} s at "
+            f"{fps:g} fps, {joint_speed_deg:g} deg/s), more than the limit of {limit}: "
+            "lower --fps, raise --joint-speed, or make the video smaller"
+        )
+    return frames
+
+
+def result_target(doc: Mapping[str, Any]) -> Target:
+    """Rebuild the target a result document was planned on (see :func:`read_result`)."""
+    from hdplan.targets import load_target
+
+    src = doc["source"]
+    if src.get("kind") == "scene":
+        res = src.get("resolution")
+        if isinstance(res, bool) or not isinstance(res, int):
+            raise InvalidOption(
+                f"the result's resolution must be an integer, got {res!r}; "
+                "is the file edited? Plan again with 'hdplan plan --json'"
+            )
+        margin = src.get("margin", 0.0)
+        if not isinstance(margin, int | float) or not math.isfinite(margin) or margin < 0:
+            raise InvalidOption(f"the result's margin must be a number >= 0, got {margin!r}")
+        for k in ("start", "goal", "hold"):
+            if src.get(k) is not None and not isinstance(src[k], str):
+                raise InvalidOption(f"the result's source {k} must be a string, got {src[k]!r}")
+        joints = src.get("joints")
+        if joints is not None and not (
+            isinstance(joints, list) and all(isinstance(j, str) for j in joints)
+        ):
+            raise InvalidOption(f"the result's joints must be a list of names, got {joints!r}")
+        return load_target(
+            src["path"],
+            resolution=res,
+            joints=joints,
+            hold=src.get("hold"),
+            start=src.get("start"),
+            goal=src.get("goal"),
+            margin=float(margin),
+        )
+    start, goal = (",".join(str(v) for v in doc[k]) for k in ("start", "goal"))
+    return load_target(src["path"], start=start, goal=goal)
+
+
+def check_result(doc: Mapping[str, Any], result: PlanResult, target: Target) -> list[str]:
+    """Check a result read from a file against the target it names.
+
+    Raises:
+      InvalidOption: The result cannot have come from this target: its grid has
+        another shape, a cell lies outside it, or consecutive cells of its path or
+        motion are not neighbours.
+
+    Returns:
+      Warnings: the source file or its compiled model changed since the result
+      was written (the replay may then show collisions).
+    """
+    from hdplan.grid import in_grid
+
+    shape = tuple(int(n) for n in target.world.shape)
+    if tuple(result.shape) != shape:
+        raise InvalidOption(
+            f"the result was planned on a grid of shape {tuple(result.shape)}, its source "
+            f"gives {shape}; plan again with 'hdplan plan --json'"
+        )
+    for what, cells in (("path", result.path), ("motion", result.motion),
+                        ("visited", result.visited)):  # fmt: skip
+        for i, c in enumerate(cells):
+            if len(c) != len(shape) or not in_grid(c, shape):
+                raise InvalidOption(f"the result's {what} cell {i}, {c}, lies outside {shape}")
+        if what == "visited":
+            continue
+        for i in range(1, len(cells)):
+            a, b = cells[i - 1], cells[i]
+            if max(abs(x - y) for x, y in zip(a, b, strict=True)) > 1:
+                raise InvalidOption(
+                    f"the result's {what} jumps from {a} to {b} (cells {i - 1} and {i} are "
+                    "not neighbours): the file was edited or is damaged"
+                )
+    warnings = []
+    src = doc.get("source", {})
+    if isinstance(src.get("sha256"), str) and src["sha256"] != file_sha256(target.source):
+        warnings.append(f"{target.source} changed since the result was written")
+    if target.scene is not None and isinstance(src.get("model_sha256"), str):
+        now = hashlib.sha256(target.scene.collision_model_bytes()).hexdigest()
+        if now != src["model_sha256"]:
+            warnings.append(
+                f"the compiled model of {target.source.name} changed since the result was "
+                "written; the replay may pass through obstacles"
+            )
+    return warnings
 
 
 def render_outputs(
@@ -133,7 +411,10 @@ def render_outputs(
         off on software rendering.
       gl: OpenGL back end: "egl", "osmesa" (default: MUJOCO_GL, else EGL, else OSMesa).
     """
-    check_outputs(target, video=video, strip=strip, cspace=cspace, picture=picture, show=show)
+    check_outputs(
+        target, video=video, strip=strip, cspace=cspace, picture=picture, show=show, fps=fps,
+        joint_speed_deg=joint_speed_deg, width=width, height=height,
+    )  # fmt: skip
     written: list[Path] = []
     cells = result.path if show == "path" else result.motion
     wants_arm = video is not None or strip is not None
@@ -145,6 +426,10 @@ def render_outputs(
     if wants_arm:
         hr.select_backend(gl)
         assert target.scene is not None and target.resolution is not None
+        check_render_length(
+            target.path_q_rad(list(cells)), fps=fps, joint_speed_deg=joint_speed_deg,
+            width=width, height=height, video=video is not None,
+        )  # fmt: skip
         traj = hr.scene_trajectory(
             target.scene,
             list(cells),

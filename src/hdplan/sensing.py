@@ -10,11 +10,14 @@ lazily in a few megabytes.
 
 from __future__ import annotations
 
+import inspect
+import math
+import time
 from collections.abc import Iterable
 
 import numpy as np
 
-from hdplan.errors import InvalidProblem
+from hdplan.errors import InvalidOption, InvalidProblem, TimeLimitReached
 from hdplan.grid import Cell, box_cells, in_grid
 from hdplan.world import World
 
@@ -26,9 +29,11 @@ class Sensor:
       world: The world that knows the true map.
       eager: Classify every cell before planning (model-based planners on a known
         map). Every cell then counts as a check.
+      deadline: Eager: a ``time.perf_counter()`` value at which to stop
+        classifying (raises :class:`hdplan.errors.TimeLimitReached`).
     """
 
-    def __init__(self, world: World, *, eager: bool = False) -> None:
+    def __init__(self, world: World, *, eager: bool = False, deadline: float | None = None) -> None:
         self.world = world
         self.shape: tuple[int, ...] = tuple(int(n) for n in world.shape)
         self.ndim = len(self.shape)
@@ -36,7 +41,7 @@ class Sensor:
         self._dense: np.ndarray | None = None
         self.eager = eager
         if eager:
-            self._dense = _classify_all(world, self.shape)
+            self._dense = _classify_all(world, self.shape, deadline)
 
     # -- knowledge -----------------------------------------------------------------
 
@@ -109,14 +114,45 @@ class Sensor:
         return not any(self.is_obs(c) for c in box_cells(a, b))
 
 
-def _classify_all(world: World, shape: tuple[int, ...]) -> np.ndarray:
-    """The whole grid, True = Obs, from ``world.occupancy()`` or cell by cell."""
+def _classify_all(world: World, shape: tuple[int, ...], deadline: float | None) -> np.ndarray:
+    """The whole grid, True = Obs, from ``world.occupancy()`` or cell by cell.
+
+    Raises:
+      InvalidOption: The grid would take more than a quarter of physical memory.
+      TimeLimitReached: The deadline passed first.
+    """
     occupancy = getattr(world, "occupancy", None)
-    grid = occupancy() if callable(occupancy) else occupancy
+    if callable(occupancy):
+        takes_deadline = "deadline" in inspect.signature(occupancy).parameters
+        grid = occupancy(deadline=deadline) if takes_deadline else occupancy()
+    else:
+        grid = occupancy
     if grid is None:
-        idx = np.indices(shape).reshape(len(shape), -1).T
-        grid = world.is_obs_many(idx).reshape(shape)
+        grid = _classify_cells(world, shape, deadline)
     arr = np.asarray(grid, dtype=bool)
     if arr.shape != shape:
         raise InvalidProblem(f"world.occupancy() has shape {arr.shape}, expected {shape}")
     return arr
+
+
+_CHUNK = 1 << 16  # cells classified per call when a world has no occupancy()
+
+
+def _classify_cells(world: World, shape: tuple[int, ...], deadline: float | None) -> np.ndarray:
+    from hdplan.mujoco_world import MEMORY_SHARE, physical_memory
+
+    n = math.prod(shape)
+    phys = physical_memory()
+    if phys is not None and n > MEMORY_SHARE * phys:
+        raise InvalidOption(
+            f"eager sensing needs the whole grid of {n:,} cells (shape {shape}), more than "
+            f"{MEMORY_SHARE:.0%} of this machine's memory; plan lazily (eager=False)"
+        )
+    flat = np.empty(n, dtype=bool)
+    for lo in range(0, n, _CHUNK):
+        hi = min(n, lo + _CHUNK)
+        idx = np.stack(np.unravel_index(np.arange(lo, hi), shape), axis=1)
+        flat[lo:hi] = world.is_obs_many(idx)
+        if deadline is not None and hi < n and time.perf_counter() > deadline:
+            raise TimeLimitReached(f"classified {hi:,} of {n:,} cells")
+    return flat.reshape(shape)

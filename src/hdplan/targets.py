@@ -56,11 +56,21 @@ def default_scene() -> Path:
     return scenes[0]
 
 
+def shipped_maps() -> list[Path]:
+    """Every shipped map file (``models/maps/**``: the Table-1 map, the Moving AI maps)."""
+    root = models_dir() / "maps"
+    return sorted(p for p in root.rglob("*") if p.is_file() and maps.is_map_file(p))
+
+
 def resolve(spec: str | os.PathLike[str] | None) -> Path:
-    """A scene or map path from a path or a shipped scene's name (``scene_mesh``).
+    """A scene or map path from a path or a shipped target's name.
+
+    Shipped targets: the scenes by stem (``scene_mesh``) or ``folder/stem``, and the
+    maps under ``models/maps/`` by stem or file name (``arena``, ``arena.map``,
+    ``maze512-1-1``, ``Simple``, ``paper512``). A file that exists wins.
 
     Raises:
-      SceneError: Neither a file nor a shipped scene; the message lists those.
+      SceneError: Neither a file nor a shipped target; the message lists those.
     """
     if spec is None:
         return default_scene()
@@ -69,12 +79,17 @@ def resolve(spec: str | os.PathLike[str] | None) -> Path:
         return p
     by_name = {s.stem: s for s in shipped_scenes()}
     by_name.update({f"{s.parent.name}/{s.stem}": s for s in shipped_scenes()})
+    for m in shipped_maps():
+        by_name.setdefault(m.stem, m)
+        by_name.setdefault(m.name, m)
     if str(spec) in by_name:
         return by_name[str(spec)]
     names = ", ".join(sorted(s.stem for s in shipped_scenes())) or "(none)"
+    map_names = ", ".join(m.stem for m in shipped_maps()) or "(none)"
     raise SceneError(
-        f"{str(spec)!r} is neither a file nor a shipped scene; give an MJCF (.xml) or map "
-        f"file ({', '.join(maps.MAP_SUFFIXES)}), or one of the shipped scenes: {names}"
+        f"{str(spec)!r} is neither a file nor a shipped scene or map; give an MJCF (.xml) "
+        f"or map file ({', '.join(maps.MAP_SUFFIXES)}), or one of the shipped scenes: "
+        f"{names}; maps: {map_names}"
     )
 
 
@@ -93,6 +108,7 @@ class Target:
       occupancy: The whole map, True = Obs (maps only; scenes classify on demand).
       q_start_rad, q_goal_rad: (m,) the exact start and goal [rad] (scenes only).
       settings: What rebuilds this target (for saved results): joints, hold...
+      scenario_file: The Moving AI scenario file the start and goal came from (maps).
     """
 
     name: str
@@ -107,10 +123,16 @@ class Target:
     q_start_rad: npt.NDArray[np.float64] | None = None
     q_goal_rad: npt.NDArray[np.float64] | None = None
     settings: dict[str, Any] = dataclasses.field(default_factory=dict)
+    scenario_file: Path | None = None
 
     @property
     def ndim(self) -> int:
         return len(self.world.shape)
+
+    @property
+    def inputs(self) -> tuple[Path, ...]:
+        """The files this target was read from (outputs must never replace them)."""
+        return (self.source,) + ((self.scenario_file,) if self.scenario_file else ())
 
     def describe(self) -> str:
         """One line for humans: what is planned, on which grid, from where to where."""
@@ -238,6 +260,7 @@ def _load_map_target(
     path: Path, start: str | None, goal: str | None, scenario: int | None
 ) -> Target:
     occ = maps.load(path)
+    scen_path: Path | None = None
     if scenario is not None:
         if start is not None or goal is not None:
             raise InvalidProblem("give either --scenario or --start/--goal, not both")
@@ -266,6 +289,7 @@ def _load_map_target(
         goal=g,
         occupancy=occ,
         settings={"start": list(s), "goal": list(g), "scenario": scenario},
+        scenario_file=scen_path,
     )
 
 

@@ -80,21 +80,50 @@ class PlannerSpec:
 
 
 class Budget:
-    """Expansion and time limits of a problem, checked cheaply inside search loops."""
+    """Expansion and time limits of a problem, checked cheaply inside search loops.
+
+    :meth:`exceeded` guards the expansions of a search; :meth:`out_of_time` any
+    other loop (straight moves, boundary tracing). Both read the clock only every
+    few calls, so a run without a time limit, or far from it, costs nothing extra
+    and returns exactly what it would without the checks.
+
+    Attributes:
+      stopped: The limit that stopped the run (set by :meth:`out_of_time`), or None.
+    """
+
+    # The clock is read every EXPANSIONS_PER_CHECK expansions and every
+    # STEPS_PER_CHECK other steps (powers of two).
+    EXPANSIONS_PER_CHECK = 8
+    STEPS_PER_CHECK = 64
 
     def __init__(self, problem: Problem) -> None:
         self.max_expansions = problem.max_expansions
         self.deadline = (
             None if problem.time_limit is None else time.perf_counter() + problem.time_limit
         )
+        self.stopped: Status | None = None
+        self._steps = 0
 
     def exceeded(self, expansions: int) -> Status | None:
+        """The limit reached before the next expansion, or None."""
         if self.max_expansions is not None and expansions >= self.max_expansions:
             return Status.EXPANSION_LIMIT
-        if self.deadline is not None and (expansions & 63) == 0:
+        if self.deadline is not None and (expansions & (self.EXPANSIONS_PER_CHECK - 1)) == 0:
             if time.perf_counter() > self.deadline:
                 return Status.TIME_LIMIT
         return None
+
+    def out_of_time(self) -> bool:
+        """Whether the time limit has passed (then :attr:`stopped` says so)."""
+        if self.deadline is None:
+            return False
+        self._steps += 1
+        if self._steps & (self.STEPS_PER_CHECK - 1):
+            return False
+        if time.perf_counter() > self.deadline:
+            self.stopped = Status.TIME_LIMIT
+            return True
+        return False
 
 
 def neighbours(c: Cell) -> list[Cell]:
@@ -222,3 +251,14 @@ def int_option(name: str, value: Any, *, minimum: int = 0) -> int:
     if n is None or isinstance(value, bool) or n < minimum:
         raise InvalidOption(f"{name} must be an integer >= {minimum}, got {value!r}")
     return n
+
+
+def real_option(name: str, value: Any) -> float:
+    """A real-number option (numpy floats too, not bools or strings), or InvalidOption."""
+    import numbers
+
+    from hdplan.errors import InvalidOption
+
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
+        raise InvalidOption(f"{name} must be a number, got {value!r}")
+    return float(value)

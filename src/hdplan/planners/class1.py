@@ -58,10 +58,13 @@ def plan_class1(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
     steps = 0
 
     while status is None:
-        motion += go_straight(sensor, cur, goal, cc)
+        motion += go_straight(sensor, cur, goal, cc, budget)
         cur = motion[-1]
         if cur == goal:
             status = Status.SUCCESS
+            break
+        if budget.stopped is not None:
+            status = budget.stopped
             break
         hits.append(cur)
         c = min(c, distance(cur, goal))

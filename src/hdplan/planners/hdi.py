@@ -32,6 +32,7 @@ from hdplan.planners.base import (
     int_option,
     make_result,
     neighbours,
+    real_option,
 )
 from hdplan.planners.straight import go_straight, lookahead_free
 from hdplan.result import PlanResult, Status
@@ -60,7 +61,7 @@ def plan_hdi(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
     """
     check_no_options("hdi", options, ("alpha", "lookahead"))
     alpha_opt = options.get("alpha")
-    alpha = default_alpha(problem.ndim) if alpha_opt is None else float(alpha_opt)
+    alpha = default_alpha(problem.ndim) if alpha_opt is None else real_option("alpha", alpha_opt)
     lookahead = int_option("lookahead", options.get("lookahead", 1))
     if not 0.0 < alpha < 1.0:
         raise InvalidOption(f"hdi alpha must lie in (0, 1), got {alpha}")
@@ -89,13 +90,16 @@ def plan_hdi(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
 
     while status is None:
         # Step 2: straight toward the goal.
-        steps = go_straight(sensor, cur, goal, cc)
+        steps = go_straight(sensor, cur, goal, cc, budget)
         walk(steps)
         path += steps
         targets += steps
         cur = motion[-1]
         if cur == goal:
             status = Status.SUCCESS
+            break
+        if budget.stopped is not None:
+            status = budget.stopped
             break
         hits.append(cur)
         c = min(c, distance(cur, goal))

@@ -2,12 +2,22 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from hdplan.grid import Cell, segment_step
 from hdplan.sensing import Sensor
 
+if TYPE_CHECKING:
+    from hdplan.planners.base import Budget
 
-def go_straight(sensor: Sensor, cur: Cell, goal: Cell, corner_cutting: bool) -> list[Cell]:
+
+def go_straight(
+    sensor: Sensor, cur: Cell, goal: Cell, corner_cutting: bool, budget: Budget | None = None
+) -> list[Cell]:
     """Step along the digital segment toward the goal until blocked or at the goal.
+
+    Args:
+      budget: Stop early when its time limit passes (then ``budget.stopped`` is set).
 
     Returns:
       The cells stepped onto, in order (empty when the first step is blocked). The
@@ -15,6 +25,8 @@ def go_straight(sensor: Sensor, cur: Cell, goal: Cell, corner_cutting: bool) -> 
     """
     steps: list[Cell] = []
     while cur != goal:
+        if budget is not None and budget.out_of_time():
+            break
         nxt = segment_step(cur, goal)
         if not sensor.can_move(cur, nxt, corner_cutting):
             break

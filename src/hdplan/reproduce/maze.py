@@ -8,17 +8,17 @@ from pathlib import Path
 
 from hdplan import maps
 from hdplan.reproduce._common import BoolGrid
-from hdplan.targets import repo_dir
+from hdplan.targets import models_dir
 
 MAZE_NAME = "maze512-1-1.map"
 
 
 def benchmarks_dir() -> Path:
-    """``$HDPLAN_BENCHMARKS``, else ``shared/benchmarks`` beside the repository."""
+    """``$HDPLAN_BENCHMARKS``, else the shipped Moving AI maps, ``models/maps/movingai``."""
     env = os.environ.get("HDPLAN_BENCHMARKS")
     if env:
         return Path(env).expanduser()
-    return repo_dir().parent / "shared" / "benchmarks"
+    return models_dir() / "maps" / "movingai"
 
 
 @dataclasses.dataclass(frozen=True)

@@ -99,6 +99,11 @@ def table1_paper(occ: BoolGrid | None = None, *, log: Log | None = None) -> Tabl
     )
 
 
+def _portable(p: Path) -> str:
+    rel = _repo_relative(p)
+    return rel.as_posix() if not rel.is_absolute() else p.name
+
+
 def table1_maze(problem: MazeProblem, *, log: Log | None = None) -> TableRun:
     """Table 1 on the maze's chosen problem, with A* checked against the .scen's length.
 
@@ -133,7 +138,9 @@ def table1_maze(problem: MazeProblem, *, log: Log | None = None) -> TableRun:
             "as in the paper, so paths are shorter than the .scen's optimal length."
         ),
         info={
-            "source": str(problem.path),
+            # The shipped copy: repository-relative; another folder: the file's name only
+            # (the table never records a path of the machine that wrote it).
+            "source": _portable(problem.path),
             "scenario": problem.index,
             "bucket": sc.bucket,
             "optimal_no_corner_cutting": sc.optimal,
