@@ -244,8 +244,10 @@ class MujocoWorld:
             disable=not show,
             file=sys.stderr,
         ) as bar:
-            for lo in range(0, n, BATCH_SIZE):
-                hi = min(n, lo + BATCH_SIZE)
+            # Under a deadline, smaller chunks, so that it is checked every ~0.05 s.
+            chunk = BATCH_SIZE if deadline is None else BATCH_SIZE // 16
+            for lo in range(0, n, chunk):
+                hi = min(n, lo + chunk)
                 cells = np.stack(np.unravel_index(np.arange(lo, hi), self.shape), axis=1)
                 q = self.scene.configs(cells, self.resolution)
                 flat[lo:hi] = self.scene.in_collision_many(q)

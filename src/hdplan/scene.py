@@ -62,6 +62,7 @@ BATCH_THRESHOLD = 64
 
 # Simulations in the batch: the largest chunk classified in one batch call.
 BATCH_SIZE = 1 << 15
+_MIN_BATCH = 1 << 11  # the smallest batch built (see Scene._batch_arrays)
 
 # A joint value this close outside its range [rad] is on the boundary, not outside
 # (an MJCF range written as 3.14159265 must still admit 180 degrees).
@@ -537,9 +538,10 @@ class Scene:
             for i in range(n):
                 out[i] = self._collides(q[i])
             return out
-        batch, qpos, ncon = self._batch_arrays()
-        for lo in range(0, n, BATCH_SIZE):
-            hi = min(n, lo + BATCH_SIZE)
+        batch, qpos, ncon = self._batch_arrays(n)
+        size = len(qpos)
+        for lo in range(0, n, size):
+            hi = min(n, lo + size)
             k = hi - lo
             qpos[:k] = self.hold_qpos
             qpos[:k, self._qadr] = q[lo:hi]
@@ -547,7 +549,7 @@ class Scene:
             # computes what the position stage needs for dynamics, which is cheap next
             # to collision for a few bodies); ncon is counted after MuJoCo's filtering.
             batch.forward(
-                ids=None if k == BATCH_SIZE else self._batch_ids[:k],
+                ids=None if k == size else self._batch_ids[:k],
                 stage=mujoco.mjtStage.mjSTAGE_POS,
             )
             out[lo:hi] = ncon[:k] > 0
@@ -603,10 +605,13 @@ class Scene:
         return bool(d.ncon > 0)
 
     def _batch_arrays(
-        self,
+        self, n: int = BATCH_SIZE
     ) -> tuple[mujoco.batch.Batch, RealArray, npt.NDArray[np.int32]]:
-        if self._batch is None:
-            batch = mujoco.batch.Batch(self._check_model, BATCH_SIZE, nthread=_usable_cpus())
+        """The batch (built on first use, for at least min(n, BATCH_SIZE) configurations:
+        a small call, under a time limit, does not pay for allocating a full batch)."""
+        size = min(BATCH_SIZE, max(_MIN_BATCH, 1 << max(0, n - 1).bit_length()))
+        if self._batch is None or (self._batch_qpos is not None and len(self._batch_qpos) < size):
+            batch = mujoco.batch.Batch(self._check_model, size, nthread=_usable_cpus())
             self._batch_qpos = batch.bind("qpos")
             self._batch_ncon = batch.bind("ncon")
             # The hold pose: qpos, and mocap bodies, from the keyframe (or defaults).

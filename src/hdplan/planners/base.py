@@ -87,6 +87,11 @@ class Budget:
     few calls, so a run without a time limit, or far from it, costs nothing extra
     and returns exactly what it would without the checks.
 
+    Args:
+      wrap_up: The time a planner needs after its loop (metrics, the result) as a
+        share of the loop's time; the loop stops at ``time_limit / (1 + wrap_up)``
+        so that the whole run ends near ``time_limit``.
+
     Attributes:
       stopped: The limit that stopped the run (set by :meth:`out_of_time`), or None.
     """
@@ -96,10 +101,15 @@ class Budget:
     EXPANSIONS_PER_CHECK = 8
     STEPS_PER_CHECK = 64
 
-    def __init__(self, problem: Problem) -> None:
+    def __init__(self, problem: Problem, *, wrap_up: float = 0.05) -> None:
         self.max_expansions = problem.max_expansions
+        # The search stops early enough to leave time for assembling the result:
+        # ``wrap_up`` is that time as a share of the search's (measured for each
+        # planner with scripts/bench_limits.py).
         self.deadline = (
-            None if problem.time_limit is None else time.perf_counter() + problem.time_limit
+            None
+            if problem.time_limit is None
+            else time.perf_counter() + problem.time_limit / (1.0 + wrap_up)
         )
         self.stopped: Status | None = None
         self._steps = 0
