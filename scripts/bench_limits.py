@@ -132,9 +132,10 @@ def main() -> int:
                     if stopped:
                         worst = max(worst, over / limit)
                     failed += not ok
+                    verdict = "yes" if ok else "NO"
                     print(f"{label:<16} {planner:<7} {mode:<7} {limit:>6.2f} "
                           f"{r.status.value:<16} {wall:>7.3f} {r.wall_time:>8.3f} "
-                          f"{over:>+7.3f} {tolerance(limit):>5.2f}  {'yes' if ok else 'NO'}")  # fmt: skip
+                          f"{over:>+7.3f} {tolerance(limit):>5.2f}  {verdict}")  # fmt: skip
                     sys.stdout.flush()
     print(f"\nworst overshoot of a run stopped by its limit: {100 * worst:.1f} % of the limit; "
           f"{failed} run(s) outside max(10 %, 0.1 s)")  # fmt: skip
