@@ -10,12 +10,16 @@ from __future__ import annotations
 import dataclasses
 import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from hdplan.errors import MapFormatError
 from hdplan.grid import Cell
+
+# The largest map read [cells]: a bool array of this size takes 1 GiB.
+MAX_CELLS = 1 << 30
 
 PASSABLE = frozenset(".GS")
 BLOCKED = frozenset("@OTW")
@@ -47,9 +51,17 @@ def is_map_file(path: str | os.PathLike[str]) -> bool:
 def load(path: str | os.PathLike[str], *, threshold: int = 128) -> npt.NDArray[np.bool_]:
     """Read a map file into a boolean occupancy array (True = Obs).
 
+    Images: a pixel is Obs when its grey level, scaled by the image's bit depth to
+    [0, 255] (16-bit greyscale too), is below ``threshold``; a pixel that is more
+    than half transparent (alpha < 50 %) is Free whatever its colour.
+
     Args:
       path: A Moving AI ``.map`` or ``.3dmap`` file, or an image (dark = Obs).
       threshold: Image pixels darker than this grey level [0, 255] are Obs.
+
+    Raises:
+      MapFormatError: The file cannot be read, or has more than :data:`MAX_CELLS`
+        cells (the message gives the size).
     """
     p = Path(path)
     if not p.is_file():
@@ -100,6 +112,7 @@ def _load_map(p: Path) -> npt.NDArray[np.bool_]:
         height, width = int(header["height"]), int(header["width"])
     except (KeyError, ValueError):
         raise MapFormatError(f"{p}: the header needs integer 'height' and 'width'") from None
+    _check_size(p, (height, width))
     rows = lines[i + 1 : i + 1 + height]
     if len(rows) != height:
         raise MapFormatError(f"{p}: header says height {height}, found {len(rows)} rows")
@@ -122,6 +135,10 @@ def _load_3dmap(p: Path) -> npt.NDArray[np.bool_]:
             raise MapFormatError(f"{p}: a .3dmap starts with 'voxel X Y Z'")
         try:
             shape = tuple(int(v) for v in first[1:])
+        except ValueError:
+            raise MapFormatError(f"{p}: a .3dmap starts with 'voxel X Y Z' (integers)") from None
+        _check_size(p, shape)
+        try:
             coords = np.loadtxt(f, dtype=np.int64, ndmin=2)
         except ValueError as e:
             raise MapFormatError(f"{p}: expected lines of 'x y z' integers ({e})") from None
@@ -136,14 +153,55 @@ def _load_3dmap(p: Path) -> npt.NDArray[np.bool_]:
 
 
 def _load_image(p: Path, threshold: int) -> npt.NDArray[np.bool_]:
+    import warnings
+
     from PIL import Image, UnidentifiedImageError
 
     try:
-        with Image.open(p) as im:
-            grey = np.asarray(im.convert("L"))
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", Image.DecompressionBombWarning)
+            with Image.open(p) as im:
+                w, h = im.size
+                _check_size(p, (h, w))
+                grey, alpha = _grey_and_alpha(im)
+    except (Image.DecompressionBombError, Image.DecompressionBombWarning):
+        raise MapFormatError(
+            f"{p}: the image is too large to read safely (more than "
+            f"{Image.MAX_IMAGE_PIXELS:,} pixels, Pillow's limit); use a smaller image"
+        ) from None
     except (UnidentifiedImageError, OSError) as e:
         raise MapFormatError(f"{p}: cannot read the image ({e})") from None
-    return np.asarray(grey < threshold, dtype=bool)
+    obs = grey < threshold
+    if alpha is not None:
+        obs &= alpha >= 0.5  # transparent pixels are Free
+    return np.asarray(obs, dtype=bool)
+
+
+def _grey_and_alpha(im: Any) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64] | None]:
+    """Grey level in [0, 255] scaled by the bit depth, and alpha in [0, 1] (or None)."""
+    if im.mode in ("I;16", "I;16L", "I;16B", "I;16N", "I"):  # 16-bit greyscale
+        raw = np.asarray(im, dtype=np.float64)
+        return raw * (255.0 / 65535.0), None
+    if im.mode == "F":
+        raise MapFormatError("floating-point images are not maps; save it as 8 or 16 bit")
+    has_alpha = im.mode in ("RGBA", "LA", "PA", "La", "RGBa") or "transparency" in im.info
+    if has_alpha:
+        la = np.asarray(im.convert("RGBA").convert("LA"), dtype=np.float64)
+        return la[..., 0], la[..., 1] / 255.0
+    return np.asarray(im.convert("L"), dtype=np.float64), None
+
+
+def _check_size(p: Path, shape: tuple[int, ...]) -> None:
+    if any(n < 1 for n in shape):
+        raise MapFormatError(f"{p}: every size must be >= 1, got {' x '.join(map(str, shape))}")
+    cells = 1
+    for n in shape:
+        cells *= n
+    if cells > MAX_CELLS:
+        raise MapFormatError(
+            f"{p}: {' x '.join(map(str, shape))} = {cells:,} cells is more than the "
+            f"{MAX_CELLS:,} a map may have"
+        )
 
 
 def _parse_scen(p: Path, lines: list[str]) -> list[Scenario]:

@@ -193,6 +193,7 @@ class Scene:
                 "Fix the XML (the message gives the element and line), or check that "
                 "every included file and mesh exists relative to the scene file."
             ) from exc
+        _check_keyframe_sizes(p, model)
         return cls(
             model,
             name=p.stem,
@@ -628,11 +629,20 @@ class Scene:
         return f"{body}/geom{g}"
 
     def _as_config(self, q_rad: npt.ArrayLike) -> RealArray:
-        q = np.asarray(q_rad, dtype=np.float64)
-        if q.shape != (self.ndim,):
-            raise ValueError(
+        try:
+            q = np.asarray(q_rad, dtype=np.float64)
+        except (TypeError, ValueError):
+            q = None
+        if q is None or q.shape != (self.ndim,):
+            got = "a non-number" if q is None else f"shape {q.shape}"
+            raise InvalidProblem(
                 f"a configuration is ({self.ndim},) float [rad], one value per planning "
-                f"joint {self.joint_names}, got shape {q.shape}"
+                f"joint {self.joint_names}, got {got}"
+            )
+        if not np.all(np.isfinite(q)):
+            raise InvalidProblem(
+                f"a configuration must be finite [rad], got {q.tolist()} (NaN or infinite "
+                f"values for joints {self.joint_names})"
             )
         return q
 
@@ -673,6 +683,23 @@ class Scene:
             for n, (lo, hi) in zip(self.joint_names, self.ranges, strict=True)
         )
         return f"Scene({self.name!r}, joints: {deg})"
+
+
+def _check_keyframe_sizes(path: Path, model: mujoco.MjModel) -> None:
+    """Refuse keyframes that give fewer qpos values than the model has (MuJoCo pads
+    them with zeros without a word, which would silently move the other joints)."""
+    try:
+        spec = mujoco.MjSpec.from_file(str(path))
+    except Exception:  # the model compiled; a spec that does not parse is not our check
+        return
+    for key in spec.keys:
+        given = len(key.qpos)
+        if 0 < given < model.nq:
+            raise SceneError(
+                f"keyframe {key.name!r} of {path.name} gives {given} qpos values, the model "
+                f"has nq = {model.nq}: write all {model.nq} (MuJoCo would fill the rest "
+                "with zeros)"
+            )
 
 
 def _usable_cpus() -> int:
