@@ -221,10 +221,10 @@ class MujocoWorld:
             else f"or leave out {what}"
         )
         raise InvalidOption(
-            f"{what} needs the whole grid classified: at resolution {self.resolution} "
-            f"({self.shape[0]}^{m} = {self.ncells:,} cells) that takes {_format_bytes(need)}, "
-            f"more than {MEMORY_SHARE:.0%} of this machine's {_format_bytes(phys)}: use "
-            f"resolution <= {fits}, {hint}"
+            f"{what} at resolution {self.resolution} ({self.shape[0]}^{m} = "
+            f"{self.ncells:,} cells) needs {_format_bytes(need)}, more than "
+            f"{MEMORY_SHARE:.0%} of this machine's {_format_bytes(phys)}: use resolution "
+            f"<= {fits}, {hint}"
         )
 
     def _classify_all(self, deadline: float | None = None) -> npt.NDArray[np.bool_]:

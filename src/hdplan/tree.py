@@ -38,6 +38,40 @@ class SearchTree:
         self.on_path = np.zeros(self._cap, dtype=bool)
         self.on_path[0] = True
 
+    @classmethod
+    def from_parents(
+        cls, cells: list[Cell], parent_ids: list[int], step_costs: list[float]
+    ) -> SearchTree:
+        """The tree of :meth:`add` called for cells[1:] in order, built at once.
+
+        Args:
+          cells: The nodes' cells; cells[0] is the root.
+          parent_ids: Each node's parent id (< its own id); parent_ids[0] is ignored.
+          step_costs: The cost of each node's move from its parent; [0] is ignored.
+        """
+        n = len(cells)
+        tree = cls(cells[0], capacity=n + 1)
+        tree.cells = list(cells)
+        tree.index = {c: i for i, c in enumerate(cells)}
+        depth = [0] * n
+        cost = [0.0] * n
+        for i in range(1, n):
+            p = parent_ids[i]
+            depth[i] = depth[p] + 1
+            cost[i] = cost[p] + step_costs[i]
+        cap = tree._cap
+        tree.parent[:n] = parent_ids[:n]
+        tree.parent[0] = 0
+        tree.depth[:n] = depth
+        tree.cost[:n] = cost
+        levels = max(1, max(depth).bit_length())
+        up = np.zeros((levels, cap), dtype=np.intp)
+        up[0] = tree.parent
+        for k in range(1, levels):
+            up[k] = up[k - 1][up[k - 1]]
+        tree.up = up
+        return tree
+
     def __len__(self) -> int:
         return len(self.cells)
 

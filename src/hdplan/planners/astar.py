@@ -33,7 +33,7 @@ def plan_astar(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
     check_no_options("astar", options, ())
     started = time.perf_counter()
     start, goal = problem.start, problem.goal
-    budget = Budget(problem, wrap_up=0.3)  # S_route: the tree of every visit
+    budget = Budget(problem, wrap_up=0.15)  # S_route: the tree of every visit
     counter = itertools.count()
     g: dict[Cell, float] = {start: 0.0}
     parents: dict[Cell, Cell | None] = {start: None}
@@ -87,8 +87,8 @@ def plan_astar(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
         path=path,
         motion=path,
         visited=expanded,
-        S=straight_lower_bound(expanded),
-        S_lb=straight_lower_bound(expanded),
+        S=(s_lb := straight_lower_bound(expanded)),
+        S_lb=s_lb,
         S_route=tree_route_total(expanded, visit_parent),
         expansions=expansions,
         started=started,

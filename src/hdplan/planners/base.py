@@ -172,11 +172,16 @@ def tree_route_total(visits: Sequence[Cell], parents: Mapping[Cell, Cell | None]
 
     if len(visits) < 2:
         return 0.0
-    tree = SearchTree(visits[0], capacity=len(visits) + 1)
-    for c in visits[1:]:
+    index = {c: i for i, c in enumerate(visits)}
+    parent_ids = [0] * len(visits)
+    steps = [0.0] * len(visits)
+    for i in range(1, len(visits)):
+        c = visits[i]
         p = parents[c]
         assert p is not None, "only the root has no parent"
-        tree.add(c, tree.index[p], move_cost(p, c))
+        parent_ids[i] = index[p]
+        steps[i] = move_cost(p, c)
+    tree = SearchTree.from_parents(list(visits), parent_ids, steps)
     ids = np.arange(len(visits), dtype=np.intp)
     return float(math.fsum(tree.route_lengths(ids[:-1], ids[1:]).tolist()))
 

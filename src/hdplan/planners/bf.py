@@ -31,7 +31,7 @@ def plan_bf(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
     check_no_options("bf", options, ())
     started = time.perf_counter()
     start, goal = problem.start, problem.goal
-    budget = Budget(problem, wrap_up=0.3)  # S_route: the tree of every visit
+    budget = Budget(problem, wrap_up=0.15)  # S_route: the tree of every visit
     counter = itertools.count()
     parents: dict[Cell, Cell | None] = {start: None}
     open_heap: list[tuple[float, int, Cell]] = [(distance(start, goal), next(counter), start)]
@@ -69,8 +69,8 @@ def plan_bf(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
         path=path,
         motion=path,
         visited=expanded,
-        S=straight_lower_bound(visits),
-        S_lb=straight_lower_bound(visits),
+        S=(s_lb := straight_lower_bound(visits)),
+        S_lb=s_lb,
         S_route=tree_route_total(visits, parents),
         expansions=len(expanded),
         started=started,
