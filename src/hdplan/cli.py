@@ -25,9 +25,12 @@ RENDERS = Path("renders")
 # writes the default file. So `hdplan plan --json mine.xml` plans mine.xml: an output
 # option never swallows the positional input that follows it.
 _DEFAULT = ""  # an output flag given without a path: use its default file
+_bare_output_given = False  # for the hint when a bare flag leaves a stray argument
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    global _bare_output_given
+    _bare_output_given = False
     parser = _parser()
     args = parser.parse_args(argv)
     if not hasattr(args, "run"):
@@ -53,11 +56,9 @@ class _Parser(argparse.ArgumentParser):
     output options whose PATH comes only after '=' (see :func:`_add_output_flag`)."""
 
     def error(self, message: str) -> NoReturn:
-        if message.startswith("unrecognized arguments") and self._bare_output_given:
+        if message.startswith("unrecognized arguments") and _bare_output_given:
             message += " (output options take their file after '=': --json=PATH)"
         self.exit(EXIT_ERROR, f"{self.prog}: error: {message}\nsee '{self.prog} -h'\n")
-
-    _bare_output_given = False
 
     def parse_known_args(  # type: ignore[override]
         self, args: Sequence[str] | None = None, namespace: argparse.Namespace | None = None
@@ -84,7 +85,8 @@ class _Parser(argparse.ArgumentParser):
                     full = matches.pop() if len(matches) == 1 else None
                 if full in flags:
                     tok = f"{full}="
-                    _Parser._bare_output_given = True
+                    global _bare_output_given
+                    _bare_output_given = True
             out.append(tok)
         return out
 

@@ -8,7 +8,7 @@ temporary name in the same folder and moved into place only when complete
 
 from __future__ import annotations
 
-import itertools
+import contextlib
 import os
 import sys
 from collections.abc import Iterable, Iterator
@@ -129,31 +129,85 @@ def _write_mp4(frames: Iterator[Frame], path: Path, *, fps: float, quality: floa
         raise ValueError("no frames to write")
     count = 0
     try:
-        writer = imageio.get_writer(
-            path,
-            format="FFMPEG",
-            mode="I",
-            fps=fps,
-            codec="libx264",
-            pixelformat="yuv420p",
-            quality=quality,
-            macro_block_size=1,  # sizes are made even here; no rescaling by imageio
-            ffmpeg_log_level="error",
-        )
+        with _ffmpeg_dies_with_parent():
+            writer = imageio.get_writer(
+                path,
+                format="FFMPEG",
+                mode="I",
+                fps=fps,
+                codec="libx264",
+                pixelformat="yuv420p",
+                quality=quality,
+                macro_block_size=1,  # sizes are made even here; no rescaling by imageio
+                ffmpeg_log_level="error",
+            )
     except Exception as err:  # imageio raises plain RuntimeError/OSError
         raise RenderError(
             f"cannot start the MP4 encoder for {str(path)!r}: {err}. "
             "Install imageio-ffmpeg (`pip install imageio-ffmpeg`)"
         ) from err
     # Not `with writer`: imageio's __exit__ skips close() when the block raises,
-    # and ffmpeg would then finish the file after it was removed.
+    # and ffmpeg would then finish the file after it was removed. ffmpeg starts
+    # with the first frame, so that is inside the patch too.
     try:
-        for frame in itertools.chain([first], frames):
+        with _ffmpeg_dies_with_parent():
+            writer.append_data(_even(first))
+        count = 1
+        for frame in frames:
             writer.append_data(_even(frame))
             count += 1
     finally:
         writer.close()
     return count
+
+
+@contextlib.contextmanager
+def _ffmpeg_dies_with_parent() -> Iterator[None]:
+    """Start imageio-ffmpeg's ffmpeg so that it is killed when this process dies.
+
+    imageio-ffmpeg starts ffmpeg in its own process group (``os.setpgrp``, so that
+    Ctrl-C reaches only Python); a ``kill -9`` of this process then left ffmpeg
+    writing on. On Linux the child also asks for SIGKILL when its parent dies
+    (``prctl(PR_SET_PDEATHSIG)``). Elsewhere, or if imageio-ffmpeg changes, it
+    starts as before.
+    """
+    try:
+        from imageio_ffmpeg import _io
+    except ImportError:
+        yield
+        return
+    original = getattr(_io, "_popen_kwargs", None)
+    if original is None or not sys.platform.startswith("linux"):
+        yield
+        return
+
+    def popen_kwargs(*args: Any, **kwargs: Any) -> dict[str, Any]:
+        out: dict[str, Any] = dict(original(*args, **kwargs))
+        before = out.get("preexec_fn")
+
+        def preexec() -> None:
+            if before is not None:
+                before()
+            _die_with_parent()
+
+        out["preexec_fn"] = preexec
+        return out
+
+    _io._popen_kwargs = popen_kwargs
+    try:
+        yield
+    finally:
+        _io._popen_kwargs = original
+
+
+def _die_with_parent() -> None:
+    """In a forked child: ask Linux for SIGKILL when the parent exits."""
+    import ctypes
+    import signal
+
+    pr_set_pdeathsig = 1
+    libc = ctypes.CDLL(None, use_errno=True)
+    libc.prctl(pr_set_pdeathsig, signal.SIGKILL, 0, 0, 0)
 
 
 def _write_gif(frames: Iterator[Frame], path: Path, *, fps: float, loop: int) -> int:

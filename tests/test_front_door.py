@@ -1,0 +1,461 @@
+"""The front door: bad input is refused before any work, no command destroys a file.
+
+The catalogue ``REFUSED`` lists command lines that must end with exit status 2, a
+short message naming what was wrong (the fragment), no traceback, and every input
+file unchanged; the next bad input is one more line. Most cases run the CLI's
+``main`` in this process (fast); ``SUBPROCESS`` repeats a few as a user runs them.
+Below it, the API's option checks, the inputs read right, the limits that hold,
+the outputs' names and portable results, and what a kill leaves behind.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import io
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+import hdplan
+from conftest import MODELS
+from hdplan.cli import main
+from hdplan.errors import InvalidOption, InvalidProblem, MapFormatError
+
+SCENE = MODELS / "hd_arm" / "scene.xml"
+
+
+def run_cli(argv: list[str]) -> tuple[int, str, str]:
+    """``hdplan ARGV`` in this process: (exit status, stdout, stderr)."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            rc = main(argv)
+        except SystemExit as e:  # argparse's usage errors
+            rc = int(e.code or 0)
+    return rc, out.getvalue(), err.getvalue()
+
+
+# -- the files the catalogue reads -------------------------------------------------------
+
+
+def _write_png(path: Path, array: np.ndarray) -> Path:
+    Image.fromarray(array).save(path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    d = tmp_path_factory.mktemp("front_door")
+    f: dict[str, Path] = {"dir": d}
+    room = np.full((12, 12), 255, dtype=np.uint8)
+    room[2:10, 6] = 0
+    f["png"] = _write_png(d / "room.png", room)
+    f["map"] = d / "victim.map"
+    f["map"].write_text("type octile\nheight 5\nwidth 5\nmap\n" + ".....\n" * 5)
+    f["scen"] = d / "victim.map.scen"
+    f["scen"].write_text("version 1\n0\tvictim.map\t5\t5\t0\t0\t4\t4\t5.65685425\n")
+    f["xml"] = d / "mine.xml"
+    f["xml"].write_text(SCENE.read_text().replace('file="', f'file="{SCENE.parent}/'))
+    f["neg3d"] = d / "neg.3dmap"
+    f["neg3d"].write_text("voxel -6 6 6\n")
+    f["huge3d"] = d / "huge.3dmap"
+    f["huge3d"].write_text("voxel 100000 100000 100000\n")
+    f["bigpng"] = d / "big.png"
+    Image.new("1", (20000, 20000), 1).save(f["bigpng"])
+    f["short_key"] = d / "short_key.xml"
+    f["short_key"].write_text(
+        textwrap.dedent("""\
+        <mujoco><worldbody><body>
+          <joint name="a" type="hinge" range="-90 90"/><joint name="b" type="hinge" range="-90 90"/>
+          <joint name="c" type="hinge" range="-90 90"/>
+          <geom type="sphere" size="0.1" mass="1"/>
+        </body></worldbody>
+        <keyframe><key name="start" qpos="0.1 0.2"/><key name="goal" qpos="0 0 0"/></keyframe>
+        </mujoco>""")
+    )
+    # A result of the shipped scene, and edited copies of it.
+    f["result"] = d / "hdi.json"
+    rc, _, err = run_cli(["plan", "scene", "-l", "4", f"--json={f['result']}"])
+    assert rc == 0, err
+    doc = json.loads(f["result"].read_text())
+    for name, edit in (
+        ("res_abc", lambda d: d["source"].__setitem__("resolution", "abc")),
+        ("out_of_grid", lambda d: d["path"].__setitem__(1, [99, 0, 0])),
+        ("jump", lambda d: d["path"].insert(1, [0, 0, 0])),
+    ):
+        edited = json.loads(json.dumps(doc))
+        edit(edited)
+        f[name] = d / f"{name}.json"
+        f[name].write_text(json.dumps(edited))
+    return f
+
+
+def _digests(folder: Path) -> dict[str, str]:
+    return {
+        p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in folder.iterdir() if p.is_file()
+    }
+
+
+MAP = ["{map}", "--start", "0,0", "--goal", "4,4"]
+PNG = ["{png}", "--start", "1,1", "--goal", "10,10"]
+
+# (command line, message fragment): each must exit 2 before any work.
+REFUSED: list[tuple[list[str], str]] = [
+    # 1. outputs never replace inputs; PATH only after '='
+    (["plan", *MAP, "--json", "{map}"], "take their file after '='"),
+    (["plan", *MAP, "--json={map}"], "give a file ending in .json"),
+    (["plan", *PNG, "--picture={png}"], "is an input of this command"),
+    (["plan", "{map}", "--scenario", "0", "--picture={scen}"], "give a file ending in .png"),
+    (["render", "{result}", "--strip={result}"], "give a file ending in .png"),
+    (["render", "{result}", "--video={result}"], "ending in .mp4 or .gif"),
+    (["compare", *MAP, "--json", "{xml}"], "give a file ending in .json"),
+    (["compare", *MAP, "--markdown", "{map}"], "ending in .md"),
+    (["plan", "scene", "-l", "4", "--strip={dir}/a.png", "--cspace={dir}/a.png"], "both write"),
+    (["plan", *PNG, "--picture={dir}"], "give a file ending in"),
+    # 2. limits and planner options
+    (["plan", *MAP, "--time-limit", "nan"], "--time-limit must be a number of seconds > 0"),
+    (["plan", *MAP, "--time-limit=-1"], "--time-limit must be"),
+    (["plan", *MAP, "--time-limit", "0"], "--time-limit must be"),
+    (["plan", *MAP, "--max-expansions=-5"], "--max-expansions must be an integer >= 1"),
+    (["plan", *MAP, "--max-expansions", "0"], "--max-expansions must be"),
+    (["plan", *MAP, "--max-expansions", "2.5"], "invalid int value"),
+    (["plan", *MAP, "--alpha", "nan"], "--alpha must lie in (0, 1)"),
+    (["plan", *MAP, "--lookahead=-1"], "--lookahead must be an integer >= 0"),
+    (["compare", *MAP, "--time-limit", "inf"], "--time-limit must be"),
+    (["plan", "scene", "-l", "4", "--margin=-1"], "--margin must be a number >= 0"),
+    (["sample", "scene", "-l", "4", "--margin=nan"], "--margin must be"),
+    # 3. everything validated before the work
+    (["plan", "scene", "-l", "4", "--video={dir}/x.avi"], "ending in .mp4 or .gif"),
+    (["plan", "scene", "-l", "4", "--video={dir}/x"], "ending in .mp4 or .gif"),
+    (["plan", "scene", "-l", "4", "--strip={dir}/x.bmp"], "ending in .png or .jpg"),
+    (["plan", "scene", "-l", "4", "--video", "--fps", "1000000"], "lower --fps"),
+    (["plan", "scene", "-l", "4", "--strip", "--joint-speed", "1e-6"], "raise --joint-speed"),
+    (["plan", "scene", "-l", "4", "--video", "--width", "0"], "--width must be a number > 0"),
+    (["plan", "scene", "-l", "4", "--video", "--height", "100000"], "at most 8192 pixels"),
+    (["plan", "scene", "-l", "13", "--cspace"], "or leave out --cspace"),
+    (["plan", *MAP, "--fps", "10"], "--fps shapes --video"),
+    (["plan", *PNG, "--picture", "--camera", "top"], "--camera shapes --video or --strip"),
+    (["plan", "scene", "-l", "4", "--show", "motion"], "--show shapes"),
+    (["render", "{result}"], "nothing to render"),
+    # 4. inputs read right
+    (["plan", "{bigpng}", "--start", "0,0", "--goal", "1,1"], "too large to read safely"),
+    (["plan", "{neg3d}", "--start", "0,0,0", "--goal", "1,1,1"], "every size must be >= 1"),
+    (["plan", "{huge3d}", "--start", "0,0,0", "--goal", "1,1,1"], "cells is more than"),
+    (["plan", "{short_key}", "-l", "3"], "gives 2 qpos values"),
+    (["plan", "scene", "-l", "4", "--start=nan,0,0"], "non-finite"),
+    (["render", "{res_abc}", "--strip"], "resolution must be an integer"),
+    (["render", "{out_of_grid}", "--strip"], "lies outside"),
+    (["render", "{jump}", "--strip"], "are not neighbours"),
+    # 5. shipped targets by name, and a clear error for a missing one
+    (["plan", "no_such_map", "--start", "0,0", "--goal", "1,1"], "maps: "),
+]
+
+# Run as a user runs them too (the interpreter's start-up is the cost: a few).
+SUBPROCESS = {0, 2, 11, 22, 35}
+
+
+def _argv(args: list[str], files: dict[str, Path]) -> list[str]:
+    out = []
+    for a in args:
+        for key, path in files.items():
+            a = a.replace("{" + key + "}", str(path))
+        out.append(a)
+    return out
+
+
+@pytest.mark.parametrize(("args", "fragment"), REFUSED, ids=[" ".join(a) for a, _ in REFUSED])
+def test_refused_with_one_message_and_nothing_changed(
+    files: dict[str, Path],
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    args: list[str],
+    fragment: str,
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("HDPLAN_CACHE", str(tmp_path / "cache"))
+    before = _digests(files["dir"])
+    rc, out, err = run_cli(_argv(args, files))
+    assert rc == 2, (out, err)
+    assert fragment in err, err
+    assert "Traceback" not in err
+    lines = err.strip().splitlines()
+    assert 1 <= len(lines) <= 2 and (len(lines) == 1 or lines[1].startswith("see ")), err
+    assert _digests(files["dir"]) == before, "an input file changed"
+    assert not (tmp_path / "renders").exists(), "something was written before the refusal"
+
+
+@pytest.mark.parametrize("index", sorted(SUBPROCESS))
+def test_refused_as_a_user_runs_it(files: dict[str, Path], tmp_path: Path, index: int) -> None:
+    args, fragment = REFUSED[index]
+    env = {**os.environ, "HDPLAN_CACHE": str(tmp_path / "cache")}
+    r = subprocess.run(
+        [sys.executable, "-m", "hdplan", *_argv(args, files)],
+        capture_output=True, text=True, timeout=300, cwd=tmp_path, env=env,
+    )  # fmt: skip
+    assert r.returncode == 2, r.stderr
+    assert fragment in r.stderr and "Traceback" not in r.stderr
+
+
+def test_a_bare_output_flag_never_swallows_the_input(
+    files: dict[str, Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """`plan --json victim.map` plans victim.map; the map is unchanged."""
+    monkeypatch.chdir(tmp_path)
+    before = files["map"].read_bytes()
+    rc, out, err = run_cli(["plan", "--json", str(files["map"]), "--start", "0,0", "--goal", "4,4"])
+    assert rc == 0, err
+    assert files["map"].read_bytes() == before
+    (written,) = (tmp_path / "renders").glob("victim-*/hdi.json")
+    assert json.loads(written.read_text())["success"]
+
+
+# -- the API's options -------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "fragment"),
+    [
+        ({"max_expansions": 2.5}, "max_expansions must be an integer"),
+        ({"max_expansions": 0}, "max_expansions must be an integer >= 1"),
+        ({"max_expansions": True}, "max_expansions must be an integer"),
+        ({"time_limit": math.nan}, "time_limit must be a finite number"),
+        ({"time_limit": -1.0}, "time_limit must be"),
+        ({"time_limit": 0}, "time_limit must be"),
+        ({"time_limit": "1"}, "time_limit must be"),
+        ({"corner_cutting": "no"}, "corner_cutting must be True or False"),
+        ({"eager": 1}, "eager must be True or False"),
+        ({"alpha": "x"}, "alpha must be a number"),
+        ({"lookahead": 1.5}, "lookahead must be an integer"),
+    ],
+)
+def test_api_refuses_bad_options(kwargs: dict, fragment: str) -> None:
+    occ = np.zeros((5, 5), dtype=bool)
+    with pytest.raises(InvalidOption, match=fragment.replace("(", r"\(")):
+        hdplan.plan(occ, (0, 0), (4, 4), **kwargs)
+
+
+def test_scene_refuses_nan_and_wrong_length_configurations() -> None:
+    scene = hdplan.Scene.from_file(SCENE)
+    with pytest.raises(InvalidProblem, match="must be finite"):
+        scene.cell([math.nan, 0.0, 0.0], 5)
+    with pytest.raises(InvalidProblem, match=r"got shape \(2,\)"):
+        scene.cell([0.0, 0.0], 5)
+
+
+# -- inputs read right -------------------------------------------------------------------
+
+
+def test_16_bit_greyscale_is_scaled_by_its_depth(tmp_path: Path) -> None:
+    a = np.full((8, 8), 65535, dtype=np.uint16)
+    a[1:4, 1:4] = round(0.46 * 65535)  # 46 % grey: darker than the threshold 128/255
+    a[5, 5] = round(0.60 * 65535)  # 60 % grey: lighter
+    p = _write_png(tmp_path / "g16.png", a)
+    assert Image.open(p).mode.startswith("I")
+    occ = hdplan.maps.load(p)
+    expected = np.zeros((8, 8), dtype=bool)
+    expected[1:4, 1:4] = True
+    np.testing.assert_array_equal(occ, expected)
+
+
+def test_transparent_pixels_are_free(tmp_path: Path) -> None:
+    rgba = np.zeros((6, 6, 4), dtype=np.uint8)  # black everywhere
+    rgba[:3, :, 3] = 255  # the top half opaque, the bottom half transparent
+    occ = hdplan.maps.load(_write_png(tmp_path / "t.png", rgba))
+    assert occ[:3].all() and not occ[3:].any()
+
+
+def test_oversized_map_headers_are_refused(tmp_path: Path) -> None:
+    p = tmp_path / "m.map"
+    p.write_text("type octile\nheight 100000\nwidth 100000\nmap\n")
+    with pytest.raises(MapFormatError, match="cells is more than"):
+        hdplan.maps.load(p)
+
+
+# -- limits hold in every phase ------------------------------------------------------------
+
+
+@pytest.mark.parametrize("planner", ["hdi", "class1"])
+def test_time_limit_holds_in_a_long_straight_move(planner: str) -> None:
+    """An empty 3 x 3,000,000 corridor: the straight move alone took 24 s before."""
+    occ = np.zeros((3, 3_000_000), dtype=bool)
+    t0 = time.perf_counter()
+    r = hdplan.plan(occ, (1, 0), (1, 2_999_999), planner=planner, time_limit=0.3)
+    wall = time.perf_counter() - t0
+    assert r.status is hdplan.Status.TIME_LIMIT
+    assert wall < 0.3 + 1.0  # 0.1 s tolerance, plus slack for a loaded CI machine
+    assert r.wall_time == pytest.approx(wall, abs=0.05)
+    assert r.path == ()
+
+
+def test_time_limit_bounds_eager_classification(tmp_path: Path) -> None:
+    scene = hdplan.Scene.from_file(SCENE)
+    world = scene.world(7, cache_dir=tmp_path)  # 2 million cells, an empty cache
+    start = scene.cell(scene.keyframe("start"), 7)
+    goal = scene.cell(scene.keyframe("goal"), 7)
+    t0 = time.perf_counter()
+    r = hdplan.plan(world, start, goal, planner="astar", eager=True, time_limit=0.2)
+    wall = time.perf_counter() - t0
+    assert r.status is hdplan.Status.TIME_LIMIT
+    assert wall < 0.2 + 1.0
+    assert r.wall_time == pytest.approx(wall, abs=0.05)
+    assert not list(tmp_path.glob("*.npz")), "a partial grid was cached"
+
+
+def test_limits_do_not_change_a_run_that_finishes_first() -> None:
+    occ = hdplan.maps.load(MODELS / "maps" / "movingai" / "arena.map")
+    s, g = (3, 3), (45, 45)
+    for planner in ("bf", "astar", "hdi", "class1"):
+        free = hdplan.plan(occ, s, g, planner=planner)
+        limited = hdplan.plan(occ, s, g, planner=planner, time_limit=60.0, max_expansions=10**9)
+        assert (free.status, free.path, free.motion, free.visited, free.S, free.S_route) == (
+            limited.status, limited.path, limited.motion, limited.visited, limited.S,
+            limited.S_route,
+        )  # fmt: skip
+
+
+# -- outputs: names, folders, portable results -------------------------------------------
+
+
+def test_each_output_kind_has_its_own_default_name() -> None:
+    from hdplan.outputs import default_output_names
+
+    path = default_output_names("renders/scene/hdi", show="path")
+    motion = default_output_names("renders/scene/hdi", show="motion")
+    assert motion["video"] == Path("renders/scene/hdi_motion.mp4") != path["video"]
+    assert motion["strip"] != path["strip"]
+    assert len(set(path.values())) == len(path)
+
+
+def test_default_folders_differ_for_user_files_of_one_name(tmp_path: Path) -> None:
+    from hdplan.outputs import default_output_dir
+
+    a, b = tmp_path / "a" / "scene.xml", tmp_path / "b" / "scene.xml"
+    assert default_output_dir(SCENE, "renders") == Path("renders/scene")
+    da, db = default_output_dir(a, "renders"), default_output_dir(b, "renders")
+    assert len({da, db, Path("renders/scene")}) == 3
+    assert da.name.startswith("scene-")
+
+
+def test_result_json_is_portable(files: dict[str, Path]) -> None:
+    doc = json.loads(files["result"].read_text())
+    src = doc["source"]
+    assert "abs_path" not in src and not Path(src["path"]).is_absolute()
+    assert not any(isinstance(v, str) and v.startswith("/") for v in src.values())
+    assert src["shipped"] == "hd_arm/scene.xml"
+    assert src["sha256"] == hashlib.sha256(SCENE.read_bytes()).hexdigest()
+    assert len(src["model_sha256"]) == 64
+
+
+def test_render_warns_when_the_scene_changed(
+    files: dict[str, Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    doc = json.loads(files["result"].read_text())
+    doc["source"]["sha256"] = "0" * 64
+    edited = tmp_path / "changed.json"
+    edited.write_text(json.dumps(doc))
+    monkeypatch.setenv("HDPLAN_CACHE", str(tmp_path / "cache"))
+    rc, out, err = run_cli(["render", str(edited), f"--picture={tmp_path / 'p.png'}"])
+    assert rc == 2 and "--picture draws 2-D maps" in err  # checked before rendering
+    rc, out, err = run_cli(["render", str(edited), f"--cspace={tmp_path / 'c.png'}"])
+    assert rc == 0, err
+    assert "changed since the result was written" in err
+
+
+def test_pictures_are_written_in_the_format_of_their_suffix(
+    files: dict[str, Path], tmp_path: Path
+) -> None:
+    outs = {s: tmp_path / f"m{s}" for s in (".jpg", ".svg", ".pdf")}
+    for suffix, path in outs.items():
+        rc, _, err = run_cli(["plan", str(files["png"]), "--start", "1,1", "--goal", "10,10",
+                              f"--picture={path}"])  # fmt: skip
+        assert rc == 0, err
+    assert outs[".jpg"].read_bytes()[:3] == b"\xff\xd8\xff"
+    assert outs[".pdf"].read_bytes()[:5] == b"%PDF-"
+    assert b"<svg" in outs[".svg"].read_bytes()[:400]
+
+
+def test_sample_does_not_claim_a_cache_it_could_not_write(tmp_path: Path) -> None:
+    blocker = tmp_path / "not_a_folder"
+    blocker.write_text("a file where the cache folder should be")
+    rc, out, err = run_cli(["sample", "scene", "-l", "3", "--cache-dir", str(blocker / "c")])
+    assert rc == 0, err
+    assert "cache:" not in out and "cache: not written" in err
+
+
+# -- clean after a kill --------------------------------------------------------------------
+
+
+def test_stale_temporary_files_are_removed_by_the_next_write(tmp_path: Path) -> None:
+    from hdplan.files import write_text
+
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True).stdout.strip()  # fmt: skip
+    stale = tmp_path / f".hdi.{dead}-0123abcd.tmp.mp4"
+    stale.write_bytes(b"half a video")
+    old = time.time() - 3600
+    os.utime(stale, (old, old))
+    live = tmp_path / f".hdi.{os.getpid()}-0123abcd.tmp.png"  # a writer still running
+    live.write_bytes(b"")
+    os.utime(live, (old, old))
+    write_text(tmp_path / "table.md", "x\n")
+    assert not stale.exists() and live.exists()
+
+
+def test_ffmpeg_dies_with_its_parent(tmp_path: Path) -> None:
+    """kill -9 of a process writing an MP4 takes its ffmpeg child along."""
+    script = textwrap.dedent(f"""\
+        import sys, time, numpy as np
+        from hdplan.render.video import write_video
+        def frames():
+            for i in range(100000):
+                if i == 3:
+                    print("writing", flush=True)
+                time.sleep(0.01)
+                yield np.full((16, 16, 3), i % 255, dtype=np.uint8)
+        write_video(frames(), {str(tmp_path / "v.mp4")!r}, fps=30)
+        """)
+    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout is not None and proc.stdout.readline().strip() == "writing"
+        children = _children(proc.pid)
+        assert children, "no ffmpeg child found"
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline and any(_running(c) for c in children):
+            time.sleep(0.05)
+        assert not any(_running(c) for c in children), "ffmpeg outlived its parent"
+        # Killed, not finishing the file on its own: no MP4 index ('moov') was written.
+        (tmp,) = tmp_path.glob(".v.*.tmp.mp4")
+        assert b"moov" not in tmp.read_bytes(), "ffmpeg went on writing after the kill"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        text = (task / "children").read_text().split()
+        out += [int(c) for c in text]
+    return out
+
+
+def _running(pid: int) -> bool:
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except FileNotFoundError:
+        return False
+    state = next(line for line in status.splitlines() if line.startswith("State:"))
+    return "Z" not in state.split()[1]  # a zombie is dead, waiting to be reaped
