@@ -213,7 +213,9 @@ def test_a_bare_output_flag_never_swallows_the_input(
     """`plan --json victim.map` plans victim.map; the map is unchanged."""
     monkeypatch.chdir(tmp_path)
     before = files["map"].read_bytes()
-    rc, out, err = run_cli(["plan", "--json", str(files["map"]), "--start", "0,0", "--goal", "4,4"])
+    rc, _out, err = run_cli(
+        ["plan", "--json", str(files["map"]), "--start", "0,0", "--goal", "4,4"]
+    )
     assert rc == 0, err
     assert files["map"].read_bytes() == before
     (written,) = (tmp_path / "renders").glob("victim-*/hdi.json")
@@ -367,7 +369,7 @@ def test_render_warns_when_the_scene_changed(
     monkeypatch.setenv("HDPLAN_CACHE", str(tmp_path / "cache"))
     rc, out, err = run_cli(["render", str(edited), f"--picture={tmp_path / 'p.png'}"])
     assert rc == 2 and "--picture draws 2-D maps" in err  # checked before rendering
-    rc, out, err = run_cli(["render", str(edited), f"--cspace={tmp_path / 'c.png'}"])
+    rc, _out, err = run_cli(["render", str(edited), f"--cspace={tmp_path / 'c.png'}"])
     assert rc == 0, err
     assert "changed since the result was written" in err
 
@@ -376,7 +378,7 @@ def test_pictures_are_written_in_the_format_of_their_suffix(
     files: dict[str, Path], tmp_path: Path
 ) -> None:
     outs = {s: tmp_path / f"m{s}" for s in (".jpg", ".svg", ".pdf")}
-    for suffix, path in outs.items():
+    for _suffix, path in outs.items():
         rc, _, err = run_cli(["plan", str(files["png"]), "--start", "1,1", "--goal", "10,10",
                               f"--picture={path}"])  # fmt: skip
         assert rc == 0, err
