@@ -367,7 +367,7 @@ def test_render_warns_when_the_scene_changed(
     edited = tmp_path / "changed.json"
     edited.write_text(json.dumps(doc))
     monkeypatch.setenv("HDPLAN_CACHE", str(tmp_path / "cache"))
-    rc, out, err = run_cli(["render", str(edited), f"--picture={tmp_path / 'p.png'}"])
+    rc, _, err = run_cli(["render", str(edited), f"--picture={tmp_path / 'p.png'}"])
     assert rc == 2 and "--picture draws 2-D maps" in err  # checked before rendering
     rc, _out, err = run_cli(["render", str(edited), f"--cspace={tmp_path / 'c.png'}"])
     assert rc == 0, err
