@@ -105,6 +105,7 @@ def main() -> int:
     print(f"{'grid':<16} {'planner':<7} {'sensing':<7} {'limit':>6} {'status':<16} "
           f"{'wall':>7} {'reported':>8} {'over':>7} {'tol':>5}  ok")  # fmt: skip
     worst = 0.0
+    earliest = 0.0
     failed = 0
     for label, make, ndim in CASES:
         for planner in ("bf", "astar", "class1", "hdi"):
@@ -131,14 +132,16 @@ def main() -> int:
                     )
                     if stopped:
                         worst = max(worst, over / limit)
+                        earliest = min(earliest, over / limit)
                     failed += not ok
                     verdict = "yes" if ok else "NO"
                     print(f"{label:<16} {planner:<7} {mode:<7} {limit:>6.2f} "
                           f"{r.status.value:<16} {wall:>7.3f} {r.wall_time:>8.3f} "
                           f"{over:>+7.3f} {tolerance(limit):>5.2f}  {verdict}")  # fmt: skip
                     sys.stdout.flush()
-    print(f"\nworst overshoot of a run stopped by its limit: {100 * worst:.1f} % of the limit; "
-          f"{failed} run(s) outside max(10 %, 0.1 s)")  # fmt: skip
+    print(f"\nruns stopped by their limit ended between {100 * earliest:+.1f} % and "
+          f"{100 * worst:+.1f} % of the limit; {failed} run(s) more than max(10 %, 0.1 s) "
+          "past it")  # fmt: skip
     return 1 if failed else 0
 
 

@@ -33,7 +33,7 @@ def plan_astar(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
     check_no_options("astar", options, ())
     started = time.perf_counter()
     start, goal = problem.start, problem.goal
-    budget = Budget(problem, wrap_up=0.15)  # S_route: the tree of every visit
+    budget = Budget(problem, wrap_up=0.2)  # S_route: the tree of every visit
     counter = itertools.count()
     g: dict[Cell, float] = {start: 0.0}
     parents: dict[Cell, Cell | None] = {start: None}

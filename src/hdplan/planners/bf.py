@@ -31,7 +31,7 @@ def plan_bf(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
     check_no_options("bf", options, ())
     started = time.perf_counter()
     start, goal = problem.start, problem.goal
-    budget = Budget(problem, wrap_up=0.15)  # S_route: the tree of every visit
+    budget = Budget(problem, wrap_up=0.2)  # S_route: the tree of every visit
     counter = itertools.count()
     parents: dict[Cell, Cell | None] = {start: None}
     open_heap: list[tuple[float, int, Cell]] = [(distance(start, goal), next(counter), start)]

@@ -48,7 +48,7 @@ def plan_class1(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
 
     started = time.perf_counter()
     start, goal, cc = problem.start, problem.goal, problem.corner_cutting
-    budget = Budget(problem)
+    budget = Budget(problem, wrap_up=0.2)  # the motion's metrics
     motion: list[Cell] = [start]
     hits: list[Cell] = []
     leaves: list[Cell] = []

@@ -68,7 +68,7 @@ def plan_hdi(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
 
     started = time.perf_counter()
     start, goal, cc = problem.start, problem.goal, problem.corner_cutting
-    budget = Budget(problem)
+    budget = Budget(problem, wrap_up=0.1)  # the motion's metrics
     motion: list[Cell] = [start]
     path: list[Cell] = [start]
     targets: list[Cell] = [start]  # the cells the robot headed for, in order (for S_lb)
