@@ -461,3 +461,15 @@ def _running(pid: int) -> bool:
         return False
     state = next(line for line in status.splitlines() if line.startswith("State:"))
     return "Z" not in state.split()[1]  # a zombie is dead, waiting to be reaped
+
+
+def test_sample_reports_progress_when_stderr_is_not_a_terminal(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import hdplan.mujoco_world as mw
+
+    monkeypatch.setattr(mw, "PROGRESS_EVERY", 0.0)  # a line every batch
+    rc, out, err = run_cli(["sample", "scene", "-l", "4", "--cache-dir", str(tmp_path)])
+    assert rc == 0, err
+    assert "classifying scene at l=4: " in err and "cells (" in err
+    assert f"cache: {tmp_path}" in out

@@ -236,11 +236,12 @@ class MujocoWorld:
         t0 = last = time.perf_counter()
         n = self.ncells
         flat = np.empty(n, dtype=bool)
+        desc = f"classifying {self.scene.name} at l={self.resolution}"
         with tqdm(
             total=n,
             unit="cfg",
             unit_scale=True,
-            desc=f"classifying {self.scene.name} at l={self.resolution}",
+            desc=desc,
             disable=not show,
             file=sys.stderr,
         ) as bar:
@@ -259,7 +260,7 @@ class MujocoWorld:
                 if lines and now - last >= PROGRESS_EVERY:
                     last = now
                     sys.stderr.write(
-                        f"{bar.desc}: {hi:,}/{n:,} cells ({100 * hi / n:.0f}%), {now - t0:.0f} s\n"
+                        f"{desc}: {hi:,}/{n:,} cells ({100 * hi / n:.0f}%), {now - t0:.0f} s\n"
                     )
                     sys.stderr.flush()
         return flat.reshape(self.shape)
