@@ -235,7 +235,7 @@ def _add_output_flag(p: argparse.ArgumentParser, flag: str, what: str) -> None:
     positional input after it (``plan --json mine.xml`` plans mine.xml).
     """
     action = p.add_argument(
-        flag, nargs="?", const=_DEFAULT, metavar="PATH",
+        flag, nargs="?", const=_DEFAULT, metavar="=PATH",
         help=f"{what}; bare: the default file, {flag}=PATH: another one",
     )  # fmt: skip
     action.equals_only = True  # type: ignore[attr-defined]
