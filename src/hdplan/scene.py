@@ -62,6 +62,7 @@ BATCH_THRESHOLD = 64
 
 # Simulations in the batch: the largest chunk classified in one batch call.
 BATCH_SIZE = 1 << 15
+_MIN_BATCH = 1 << 11  # the smallest batch built (see Scene._batch_arrays)
 
 # A joint value this close outside its range [rad] is on the boundary, not outside
 # (an MJCF range written as 3.14159265 must still admit 180 degrees).
@@ -192,6 +193,7 @@ class Scene:
                 "Fix the XML (the message gives the element and line), or check that "
                 "every included file and mesh exists relative to the scene file."
             ) from exc
+        _check_keyframe_sizes(p, model)
         return cls(
             model,
             name=p.stem,
@@ -537,9 +539,10 @@ class Scene:
             for i in range(n):
                 out[i] = self._collides(q[i])
             return out
-        batch, qpos, ncon = self._batch_arrays()
-        for lo in range(0, n, BATCH_SIZE):
-            hi = min(n, lo + BATCH_SIZE)
+        batch, qpos, ncon = self._batch_arrays(n)
+        size = len(qpos)
+        for lo in range(0, n, size):
+            hi = min(n, lo + size)
             k = hi - lo
             qpos[:k] = self.hold_qpos
             qpos[:k, self._qadr] = q[lo:hi]
@@ -547,7 +550,7 @@ class Scene:
             # computes what the position stage needs for dynamics, which is cheap next
             # to collision for a few bodies); ncon is counted after MuJoCo's filtering.
             batch.forward(
-                ids=None if k == BATCH_SIZE else self._batch_ids[:k],
+                ids=None if k == size else self._batch_ids[:k],
                 stage=mujoco.mjtStage.mjSTAGE_POS,
             )
             out[lo:hi] = ncon[:k] > 0
@@ -603,10 +606,13 @@ class Scene:
         return bool(d.ncon > 0)
 
     def _batch_arrays(
-        self,
+        self, n: int = BATCH_SIZE
     ) -> tuple[mujoco.batch.Batch, RealArray, npt.NDArray[np.int32]]:
-        if self._batch is None:
-            batch = mujoco.batch.Batch(self._check_model, BATCH_SIZE, nthread=_usable_cpus())
+        """The batch (built on first use, for at least min(n, BATCH_SIZE) configurations:
+        a small call, under a time limit, does not pay for allocating a full batch)."""
+        size = min(BATCH_SIZE, max(_MIN_BATCH, 1 << max(0, n - 1).bit_length()))
+        if self._batch is None or (self._batch_qpos is not None and len(self._batch_qpos) < size):
+            batch = mujoco.batch.Batch(self._check_model, size, nthread=_usable_cpus())
             self._batch_qpos = batch.bind("qpos")
             self._batch_ncon = batch.bind("ncon")
             # The hold pose: qpos, and mocap bodies, from the keyframe (or defaults).
@@ -623,11 +629,20 @@ class Scene:
         return f"{body}/geom{g}"
 
     def _as_config(self, q_rad: npt.ArrayLike) -> RealArray:
-        q = np.asarray(q_rad, dtype=np.float64)
-        if q.shape != (self.ndim,):
-            raise ValueError(
+        try:
+            q = np.asarray(q_rad, dtype=np.float64)
+        except (TypeError, ValueError):
+            q = None
+        if q is None or q.shape != (self.ndim,):
+            got = "a non-number" if q is None else f"shape {q.shape}"
+            raise InvalidProblem(
                 f"a configuration is ({self.ndim},) float [rad], one value per planning "
-                f"joint {self.joint_names}, got shape {q.shape}"
+                f"joint {self.joint_names}, got {got}"
+            )
+        if not np.all(np.isfinite(q)):
+            raise InvalidProblem(
+                f"a configuration must be finite [rad], got {q.tolist()} (NaN or infinite "
+                f"values for joints {self.joint_names})"
             )
         return q
 
@@ -668,6 +683,23 @@ class Scene:
             for n, (lo, hi) in zip(self.joint_names, self.ranges, strict=True)
         )
         return f"Scene({self.name!r}, joints: {deg})"
+
+
+def _check_keyframe_sizes(path: Path, model: mujoco.MjModel) -> None:
+    """Refuse keyframes that give fewer qpos values than the model has (MuJoCo pads
+    them with zeros without a word, which would silently move the other joints)."""
+    try:
+        spec = mujoco.MjSpec.from_file(str(path))
+    except Exception:  # the model compiled; a spec that does not parse is not our check
+        return
+    for key in spec.keys:
+        given = len(key.qpos)
+        if 0 < given < model.nq:
+            raise SceneError(
+                f"keyframe {key.name!r} of {path.name} gives {given} qpos values, the model "
+                f"has nq = {model.nq}: write all {model.nq} (MuJoCo would fill the rest "
+                "with zeros)"
+            )
 
 
 def _usable_cpus() -> int:

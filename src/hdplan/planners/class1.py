@@ -48,7 +48,7 @@ def plan_class1(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
 
     started = time.perf_counter()
     start, goal, cc = problem.start, problem.goal, problem.corner_cutting
-    budget = Budget(problem)
+    budget = Budget(problem, wrap_up=0.2)  # the motion's metrics
     motion: list[Cell] = [start]
     hits: list[Cell] = []
     leaves: list[Cell] = []
@@ -58,10 +58,13 @@ def plan_class1(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
     steps = 0
 
     while status is None:
-        motion += go_straight(sensor, cur, goal, cc)
+        motion += go_straight(sensor, cur, goal, cc, budget)
         cur = motion[-1]
         if cur == goal:
             status = Status.SUCCESS
+            break
+        if budget.stopped is not None:
+            status = budget.stopped
             break
         hits.append(cur)
         c = min(c, distance(cur, goal))
