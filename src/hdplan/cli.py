@@ -1,4 +1,4 @@
-"""The ``hdplan`` command: plan, compare, sample, render, scenes.
+"""The ``hdplan`` command: plan, compare, sample, render, view, scenes.
 
 Every bad input ends with a one- or two-line message on stderr and exit status 2,
 without a traceback (``--debug`` shows one).
@@ -70,6 +70,10 @@ def _parser() -> argparse.ArgumentParser:
     _planner_args(plan)
     _output_args(plan)
     plan.add_argument("--json", nargs="?", const=_DEFAULT, metavar="PATH", help="result JSON")
+    plan.add_argument(
+        "--view", action="store_true", help="then replay it in MuJoCo Studio's web viewer"
+    )
+    _view_args(plan)
     plan.set_defaults(run=_cmd_plan)
 
     cmp_ = sub.add_parser("compare", help="run every applicable planner and print the table")
@@ -97,10 +101,20 @@ def _parser() -> argparse.ArgumentParser:
     _output_args(render)
     render.set_defaults(run=_cmd_render)
 
+    view = sub.add_parser(
+        "view", help="replay a saved result in MuJoCo Studio's web viewer (a browser)"
+    )
+    view.add_argument("result", help="a JSON written by 'hdplan plan --json'")
+    view.add_argument("--show", choices=("path", "motion"), default="path",
+                      help="what to replay in a loop (default path)")  # fmt: skip
+    view.add_argument("--joint-speed", type=float, default=90.0, help="replay speed [deg/s]")
+    _view_args(view)
+    view.set_defaults(run=_cmd_view)
+
     scenes = sub.add_parser("scenes", help="list the shipped scenes and their keyframes")
     scenes.set_defaults(run=_cmd_scenes)
 
-    for sp in (plan, cmp_, sample, render, scenes):
+    for sp in (plan, cmp_, sample, render, view, scenes):
         sp.add_argument(
             "--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks"
         )
@@ -169,6 +183,15 @@ def _planner_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--eager", action="store_true", help="bf/astar: classify the grid first")
     p.add_argument("--max-expansions", type=int, help="stop after this many expansions")
     p.add_argument("--time-limit", type=float, help="stop after this many seconds")
+
+
+def _view_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--host",
+        help="viewer: IP address to listen on (default 127.0.0.1, this machine only; "
+        "0.0.0.0: every interface, and anyone who can reach the port controls the viewer)",
+    )
+    p.add_argument("--port", type=int, help="viewer: TCP port (default: a free one from 8080)")
 
 
 def _output_args(p: argparse.ArgumentParser) -> None:
@@ -283,8 +306,11 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         raise UnknownName("planner", args.planner, PLANNERS)
     opts = _planner_options(args)
     camera = _camera(args)
+    _check_view_args(args)
     target = _load(args)
     _check_outputs(args, target)
+    if args.view and target.scene is None:
+        raise InvalidOption("--view replays an arm: it needs an MJCF scene, not a map")
     result = plan(
         target.world,
         target.start,
@@ -307,6 +333,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         print(f"wrote {path}")
     for p in _render(args, target, result, stem, camera):
         print(f"wrote {p}")
+    if args.view:
+        _view(args, target, result)
     return 0 if result.success else EXIT_NO_PATH
 
 
@@ -412,19 +440,13 @@ def _cmd_sample(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_render(args: argparse.Namespace) -> int:
-    from hdplan.outputs import read_result
+def _result_target(doc: dict[str, Any]) -> Target:
+    """The target a saved result was planned on, rebuilt from its ``source``."""
     from hdplan.targets import load_target
 
-    _check_positive(args)
-    doc, result = read_result(args.result)
     src = doc.get("source", {})
-    if _renders_arm(args):
-        import hdplan.render as hr
-
-        hr.select_backend(args.gl)
     if src.get("kind") == "scene":
-        target = load_target(
+        return load_target(
             src["path"],
             resolution=int(src["resolution"]),
             joints=src.get("joints"),
@@ -433,9 +455,20 @@ def _cmd_render(args: argparse.Namespace) -> int:
             goal=src.get("goal"),
             margin=float(src.get("margin", 0.0)),
         )
-    else:
-        start, goal = (",".join(str(v) for v in doc[k]) for k in ("start", "goal"))
-        target = load_target(src["path"], start=start, goal=goal)
+    start, goal = (",".join(str(v) for v in doc[k]) for k in ("start", "goal"))
+    return load_target(src["path"], start=start, goal=goal)
+
+
+def _cmd_render(args: argparse.Namespace) -> int:
+    from hdplan.outputs import read_result
+
+    _check_positive(args)
+    doc, result = read_result(args.result)
+    if _renders_arm(args):
+        import hdplan.render as hr
+
+        hr.select_backend(args.gl)
+    target = _result_target(doc)
     stem = Path(args.result).with_suffix("")
     written = _render(args, target, result, stem, _camera(args))
     if not written:
@@ -443,6 +476,63 @@ def _cmd_render(args: argparse.Namespace) -> int:
     for p in written:
         print(f"wrote {p}")
     return 0
+
+
+def _check_view_args(args: argparse.Namespace) -> None:
+    given = [f"--{k}" for k in ("host", "port") if getattr(args, k) is not None]
+    if given and not getattr(args, "view", True):
+        raise InvalidOption(f"{' and '.join(given)} apply to the viewer: add --view")
+    from hdplan.view import LOOPBACK, check_address
+
+    check_address(args.host or LOOPBACK, args.port or 0)
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from hdplan.outputs import read_result
+
+    _check_positive(args)
+    _check_view_args(args)
+    doc, result = read_result(args.result)
+    if doc.get("source", {}).get("kind") != "scene":
+        raise InvalidOption(f"{args.result} was planned on a map: view replays an arm in a scene")
+    _view(args, _result_target(doc), result)
+    return 0
+
+
+def _view(args: argparse.Namespace, target: Target, result: Any) -> None:
+    """Replay in the web viewer until Ctrl-C."""
+    from hdplan import view
+
+    playback = view.playback_from_result(
+        target, result, show=args.show, joint_speed_deg=args.joint_speed
+    )
+    model = view.viewer_model(target, playback, reached_goal=result.success)
+    host = view.check_address(args.host or view.LOOPBACK, args.port or 0)
+
+    def ready(address: str, port: int) -> None:
+        if not view.is_loopback(address):
+            print(
+                f"hdplan view: warning: listening on {address}: anyone who can reach port "
+                f"{port} controls the viewer (no authentication, no encryption)",
+                file=sys.stderr,
+            )
+        where = "this machine only" if view.is_loopback(address) else f"all of {address}"
+        print(
+            f"hdplan view: {target.source.name}, {result.planner} {args.show} "
+            f"({playback.duration:.1f} s at {args.joint_speed:g} deg/s) at "
+            f"{view.url_for(address, port)} ({where}; Ctrl-C stops)",
+            flush=True,
+        )
+
+    view.serve(
+        model,
+        playback,
+        host=host,
+        port=args.port or 0,
+        title=f"hdplan: {target.name} {result.planner}",
+        on_ready=ready,
+    )
+    print("hdplan view: stopped", flush=True)
 
 
 def _cmd_scenes(args: argparse.Namespace) -> int:

@@ -42,3 +42,7 @@ class UnknownName(HdplanError):
 
 class RenderError(HdplanError):
     """No off-screen rendering back end works, or a render request is invalid."""
+
+
+class ViewerError(HdplanError):
+    """MuJoCo Studio's web viewer is missing or unsupported, or cannot listen where asked."""

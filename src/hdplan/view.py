@@ -1,0 +1,252 @@
+"""Watch a result in a browser: MuJoCo Studio's web viewer replays the path in a loop.
+
+``hdplan view RESULT.json`` (and ``hdplan plan ... --view``) loads the result's
+scene, held joints at the hold pose, into MuJoCo Studio's web viewer
+(``mujoco.studio``, shipped with MuJoCo 4) and plays the path, or the whole
+motion, in a loop at the joint speed. The viewer's own controls do the rest:
+pause and play (space), one waypoint forward (the step button), the speed, the
+history scrubber, and the keyframes ``start`` and ``goal`` that this module adds
+to the model (the Reset button loads the selected one), the camera by mouse.
+
+What is shown is a :class:`Playback`: the trajectory's waypoints as full ``qpos``
+rows with the times they are reached, max-joint-displacement timing as for the
+videos (:mod:`hdplan.render.replay`). Nothing here imports ``mujoco.studio``:
+:func:`serve` imports the adapter :mod:`hdplan.studio` when it is called, so a
+missing or unsupported MuJoCo Studio is a clear error, not an import failure.
+
+The viewer listens on 127.0.0.1 unless another address is asked for: MuJoCo
+4.0.1's web viewer itself binds every interface, without authentication or
+encryption, so :mod:`hdplan.studio` makes it bind the address given here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import ipaddress
+import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+import numpy as np
+import numpy.typing as npt
+
+from hdplan.errors import InvalidOption, ViewerError
+from hdplan.result import PlanResult
+from hdplan.targets import Target
+
+if TYPE_CHECKING:
+    import mujoco
+
+__all__ = [
+    "LOOPBACK",
+    "Playback",
+    "check_address",
+    "playback_from_result",
+    "serve",
+    "url_for",
+    "viewer_model",
+]
+
+FloatArray = npt.NDArray[np.float64]
+
+#: The address the viewer listens on unless asked otherwise.
+LOOPBACK = "127.0.0.1"
+
+#: The package that ships ``mujoco.studio`` (a dependency of ``mujoco`` >= 4.0).
+STUDIO_PACKAGE = "mujoco-studio"
+
+
+@dataclasses.dataclass(frozen=True)
+class Playback:
+    """A trajectory replayed in a loop.
+
+    Attributes:
+      times: (K,) float, when each waypoint is reached [s], increasing from 0.
+      qpos: (K, nq) float, the full configuration at each waypoint (held joints
+        at the hold pose); linear in between.
+      dwell: How long the last pose is held before the loop starts again [s].
+    """
+
+    times: FloatArray
+    qpos: FloatArray
+    dwell: float = 1.0
+
+    def __post_init__(self) -> None:
+        t, q = np.asarray(self.times), np.asarray(self.qpos)
+        if t.ndim != 1 or t.size < 1 or q.ndim != 2 or q.shape[0] != t.size:
+            raise ValueError(f"times (K,) and qpos (K, nq) must match, got {t.shape}, {q.shape}")
+        if t[0] != 0 or np.any(np.diff(t) <= 0):
+            raise ValueError("times must start at 0 and increase")
+        if not (math.isfinite(self.dwell) and self.dwell >= 0):
+            raise ValueError(f"dwell must be >= 0 [s], got {self.dwell}")
+
+    @property
+    def duration(self) -> float:
+        """From the first to the last waypoint [s]."""
+        return float(self.times[-1])
+
+    @property
+    def period(self) -> float:
+        """One loop: the trajectory and the dwell at its end [s] (at least 1 ms)."""
+        return max(self.duration + self.dwell, 1e-3)
+
+    def wrap(self, t: float) -> float:
+        """Replay time ``t`` [s] brought into one loop, [0, period)."""
+        return float(t % self.period) if t >= self.period or t < 0 else float(t)
+
+    def qpos_at(self, t: float) -> FloatArray:
+        """(nq,) float: the configuration at replay time ``t`` [s] (held at the ends)."""
+        if len(self.times) == 1:
+            return np.array(self.qpos[0], dtype=np.float64)
+        t = min(max(float(t), 0.0), self.duration)
+        k = int(np.searchsorted(self.times, t, side="right")) - 1
+        k = min(max(k, 0), len(self.times) - 2)
+        t0, t1 = self.times[k], self.times[k + 1]
+        w = (t - t0) / (t1 - t0)
+        q0, q1 = self.qpos[k], self.qpos[k + 1]
+        return np.asarray(q0 + w * (q1 - q0), dtype=np.float64)  # exact where q0 == q1
+
+    def next_waypoint(self, t: float) -> float:
+        """The time of the first waypoint after ``t`` [s]; after the last one, 0 (loop)."""
+        later = np.flatnonzero(self.times > float(t) + 1e-9)
+        return float(self.times[later[0]]) if later.size else 0.0
+
+
+def playback_from_result(
+    target: Target,
+    result: PlanResult,
+    *,
+    show: str = "path",
+    joint_speed_deg: float = 90.0,
+    dwell: float = 1.0,
+) -> Playback:
+    """The replay of a result's path (or whole motion) on its scene.
+
+    Args:
+      target: The scene the result was planned on.
+      result: The result.
+      show: "path" (the selected path) or "motion" (everything the robot did).
+      joint_speed_deg: Speed of the fastest joint [deg/s], > 0.
+      dwell: Seconds at the last pose before the loop restarts.
+
+    Raises:
+      InvalidOption: Not a scene, a bad ``show`` or speed, or nothing to replay.
+    """
+    from hdplan.render.replay import scene_trajectory
+
+    if target.scene is None or target.resolution is None:
+        raise InvalidOption("view shows an arm: the result must be planned on an MJCF scene")
+    if show not in ("path", "motion"):
+        raise InvalidOption(f"show must be 'path' or 'motion', got {show!r}")
+    if not (math.isfinite(joint_speed_deg) and joint_speed_deg > 0):
+        raise InvalidOption(f"--joint-speed must be a number > 0, got {joint_speed_deg}")
+    cells = result.path if show == "path" else result.motion
+    if not cells:
+        raise InvalidOption(
+            f"the result has no {show} to replay (status {result.status.value})"
+            + ("; try --show motion" if show == "path" and result.motion else "")
+        )
+    traj = scene_trajectory(
+        target.scene,
+        list(cells),
+        resolution=target.resolution,
+        joint_speed=math.radians(joint_speed_deg),
+        fps=30.0,  # only the waypoints and their times are used
+        q_start_rad=target.q_start_rad,
+        q_goal_rad=target.q_goal_rad if result.success else None,
+    )
+    rows = np.stack([target.scene.qpos(q) for q in traj.waypoints_rad])
+    return Playback(times=np.asarray(traj.waypoint_times), qpos=rows, dwell=dwell)
+
+
+def viewer_model(
+    target: Target, playback: Playback, *, reached_goal: bool = True
+) -> mujoco.MjModel:
+    """The scene's model with hdplan's keyframes, for the viewer.
+
+    The model is compiled again from the scene's file (the viewer needs its own),
+    with its keyframes replaced by ``start`` (time 0) and ``goal`` (the time the
+    replay reaches it; ``end`` when the planner did not reach the goal), so the
+    viewer's Reset button shows either pose, and ``qpos0`` is the start pose, so
+    a plain reset shows the start too.
+    """
+    import mujoco
+
+    spec = mujoco.MjSpec.from_file(str(target.source))
+    for key in list(spec.keys):
+        spec.delete(key)
+    spec.add_key(name="start", time=0.0, qpos=playback.qpos[0].tolist())
+    spec.add_key(
+        name="goal" if reached_goal else "end",
+        time=playback.duration,
+        qpos=playback.qpos[-1].tolist(),
+    )
+    model = spec.compile()
+    if model.nq != playback.qpos.shape[1]:
+        raise ViewerError(
+            f"{target.source} compiles to nq = {model.nq}, but the replay has "
+            f"{playback.qpos.shape[1]} coordinates per pose; was the scene file changed?"
+        )
+    model.qpos0[:] = playback.qpos[0]
+    return model
+
+
+def check_address(host: str, port: int) -> str:
+    """The normalised IP address to listen on; raise InvalidOption for a bad one."""
+    try:
+        address = ipaddress.ip_address(host.strip("[]"))
+    except ValueError:
+        raise InvalidOption(
+            f"--host must be an IP address such as 127.0.0.1 (this machine only, the "
+            f"default), ::1 or 0.0.0.0 (every interface), got {host!r}"
+        ) from None
+    if not (isinstance(port, int) and 0 <= port <= 65535):
+        raise InvalidOption(f"--port must be a port number 1-65535 (or 0: a free one), got {port}")
+    return str(address)
+
+
+def url_for(host: str, port: int) -> str:
+    """The URL a browser opens for a viewer listening on ``host``:``port``."""
+    shown = {"0.0.0.0": LOOPBACK, "::": "::1"}.get(host, host)
+    return f"http://[{shown}]:{port}/" if ":" in shown else f"http://{shown}:{port}/"
+
+
+def is_loopback(host: str) -> bool:
+    """Whether ``host`` (an IP address) is reachable from this machine only."""
+    return ipaddress.ip_address(host).is_loopback
+
+
+def serve(
+    model: mujoco.MjModel,
+    playback: Playback,
+    *,
+    host: str = LOOPBACK,
+    port: int = 0,
+    title: str = "hdplan",
+    on_ready: Callable[[str, int], None] | None = None,
+) -> None:
+    """Serve the replay in MuJoCo Studio's web viewer until Ctrl-C; block meanwhile.
+
+    Args:
+      model: What to show (:func:`viewer_model`).
+      playback: What to replay.
+      host: The IP address to listen on; 127.0.0.1 (this machine only) by default.
+      port: The TCP port; 0 takes the first free one from 8080 on.
+      title: The viewer's title.
+      on_ready: Called with the address and port once the viewer listens.
+
+    Raises:
+      InvalidOption: A bad address or port.
+      ViewerError: MuJoCo Studio is missing or unsupported, or the viewer cannot
+        listen there (e.g. the port is taken).
+    """
+    host = check_address(host, port)
+    try:
+        from hdplan import studio
+    except (ImportError, AttributeError) as e:
+        raise ViewerError(
+            f"hdplan view needs MuJoCo Studio's web viewer (the {STUDIO_PACKAGE!r} package, "
+            f"installed with mujoco >= 4.0.1): {type(e).__name__}: {e}. Install it with: "
+            "pip install 'mujoco>=4.0.1'"
+        ) from None
+    studio.run(model, playback, host=host, port=port, title=title, on_ready=on_ready)
