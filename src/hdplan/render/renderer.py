@@ -35,7 +35,15 @@ from hdplan.render.backend import is_software_renderer, select_backend
 if TYPE_CHECKING:
     import mujoco
 
-__all__ = ["ArmRenderer", "CameraSpec", "FreeCamera", "default_camera", "gl_renderer_name"]
+__all__ = [
+    "ArmRenderer",
+    "CameraSpec",
+    "FreeCamera",
+    "default_camera",
+    "fit_camera",
+    "gl_renderer_name",
+    "swept_points",
+]
 
 Frame = npt.NDArray[np.uint8]
 
@@ -166,6 +174,108 @@ def default_camera(
         elevation=el,
         distance=distance,
         lookat=(float(centre[0]), float(centre[1]), float(centre[2])),
+    )
+
+
+def swept_points(model: mujoco.MjModel, qpos_rows: npt.ArrayLike) -> npt.NDArray[np.float64]:
+    """(n, 3) float: corners of the arm's geoms' bounding boxes at each configuration [m].
+
+    Every visible geom of the arm, on a moving body or on the fixed body the arm
+    is mounted on (its base), contributes the 8 corners of its oriented bounding
+    box (``geom_aabb``, in the geom's frame) at every row, so the points'
+    convex hull holds the volume the arm sweeps through those poses.
+
+    Args:
+      model: The model.
+      qpos_rows: (k, nq) float, configurations (256 evenly spaced are used at most).
+    """
+    import mujoco
+
+    rows = np.asarray(qpos_rows, dtype=np.float64).reshape(-1, model.nq)
+    if len(rows) > 256:
+        rows = rows[np.linspace(0, len(rows) - 1, 256).round().astype(int)]
+    moving_body = _moving_bodies(model)
+    parent = np.asarray(model.body_parentid)
+    arm_body = moving_body.copy()
+    mounts = parent[moving_body & ~moving_body[parent]]  # what each moving chain hangs from
+    arm_body[mounts[mounts > 0]] = True  # the world body (0) holds the floor: not the arm
+    moving = arm_body[np.asarray(model.geom_bodyid)]
+    visible = (np.asarray(model.geom_group) < 3) & (np.asarray(model.geom_rgba)[:, 3] > 0)
+    geoms = np.flatnonzero(moving & visible)
+    if not geoms.size:
+        geoms = np.flatnonzero(moving)
+    aabb = np.asarray(model.geom_aabb)[geoms]  # (g, 6): centre, half sizes
+    signs = np.array(list(itertools.product((-1.0, 1.0), repeat=3)))  # (8, 3)
+    local = aabb[:, None, :3] + signs[None] * aabb[:, None, 3:]  # (g, 8, 3)
+    data = mujoco.MjData(model)
+    out = []
+    for q in rows:
+        data.qpos[:] = q
+        mujoco.mj_kinematics(model, data)
+        rot = np.asarray(data.geom_xmat[geoms]).reshape(-1, 3, 3)
+        pos = np.asarray(data.geom_xpos[geoms])
+        out.append(np.einsum("gij,gkj->gki", rot, local) + pos[:, None, :])
+    return np.concatenate(out).reshape(-1, 3) if out else np.zeros((0, 3))
+
+
+def fit_camera(
+    model: mujoco.MjModel,
+    points: npt.ArrayLike,
+    *,
+    width: int,
+    height: int,
+    azimuth: float | None = None,
+    elevation: float | None = None,
+    fill: float = 0.9,
+) -> FreeCamera:
+    """The nearest free camera looking from (azimuth, elevation) that shows all the points.
+
+    Perspective framing, exact for the points: in the camera's axes (right,
+    up, forward) a point (x, y, z) is inside the frame when |x - cx| <= (z -
+    cz)·tan(fovx/2)·fill and likewise for y; for each image axis the camera
+    position that is nearest while keeping both extreme points inside is where
+    the two bounding planes of the frustum meet. The nearer of the two axes'
+    positions is too near for the other axis, so the farther one is taken: the
+    points then span ``fill`` of the image along one axis, less along the other.
+
+    Args:
+      model: The model (field of view ``vis.global_.fovy``; default angles).
+      points: (n, 3) float, what must be in the picture [m] (:func:`swept_points`).
+      width, height: The image size [pixels] (the aspect ratio sets fovx).
+      azimuth, elevation: The view [deg]; default ``model.vis.global_``'s.
+      fill: The share of the image's width or height the points span, in (0, 1].
+    """
+    if not 0 < fill <= 1:
+        raise ValueError(f"fill must lie in (0, 1], got {fill}")
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    if not len(pts):
+        raise ValueError("fit_camera needs at least one point")
+    az = float(model.vis.global_.azimuth if azimuth is None else azimuth)
+    el = float(model.vis.global_.elevation if elevation is None else elevation)
+    a, e = math.radians(az), math.radians(el)
+    # MuJoCo's free camera: forward from azimuth and elevation, up in the vertical plane.
+    forward = np.array([math.cos(e) * math.cos(a), math.cos(e) * math.sin(a), math.sin(e)])
+    up = np.array([-math.sin(e) * math.cos(a), -math.sin(e) * math.sin(a), math.cos(e)])
+    right = np.cross(forward, up)
+    x, y, z = pts @ right, pts @ up, pts @ forward
+    tan_y = math.tan(math.radians(float(model.vis.global_.fovy)) / 2.0) * fill
+    tan_x = tan_y * width / height
+
+    def axis(u: npt.NDArray[np.float64], t: float) -> tuple[float, float]:
+        lo, hi = float(np.min(z - u / t)), float(np.min(z + u / t))
+        return t * (hi - lo) / 2.0, (lo + hi) / 2.0  # (offset along the axis, depth)
+
+    cx, depth_x = axis(x, tan_x)
+    cy, depth_y = axis(y, tan_y)
+    depth = min(depth_x, depth_y)
+    eye = cx * right + cy * up + depth * forward
+    distance = max(float(np.median(z)) - depth, 1e-3)
+    lookat = eye + distance * forward
+    return FreeCamera(
+        azimuth=az,
+        elevation=el,
+        distance=distance,
+        lookat=(float(lookat[0]), float(lookat[1]), float(lookat[2])),
     )
 
 
@@ -340,6 +450,24 @@ class ArmRenderer:
         self._pose(self.data, qpos)
         renderer.update_scene(self.data, camera=self._camera, scene_option=self.option)
         return np.asarray(renderer.render(), dtype=np.uint8)
+
+    def render_segmentation(self, qpos: npt.ArrayLike) -> npt.NDArray[np.int32]:
+        """(height, width) int: the id of the geom seen at each pixel, -1 for none.
+
+        Args:
+          qpos: (nq,) float, the full generalized coordinates.
+        """
+        mj = self._mj
+        renderer = self._require_open()
+        self._pose(self.data, qpos)
+        renderer.update_scene(self.data, camera=self._camera, scene_option=self.option)
+        renderer.enable_segmentation_rendering()
+        try:
+            seg = np.asarray(renderer.render())
+        finally:
+            renderer.disable_segmentation_rendering()
+        ids = np.where(seg[..., 1] == int(mj.mjtObj.mjOBJ_GEOM), seg[..., 0], -1)
+        return np.asarray(ids, dtype=np.int32)
 
     def render_overlay(
         self,

@@ -6,6 +6,12 @@ ghosts (their geoms added with ``mjv_addGeoms`` and alpha scaled, fainter the
 earlier), with the end effector's trace (a chain of thin capsules through its
 positions at every trajectory sample). Drawing everything in one scene keeps
 depth right: a ghost behind an obstacle is hidden by it, as in a photograph.
+
+The free camera is fitted to the volume the arm sweeps along the trajectory
+(:func:`hdplan.render.renderer.fit_camera` on the corners of the arm's geoms'
+bounding boxes at every sample): the swept poses span 85 % of the picture's
+width or height and nothing of them is cut off. A scene camera, or a free camera
+with its distance or look-at point given, is used as given.
 """
 
 from __future__ import annotations
@@ -20,13 +26,19 @@ import numpy.typing as npt
 from hdplan.errors import UnknownName
 from hdplan.render._files import save_png
 from hdplan.render.motion import full_qpos
-from hdplan.render.renderer import ArmRenderer, CameraSpec
+from hdplan.render.renderer import ArmRenderer, CameraSpec, FreeCamera, fit_camera, swept_points
 from hdplan.render.replay import Trajectory
 
 if TYPE_CHECKING:
     import mujoco
 
-__all__ = ["end_effector_positions", "pick_poses", "render_strip", "resolve_end_effector"]
+__all__ = [
+    "end_effector_positions",
+    "pick_poses",
+    "render_strip",
+    "resolve_end_effector",
+    "strip_camera",
+]
 
 
 def resolve_end_effector(model: mujoco.MjModel, ee: str | None = None) -> tuple[str, int]:
@@ -111,6 +123,37 @@ def pick_poses(q_rad: npt.ArrayLike, n_poses: int) -> npt.NDArray[np.intp]:
     return np.unique(idx).astype(np.intp)
 
 
+def strip_camera(
+    model: mujoco.MjModel,
+    qpos_rows: npt.ArrayLike,
+    camera: CameraSpec = None,
+    *,
+    width: int,
+    height: int,
+    fill: float = 0.85,
+) -> CameraSpec:
+    """The camera a strip uses: ``camera`` fitted to the swept volume where it leaves room.
+
+    None, or a :class:`FreeCamera` without distance and look-at point, becomes a
+    free camera fitted to the arm along ``qpos_rows`` (its azimuth and elevation
+    kept where given); anything else is returned as it is.
+    """
+    if camera is not None and not isinstance(camera, FreeCamera):
+        return camera
+    spec = camera or FreeCamera()
+    if spec.distance is not None or spec.lookat is not None:
+        return spec
+    return fit_camera(
+        model,
+        swept_points(model, qpos_rows),
+        width=width,
+        height=height,
+        azimuth=spec.azimuth,
+        elevation=spec.elevation,
+        fill=fill,
+    )
+
+
 def render_strip(
     source: Any,
     q_traj_rad: Trajectory | npt.ArrayLike,
@@ -140,7 +183,9 @@ def render_strip(
       n_poses: Poses drawn, the last one opaque.
       ee: End-effector site or body name (see :func:`resolve_end_effector`).
       width, height: Image size [pixels].
-      camera, backend: As for :class:`ArmRenderer`.
+      camera: As for :class:`ArmRenderer`; a free one is fitted to the swept
+        volume (:func:`strip_camera`).
+      backend: As for :class:`ArmRenderer`.
       quality: As for :class:`ArmRenderer`; default True (one frame: shadows
         and anti-aliasing are cheap here).
       ghost_alpha: Alpha of the first and of the last ghost; linear between.
@@ -162,7 +207,7 @@ def render_strip(
         model,
         width=width,
         height=height,
-        camera=camera,
+        camera=strip_camera(model, rows, camera, width=width, height=height),
         quality=quality,
         backend=backend,
         frame_qpos=rows,
