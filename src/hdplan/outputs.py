@@ -183,6 +183,7 @@ def render_outputs(
             ranges_rad=target.scene.ranges,
             joint_names=target.scene.joint_names,
             title=f"{target.name}: {result.planner} ({result.status.value})",
+            closeup=True,
         )
         written.append(Path(cspace))
     if picture is not None:

@@ -17,10 +17,14 @@ Route: matplotlib's 3-D axes on the Agg canvas, not a MuJoCo scene with the mesh
 Layering is fixed rather than depth-sorted (matplotlib sorts whole artists, not
 polygons of different artists against each other): surface, then visited cells,
 then the path on top, so the path is never hidden behind the translucent surface.
+The visited cells are orange under a thinner path, so a dense path (HD-I's) does
+not hide them; a close-up panel (``closeup=True``) shows them cell by cell.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import itertools
 import math
 import os
 from collections.abc import Sequence
@@ -128,36 +132,42 @@ def render_cspace(
     max_faces: int = 20000,
     max_points: int = 20000,
     smooth: float = 0.7,
+    closeup: bool = False,
     surface_rgba: tuple[float, float, float, float] = (0.55, 0.62, 0.78, 0.35),
-    visited_rgba: tuple[float, float, float, float] = (0.55, 0.55, 0.55, 0.35),
+    visited_rgba: tuple[float, float, float, float] = (0.98, 0.6, 0.1, 0.55),
     path_color: tuple[float, float, float] = (0.75, 0.08, 0.08),
 ) -> npt.NDArray[np.uint8]:
     """Fig. 10: the C-space obstacle surface, the visited cells and the path, as a PNG.
+
+    Visited cells are wide orange dots under a thin path, so both show (the
+    path's cells are visited too: they make an orange band along it, the other
+    visited cells stand out); the legend counts them. With ``closeup``, a second
+    panel shows the box around the visited cells and the path (marked on the
+    first panel), the obstacle surface cut to it: there a cell is several pixels
+    wide and each visited cell shows.
 
     Args:
       occupancy: (n1, n2, n3) bool, True = Obs, indexed [k1, k2, k3] by joint.
       out_path: A ``.png`` file (written atomically), or None to only return the image.
       path_cells: (n, 3) int, the path, start to goal.
-      visited_cells: (n, 3) int, the cells the planner visited (light gray dots).
+      visited_cells: (n, 3) int, the cells the planner visited.
       ranges_rad: (3, 2) float [rad], the joint ranges: the axes are then joint
         angles in degrees at the cell centres. None: cell indices.
       joint_names: Axis labels (default θ1, θ2, θ3).
       title: Figure title.
       elev, azim: The 3-D view [deg].
-      figsize, dpi: Figure size [inch] and resolution [dot/inch].
+      figsize, dpi: Size of one panel [inch] and resolution [dot/inch].
       max_faces: Most triangles of the obstacle surface (see :func:`obstacle_surface`).
       max_points: Most visited-cell markers (evenly subsampled, order kept).
       smooth: Smoothing of the obstacle surface [cells].
+      closeup: Add the close-up panel (when there are cells to show).
       surface_rgba, visited_rgba, path_color: Colours in [0, 1].
 
     Returns:
-      (H, W, 3) uint8, the picture (H, W = figsize * dpi).
+      (H, W, 3) uint8, the picture (H, W = figsize * dpi; twice as wide with a close-up).
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch
-    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     occ = np.asarray(occupancy)
     if occ.ndim != 3:
@@ -173,15 +183,88 @@ def render_cspace(
         raise ValueError(f"joint_names must name 3 joints, got {names}")
     path = _cells_array(path_cells, 3, "path_cells")
     visited = _cells_array(visited_cells, 3, "visited_cells")
+    box = _closeup_box(shape, path, visited) if closeup else None
 
-    fig = Figure(figsize=figsize, dpi=dpi)
+    panels = 1 if box is None else 2
+    fig = Figure(figsize=(figsize[0] * panels, figsize[1]), dpi=dpi)
     canvas = FigureCanvasAgg(fig)
-    ax: Any = fig.add_subplot(projection="3d")
-    ax.computed_zorder = False  # fixed layers: surface, visited, path (module docstring)
+    style = _Style(surface_rgba, visited_rgba, path_color, max_faces, max_points, smooth)
+    full = (np.zeros(3, dtype=int), np.asarray(shape))
+    ax: Any = fig.add_subplot(1, panels, 1, projection="3d")
+    handles = _draw_panel(ax, occ, full, path, visited, offset, scale, style)
+    _label_axes(ax, full, offset, scale, names, unit, elev, azim)
+    if title:
+        ax.set_title(title)
+    if box is not None:
+        _outline_box(ax, box, offset, scale)
+        close: Any = fig.add_subplot(1, 2, 2, projection="3d")
+        _draw_panel(close, occ, box, path, visited, offset, scale, style, marker_size=30.0)
+        _label_axes(close, box, offset, scale, names, unit, elev, azim)
+        close.set_title("close-up: the visited cells and the path", fontsize="medium")
+    if handles:
+        ax.legend(handles=handles, loc="upper left", fontsize="small", framealpha=0.8)
 
+    canvas.draw()
+    image = np.asarray(canvas.buffer_rgba())[..., :3].copy()
+    if out_path is not None:
+        save_png(image, out_path)
+    return image
+
+
+@dataclasses.dataclass(frozen=True)
+class _Style:
+    surface_rgba: tuple[float, float, float, float]
+    visited_rgba: tuple[float, float, float, float]
+    path_color: tuple[float, float, float]
+    max_faces: int
+    max_points: int
+    smooth: float
+
+
+Box = tuple[npt.NDArray[np.int_], npt.NDArray[np.int_]]  # [lo, hi) cell indices per axis
+
+
+def _closeup_box(shape: tuple[int, ...], path: FloatArray, visited: FloatArray) -> Box | None:
+    """The cells around the visited cells and the path, padded; None if nothing to show."""
+    cells = np.concatenate([path, visited]) if len(path) or len(visited) else None
+    if cells is None:
+        return None
+    n = np.asarray(shape)
+    lo, hi = cells.min(axis=0).astype(int), cells.max(axis=0).astype(int) + 1
+    pad = np.maximum(2, np.ceil(0.15 * (hi - lo)).astype(int))
+    lo, hi = np.maximum(lo - pad, 0), np.minimum(hi + pad, n)
+    # At least 8 cells (or the whole axis) along each axis, centred on the cells.
+    short = np.minimum(8, n) - (hi - lo)
+    grow = np.maximum(short, 0)
+    lo = np.clip(lo - grow // 2, 0, n - np.minimum(8, n))
+    hi = np.maximum(hi, lo + np.minimum(8, n))
+    return lo, np.minimum(hi, n)
+
+
+def _draw_panel(
+    ax: Any,
+    occ: npt.NDArray[np.bool_],
+    box: Box,
+    path: FloatArray,
+    visited: FloatArray,
+    offset: FloatArray,
+    scale: FloatArray,
+    style: _Style,
+    *,
+    marker_size: float = 8.0,
+) -> list[Any]:
+    """Draw the obstacle surface inside ``box``, the visited cells and the path; legend handles."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    ax.computed_zorder = False  # fixed layers: surface, visited, path (module docstring)
+    lo, hi = box
     handles: list[Any] = []
-    verts, faces = obstacle_surface(occ, max_faces=max_faces, smooth=smooth)
+    sub = occ[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]]
+    verts, faces = obstacle_surface(sub, max_faces=style.max_faces, smooth=style.smooth)
     if len(faces):
+        verts = verts + lo
         world = offset + verts * scale
         tris = world[faces]
         # Lambert shading in index space (isotropic), light from the viewer's upper left.
@@ -193,41 +276,57 @@ def render_cspace(
         light /= np.linalg.norm(light)
         shade = 0.3 + 0.7 * np.abs(normals @ light)
         colours = np.empty((len(faces), 4))
-        colours[:, :3] = np.clip(np.outer(shade, surface_rgba[:3]), 0.0, 1.0)
-        colours[:, 3] = surface_rgba[3]
+        colours[:, :3] = np.clip(np.outer(shade, style.surface_rgba[:3]), 0.0, 1.0)
+        colours[:, 3] = style.surface_rgba[3]
         ax.add_collection3d(
             Poly3DCollection(tris, facecolors=colours, edgecolors="none", linewidths=0, zorder=1)
         )
-        handles.append(Patch(facecolor=surface_rgba[:3], alpha=0.6, label="C-space obstacle"))
+        handles.append(Patch(facecolor=style.surface_rgba[:3], alpha=0.6, label="C-space obstacle"))
 
     if len(visited):
-        if len(visited) > max_points:
-            visited = visited[np.linspace(0, len(visited) - 1, max_points).astype(int)]
-        pts = offset + visited * scale
+        shown = visited
+        if len(shown) > style.max_points:
+            shown = shown[np.linspace(0, len(shown) - 1, style.max_points).astype(int)]
+        pts = offset + shown * scale
         ax.scatter(
             pts[:, 0],
             pts[:, 1],
             pts[:, 2],
-            s=3,
-            c=[visited_rgba],
+            s=marker_size,
+            c=[style.visited_rgba],
             depthshade=False,
             linewidths=0,
             zorder=2,
         )
         handles.append(
-            Line2D([], [], ls="", marker="o", ms=4, color=visited_rgba[:3], label="visited cells")
-        )
+            Line2D([], [], ls="", marker="o", ms=5, color=style.visited_rgba[:3],
+                   label=f"visited cells ({len(visited)})")
+        )  # fmt: skip
     if len(path):
         pts = offset + path * scale
-        ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], color=path_color, lw=2.2, zorder=3)
+        ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], color=style.path_color, lw=1.3, zorder=3)
         ax.scatter(*pts[0], s=50, c=[(0.0, 0.6, 0.1)], depthshade=False, zorder=4)
         ax.scatter(*pts[-1], s=50, c=[(0.05, 0.25, 0.85)], depthshade=False, zorder=4)
-        handles.append(Line2D([], [], color=path_color, lw=2.2, label="path"))
+        handles.append(
+            Line2D([], [], color=style.path_color, lw=1.3, label=f"path ({len(path)} cells)")
+        )
         handles.append(Line2D([], [], ls="", marker="o", color=(0.0, 0.6, 0.1), label="start"))
         handles.append(Line2D([], [], ls="", marker="o", color=(0.05, 0.25, 0.85), label="goal"))
+    return handles
 
-    lo = offset - 0.5 * scale
-    hi = offset + (np.asarray(shape) - 0.5) * scale
+
+def _label_axes(
+    ax: Any,
+    box: Box,
+    offset: FloatArray,
+    scale: FloatArray,
+    names: Sequence[str],
+    unit: str,
+    elev: float,
+    azim: float,
+) -> None:
+    lo = offset + (box[0] - 0.5) * scale
+    hi = offset + (box[1] - 0.5) * scale
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_zlim(lo[2], hi[2])
@@ -236,13 +335,14 @@ def render_cspace(
     ax.set_ylabel(f"{names[1]} [{unit}]")
     ax.set_zlabel(f"{names[2]} [{unit}]")
     ax.view_init(elev=elev, azim=azim)
-    if title:
-        ax.set_title(title)
-    if handles:
-        ax.legend(handles=handles, loc="upper left", fontsize="small", framealpha=0.8)
 
-    canvas.draw()
-    image = np.asarray(canvas.buffer_rgba())[..., :3].copy()
-    if out_path is not None:
-        save_png(image, out_path)
-    return image
+
+def _outline_box(ax: Any, box: Box, offset: FloatArray, scale: FloatArray) -> None:
+    """The close-up's region on the overview: the 12 edges of its box, dashed."""
+    lo = offset + (box[0] - 0.5) * scale
+    hi = offset + (box[1] - 0.5) * scale
+    corners = np.array(list(itertools.product(*zip(lo, hi, strict=True))))
+    for a, b in itertools.combinations(range(8), 2):
+        if np.count_nonzero(corners[a] != corners[b]) == 1:  # an edge: one coordinate differs
+            seg = corners[[a, b]]
+            ax.plot(seg[:, 0], seg[:, 1], seg[:, 2], color="0.25", lw=0.8, ls="--", zorder=5)
