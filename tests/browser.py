@@ -73,11 +73,24 @@ class Page:
             if "method" in reply and len(self.events) < 1000:
                 self.events.append(reply)
 
-    def screenshot(self) -> npt.NDArray[np.uint8]:
-        """(H, W, 3) uint8: what the tab shows now."""
+    def screenshot(self, timeout: float = 30.0) -> npt.NDArray[np.uint8]:
+        """(H, W, 3) uint8: what the tab shows now.
+
+        Retried while the tab is between two documents (the viewer reloads its
+        page when the model changes): DevTools then answers "Not attached".
+        """
         from PIL import Image
 
-        data = base64.b64decode(self.call("Page.captureScreenshot", format="png")["data"])
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                reply = self.call("Page.captureScreenshot", format="png")
+                break
+            except RuntimeError as e:
+                if "Not attached" not in str(e) or time.monotonic() > deadline:
+                    raise
+                time.sleep(0.2)
+        data = base64.b64decode(reply["data"])
         return np.asarray(Image.open(io.BytesIO(data)).convert("RGB"))
 
 
