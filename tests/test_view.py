@@ -245,8 +245,8 @@ def test_view_on_every_interface_only_when_asked_and_warns(planned: tuple) -> No
         assert [str(a) for a in _listening(port)] == ["0.0.0.0"]
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=20)
-    warning = [line for line in err.splitlines() if "warning" in line]
-    assert len(warning) == 1
+    warning = [line for line in err.splitlines() if line.startswith("hdplan view: warning")]
+    assert len(warning) == 1, err
     assert "anyone who can reach port" in warning[0] and "controls the viewer" in warning[0]
 
 
@@ -273,14 +273,16 @@ def test_view_without_mujoco_studio_names_the_package(planned: tuple) -> None:
         (["view", "missing.json"], "result file not found"),
     ],
 )
-def test_view_bad_input_exits_2(planned: tuple, args: list[str], message: str) -> None:
+def test_view_bad_input_exits_2(
+    planned: tuple, args: list[str], message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Refused before anything is served: exit 2, one line naming the option."""
+    from hdplan.cli import main
+
     path, _, _ = planned
-    args = [str(path) if a == "RESULT" else a for a in args]
-    r = subprocess.run(
-        [sys.executable, "-m", "hdplan", *args], capture_output=True, text=True, timeout=120
-    )
-    assert r.returncode == 2, r.stderr
-    assert message in r.stderr and "Traceback" not in r.stderr
+    assert main([str(path) if a == "RESULT" else a for a in args]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
 
 
 # -- in a real browser -------------------------------------------------------------------

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import contextlib
 import ipaddress
+import socket
 import threading
 import time
 from collections.abc import Callable
@@ -49,6 +50,9 @@ __all__ = ["BoundWebViewer", "ReplayControl", "run"]
 
 #: Seconds between replay frames (the web viewer streams at 60 Hz).
 FRAME_PERIOD = 1.0 / 60.0
+
+#: Seconds the viewer may take to listen on its port.
+START_TIMEOUT = 30.0
 
 #: Studio's panels: the options (play/pause, step, speed, keyframes) but not the
 #: inspector (noise, controls, sensors: physics a replay has none of); the View
@@ -174,6 +178,14 @@ class BoundWebViewer(web_viewer.WebViewer):
         name = self._http_sock.getsockname()
         return str(name[0]), int(name[1])
 
+    @property
+    def listening(self) -> bool:
+        """Whether the socket accepts connections (the server thread listens on it)."""
+        try:
+            return bool(self._http_sock.getsockopt(socket.SOL_SOCKET, socket.SO_ACCEPTCONN))
+        except OSError:  # closed
+            return False
+
 
 def studio_version() -> str:
     import mujoco.studio
@@ -196,11 +208,11 @@ def run(
     """
     config = viewer_protocol.ViewerConfig(title=title, gfx="web", http_port=port)
     ready = threading.Event()
-    bound: list[tuple[str, int]] = []
+    viewers: list[BoundWebViewer] = []
 
     def viewer_thread(endpoint: Any) -> None:
         viewer = BoundWebViewer(config, endpoint, host=host, plugins=[studio_app.App(_GUI)])
-        bound.append(viewer.address)
+        viewers.append(viewer)
         ready.set()
         viewer_protocol.run_viewer_loop(viewer)
 
@@ -209,11 +221,18 @@ def run(
     )
     try:
         handle.set_model(model)
-        while not ready.wait(0.05):
+        deadline = time.monotonic() + START_TIMEOUT
+        while not (ready.is_set() and viewers[0].listening):
             if not handle.is_running():  # the viewer thread ended: re-raises its error
                 raise ViewerError("MuJoCo Studio's web viewer stopped while starting")
+            if time.monotonic() > deadline:
+                raise ViewerError(
+                    f"MuJoCo Studio's web viewer did not listen within {START_TIMEOUT:g} s; "
+                    "is 'mujoco-studio-wasm' (its web page) installed?"
+                )
+            time.sleep(0.05)
         if on_ready is not None:
-            on_ready(*bound[0])
+            on_ready(*viewers[0].address)
         while handle.is_running():
             handle.sync()
     except KeyboardInterrupt:
