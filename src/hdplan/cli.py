@@ -1,4 +1,4 @@
-"""The ``hdplan`` command: plan, compare, sample, render, scenes.
+"""The ``hdplan`` command: plan, compare, sample, render, view, scenes.
 
 Every bad input ends with a one- or two-line message on stderr and exit status 2,
 without a traceback (``--debug`` shows one).
@@ -109,6 +109,10 @@ def _parser() -> argparse.ArgumentParser:
     _planner_args(plan)
     _output_args(plan)
     _add_output_flag(plan, "--json", "result JSON")
+    plan.add_argument(
+        "--view", action="store_true", help="then replay it in MuJoCo Studio's web viewer"
+    )
+    _view_args(plan)
     plan.set_defaults(run=_cmd_plan)
 
     cmp_ = sub.add_parser("compare", help="run every applicable planner and print the table")
@@ -137,10 +141,20 @@ def _parser() -> argparse.ArgumentParser:
     _output_args(render)
     render.set_defaults(run=_cmd_render)
 
+    view = sub.add_parser(
+        "view", help="replay a saved result in MuJoCo Studio's web viewer (a browser)"
+    )
+    view.add_argument("result", help="a JSON written by 'hdplan plan --json'")
+    view.add_argument("--show", choices=("path", "motion"), default="path",
+                      help="what to replay in a loop (default path)")  # fmt: skip
+    view.add_argument("--joint-speed", type=float, default=90.0, help="replay speed [deg/s]")
+    _view_args(view)
+    view.set_defaults(run=_cmd_view)
+
     scenes = sub.add_parser("scenes", help="list the shipped scenes and their keyframes")
     scenes.set_defaults(run=_cmd_scenes)
 
-    for sp in (plan, cmp_, sample, render, scenes):
+    for sp in (plan, cmp_, sample, render, view, scenes):
         sp.add_argument(
             "--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks"
         )
@@ -172,8 +186,8 @@ _RENDER_DEFAULTS: dict[str, Any] = {
     "show": "path", "width": 640, "height": 480, "fps": 30.0, "joint_speed": 90.0,
 }  # fmt: skip
 _RENDER_USERS = {
-    "show": ("video", "strip"), "width": ("video",), "height": ("video",), "fps": ("video",),
-    "joint_speed": ("video", "strip"), "camera": ("video", "strip"),
+    "show": ("video", "strip", "view"), "width": ("video",), "height": ("video",),
+    "fps": ("video",), "joint_speed": ("video", "strip", "view"), "camera": ("video", "strip"),
     "azimuth": ("video", "strip"), "elevation": ("video", "strip"),
     "distance": ("video", "strip"), "lookat": ("video", "strip"), "quality": ("video",),
     "gl": ("video", "strip"),
@@ -264,6 +278,15 @@ def _add_output_flag(p: argparse.ArgumentParser, flag: str, what: str) -> None:
     action.equals_only = True  # type: ignore[attr-defined]
 
 
+def _view_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--host",
+        help="viewer: IP address to listen on (default 127.0.0.1, this machine only; "
+        "0.0.0.0: every interface, and anyone who can reach the port controls the viewer)",
+    )
+    p.add_argument("--port", type=int, help="viewer: TCP port (default: a free one from 8080)")
+
+
 def _output_args(p: argparse.ArgumentParser) -> None:
     for flag, what in (
         ("--video", "MP4 or GIF of the arm's motion"),
@@ -332,7 +355,7 @@ def _check_render_options(args: argparse.Namespace) -> None:
         v = getattr(args, name, None)
         if v is None or v is False:
             continue
-        if not any(getattr(args, u, None) is not None for u in users):
+        if not any(getattr(args, u, None) not in (None, False) for u in users):
             flag = f"--{name.replace('_', '-')}"
             need = " or ".join(f"--{u}" for u in users)
             raise InvalidOption(f"{flag} shapes {need}, which this command does not write")
@@ -416,10 +439,13 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     opts = _planner_options(args)
     _check_render_options(args)
     camera = _camera(args)
+    _check_view_args(args)
     target = _load(args)
     stem = default_output_dir(target.source, RENDERS) / args.planner
     outs = _chosen_outputs(args, stem, ("json", "video", "strip", "cspace", "picture"))
     _check_outputs(args, target, outs, target.inputs)
+    if args.view and target.scene is None:
+        raise InvalidOption("--view replays an arm: it needs an MJCF scene, not a map")
     result = plan(
         target.world,
         target.start,
@@ -441,6 +467,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         print(f"wrote {path}")
     for p in _render(args, target, result, outs, camera):
         print(f"wrote {p}")
+    if args.view:
+        _view(args, target, result)
     return 0 if result.success else EXIT_NO_PATH
 
 
@@ -634,6 +662,65 @@ def _cmd_render(args: argparse.Namespace) -> int:
     for p in _render(args, target, result, outs, camera):
         print(f"wrote {p}")
     return 0
+
+
+def _check_view_args(args: argparse.Namespace) -> None:
+    given = [f"--{k}" for k in ("host", "port") if getattr(args, k) is not None]
+    if given and not getattr(args, "view", True):
+        raise InvalidOption(f"{' and '.join(given)} apply to the viewer: add --view")
+    from hdplan.view import LOOPBACK, check_address
+
+    check_address(args.host or LOOPBACK, args.port or 0)
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from hdplan.outputs import check_result, read_result, result_target
+
+    _check_positive(args)
+    _check_view_args(args)
+    doc, result = read_result(args.result)
+    if doc.get("source", {}).get("kind") != "scene":
+        raise InvalidOption(f"{args.result} was planned on a map: view replays an arm in a scene")
+    target = result_target(doc)
+    for warning in check_result(doc, result, target):
+        print(f"hdplan view: warning: {warning}", file=sys.stderr)
+    _view(args, target, result)
+    return 0
+
+
+def _view(args: argparse.Namespace, target: Target, result: Any) -> None:
+    """Replay in the web viewer until Ctrl-C."""
+    from hdplan import view
+
+    show, joint_speed = _render_option(args, "show"), _render_option(args, "joint_speed")
+    playback = view.playback_from_result(target, result, show=show, joint_speed_deg=joint_speed)
+    model = view.viewer_model(target, playback, reached_goal=result.success)
+    host = view.check_address(args.host or view.LOOPBACK, args.port or 0)
+
+    def ready(address: str, port: int) -> None:
+        if not view.is_loopback(address):
+            print(
+                f"hdplan view: warning: listening on {address}: anyone who can reach port "
+                f"{port} controls the viewer (no authentication, no encryption)",
+                file=sys.stderr,
+            )
+        where = "this machine only" if view.is_loopback(address) else f"all of {address}"
+        print(
+            f"hdplan view: {target.source.name}, {result.planner} {show} "
+            f"({playback.duration:.1f} s at {joint_speed:g} deg/s) at "
+            f"{view.url_for(address, port)} ({where}; Ctrl-C stops)",
+            flush=True,
+        )
+
+    view.serve(
+        model,
+        playback,
+        host=host,
+        port=args.port or 0,
+        title=f"hdplan: {target.name} {result.planner}",
+        on_ready=ready,
+    )
+    print("hdplan view: stopped", flush=True)
 
 
 def _cmd_scenes(args: argparse.Namespace) -> int:

@@ -50,3 +50,7 @@ class TimeLimitReached(Exception):
     :func:`hdplan.plan` turns it into ``Status.TIME_LIMIT``; it never reaches a
     caller of the public API.
     """
+
+
+class ViewerError(HdplanError):
+    """MuJoCo Studio's web viewer is missing or unsupported, or cannot listen where asked."""
