@@ -5,7 +5,8 @@ Lazy worlds run a collision check for each cell they are asked about (the
 grid at once with ``mujoco.batch.Batch`` on all cores and cache it on disk as a
 compressed ``.npz``, keyed by a sha256 of everything that decides the answer: the
 collision model's content (MJB bytes, margins applied), the planning joints and
-their ranges, the resolution, the hold pose, the margin, the MuJoCo version and the
+their ranges, the resolution, the hold pose, the margin, the cell mode (centre or
+certified), the MuJoCo version and the
 cache format. A cache file whose key, shape or checksum does not match is rebuilt,
 never used.
 """
@@ -25,6 +26,7 @@ import mujoco
 import numpy as np
 import numpy.typing as npt
 
+from hdplan.certify import check_cells
 from hdplan.errors import InvalidOption
 from hdplan.scene import BATCH_SIZE, _check_resolution
 
@@ -76,12 +78,16 @@ class MujocoWorld:
       cache_dir: Directory of cached eager grids; default :func:`default_cache_dir`.
       progress: Progress bar while classifying the grid (tqdm, on stderr); default:
         only when stderr is a terminal.
+      cells: ``"centre"`` (a cell is Obs when the arm collides at its centre) or
+        ``"certified"`` (Obs unless the arm is collision free in the whole closed
+        cell; see :mod:`hdplan.certify`).
 
     Attributes:
       scene: The scene.
       resolution: l.
       shape: (2**l,) * m.
       lazy: Whether cells are checked when asked.
+      cells: The cell mode, ``"centre"`` or ``"certified"``.
       checks: Cells answered by :meth:`is_obs_many`, repeats included.
       classified: Configurations this world ran through MuJoCo (0 after a cache hit).
       cache_hit: Whether the eager grid came from the cache; None until classified.
@@ -100,9 +106,11 @@ class MujocoWorld:
         lazy: bool = True,
         cache_dir: str | os.PathLike[str] | None = None,
         progress: bool | None = None,
+        cells: str = "centre",
     ) -> None:
         self.scene = scene
         self.resolution = _check_resolution(resolution)
+        self.cells = check_cells(cells)
         self.shape: tuple[int, ...] = (1 << self.resolution,) * scene.ndim
         self.lazy = lazy
         self.cache_dir = default_cache_dir() if cache_dir is None else Path(cache_dir)
@@ -131,7 +139,8 @@ class MujocoWorld:
     # -- the World protocol ------------------------------------------------------------
 
     def is_obs_many(self, cells: npt.NDArray[np.intp]) -> npt.NDArray[np.bool_]:
-        """Classify cells (True = Obs: the arm collides at the cell's centre).
+        """Classify cells (True = Obs: the arm collides at the cell's centre, or, with
+        certified cells, somewhere in the cell).
 
         Args:
           cells: (n, m) int, in-grid cell indices.
@@ -144,7 +153,13 @@ class MujocoWorld:
         if self._grid is not None:
             return np.asarray(self._grid[tuple(c.T)], dtype=bool)
         self.classified += len(c)
-        return self.scene.in_collision_many(self.scene.configs(c, self.resolution))
+        return self._classify(self.scene.configs(c, self.resolution))
+
+    def _classify(self, q: npt.NDArray[np.float64]) -> npt.NDArray[np.bool_]:
+        if self.cells == "centre":
+            return self.scene.in_collision_many(q)
+        half = self.scene.cell_size(self.resolution) / 2
+        return self.scene.certifier().classify(q, half)[1]
 
     # -- eager classification ----------------------------------------------------------
 
@@ -161,7 +176,8 @@ class MujocoWorld:
             return self._grid
         self._check_memory()
         key = self.cache_key()
-        path = self.cache_dir / f"{self.scene.name}-l{self.resolution}-{key[:16]}.npz"
+        mode = "" if self.cells == "centre" else f"-{self.cells}"
+        path = self.cache_dir / f"{self.scene.name}-l{self.resolution}{mode}-{key[:16]}.npz"
         self.cache_path = path
         grid = _load(path, key, self.shape)
         self.cache_hit = grid is not None
@@ -182,6 +198,7 @@ class MujocoWorld:
             "joints=" + ",".join(s.joint_names),
             f"resolution={self.resolution}",
             f"margin={s.margin!r}",
+            f"cells={self.cells}",
         ):
             h.update(part.encode() + b"\0")
         h.update(np.ascontiguousarray(s.ranges, dtype="<f8").tobytes())
@@ -222,7 +239,7 @@ class MujocoWorld:
                 hi = min(n, lo + BATCH_SIZE)
                 cells = np.stack(np.unravel_index(np.arange(lo, hi), self.shape), axis=1)
                 q = self.scene.configs(cells, self.resolution)
-                flat[lo:hi] = self.scene.in_collision_many(q)
+                flat[lo:hi] = self._classify(q)
                 bar.update(hi - lo)
         self.classified += n
         return flat.reshape(self.shape)
@@ -231,7 +248,7 @@ class MujocoWorld:
         mode = "lazy" if self._grid is None else "eager"
         return (
             f"MujocoWorld({self.scene.name!r}, resolution={self.resolution}, "
-            f"shape={self.shape}, {mode}, checks={self.checks})"
+            f"shape={self.shape}, {mode}, cells={self.cells!r}, checks={self.checks})"
         )
 
 

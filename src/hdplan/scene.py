@@ -47,6 +47,7 @@ import numpy.typing as npt
 from hdplan.errors import InvalidOption, InvalidProblem, SceneError, UnknownName
 
 if TYPE_CHECKING:
+    from hdplan.certify import Certifier
     from hdplan.mujoco_world import MujocoWorld
 
 Cell = tuple[int, ...]
@@ -120,6 +121,7 @@ class Scene:
 
         joint_ids = self._select_joints(joints)
         self.joint_names: tuple[str, ...] = tuple(_joint_name(model, j) for j in joint_ids)
+        self._joint_ids = np.array(joint_ids, dtype=np.intp)
         self._qadr = np.array([model.jnt_qposadr[j] for j in joint_ids], dtype=np.intp)
         self.ranges: RealArray = self._ranges(joint_ids, ranges_rad)
         self.ranges.flags.writeable = False
@@ -151,6 +153,7 @@ class Scene:
         self._batch_qpos: RealArray | None = None
         self._batch_ncon: npt.NDArray[np.int32] | None = None
         self._batch_ids = np.arange(BATCH_SIZE, dtype=np.int32)
+        self._certifier: Certifier | None = None
 
     # -- construction ----------------------------------------------------------------
 
@@ -640,6 +643,38 @@ class Scene:
         mujoco.mj_saveModel(m, None, buf)
         return buf.tobytes()
 
+    # -- certified cells (hdplan.certify) -----------------------------------------------
+
+    @property
+    def joint_ids(self) -> npt.NDArray[np.intp]:
+        """(m,) the planning joints' ids in the model."""
+        return self._joint_ids
+
+    @property
+    def qpos_adr(self) -> npt.NDArray[np.intp]:
+        """(m,) the planning joints' addresses in qpos."""
+        return self._qadr
+
+    @property
+    def hold_key(self) -> int:
+        """The hold keyframe's id, or -1 for qpos0."""
+        return self._hold_key
+
+    @property
+    def collision_model(self) -> mujoco.MjModel:
+        """The private model whose contacts mean "collides" (margins applied); read only."""
+        return self._check_model
+
+    def certifier(self) -> Certifier:
+        """This scene's :class:`hdplan.certify.Certifier` (made once, on first use)."""
+        if self._certifier is None:
+            from hdplan.certify import Certifier
+
+            self._certifier = Certifier(
+                self, batch_size=BATCH_SIZE, batch_threshold=BATCH_THRESHOLD
+            )
+        return self._certifier
+
     def world(
         self,
         resolution: int,
@@ -647,6 +682,7 @@ class Scene:
         lazy: bool = True,
         cache_dir: str | os.PathLike[str] | None = None,
         progress: bool | None = None,
+        cells: str = "centre",
     ) -> MujocoWorld:
         """The digital map of this scene at a resolution, as a :class:`hdplan.World`.
 
@@ -657,10 +693,20 @@ class Scene:
             ``~/.cache/hdplan``.
           progress: Show a progress bar while classifying the grid; default: only
             when stderr is a terminal.
+          cells: ``"centre"`` (default): a cell is Free when the arm is collision free
+            at its centre. ``"certified"``: Free only when the arm is collision free
+            at every configuration in the closed cell, so that the straight motion
+            between the centres of two neighbouring Free cells is collision free
+            (a sound bound, checked at the centre; see :mod:`hdplan.certify`).
+
+        Raises:
+          InvalidOption: cells is neither mode.
         """
         from hdplan.mujoco_world import MujocoWorld
 
-        return MujocoWorld(self, resolution, lazy=lazy, cache_dir=cache_dir, progress=progress)
+        return MujocoWorld(
+            self, resolution, lazy=lazy, cache_dir=cache_dir, progress=progress, cells=cells
+        )
 
     def __repr__(self) -> str:
         deg = ", ".join(
