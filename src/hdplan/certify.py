@@ -32,12 +32,16 @@ by the triangle inequality along the steps
 
     |p(q) - p(c)| <= Σ_{j in J(b)} 2 sin(δ_j / 2) · r_j(p, c).
 
-For a geom g with frame origin x_g and bounding radius ρ_g (``geom_rbound``: every
-point of g is within ρ_g of x_g, the sphere MuJoCo's own broad phase tests),
-``r_j(p, c) <= r_j(x_g, c) + ρ_g`` for each of its points, so no point of g moves
-by more than
+For a geom g, take core points e_1..e_k fixed in its frame and an inflation radius
+s_g such that every point of g is within s_g of the core points' convex hull: a
+sphere's centre and radius, a capsule's or cylinder's two end centres and radius, a
+box's (or an ellipsoid's bounding box's) 8 corners and 0, else the frame origin and
+``geom_rbound`` (the sphere MuJoCo's own broad phase trusts). A point's distance
+from a line is convex, so over the hull it is largest at a core point, and every
+point p of g has ``r_j(p, c) <= max_k r_j(e_k, c) + s_g``. No point of g moves by
+more than
 
-    D_g(c) = Σ_{j in J(g)} 2 sin(δ_j / 2) · (r_j(x_g, c) + ρ_g),
+    D_g(c) = Σ_{j in J(g)} 2 sin(δ_j / 2) · (max_k r_j(e_k, c) + s_g),
 
 and D_g = 0 for geoms no planning joint moves (obstacles, the world). Since each
 point of two geoms A and B moves by at most D_A and D_B, their distance at any q in
@@ -45,7 +49,9 @@ the cell is at least their distance at c minus D_A + D_B. With the clearance
 margin m (0 by default) a configuration collides when two geoms come closer than
 m; so the cell is certified Free when, at its centre, every pair of geoms that
 MuJoCo would test is at least ``D_A + D_B + m`` apart. Self-collision pairs move on
-both sides, so both bounds count.
+both sides, so both bounds count. (``CellBound(core="sphere")``, the frame origin
+and ``geom_rbound`` for every geom, is sound too and looser; scripts/check_certified.py
+measures both.)
 
 How MuJoCo checks it
 --------------------
@@ -158,7 +164,7 @@ class CellBound:
         collidable[np.asarray(model.pair_geom2, dtype=np.intp)] = True
         moved_by &= collidable[None, :]
         self.moved_by = moved_by
-        self.moving = moved_by.any(axis=0)
+        self.moving: BoolArray = np.asarray(moved_by.any(axis=0), dtype=bool)
         self.geoms = np.flatnonzero(self.moving)
         cores = [_core(model, int(g), core) for g in self.geoms]
         k = max((len(c[0]) for c in cores), default=1)
@@ -285,8 +291,8 @@ class Certifier:
         unbounded = [
             g
             for g in np.flatnonzero(self.bound.moving)
-            if int(base.geom_type[g]) in (int(mujoco.mjtGeom.mjGEOM_PLANE), int(mujoco.mjtGeom.mjGEOM_HFIELD))
-            and (base.geom_contype[g] or base.geom_conaffinity[g])
+            if int(base.geom_type[g])
+            in (int(mujoco.mjtGeom.mjGEOM_PLANE), int(mujoco.mjtGeom.mjGEOM_HFIELD))
         ]
         if unbounded:
             names = ", ".join(repr(base.geom(int(g)).name or f"geom{g}") for g in unbounded)
