@@ -371,37 +371,48 @@ class Certifier:
         centre = np.empty(n, dtype=bool)
         cert = np.empty(n, dtype=bool)
         if n <= self.batch_threshold:
-            for i in range(n):
-                centre[i], cert[i] = self._classify_one(q[i], hw)
-            return centre, cert
+            return self._classify_loop(q, hw)
         for lo in range(0, n, self.batch_size):
             hi = min(n, lo + self.batch_size)
             centre[lo:hi], cert[lo:hi] = self._classify_chunk(q[lo:hi], hw)
         return centre, cert
 
-    def _classify_one(self, q: RealArray, hw: RealArray) -> tuple[bool, bool]:
+    def _classify_loop(self, q: RealArray, hw: RealArray) -> tuple[BoolArray, BoolArray]:
+        """The batch's passes in a plain loop (cheaper for a sensor's few cells)."""
         scene = self.scene
+        n = len(q)
         m0, d0 = self.models[0], self._datas[0]
-        d0.qpos[:] = scene.qpos(q)
-        # Kinematics places the geoms, collision lists the contacts (as Scene does).
-        mujoco.mj_kinematics(m0, d0)
-        mujoco.mj_collision(m0, d0)
-        if d0.ncon > 0:
-            return True, True
-        d = self.bound.displacement(
-            d0.geom_xpos[None], d0.geom_xmat[None], d0.xanchor[None], d0.xaxis[None], hw
-        )
+        ng, nj = m0.ngeom, m0.njnt
+        xpos, xmat = np.empty((n, ng, 3)), np.empty((n, ng, 9))
+        anchor, axis = np.empty((n, nj, 3)), np.empty((n, nj, 3))
+        qpos = np.repeat(scene.hold_qpos[None], n, axis=0)
+        qpos[:, scene.qpos_adr] = q
+        centre = np.empty(n, dtype=bool)
+        for i in range(n):
+            d0.qpos[:] = qpos[i]
+            # Kinematics places the geoms, collision lists the contacts (as Scene does).
+            mujoco.mj_kinematics(m0, d0)
+            mujoco.mj_collision(m0, d0)
+            centre[i] = d0.ncon > 0
+            xpos[i], xmat[i], anchor[i], axis[i] = d0.geom_xpos, d0.geom_xmat, d0.xanchor, d0.xaxis
+        cert = centre.copy()
+        todo = np.flatnonzero(~centre)
+        if not todo.size:
+            return centre, cert
+        d = self.bound.displacement(xpos[todo], xmat[todo], anchor[todo], axis[todo], hw)
         geoms, pairs = self.margins(d)
-        for k in range(1, len(self.models)):
-            mk, dk = self.models[k], self._datas[k]
-            mk.geom_margin[:] = geoms[k - 1][0]
-            mk.pair_margin[:] = pairs[k - 1][0]
-            dk.qpos[:] = d0.qpos
-            mujoco.mj_kinematics(mk, dk)
-            mujoco.mj_collision(mk, dk)
-            if dk.ncon > 0:
-                return False, True
-        return False, False
+        for r, i in enumerate(todo.tolist()):
+            for k in range(1, len(self.models)):
+                mk, dk = self.models[k], self._datas[k]
+                mk.geom_margin[:] = geoms[k - 1][r]
+                mk.pair_margin[:] = pairs[k - 1][r]
+                dk.qpos[:] = qpos[i]
+                mujoco.mj_kinematics(mk, dk)
+                mujoco.mj_collision(mk, dk)
+                if dk.ncon > 0:
+                    cert[i] = True
+                    break
+        return centre, cert
 
     def _batch(self) -> list[mujoco.batch.Batch]:
         if self._batches is None:

@@ -89,6 +89,10 @@ def _parser() -> argparse.ArgumentParser:
     sample.add_argument("--joints", type=_names, help="planning joints, comma-separated")
     sample.add_argument("--hold", help="keyframe holding the other joints (default start)")
     sample.add_argument("--margin", type=float, default=0.0, help="clearance margin [m]")
+    sample.add_argument(
+        "--cells", choices=("centre", "certified"), default="centre",
+        help="centre: classify cell centres; certified: also whole cells, both counts shown",
+    )  # fmt: skip
     sample.add_argument("--cache-dir", help="cache folder (default $HDPLAN_CACHE or ~/.cache)")
     sample.set_defaults(run=_cmd_sample)
 
@@ -153,6 +157,11 @@ def _target_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--goal", help="as --start (default keyframe goal)")
     p.add_argument("--scenario", type=int, help="maps: problem N of the .scen/.3dscen beside it")
     p.add_argument("--margin", type=float, help="scenes: clearance margin [m] (default 0)")
+    p.add_argument(
+        "--cells", choices=("centre", "certified"),
+        help="scenes: a cell is Free when its centre is (centre, default) or when the "
+        "whole cell is (certified: motions between Free cells are collision free)",
+    )  # fmt: skip
     p.add_argument("--cache-dir", help="scenes: cache of eager grids")
 
 
@@ -205,7 +214,7 @@ def _load(args: argparse.Namespace, *, lazy: bool = True) -> Target:
 
     _check_positive(args)
     if maps.is_map_file(resolve(args.target)):
-        given = [f"--{k.replace('_', '-')}" for k in ("resolution", "margin", "cache_dir")
+        given = [f"--{k.replace('_', '-')}" for k in ("resolution", "margin", "cache_dir", "cells")
                  if getattr(args, k) is not None]  # fmt: skip
         if given:
             verb = "applies" if len(given) == 1 else "apply"
@@ -225,6 +234,7 @@ def _load(args: argparse.Namespace, *, lazy: bool = True) -> Target:
         lazy=lazy,
         margin=0.0 if args.margin is None else args.margin,
         cache_dir=args.cache_dir,
+        cells=args.cells or "centre",
     )
 
 
@@ -400,15 +410,25 @@ def _cmd_sample(args: argparse.Namespace) -> int:
             "whose cells are already known"
         )
     scene = Scene.from_file(path, joints=args.joints, hold=args.hold, margin=args.margin)
-    world = scene.world(args.resolution, lazy=True, cache_dir=args.cache_dir)
-    t0 = time.perf_counter()
-    occ = world.occupancy()
-    dt = time.perf_counter() - t0
-    obs = int(occ.sum())
-    how = "from the cache" if world.cache_hit else f"{world.classified} configurations classified"
-    print(f"{path.name}: {occ.shape} cells, {occ.size - obs} Free, {obs} Obs "
-          f"({100 * obs / occ.size:.1f}% Obs); {how} in {dt:.2f} s")  # fmt: skip
-    print(f"cache: {world.cache_path}")
+    modes = ("centre",) if args.cells == "centre" else ("centre", "certified")
+    grids = {}
+    for mode in modes:
+        world = scene.world(args.resolution, lazy=True, cache_dir=args.cache_dir, cells=mode)
+        t0 = time.perf_counter()
+        occ = world.occupancy()
+        dt = time.perf_counter() - t0
+        grids[mode] = occ
+        obs = int(occ.sum())
+        how = "from the cache" if world.cache_hit else f"{world.classified} cells classified"
+        label = "" if len(modes) == 1 else f" {mode + ' cells:':<16}"
+        print(f"{path.name}:{label} {occ.shape} cells, {occ.size - obs} Free, {obs} Obs "
+              f"({100 * obs / occ.size:.1f}% Obs); {how} in {dt:.2f} s")  # fmt: skip
+        print(f"cache: {world.cache_path}")
+    if len(modes) == 2:
+        centre_free = int((~grids["centre"]).sum())
+        lost = int((grids["certified"] & ~grids["centre"]).sum())
+        share = 100 * lost / centre_free if centre_free else 0.0
+        print(f"certified calls {lost} of the {centre_free} centre-Free cells Obs ({share:.1f}%)")
     return 0
 
 
@@ -432,6 +452,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
             start=src.get("start"),
             goal=src.get("goal"),
             margin=float(src.get("margin", 0.0)),
+            cells=str(src.get("cells", "centre")),
         )
     else:
         start, goal = (",".join(str(v) for v in doc[k]) for k in ("start", "goal"))

@@ -137,6 +137,7 @@ class Target:
             info["joint_names"] = list(self.scene.joint_names)
             info["ranges_rad"] = np.asarray(self.scene.ranges).tolist()
             info["resolution"] = self.resolution
+            info["cells"] = self.settings.get("cells", "centre")
         return info
 
     def path_q_rad(self, cells: Sequence[Cell]) -> list[list[float]]:
@@ -159,6 +160,7 @@ def load_target(
     margin: float = 0.0,
     cache_dir: str | os.PathLike[str] | None = None,
     progress: bool | None = None,
+    cells: str = "centre",
 ) -> Target:
     """Load a scene or map and its start and goal.
 
@@ -177,6 +179,8 @@ def load_target(
       margin: Scenes: clearance margin [m].
       cache_dir: Scenes: where eager grids are cached.
       progress: Progress bar while classifying; default only on a terminal.
+      cells: Scenes: ``"centre"`` or ``"certified"`` cells (:meth:`hdplan.Scene.world`);
+        with certified cells the start's and goal's cells must be certified Free.
     """
     path = resolve(spec)
     if maps.is_map_file(path):
@@ -186,7 +190,7 @@ def load_target(
     if scenario is not None:
         raise InvalidProblem("--scenario applies to map files; scenes use --start/--goal")
     return _load_scene_target(
-        path, resolution, joints, hold, start, goal, lazy, margin, cache_dir, progress
+        path, resolution, joints, hold, start, goal, lazy, margin, cache_dir, progress, cells
     )
 
 
@@ -201,8 +205,12 @@ def _load_scene_target(
     margin: float,
     cache_dir: str | os.PathLike[str] | None,
     progress: bool | None,
+    cells: str = "centre",
 ) -> Target:
+    from hdplan.certify import check_cells
     from hdplan.scene import Scene
+
+    cells = check_cells(cells)
 
     scene = Scene.from_file(path, joints=list(joints) if joints else None, hold=hold, margin=margin)
     start_spec = start if start is not None else "start"
@@ -211,7 +219,18 @@ def _load_scene_target(
     q_goal = scene.parse_config(goal_spec, what="goal")
     s = scene.free_cell(q_start, resolution, what="start")
     g = scene.free_cell(q_goal, resolution, what="goal")
-    world = scene.world(resolution, lazy=lazy, cache_dir=cache_dir, progress=progress)
+    world = scene.world(resolution, lazy=lazy, cache_dir=cache_dir, progress=progress, cells=cells)
+    if cells == "certified":
+        half = scene.cell_size(resolution) / 2
+        _, obs = scene.certifier().classify(scene.configs([s, g], resolution), half)
+        for what, cell, bad in (("start", s, obs[0]), ("goal", g, obs[1])):
+            if bad:
+                raise InvalidProblem(
+                    f"the {what}'s cell {cell} at resolution {resolution} is not "
+                    "certified Free: the arm comes too close to an obstacle somewhere in "
+                    "the cell; choose a finer resolution, a configuration further from "
+                    "obstacles, or centre cells"
+                )
     return Target(
         name=path.stem,
         kind="scene",
@@ -230,6 +249,7 @@ def _load_scene_target(
             "goal": goal_spec,
             "resolution": resolution,
             "margin": margin,
+            "cells": cells,
         },
     )
 
