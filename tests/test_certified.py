@@ -1,0 +1,269 @@
+"""Certified cells: whole cells collision free, checked by sampling with plain MuJoCo.
+
+The reference is independent of hdplan: a fresh model from the MJCF file, the arm
+placed with mj_kinematics and checked with mj_collision (contacts after MuJoCo's
+filtering), at configurations drawn inside the cells (uniformly, and at corners).
+The full check (>= 10^6 configurations, l = 5..8) is scripts/check_certified.py.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from hdplan.certify import CellBound, Certifier, check_cells
+from hdplan.errors import InvalidOption, InvalidProblem
+from hdplan.scene import BATCH_THRESHOLD, Scene
+from hdplan.targets import load_target
+
+MODELS = Path(__file__).resolve().parents[1] / "models"
+SCENES = sorted(MODELS.glob("**/scene*.xml"))
+PLATE = MODELS / "hd_arm" / "scene_plate.xml"
+
+# A 3-link arm that can hit itself (link 3 folds back onto link 1) next to a 1 mm
+# plate: self-collision pairs and a thin obstacle in one small model.
+FOLDING = """
+<mujoco>
+  <compiler angle="radian" boundmass="0.01" boundinertia="1e-4"/>
+  <worldbody>
+    <geom name="plate" type="box" size="0.0005 0.4 0.4" pos="0.45 0 0.4"/>
+    <body name="l1" pos="0 0 0.4">
+      <joint name="a" axis="0 0 1" range="-3 3"/>
+      <geom name="g1" type="capsule" fromto="0 0 0 0.3 0 0" size="0.03"/>
+      <body name="l2" pos="0.3 0 0">
+        <joint name="b" axis="0 0 1" range="-2.8 2.8"/>
+        <geom name="g2" type="box" size="0.1 0.02 0.02" pos="0.1 0 0"/>
+        <body name="l3" pos="0.2 0 0">
+          <joint name="c" axis="0 0 1" range="-2.8 2.8"/>
+          <geom name="g3" type="sphere" size="0.04" pos="0.15 0 0"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <keyframe><key name="start" qpos="0 0 0"/></keyframe>
+</mujoco>
+"""
+
+
+def reference_collides(path: Path, joints: list[str], q_rad: np.ndarray) -> np.ndarray:
+    """Plain MuJoCo, independent of hdplan: contacts at each configuration [rad]."""
+    m = mujoco.MjModel.from_xml_path(str(path))
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("start").id)
+    adr = [m.jnt_qposadr[m.joint(j).id] for j in joints]
+    out = np.empty(len(q_rad), dtype=bool)
+    for i, q in enumerate(q_rad):
+        d.qpos[adr] = q
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_collision(m, d)
+        out[i] = d.ncon > 0
+    return out
+
+
+def inside(rng: np.random.Generator, centres: np.ndarray, half: np.ndarray, n: int) -> np.ndarray:
+    """n configurations in the closed cells around centres: uniform, and corners."""
+    pick = centres[rng.integers(0, len(centres), size=n)]
+    u = rng.uniform(-1.0, 1.0, size=pick.shape)
+    u[: n // 4] = np.sign(u[: n // 4])  # a quarter at corners
+    return np.asarray(pick + u * half)
+
+
+def all_cells(shape: tuple[int, ...]) -> np.ndarray:
+    return np.indices(shape).reshape(len(shape), -1).T
+
+
+@pytest.fixture(scope="module")
+def folding(tmp_path_factory: pytest.TempPathFactory) -> Scene:
+    path = tmp_path_factory.mktemp("folding") / "folding.xml"
+    path.write_text(FOLDING)
+    return Scene.from_file(path, joints=["a", "b", "c"])
+
+
+# -- soundness: sampling inside certified-Free cells --------------------------------------
+
+
+@pytest.mark.parametrize("path", SCENES, ids=lambda p: p.stem)
+def test_certified_free_cells_are_free_everywhere_inside(path: Path) -> None:
+    scene = Scene.from_file(path)
+    rng = np.random.default_rng(11)
+    for resolution in (5, 6):
+        world = scene.world(resolution, cells="certified")
+        cells = rng.integers(0, 1 << resolution, size=(3000, 3))
+        obs = world.is_obs_many(cells)
+        free = scene.configs(cells[~obs], resolution)
+        assert len(free) > 500
+        q = inside(rng, free, scene.cell_size(resolution) / 2, 8_000)
+        assert not reference_collides(path, list(scene.joint_names), q).any(), resolution
+
+
+def test_self_collision_and_thin_plate_cells_are_free_inside(folding: Scene) -> None:
+    assert folding.certifier()._has_self_pairs  # g1 with g3: both sides move
+    assert folding.path is not None
+    rng = np.random.default_rng(5)
+    for resolution in (5, 6):
+        cells = rng.integers(0, 1 << resolution, size=(4000, 3))
+        centre_obs, cert_obs = folding.certifier().classify(
+            folding.configs(cells, resolution), folding.cell_size(resolution) / 2
+        )
+        assert centre_obs.any() and (~cert_obs).sum() > 100
+        free = folding.configs(cells[~cert_obs], resolution)
+        q = inside(rng, free, folding.cell_size(resolution) / 2, 10_000)
+        assert not reference_collides(folding.path, ["a", "b", "c"], q).any(), resolution
+        # and centre cells are not whole-cell free: sampling finds collisions in them
+        loose = folding.configs(cells[~centre_obs & cert_obs], resolution)
+        q = inside(rng, loose, folding.cell_size(resolution) / 2, 5_000)
+        assert reference_collides(folding.path, ["a", "b", "c"], q).any()
+
+
+def test_bound_covers_every_point_of_every_geom() -> None:
+    """D_g(c) >= how far points of the geom move in the cell, by forward kinematics.
+
+    The points: each core point plus a random offset up to the inflation radius (the
+    set the bound covers, a superset of the geom), in the geom's frame.
+    """
+    scene = Scene.from_file(MODELS / "hd_arm" / "scene.xml")
+    m = scene.collision_model
+    d = mujoco.MjData(m)
+    rng = np.random.default_rng(3)
+    resolution = 4
+    half = scene.cell_size(resolution) / 2
+
+    def world_points(g: int, local: np.ndarray) -> np.ndarray:
+        return np.asarray(d.geom_xpos[g] + local @ d.geom_xmat[g].reshape(3, 3).T)
+
+    for core in ("hull", "sphere"):
+        bound = CellBound(m, scene.joint_ids, core=core)
+        assert len(bound.geoms) == 4  # the arm's collision geoms, not its visual ones
+        for cell in rng.integers(0, 16, size=(25, 3)):
+            c = scene.config(cell, resolution)
+            d.qpos[:] = scene.qpos(c)
+            mujoco.mj_kinematics(m, d)
+            dmax = bound.displacement(
+                d.geom_xpos[None], d.geom_xmat[None], d.xanchor[None], d.xaxis[None], half
+            )[0]
+            local, before = {}, {}
+            for i, g in enumerate(bound.geoms):
+                dirs = rng.normal(size=(30, 3))
+                dirs *= rng.uniform(0, bound.inflation[i], size=(30, 1)) / np.linalg.norm(
+                    dirs, axis=1, keepdims=True
+                )
+                local[g] = bound.core[i][rng.integers(0, bound.core.shape[1], size=30)] + dirs
+                before[g] = world_points(g, local[g])
+            for q in inside(rng, c[None], half, 30):
+                d.qpos[:] = scene.qpos(q)
+                mujoco.mj_kinematics(m, d)
+                for g in bound.geoms:
+                    moved = np.linalg.norm(world_points(g, local[g]) - before[g], axis=1).max()
+                    assert moved <= dmax[g] + 1e-12, (core, g, moved, dmax[g])
+
+
+def test_segments_between_certified_path_cells_are_free() -> None:
+    """The thin plate: centre cells let the motion cut through it, certified cells not."""
+    from hdplan.api import plan
+
+    penetrating = {}
+    for cells in ("centre", "certified"):
+        target = load_target(PLATE, resolution=5, cells=cells)
+        result = plan(target.world, target.start, target.goal, planner="hdi")
+        assert result.success
+        q = np.array(target.path_q_rad(result.path))
+        t = np.linspace(0.0, 1.0, 65)[:-1, None, None]
+        seg = (q[:-1] * (1 - t) + q[1:] * t).reshape(-1, 3)
+        penetrating[cells] = int(reference_collides(PLATE, list(target.scene.joint_names),
+                                                    seg).sum())  # fmt: skip
+    assert penetrating["centre"] > 0  # the problem certified cells solve
+    assert penetrating["certified"] == 0
+
+
+# -- the same answers on every path ------------------------------------------------------
+
+
+def test_loop_equals_batch_and_centre_is_unchanged(folding: Scene) -> None:
+    scene = Scene.from_file(MODELS / "hd_arm" / "scene.xml")
+    for s in (scene, folding):
+        rng = np.random.default_rng(2)
+        resolution = 6
+        cells = rng.integers(0, 64, size=(800, 3))
+        q = s.configs(cells, resolution)
+        half = s.cell_size(resolution) / 2
+        centre, cert = s.certifier().classify(q, half)
+        # centre classification is exactly today's (Scene.in_collision_many)
+        np.testing.assert_array_equal(centre, s.in_collision_many(q))
+        assert (cert >= centre).all() and cert.sum() > centre.sum()
+        small = [s.certifier().classify(q[i : i + 50], half) for i in range(0, 800, 50)]
+        np.testing.assert_array_equal(np.concatenate([c for _, c in small]), cert)
+        assert 50 <= BATCH_THRESHOLD
+        # the world in each mode
+        w = s.world(resolution, cells="certified")
+        np.testing.assert_array_equal(w.is_obs_many(cells), cert)
+        np.testing.assert_array_equal(s.world(resolution).is_obs_many(cells), centre)
+
+
+def test_batch_chunks(folding: Scene) -> None:
+    cells = all_cells((16, 16, 16))
+    q = folding.configs(cells, 4)
+    half = folding.cell_size(4) / 2
+    whole = folding.certifier().classify(q, half)
+    chunked = Certifier(folding, batch_size=700, batch_threshold=10).classify(q, half)
+    np.testing.assert_array_equal(whole[1], chunked[1])
+    np.testing.assert_array_equal(whole[0], chunked[0])
+
+
+def test_eager_grid_cached_per_mode(tmp_path: Path) -> None:
+    scene = Scene.from_file(MODELS / "hd_arm" / "scene.xml")
+    centre = scene.world(4, lazy=False, cache_dir=tmp_path, progress=False)
+    cert = scene.world(4, lazy=False, cache_dir=tmp_path, progress=False, cells="certified")
+    assert centre.cache_key() != cert.cache_key()
+    assert centre.cache_path != cert.cache_path and cert.cache_path is not None
+    assert "certified" in cert.cache_path.name
+    assert (cert.occupancy() >= centre.occupancy()).all()
+    again = scene.world(4, lazy=False, cache_dir=tmp_path, cells="certified")
+    assert again.cache_hit and again.classified == 0
+    np.testing.assert_array_equal(again.occupancy(), cert.occupancy())
+    cells = all_cells(cert.shape)
+    lazy = scene.world(4, cells="certified")
+    np.testing.assert_array_equal(lazy.is_obs_many(cells), cert.occupancy().reshape(-1))
+
+
+# -- options and errors -----------------------------------------------------------------
+
+
+def test_cell_mode_is_checked(tmp_path: Path) -> None:
+    assert check_cells("centre") == "centre" and check_cells("certified") == "certified"
+    scene = Scene.from_file(MODELS / "hd_arm" / "scene.xml")
+    with pytest.raises(InvalidOption, match=r"'centre'.*'certified'"):
+        scene.world(4, cells="corners")
+
+
+def test_start_cell_must_be_certified() -> None:
+    # the default goal sits in a shelf compartment: certified only at 2^7 cells
+    with pytest.raises(InvalidProblem, match=r"goal's cell .* not certified Free"):
+        load_target(MODELS / "hd_arm" / "scene.xml", resolution=6, cells="certified")
+
+
+def test_cli_plan_records_mode_and_sample_shows_both(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from hdplan.cli import main
+
+    monkeypatch.setenv("HDPLAN_CACHE", str(tmp_path / "cache"))
+    out = tmp_path / "r.json"
+    assert main(["plan", str(PLATE), "-l", "5", "--cells", "certified", "--json", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["source"]["cells"] == "certified" and doc["grid"]["cells"] == "certified"
+    assert main(["render", str(out), "--cspace", str(tmp_path / "c.png")]) == 0
+    assert (tmp_path / "c.png").stat().st_size > 0
+    capsys.readouterr()
+    assert main(["sample", str(PLATE), "-l", "4", "--cells", "certified"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert "centre cells:" in lines[0] and "certified cells:" in lines[2]
+    assert "centre-Free cells Obs" in lines[4]
+    paper = MODELS / "maps" / "paper512.png"
+    args = ["plan", str(paper), "--start", "0,0", "--goal", "1,1", "--cells", "certified"]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert "--cells" in err and "map files" in err and "Traceback" not in err
