@@ -16,7 +16,7 @@ Collisions are checked with Scene.in_collision_many: MuJoCo's mj_kinematics +
 mj_collision on the scene's model, the centre-mode check (tests/test_mujoco_world.py
 pins it to a plain MuJoCo loop).
 
-    python scripts/check_certified.py              # every scene, l = 5..8 (~3 min)
+    python scripts/check_certified.py              # every scene, l = 5..8 (4-5 min, 2 cores)
     python scripts/check_certified.py --json renders/certified/check.json
 """
 
