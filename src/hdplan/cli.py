@@ -419,7 +419,9 @@ def _cmd_sample(args: argparse.Namespace) -> int:
         dt = time.perf_counter() - t0
         grids[mode] = occ
         obs = int(occ.sum())
-        how = "from the cache" if world.cache_hit else f"{world.classified} cells classified"
+        how = (
+            "from the cache" if world.cache_hit else f"{world.classified} configurations classified"
+        )
         label = "" if len(modes) == 1 else f" {mode + ' cells:':<16}"
         print(f"{path.name}:{label} {occ.shape} cells, {occ.size - obs} Free, {obs} Obs "
               f"({100 * obs / occ.size:.1f}% Obs); {how} in {dt:.2f} s")  # fmt: skip
