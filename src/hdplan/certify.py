@@ -99,7 +99,6 @@ if TYPE_CHECKING:
     from hdplan.scene import Scene
 
 CellMode = Literal["centre", "certified"]
-CELL_MODES: tuple[str, ...] = ("centre", "certified")
 
 RealArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]

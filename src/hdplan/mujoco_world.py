@@ -111,6 +111,8 @@ class MujocoWorld:
         self.scene = scene
         self.resolution = _check_resolution(resolution)
         self.cells = check_cells(cells)
+        if self.cells == "certified":
+            scene.certifier()  # refuses, now, a model whose cells cannot be certified
         self.shape: tuple[int, ...] = (1 << self.resolution,) * scene.ndim
         self.lazy = lazy
         self.cache_dir = default_cache_dir() if cache_dir is None else Path(cache_dir)
