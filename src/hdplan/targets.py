@@ -115,8 +115,9 @@ class Target:
     def describe(self) -> str:
         """One line for humans: what is planned, on which grid, from where to where."""
         joints = f" joints {', '.join(self.scene.joint_names)}," if self.scene else ""
+        mode = " certified cells," if self.settings.get("cells") == "certified" else ""
         return (
-            f"{self.kind} {self.source.name}:{joints} grid {self.world.shape}, "
+            f"{self.kind} {self.source.name}:{joints} grid {self.world.shape},{mode} "
             f"start {self.start} -> goal {self.goal}"
         )
 
