@@ -133,6 +133,10 @@ def _parser() -> argparse.ArgumentParser:
     sample.add_argument("--joints", type=_names, help="planning joints, comma-separated")
     sample.add_argument("--hold", help="keyframe holding the other joints (default start)")
     sample.add_argument("--margin", type=float, default=0.0, help="clearance margin [m]")
+    sample.add_argument(
+        "--cells", choices=("centre", "certified"), default="centre",
+        help="centre: classify cell centres; certified: also whole cells, both counts shown",
+    )  # fmt: skip
     sample.add_argument("--cache-dir", help="cache folder (default $HDPLAN_CACHE or ~/.cache)")
     sample.set_defaults(run=_cmd_sample)
 
@@ -225,6 +229,11 @@ def _target_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--goal", help="as --start (default keyframe goal)")
     p.add_argument("--scenario", type=int, help="maps: problem N of the .scen/.3dscen beside it")
     p.add_argument("--margin", type=float, help="scenes: clearance margin [m] (default 0)")
+    p.add_argument(
+        "--cells", choices=("centre", "certified"),
+        help="scenes: a cell is Free when its centre is (centre, default) or when the "
+        "whole cell is (certified: motions between Free cells are collision free)",
+    )  # fmt: skip
     p.add_argument("--cache-dir", help="scenes: cache of eager grids")
 
 
@@ -322,7 +331,7 @@ def _load(args: argparse.Namespace, *, lazy: bool = True) -> Target:
 
     _check_positive(args)
     if maps.is_map_file(resolve(args.target)):
-        given = [f"--{k.replace('_', '-')}" for k in ("resolution", "margin", "cache_dir")
+        given = [f"--{k.replace('_', '-')}" for k in ("resolution", "margin", "cache_dir", "cells")
                  if getattr(args, k) is not None]  # fmt: skip
         if given:
             verb = "applies" if len(given) == 1 else "apply"
@@ -342,6 +351,7 @@ def _load(args: argparse.Namespace, *, lazy: bool = True) -> Target:
         lazy=lazy,
         margin=0.0 if args.margin is None else args.margin,
         cache_dir=args.cache_dir,
+        cells=args.cells or "centre",
     )
 
 
@@ -623,19 +633,31 @@ def _cmd_sample(args: argparse.Namespace) -> int:
         )
     _check_positive(args)
     scene = Scene.from_file(path, joints=args.joints, hold=args.hold, margin=args.margin)
-    world = scene.world(args.resolution, lazy=True, cache_dir=args.cache_dir)
-    world.progress_lines = True  # progress on stderr when it is not a terminal, too
-    t0 = time.perf_counter()
-    occ = world.occupancy()
-    dt = time.perf_counter() - t0
-    obs = int(occ.sum())
-    how = "from the cache" if world.cache_hit else f"{world.classified} configurations classified"
-    print(f"{path.name}: {occ.shape} cells, {occ.size - obs} Free, {obs} Obs "
-          f"({100 * obs / occ.size:.1f}% Obs); {how} in {dt:.2f} s")  # fmt: skip
-    if world.cache_saved or world.cache_hit:
-        print(f"cache: {world.cache_path}")
-    else:
-        print(f"cache: not written ({world.cache_error})", file=sys.stderr)
+    modes = ("centre",) if args.cells == "centre" else ("centre", "certified")
+    grids = {}
+    for mode in modes:
+        world = scene.world(args.resolution, lazy=True, cache_dir=args.cache_dir, cells=mode)
+        world.progress_lines = True  # progress on stderr when it is not a terminal, too
+        t0 = time.perf_counter()
+        occ = world.occupancy()
+        dt = time.perf_counter() - t0
+        grids[mode] = occ
+        obs = int(occ.sum())
+        how = (
+            "from the cache" if world.cache_hit else f"{world.classified} configurations classified"
+        )
+        label = "" if len(modes) == 1 else f" {mode + ' cells:':<16}"
+        print(f"{path.name}:{label} {occ.shape} cells, {occ.size - obs} Free, {obs} Obs "
+              f"({100 * obs / occ.size:.1f}% Obs); {how} in {dt:.2f} s")  # fmt: skip
+        if world.cache_saved or world.cache_hit:
+            print(f"cache: {world.cache_path}")
+        else:
+            print(f"cache: not written ({world.cache_error})", file=sys.stderr)
+    if len(modes) == 2:
+        centre_free = int((~grids["centre"]).sum())
+        lost = int((grids["certified"] & ~grids["centre"]).sum())
+        share = 100 * lost / centre_free if centre_free else 0.0
+        print(f"certified calls {lost} of the {centre_free} centre-Free cells Obs ({share:.1f}%)")
     return 0
 
 

@@ -316,6 +316,11 @@ def result_target(doc: Mapping[str, Any]) -> Target:
             isinstance(joints, list) and all(isinstance(j, str) for j in joints)
         ):
             raise InvalidOption(f"the result's joints must be a list of names, got {joints!r}")
+        cells = src.get("cells", "centre")
+        if cells not in ("centre", "certified"):
+            raise InvalidOption(
+                f"the result's cells must be 'centre' or 'certified', got {cells!r}"
+            )
         return load_target(
             src["path"],
             resolution=res,
@@ -324,6 +329,7 @@ def result_target(doc: Mapping[str, Any]) -> Target:
             start=src.get("start"),
             goal=src.get("goal"),
             margin=float(margin),
+            cells=cells,
         )
     start, goal = (",".join(str(v) for v in doc[k]) for k in ("start", "goal"))
     return load_target(src["path"], start=start, goal=goal)
