@@ -8,6 +8,7 @@ from hdplan.planners.astar import plan_astar
 from hdplan.planners.base import PlannerFn, PlannerSpec, Problem
 from hdplan.planners.bf import plan_bf
 from hdplan.planners.class1 import plan_class1
+from hdplan.planners.dstar_lite import plan_dstar_lite
 from hdplan.planners.hdi import plan_hdi
 
 PLANNERS: MappingProxyType[str, PlannerSpec] = MappingProxyType(
@@ -43,6 +44,15 @@ PLANNERS: MappingProxyType[str, PlannerSpec] = MappingProxyType(
             sensor_based=True,
             max_dim=None,
             defaults={"alpha": None, "lookahead": 1},  # alpha None: 0.03 in 2-D, else 0.5
+        ),
+        "dstar_lite": PlannerSpec(
+            name="dstar_lite",
+            run=plan_dstar_lite,
+            summary="D* Lite: replans shortest paths as it senses, unknown cells Free "
+            "(sensor-based, any m)",
+            sensor_based=True,
+            max_dim=None,
+            defaults={"lookahead": 1},
         ),
     }
 )

@@ -1,0 +1,502 @@
+"""D* Lite (Koenig & Likhachev, AAAI 2002, the optimised version of their Fig. 4) on
+HD-I's sensing model, in any dimension m >= 2.
+
+The robot assumes every unknown cell Free, plans a shortest path from the goal back
+to itself, steps one cell along it, senses what HD-I's robot senses, and when a
+cell it believed Free turns out Obs, updates the vertices whose edges changed and
+replans incrementally (the key modifier k_m keeps the old queue entries valid as
+the robot moves). It stops at the goal, or with "no path" when the start's g
+becomes infinite: no path through the believed map, and so none in the true map.
+
+Sensing, at every cell the robot stands on (the start included): its 3^m - 1
+neighbours (the skin of algorithms.md, 2), and, with ``lookahead`` k >= 1, the next
+k cells of the digital segment toward the goal, stopping at the first blocked one,
+exactly as HD-I's look-ahead test senses them (:func:`lookahead_free`). Without
+corner cutting the box cells of every move to a neighbour are neighbours
+themselves, so every move the robot makes is one it has sensed.
+
+Inside, a cell is a flat integer id on the grid padded by one cell on every side,
+so a neighbour is ``id + delta[k]`` from a precomputed offset table and the cells
+outside the grid (Obs) need no bounds test. The queue is a binary heap with lazy
+deletion: a vertex's live entry is the one object stored for it in ``entry``, every
+other heap item for it is stale and skipped.
+"""
+
+from __future__ import annotations
+
+import functools
+import heapq
+import math
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from hdplan.errors import InvalidOption
+from hdplan.grid import (
+    Cell,
+    box_cells,
+    neighbour_offsets,
+    offset_costs,
+    path_length,
+    segment_cells,
+)
+from hdplan.planners.base import (
+    Budget,
+    Problem,
+    check_no_options,
+    int_option,
+    make_result,
+    neighbours,
+)
+from hdplan.planners.straight import lookahead_free
+from hdplan.result import PlanResult, Status
+from hdplan.sensing import Sensor
+
+INF = math.inf
+#: Costs inside are integers, in units of 1 / SCALE cells: each move costs
+#: round(sqrt(k) * SCALE), so two paths with the same moves cost exactly the same and
+#: keys that tie mathematically tie exactly. (With floats, one cost summed in another
+#: order differs in the last bit; a key tie then breaks the wrong way and the search
+#: stops with an underconsistent cell on the plan.)
+SCALE = 2**32
+
+#: Called after every (re)plan with the robot's cell and its plan's cost [cells]
+#: (``math.inf`` when no path is left), before the robot moves on.
+StepHook = Callable[[Cell, float], None]
+
+
+def plan_dstar_lite(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
+    """D* Lite with the free-space assumption in an m-dimensional unknown map.
+
+    Options:
+      lookahead: Cells of the digital segment toward the goal sensed from every cell
+        the robot stands on, besides its neighbours (>= 0). Default 1.
+      on_step: Optional ``f(cell, plan_cost)``, called after every (re)plan with the
+        robot's cell and the cost of its current plan (for tests and progress; it
+        is not recorded in the result).
+
+    Metrics (README, "The metrics"): N counts the distinct cells the robot stood on
+    or the search expanded; ``expansions`` the vertex expansions (over- and
+    under-consistent, every repeat counted); S the robot's motion; P its motion with
+    loops removed (a cell met again cuts the walk back to its first visit); hits
+    the cells where a newly sensed Obs cell lay on the plan being followed (on one
+    of its cells or, without corner cutting, in the box of one of its moves).
+    Ties between successors of equal cost go to the first in
+    :func:`hdplan.grid.neighbour_offsets` order; queue ties to the lower cell id.
+    """
+    check_no_options("dstar_lite", options, ("lookahead", "on_step"))
+    lookahead = int_option("lookahead", options.get("lookahead", 1))
+    on_step = options.get("on_step")
+    if on_step is not None and not callable(on_step):
+        raise InvalidOption(f"dstar_lite on_step must be callable or None, got {on_step!r}")
+    started = time.perf_counter()
+    run = _DStarLite(problem, sensor, lookahead=lookahead, on_step=on_step)
+    status = run.drive()
+    motion = [run.cell(i) for i in run.motion]
+    path = remove_loops(motion)
+    S = path_length(motion)
+    return make_result(
+        planner="dstar_lite",
+        options={"lookahead": lookahead},
+        problem=problem,
+        sensor=sensor,
+        status=status,
+        path=path,
+        motion=motion,
+        visited=[run.cell(i) for i in run.visited],
+        S=S,
+        S_lb=S,
+        S_route=S,
+        expansions=run.expansions,
+        started=started,
+        hit_nodes=[run.cell(i) for i in run.hits],
+    )
+
+
+def remove_loops(motion: Sequence[Cell]) -> list[Cell]:
+    """The walk with its loops removed: when a cell comes again, cut back to its first visit.
+
+    Consecutive cells of the result are consecutive cells of the walk, so neighbours.
+    """
+    out: list[Cell] = []
+    at: dict[Cell, int] = {}
+    for c in motion:
+        i = at.get(c)
+        if i is None:
+            at[c] = len(out)
+            out.append(c)
+            continue
+        for d in out[i + 1 :]:
+            del at[d]
+        del out[i + 1 :]
+    return out
+
+
+@functools.cache
+def _tables(
+    shape: tuple[int, ...], corner_cutting: bool
+) -> tuple[
+    tuple[int, ...],
+    tuple[int, ...],
+    tuple[int, ...],
+    tuple[tuple[int, ...], ...],
+    tuple[tuple[int, ...], ...],
+]:
+    """Strides of the padded grid and, per neighbour offset k (neighbour_offsets order):
+    its flat delta, its cost (in 1/SCALE cells), the flat deltas of its box cells (no corner cutting),
+    and the offsets k' whose box contains offset k (the moves a blocked k also blocks).
+    """
+    m = len(shape)
+    strides = [1] * m
+    for i in range(m - 2, -1, -1):
+        strides[i] = strides[i + 1] * (shape[i + 1] + 2)
+    offs = neighbour_offsets(m)
+
+    def flat(o: Sequence[int]) -> int:
+        return sum(x * s for x, s in zip(o, strides, strict=True))
+
+    delta = tuple(flat(o) for o in offs)
+    zero = (0,) * m
+    boxes = tuple(
+        () if corner_cutting else tuple(flat(b) for b in box_cells(zero, o)) for o in offs
+    )
+    index = {d: k for k, d in enumerate(delta)}
+    through: list[list[int]] = [[] for _ in offs]
+    for k2, box in enumerate(boxes):
+        for d in box:
+            through[index[d]].append(k2)
+    return (
+        tuple(strides),
+        delta,
+        tuple(round(float(x) * SCALE) for x in offset_costs(m)),
+        boxes,
+        tuple(tuple(t) for t in through),
+    )
+
+
+def _metric(m: int) -> Callable[[Cell, Cell], int]:
+    """The piecewise L2 metric of :func:`hdplan.grid.distance` in 1/SCALE cells.
+
+    The length of a shortest path on the empty grid, summed from the same integer
+    move costs as the search's, so it stays consistent with them exactly.
+    """
+    w = [0, *(round(math.sqrt(k) * SCALE) for k in range(1, m + 1))]
+    w1, w2 = w[1], w[2]
+    if m == 2:
+
+        def h2(a: Cell, b: Cell) -> int:
+            dx, dy = abs(a[0] - b[0]), abs(a[1] - b[1])
+            return w1 * (dx - dy) + w2 * dy if dx >= dy else w1 * (dy - dx) + w2 * dx
+
+        return h2
+
+    def hm(a: Cell, b: Cell) -> int:
+        d = sorted((abs(x - y) for x, y in zip(a, b, strict=True)), reverse=True)
+        d.append(0)
+        return sum(w[k + 1] * (d[k] - d[k + 1]) for k in range(m))
+
+    return hm
+
+
+class _Belief(dict[int, bool]):
+    """Cell id -> believed Obs, read from the sensor at a cell's first use (unknown = Free)."""
+
+    def __init__(self, run: _DStarLite) -> None:
+        super().__init__()
+        self.run = run
+
+    def __missing__(self, i: int) -> bool:
+        v = self.run.sensor.known(self.run.cell(i)) is True  # outside the grid: True
+        self[i] = v
+        return v
+
+
+class _DStarLite:
+    """The state of one D* Lite run: g, rhs, the queue, k_m, the robot and its records."""
+
+    def __init__(
+        self, problem: Problem, sensor: Sensor, *, lookahead: int, on_step: StepHook | None
+    ) -> None:
+        self.problem = problem
+        self.sensor = sensor
+        self.lookahead = lookahead
+        self.on_step = on_step
+        self.cc = problem.corner_cutting
+        shape = problem.shape
+        self.padded = tuple(n + 2 for n in shape)
+        self.strides, self.delta, self.w, self.boxes, self.through = _tables(
+            shape, problem.corner_cutting
+        )
+        # (flat delta, cost, box deltas) per neighbour offset: the moves out of a cell.
+        self.moves = tuple(zip(self.delta, self.w, self.boxes, strict=True))
+        self.cells: dict[int, Cell] = {}
+        self.blocked = _Belief(self)
+        self.g: dict[int, float] = {}
+        self.rhs: dict[int, float] = {}
+        self.heap: list[tuple[float, float, int]] = []
+        self.entry: dict[int, tuple[float, float, int]] = {}
+        self.km = 0
+        self.h = _metric(len(shape))
+        self.budget = Budget(problem)
+        self.deadline = (
+            None if problem.time_limit is None else time.perf_counter() + problem.time_limit
+        )
+        self.start = self.id(problem.start)
+        self.goal = self.id(problem.goal)
+        self.start_cell = problem.start
+        self.last_cell = problem.start  # s_last of Fig. 4
+        self.motion: list[int] = [self.start]
+        self.visited: dict[int, None] = {self.start: None}
+        self.hits: list[int] = []
+        self.expansions = 0
+        self.limit: Status | None = None
+
+    # -- cells -----------------------------------------------------------------------
+
+    def id(self, c: Cell) -> int:
+        return sum((x + 1) * s for x, s in zip(c, self.strides, strict=True))
+
+    def cell(self, i: int) -> Cell:
+        c = self.cells.get(i)
+        if c is None:
+            c = tuple((i // s) % n - 1 for s, n in zip(self.strides, self.padded, strict=True))
+            self.cells[i] = c
+        return c
+
+    # -- the robot -------------------------------------------------------------------
+
+    def drive(self) -> Status:
+        """Sense, plan, step, until the goal, no path, or a limit."""
+        self.sense_at(self.start)
+        self.rhs[self.goal] = 0
+        self.push(self.goal)
+        self.compute()
+        plan, on_plan = self.extract_plan()
+        pos = 0  # plan[pos] is the robot's cell
+        while True:
+            if self.limit is not None:
+                return self.limit
+            # The optimised loop may leave the start overconsistent: rhs(start) is
+            # its cost (Fig. 4: no known path when rhs(s_start) is infinite).
+            cost = self.rhs.get(self.start, INF)
+            if self.on_step is not None:
+                self.on_step(self.start_cell, cost / SCALE)
+            if cost == INF:
+                return Status.NO_PATH
+            if self.start == self.goal:
+                return Status.SUCCESS
+            if self.deadline is not None and time.perf_counter() > self.deadline:
+                return Status.TIME_LIMIT
+            nxt = self.best_successor(self.start)
+            self.start = nxt
+            self.start_cell = self.cell(nxt)
+            self.motion.append(nxt)
+            self.visited[nxt] = None
+            if pos + 1 < len(plan) and plan[pos + 1] == nxt:
+                pos += 1
+            else:
+                plan = []
+            changed = self.sense_at(nxt)
+            if changed:
+                if any(x in on_plan for x in changed):
+                    self.hits.append(nxt)
+                    plan = []
+                # Fig. 4: k_m grows by h(s_last, s_start); s_last = s_start.
+                self.km += self.h(self.last_cell, self.start_cell)
+                self.last_cell = self.start_cell
+                self.update_edges(changed)
+                self.compute()
+            if not plan:
+                plan, on_plan = self.extract_plan()
+                pos = 0
+
+    def sense_at(self, i: int) -> list[int]:
+        """Sense around cell i; the cells believed Free until now that are Obs."""
+        c = self.cell(i)
+        sensor, blocked = self.sensor, self.blocked
+        nbrs = neighbours(c)
+        sensor.sense(nbrs)
+        pairs = list(zip([i + d for d in self.delta], nbrs, strict=True))
+        goal = self.problem.goal
+        if self.lookahead and c != goal:
+            lookahead_free(sensor, c, goal, self.lookahead, self.cc)
+            seg = segment_cells(c, goal, self.lookahead)
+            prev = c
+            for s in seg:
+                pairs.append((self.id(s), s))
+                pairs += [(self.id(b), b) for b in box_cells(prev, s)] if not self.cc else []
+                prev = s
+        changed = []
+        for j, cj in pairs:
+            if blocked.get(j) is False and sensor.known(cj) is True:
+                blocked[j] = True
+                changed.append(j)
+        return changed
+
+    def best_successor(self, s: int) -> int:
+        """argmin over the successors s' of s of c(s, s') + g(s')."""
+        g, blocked = self.g, self.blocked
+        best, best_v = -1, INF
+        for d, wk, box in self.moves:
+            t = s + d
+            gt = g.get(t, INF)
+            if gt == INF or blocked[t] or (box and any(blocked[s + b] for b in box)):
+                continue
+            v = wk + gt
+            if v < best_v:
+                best, best_v = t, v
+        assert best >= 0, "a finite g has a successor of finite g"
+        return best
+
+    def extract_plan(self) -> tuple[list[int], set[int]]:
+        """The plan from the robot to the goal (best successors), and its cells and
+        the box cells of its moves (where a new Obs cell would block it)."""
+        if self.rhs.get(self.start, INF) == INF:
+            return [], set()
+        plan = [self.start]
+        cells = {self.start}
+        s = self.start
+        cap = len(self.g) + 1
+        while s != self.goal and len(plan) <= cap:
+            t = self.best_successor(s)
+            if not self.cc:
+                k = self.delta.index(t - s)
+                cells.update(s + b for b in self.boxes[k])
+            plan.append(t)
+            cells.add(t)
+            s = t
+        return plan, cells
+
+    # -- the search ------------------------------------------------------------------
+
+    def push(self, u: int) -> None:
+        """Insert or update u with its current key (U.Insert / U.Update)."""
+        gu = min(self.g.get(u, INF), self.rhs.get(u, INF))
+        e = (gu + self.h(self.start_cell, self.cell(u)) + self.km, gu, u)
+        self.entry[u] = e
+        heapq.heappush(self.heap, e)
+
+    def update_vertex(self, u: int) -> None:
+        if self.g.get(u, INF) != self.rhs.get(u, INF):
+            self.push(u)
+        else:
+            self.entry.pop(u, None)
+
+    def min_rhs(self, s: int) -> float:
+        """min over the successors s' of s of c(s, s') + g(s') (s believed Free)."""
+        g, blocked = self.g, self.blocked
+        best = INF
+        for d, wk, box in self.moves:
+            t = s + d
+            gt = g.get(t, INF)
+            if gt == INF or blocked[t] or (box and any(blocked[s + b] for b in box)):
+                continue
+            v = wk + gt
+            if v < best:
+                best = v
+        return best
+
+    def update_edges(self, changed: list[int]) -> None:
+        """Fig. 4, lines 31-38, for the cells in ``changed`` that turned Obs.
+
+        The directed edges whose cost rose to infinity are those into and out of a
+        changed cell x, and (without corner cutting) the moves whose box holds x;
+        their sources are x and its neighbours. A source u's rhs is recomputed
+        only where it came through a changed edge: rhs(u) = c_old(u, v) + g(v).
+        """
+        g, rhs, blocked, delta, w = self.g, self.rhs, self.blocked, self.delta, self.w
+        boxes, through = self.boxes, self.through
+        goal = self.goal
+        recompute: set[int] = set()
+        # c_old: the cost before these cells turned Obs.
+        for x in changed:
+            blocked[x] = False
+        for x in changed:
+            for k, d in enumerate(delta):
+                u = x - d  # x = u + delta[k]
+                if u in recompute or blocked[u]:
+                    continue
+                ru = rhs.get(u, INF)
+                if ru == INF:
+                    continue
+                for k2 in (k, *through[k]):
+                    v = u + delta[k2]
+                    if blocked[v] or any(blocked[u + b] for b in boxes[k2]):
+                        continue
+                    if ru == w[k2] + g.get(v, INF):
+                        recompute.add(u)
+                        break
+        for x in changed:
+            blocked[x] = True
+        for x in changed:
+            if x != goal:
+                rhs[x] = INF
+            self.update_vertex(x)
+        for u in recompute:
+            if u != goal and not blocked[u]:
+                rhs[u] = self.min_rhs(u)
+            self.update_vertex(u)
+
+    def compute(self) -> None:
+        """ComputeShortestPath (Fig. 4, lines 10-28), with lazy deletion from the heap."""
+        g, rhs, heap, entry, blocked = self.g, self.rhs, self.heap, self.entry, self.blocked
+        goal, visited, budget, moves = self.goal, self.visited, self.budget, self.moves
+        km, sc, h, cells, cell = self.km, self.start_cell, self.h, self.cells, self.cell
+        heappop, heappush = heapq.heappop, heapq.heappush
+        s = self.start
+        while heap:
+            top = heap[0]
+            u = top[2]
+            if entry.get(u) is not top:
+                heappop(heap)  # stale
+                continue
+            gs, rs = g.get(s, INF), rhs.get(s, INF)
+            ms = gs if gs < rs else rs
+            # TopKey < CalculateKey(s_start) or rhs(s_start) > g(s_start); h(s, s) = 0.
+            if not ((top[0], top[1]) < (ms + km, ms) or rs > gs):
+                return
+            gu, ru = g.get(u, INF), rhs.get(u, INF)
+            mu = gu if gu < ru else ru
+            k1 = mu + h(sc, cells.get(u) or cell(u)) + km
+            if (top[0], top[1]) < (k1, mu):  # k_old < k_new: U.Update(u, k_new)
+                e = (k1, mu, u)
+                entry[u] = e
+                heapq.heapreplace(heap, e)
+                continue
+            self.limit = budget.exceeded(self.expansions)
+            if self.limit is not None:
+                return
+            self.expansions += 1
+            visited[u] = None
+            heappop(heap)
+            del entry[u]
+            if gu > ru:  # overconsistent: g(u) = rhs(u), relax the predecessors
+                g[u] = ru
+                for d, wk, box in moves:
+                    s2 = u + d
+                    v = wk + ru
+                    if v >= rhs.get(s2, INF) or s2 == goal or blocked[s2]:
+                        continue
+                    if box and any(blocked[u + b] for b in box):
+                        continue
+                    rhs[s2] = v
+                    # UpdateVertex(s2), inlined: its rhs fell to v.
+                    g2 = g.get(s2, INF)
+                    if g2 != v:
+                        m2 = g2 if g2 < v else v
+                        e = (m2 + h(sc, cells.get(s2) or cell(s2)) + km, m2, s2)
+                        entry[s2] = e
+                        heappush(heap, e)
+                    else:
+                        entry.pop(s2, None)
+            else:  # underconsistent: g(u) = inf, repair what came through u
+                g[u] = INF
+                for d, wk, box in moves:
+                    s2 = u + d
+                    if rhs.get(s2, INF) != wk + gu or s2 == goal or blocked[s2]:
+                        continue
+                    if box and any(blocked[u + b] for b in box):
+                        continue
+                    rhs[s2] = self.min_rhs(s2)
+                    self.update_vertex(s2)
+                self.update_vertex(u)
