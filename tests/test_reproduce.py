@@ -155,7 +155,7 @@ def small_run() -> reproduce.TableRun:
     )
 
 
-LABELS = ("BF", "A*", "Class1 CW", "Class1 CCW", "HD-I")
+LABELS = ("BF", "A*", "Class1 CW", "Class1 CCW", "HD-I", "D* Lite")
 
 
 def test_run_table_runs_every_row_and_checks_relations(small_run: reproduce.TableRun) -> None:

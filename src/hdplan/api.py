@@ -35,7 +35,8 @@ def plan(
       world: A :class:`hdplan.World`, or a boolean occupancy array (True = Obs),
         or anything ``np.asarray`` makes one of.
       start, goal: Cells, one index per axis (2-D arrays: (row, column)).
-      planner: A key of :data:`hdplan.PLANNERS`: "bf", "astar", "class1", "hdi".
+      planner: A key of :data:`hdplan.PLANNERS`: "bf", "astar", "class1", "hdi",
+        "dstar_lite".
       corner_cutting: True: a move needs only its target Free (the paper's digital
         map). False: every cell of the move's box must be Free (Moving AI's rule).
       eager: Classify the whole grid before planning (model-based planners on a
@@ -46,7 +47,7 @@ def plan(
       check_endpoints: Raise :class:`hdplan.errors.InvalidProblem` when start or
         goal is Obs (True), or return ``INVALID_START``/``INVALID_GOAL`` (False).
       **options: Planner options: ``alpha``, ``lookahead`` (hdi); ``direction``,
-        ``lookahead`` (class1).
+        ``lookahead`` (class1); ``lookahead`` (dstar_lite).
 
     Returns:
       The :class:`PlanResult`; "no path" is its status, not an exception.

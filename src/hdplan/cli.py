@@ -63,7 +63,7 @@ def _parser() -> argparse.ArgumentParser:
 
     plan = sub.add_parser("plan", help="plan with one planner and write its outputs")
     _target_args(plan)
-    plan.add_argument("--planner", default="hdi", help="bf, astar, class1, hdi (default hdi)")
+    plan.add_argument("--planner", default="hdi", help="bf, astar, class1, hdi, dstar_lite (default hdi)")
     plan.add_argument(
         "--direction", choices=("cw", "ccw"), help="class1 tracing direction (default cw)"
     )
@@ -158,7 +158,7 @@ def _target_args(p: argparse.ArgumentParser) -> None:
 
 def _planner_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--alpha", type=float, help="hdi: weight of moving cost (0 < alpha < 1)")
-    p.add_argument("--lookahead", type=int, help="hdi/class1: free steps needed to leave")
+    p.add_argument("--lookahead", type=int, help="hdi/class1: free steps needed to leave; dstar_lite: cells sensed toward the goal")
     p.add_argument(
         "--corner-cutting",
         action=argparse.BooleanOptionalAction,
@@ -245,7 +245,7 @@ def _planner_options(args: argparse.Namespace) -> dict[str, Any]:
     opts: dict[str, Any] = {}
     if args.planner == "hdi" and args.alpha is not None:
         opts["alpha"] = args.alpha
-    if args.planner in ("hdi", "class1") and args.lookahead is not None:
+    if args.planner in _takes("lookahead") and args.lookahead is not None:
         opts["lookahead"] = args.lookahead
     if args.planner == "class1" and args.direction is not None:
         opts["direction"] = args.direction
@@ -260,11 +260,18 @@ def _planner_options(args: argparse.Namespace) -> dict[str, Any]:
     return opts
 
 
+def _takes(option: str) -> tuple[str, ...]:
+    """The planners that take an option (from their registered defaults)."""
+    from hdplan.planners import PLANNERS
+
+    return tuple(name for name, spec in PLANNERS.items() if option in spec.defaults)
+
+
 def _check_applies(args: argparse.Namespace, planners: Sequence[str]) -> None:
     """Raise for an option that none of the planners takes."""
     for flag, value, users in (
         ("--alpha", args.alpha, ("hdi",)),
-        ("--lookahead", args.lookahead, ("hdi", "class1")),
+        ("--lookahead", args.lookahead, _takes("lookahead")),
     ):
         if value is not None and not any(p in users for p in planners):
             raise InvalidOption(

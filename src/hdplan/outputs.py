@@ -192,11 +192,19 @@ def render_outputs(
             result.path,
             result.visited,
             picture,
-            motion_cells=result.motion if result.planner in ("class1", "hdi") else (),
+            motion_cells=result.motion if _sensor_based(result.planner) else (),
             scale=_picture_scale(occ.shape),
         )
         written.append(Path(picture))
     return written
+
+
+def _sensor_based(planner: str) -> bool:
+    """Whether a result's motion is a robot's real motion (not an executed path)."""
+    from hdplan.planners import PLANNERS
+
+    spec = PLANNERS.get(planner)
+    return spec is not None and spec.sensor_based
 
 
 def _picture_scale(shape: Sequence[int]) -> int:

@@ -25,7 +25,7 @@ class Entry:
 
 
 def default_entries(ndim: int) -> list[Entry]:
-    """The paper's line-up: BF, A*, Class1 CW and CCW (2-D only), HD-I."""
+    """The paper's line-up: BF, A*, Class1 CW and CCW (2-D only), HD-I; then D* Lite."""
     rows = [Entry("BF", "bf"), Entry("A*", "astar")]
     if PLANNERS["class1"].applies_to(ndim):
         rows += [
@@ -33,6 +33,7 @@ def default_entries(ndim: int) -> list[Entry]:
             Entry("Class1 CCW", "class1", {"direction": "ccw"}),
         ]
     rows.append(Entry("HD-I", "hdi"))
+    rows.append(Entry("D* Lite", "dstar_lite"))
     return rows
 
 
@@ -71,7 +72,7 @@ def compare(
     """Run each entry on the same problem (each with a fresh sensor).
 
     Args:
-      alpha, lookahead: Override HD-I's (and Class1's lookahead) defaults.
+      alpha, lookahead: Override HD-I's (and Class1's and D* Lite's lookahead) defaults.
       eager: Model-based planners (BF, A*) plan on the fully classified grid.
     """
     out = []
@@ -79,7 +80,7 @@ def compare(
         opts = dict(e.options)
         if e.planner == "hdi" and alpha is not None:
             opts.setdefault("alpha", alpha)
-        if e.planner in ("hdi", "class1") and lookahead is not None:
+        if "lookahead" in PLANNERS[e.planner].defaults and lookahead is not None:
             opts.setdefault("lookahead", lookahead)
         res = plan(
             world,

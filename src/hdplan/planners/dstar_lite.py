@@ -143,8 +143,9 @@ def _tables(
     tuple[tuple[int, ...], ...],
 ]:
     """Strides of the padded grid and, per neighbour offset k (neighbour_offsets order):
-    its flat delta, its cost (in 1/SCALE cells), the flat deltas of its box cells (no corner cutting),
-    and the offsets k' whose box contains offset k (the moves a blocked k also blocks).
+    its flat delta, its cost (in 1/SCALE cells), the flat deltas of its box cells (no
+    corner cutting), and the offsets k' whose box contains offset k (the moves a
+    blocked k also blocks).
     """
     m = len(shape)
     strides = [1] * m

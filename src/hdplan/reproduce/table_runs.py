@@ -35,6 +35,7 @@ from hdplan.reproduce.relations import (
     check_relations,
     numbers_of,
 )
+from hdplan.planners import PLANNERS
 from hdplan.result import PlanResult
 from hdplan.tables import Entry, compare, rows
 from hdplan.world import World
@@ -44,19 +45,65 @@ if TYPE_CHECKING:
 
 
 def table1_entries(alpha: float = PAPER_ALPHA[1]) -> list[Entry]:
-    """BF, A*, Class1 CW and CCW, HD-I at alpha (Table 1's rows)."""
+    """BF, A*, Class1 CW and CCW, HD-I at alpha (Table 1's rows), and D* Lite."""
     return [
         Entry("BF", "bf"),
         Entry("A*", "astar"),
         Entry("Class1 CW", "class1", {"direction": "cw"}),
         Entry("Class1 CCW", "class1", {"direction": "ccw"}),
         Entry("HD-I", "hdi", {"alpha": alpha}),
+        Entry(DSTAR, "dstar_lite"),
     ]
 
 
 def table2_entries(alpha: float = PAPER_ALPHA[2]) -> list[Entry]:
-    """BF, A*, HD-I at alpha (Table 2's rows)."""
-    return [Entry("BF", "bf"), Entry("A*", "astar"), Entry("HD-I", "hdi", {"alpha": alpha})]
+    """BF, A*, HD-I at alpha (Table 2's rows), and D* Lite."""
+    return [
+        Entry("BF", "bf"),
+        Entry("A*", "astar"),
+        Entry("HD-I", "hdi", {"alpha": alpha}),
+        Entry(DSTAR, "dstar_lite"),
+    ]
+
+
+#: The row label of D* Lite, the sensor-based planner HD-I is compared with beside
+#: the paper's rows (same sensing, same metrics; it is not in the paper).
+DSTAR = "D* Lite"
+
+#: What HD-I and D* Lite are compared on; fewer is better for each.
+VERSUS_METRICS = ("N", "S", "P", "checks")
+
+
+def versus(run: TableRun, left: str = "HD-I", right: str = DSTAR) -> list[dict[str, Any]]:
+    """The two sensor-based rows side by side: per metric both values, right / left,
+    and which is lower ("tie" within 1e-9 relative). Empty unless both reached the goal."""
+    a, b = run.result(left), run.result(right)
+    if a is None or b is None or not (a.success and b.success):
+        return []
+    out = []
+    for metric in VERSUS_METRICS:
+        va, vb = float(getattr(a, metric)), float(getattr(b, metric))
+        ratio = vb / va if va > 0 else math.inf
+        lower = "tie" if math.isclose(va, vb, rel_tol=1e-9) else (left if va < vb else right)
+        out.append(
+            {"metric": metric, "left": left, "right": right, "left_value": va,
+             "right_value": vb, "ratio": ratio, "lower": lower}
+        )  # fmt: skip
+    return out
+
+
+def versus_lines(run: TableRun) -> list[str]:
+    """:func:`versus` as one line per metric."""
+    lines = []
+    for v in versus(run):
+        m = v["metric"]
+        value = (lambda x: str(int(x))) if m in ("N", "checks") else _num
+        lines.append(
+            f"{m}: {v['left']} {value(v['left_value'])}, {v['right']} "
+            f"{value(v['right_value'])}; {m}({v['right']})/{m}({v['left']}) = "
+            f"{v['ratio']:.2f}, lower: {v['lower']}"
+        )
+    return lines
 
 
 @dataclasses.dataclass(frozen=True)
@@ -358,6 +405,10 @@ def table_markdown(run: TableRun, *, heading: str = "###") -> str:
     lines += ["| " + " | ".join(row) + " |" for row in _cells(run)]
     lines += ["", f"Relations of the paper (≫: ratio ≥ {MUCH:g}):", ""]
     lines += [f"- {rel.line()}" for rel in run.relations]
+    vs = versus_lines(run)
+    if vs:
+        lines += ["", f"HD-I vs {DSTAR} (same sensing; not in the paper):", ""]
+        lines += [f"- {x}" for x in vs]
     if run.notes:
         lines += [""] + [f"- {n}" for n in run.notes]
     if run.explanations:
@@ -382,6 +433,7 @@ def table_text(run: TableRun) -> str:
     lines += [fmt(t) for t in table[1:]]
     lines += [f"relations (≫: ratio ≥ {MUCH:g}):"]
     lines += [f"  {rel.line()}" for rel in run.relations]
+    lines += [f"  HD-I vs {DSTAR}: {x}" for x in versus_lines(run)]
     lines += [f"  note: {n}" for n in run.notes]
     return "\n".join(lines)
 
@@ -402,6 +454,7 @@ def table_document(run: TableRun) -> dict[str, Any]:
         "much": MUCH,
         "rows": table_rows,
         "relations": [rel.to_dict() for rel in run.relations],
+        "versus": versus(run),
         "notes": list(run.notes),
         "explanations": list(run.explanations),
         "wall_time": run.wall_time,
@@ -441,7 +494,7 @@ def map_pictures(run: TableRun, occupancy: BoolGrid, out_dir: str | os.PathLike[
             r.path,
             r.visited,
             p,
-            motion_cells=r.motion if r.planner in ("class1", "hdi") else (),
+            motion_cells=r.motion if PLANNERS[r.planner].sensor_based else (),
             scale=max(1, 512 // max(occupancy.shape)),
         )
         written.append(p)
