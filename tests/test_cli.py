@@ -49,7 +49,7 @@ def recheck_collision_free(scene_path: Path, joint_names: list[str], q_rows: lis
     return bad
 
 
-@pytest.mark.parametrize("planner", ["hdi", "astar"])
+@pytest.mark.parametrize("planner", ["hdi", "astar", "dstar_lite"])
 def test_plan_scene_json_path_is_collision_free(tmp_path: Path, planner: str) -> None:
     out = tmp_path / "r.json"
     r = hdplan_cmd("plan", str(DEFAULT_SCENE), "-l", str(RES), "--planner", planner,
@@ -94,7 +94,7 @@ def test_compare_map_prints_every_planner(tmp_path: Path) -> None:
     md = tmp_path / "t.md"
     r = hdplan_cmd("compare", str(ARENA), "--scenario", "150", "--markdown", str(md))
     assert r.returncode == 0, r.stderr
-    for label in ("BF", "A*", "Class1 CW", "Class1 CCW", "HD-I"):
+    for label in ("BF", "A*", "Class1 CW", "Class1 CCW", "HD-I", "D* Lite"):
         assert f"\n{label} " in r.stdout
         assert f"| {label} |" in md.read_text()
 
@@ -103,10 +103,10 @@ def test_compare_scene_prints_every_planner(tmp_path: Path) -> None:
     csv = tmp_path / "t.csv"
     r = hdplan_cmd("compare", str(DEFAULT_SCENE), "-l", str(RES), "--csv", str(csv))
     assert r.returncode == 0, r.stderr
-    for label in ("BF", "A*", "HD-I"):
+    for label in ("BF", "A*", "HD-I", "D* Lite"):
         assert f"\n{label} " in r.stdout
     assert "Class1" not in r.stdout  # 2-D only
-    assert len(csv.read_text().splitlines()) == 4
+    assert len(csv.read_text().splitlines()) == 5
 
 
 def test_render_saved_result_and_scenes_and_sample(tmp_path: Path) -> None:
@@ -160,7 +160,7 @@ def test_no_path_scene_exits_1_with_status(tmp_path: Path) -> None:
     assert "Traceback" not in r.stderr
     r = hdplan_cmd("compare", "scene_ring", "-l", "4", cwd=tmp_path)
     assert r.returncode == 1, r.stdout + r.stderr
-    assert r.stdout.count("no_path") == 3
+    assert r.stdout.count("no_path") == 4  # BF, A*, HD-I, D* Lite
 
 
 def _colliding_degrees() -> str:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -181,9 +182,15 @@ def test_markdown_has_every_row_the_papers_numbers_and_the_relations(
     assert "paper N" in table[0]
     for label in LABELS:
         row = next(ln for ln in table if ln.startswith(f"| {label} |"))
+        if label not in reproduce.PAPER_TABLE1:  # D* Lite is not in the paper
+            assert row.rstrip(" |").endswith("– | – | –")
+            continue
         paper = reproduce.PAPER_TABLE1[label]
         assert row.rstrip(" |").endswith(str(int(paper.P)))
         assert str(int(paper.N)) in row
+    hdi, dsl = small_run.result("HD-I"), small_run.result("D* Lite")
+    assert hdi is not None and dsl is not None
+    assert f"- N: HD-I {hdi.N}, D* Lite {dsl.N}; N(D* Lite)/N(HD-I) = {dsl.N / hdi.N:.2f}" in md
     for r in small_run.relations:
         assert r.line() in md
     assert "a note" in md and "ratio ≥ 5" in md
@@ -198,7 +205,10 @@ def test_json_document_and_files(small_run: reproduce.TableRun, tmp_path) -> Non
     assert [row["planner"] for row in doc["rows"]] == list(LABELS)
     for row, (_, r) in zip(doc["rows"], small_run.results, strict=True):
         assert (row["N"], row["P"], row["checks"]) == (r.N, r.P, r.checks)
-        assert row["paper"]["N"] == reproduce.PAPER_TABLE1[row["planner"]].N
+        paper = reproduce.PAPER_TABLE1.get(row["planner"])
+        assert row["paper"] == (None if paper is None else dataclasses.asdict(paper))
+    assert [v["metric"] for v in doc["versus"]] == ["N", "S", "P", "checks"]
+    assert all(v["left"] == "HD-I" and v["right"] == "D* Lite" for v in doc["versus"])
     assert len(doc["relations"]) == len(small_run.relations)
     assert {"held", "ratio", "paper_ratio", "line"} <= set(doc["relations"][0])
     assert doc["much"] == 5.0 and doc["markdown"] == reproduce.table_markdown(small_run)
