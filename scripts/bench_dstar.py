@@ -27,7 +27,7 @@ import hdplan
 from hdplan.reproduce import PAPER_MAP_GOAL, PAPER_MAP_START, load_paper_map
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_planners import boxes_map_3d, far_apart  # noqa: E402
+from bench_planners import boxes_map_3d, far_apart
 
 
 def best_of(

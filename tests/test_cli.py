@@ -214,7 +214,7 @@ BAD_MJCF = "<mujoco><worldbody><body><geom type='sphere'/></body></worldbody>"
                 "--lookahead",
                 "2",
             ],
-            "--lookahead is an option of hdi and class1",
+            "--lookahead is an option of class1, hdi and dstar_lite",
         ),
         (
             [

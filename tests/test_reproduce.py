@@ -183,7 +183,7 @@ def test_markdown_has_every_row_the_papers_numbers_and_the_relations(
     for label in LABELS:
         row = next(ln for ln in table if ln.startswith(f"| {label} |"))
         if label not in reproduce.PAPER_TABLE1:  # D* Lite is not in the paper
-            assert row.rstrip(" |").endswith("– | – | –")
+            assert row.rstrip(" |").endswith(" | ".join([reproduce.NONE] * 3))
             continue
         paper = reproduce.PAPER_TABLE1[label]
         assert row.rstrip(" |").endswith(str(int(paper.P)))

@@ -63,7 +63,9 @@ def _parser() -> argparse.ArgumentParser:
 
     plan = sub.add_parser("plan", help="plan with one planner and write its outputs")
     _target_args(plan)
-    plan.add_argument("--planner", default="hdi", help="bf, astar, class1, hdi, dstar_lite (default hdi)")
+    plan.add_argument(
+        "--planner", default="hdi", help="bf, astar, class1, hdi, dstar_lite (default hdi)"
+    )
     plan.add_argument(
         "--direction", choices=("cw", "ccw"), help="class1 tracing direction (default cw)"
     )
@@ -158,7 +160,11 @@ def _target_args(p: argparse.ArgumentParser) -> None:
 
 def _planner_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--alpha", type=float, help="hdi: weight of moving cost (0 < alpha < 1)")
-    p.add_argument("--lookahead", type=int, help="hdi/class1: free steps needed to leave; dstar_lite: cells sensed toward the goal")
+    p.add_argument(
+        "--lookahead",
+        type=int,
+        help="hdi/class1: free steps needed to leave; dstar_lite: cells sensed toward the goal",
+    )
     p.add_argument(
         "--corner-cutting",
         action=argparse.BooleanOptionalAction,
@@ -274,9 +280,8 @@ def _check_applies(args: argparse.Namespace, planners: Sequence[str]) -> None:
         ("--lookahead", args.lookahead, _takes("lookahead")),
     ):
         if value is not None and not any(p in users for p in planners):
-            raise InvalidOption(
-                f"{flag} is an option of {' and '.join(users)}, not of {', '.join(planners)}"
-            )
+            names = " and ".join([", ".join(users[:-1]), users[-1]] if users[:-1] else users)
+            raise InvalidOption(f"{flag} is an option of {names}, not of {', '.join(planners)}")
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:

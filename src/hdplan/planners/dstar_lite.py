@@ -272,8 +272,6 @@ class _DStarLite:
         self.rhs[self.goal] = 0
         self.push(self.goal)
         self.compute()
-        plan, on_plan = self.extract_plan()
-        pos = 0  # plan[pos] is the robot's cell
         while True:
             if self.limit is not None:
                 return self.limit
@@ -293,23 +291,14 @@ class _DStarLite:
             self.start_cell = self.cell(nxt)
             self.motion.append(nxt)
             self.visited[nxt] = None
-            if pos + 1 < len(plan) and plan[pos + 1] == nxt:
-                pos += 1
-            else:
-                plan = []
             changed = self.sense_at(nxt)
             if changed:
-                if any(x in on_plan for x in changed):
-                    self.hits.append(nxt)
-                    plan = []
                 # Fig. 4: k_m grows by h(s_last, s_start); s_last = s_start.
                 self.km += self.h(self.last_cell, self.start_cell)
                 self.last_cell = self.start_cell
-                self.update_edges(changed)
+                if self.update_edges(changed):
+                    self.hits.append(nxt)
                 self.compute()
-            if not plan:
-                plan, on_plan = self.extract_plan()
-                pos = 0
 
     def sense_at(self, i: int) -> list[int]:
         """Sense around cell i; the cells believed Free until now that are Obs."""
@@ -349,24 +338,26 @@ class _DStarLite:
         assert best >= 0, "a finite g has a successor of finite g"
         return best
 
-    def extract_plan(self) -> tuple[list[int], set[int]]:
-        """The plan from the robot to the goal (best successors), and its cells and
-        the box cells of its moves (where a new Obs cell would block it)."""
-        if self.rhs.get(self.start, INF) == INF:
-            return [], set()
-        plan = [self.start]
-        cells = {self.start}
-        s = self.start
-        cap = len(self.g) + 1
-        while s != self.goal and len(plan) <= cap:
+    def blocks_plan(self, xs: set[int]) -> bool:
+        """Whether a cell of xs lies on the plan (or, without corner cutting, in the
+        box of one of its moves), under the belief before xs turned Obs.
+
+        The plan is the chain of best successors from the robot. Its cost-to-go g
+        falls along it, and a cell of xs on it, or beside one of its moves, has g
+        within one move of the chain's; so the walk stops once the chain's g is a
+        move below the lowest g of xs.
+        """
+        g, goal, cc = self.g, self.goal, self.cc
+        floor = min(g.get(x, INF) for x in xs) - max(self.w)
+        s, v, n = self.start, self.rhs.get(self.start, INF), len(g)
+        while s != goal and v >= floor and n > 0:
             t = self.best_successor(s)
-            if not self.cc:
-                k = self.delta.index(t - s)
-                cells.update(s + b for b in self.boxes[k])
-            plan.append(t)
-            cells.add(t)
-            s = t
-        return plan, cells
+            if t in xs:
+                return True
+            if not cc and any(s + b in xs for b in self.boxes[self.delta.index(t - s)]):
+                return True
+            s, v, n = t, g.get(t, INF), n - 1
+        return False
 
     # -- the search ------------------------------------------------------------------
 
@@ -397,8 +388,9 @@ class _DStarLite:
                 best = v
         return best
 
-    def update_edges(self, changed: list[int]) -> None:
-        """Fig. 4, lines 31-38, for the cells in ``changed`` that turned Obs.
+    def update_edges(self, changed: list[int]) -> bool:
+        """Fig. 4, lines 31-38, for the cells in ``changed`` that turned Obs; returns
+        whether one of them blocked the plan (:meth:`blocks_plan`).
 
         The directed edges whose cost rose to infinity are those into and out of a
         changed cell x, and (without corner cutting) the moves whose box holds x;
@@ -412,6 +404,7 @@ class _DStarLite:
         # c_old: the cost before these cells turned Obs.
         for x in changed:
             blocked[x] = False
+        hit = self.blocks_plan(set(changed))
         for x in changed:
             for k, d in enumerate(delta):
                 u = x - d  # x = u + delta[k]
@@ -437,6 +430,7 @@ class _DStarLite:
             if u != goal and not blocked[u]:
                 rhs[u] = self.min_rhs(u)
             self.update_vertex(u)
+        return hit
 
     def compute(self) -> None:
         """ComputeShortestPath (Fig. 4, lines 10-28), with lazy deletion from the heap."""

@@ -22,6 +22,7 @@ import numpy.typing as npt
 
 from hdplan.files import atomic_output, write_text
 from hdplan.grid import Cell, distance
+from hdplan.planners import PLANNERS
 from hdplan.reproduce._common import ALPHA, NONE, TIMES, BoolGrid, Log, _num
 from hdplan.reproduce.relations import (
     MUCH,
@@ -35,7 +36,6 @@ from hdplan.reproduce.relations import (
     check_relations,
     numbers_of,
 )
-from hdplan.planners import PLANNERS
 from hdplan.result import PlanResult
 from hdplan.tables import Entry, compare, rows
 from hdplan.world import World
