@@ -191,6 +191,17 @@ def _metric(m: int) -> Callable[[Cell, Cell], int]:
 
         return h2
 
+    if m == 3:
+        w3 = w[3]
+
+        def h3(a: Cell, b: Cell) -> int:
+            dx, dy, dz = abs(a[0] - b[0]), abs(a[1] - b[1]), abs(a[2] - b[2])
+            hi, lo = max(dx, dy, dz), min(dx, dy, dz)
+            mid = dx + dy + dz - hi - lo
+            return w1 * (hi - mid) + w2 * (mid - lo) + w3 * lo
+
+        return h3
+
     def hm(a: Cell, b: Cell) -> int:
         d = sorted((abs(x - y) for x, y in zip(a, b, strict=True)), reverse=True)
         d.append(0)
@@ -439,6 +450,7 @@ class _DStarLite:
         km, sc, h, cells, cell = self.km, self.start_cell, self.h, self.cells, self.cell
         heappop, heappush = heapq.heappop, heapq.heappush
         s = self.start
+        hc: dict[int, int] = {}  # h(start, u) while the start stays
         while heap:
             top = heap[0]
             u = top[2]
@@ -452,7 +464,10 @@ class _DStarLite:
                 return
             gu, ru = g.get(u, INF), rhs.get(u, INF)
             mu = gu if gu < ru else ru
-            k1 = mu + h(sc, cells.get(u) or cell(u)) + km
+            hu = hc.get(u)
+            if hu is None:
+                hu = hc[u] = h(sc, cells.get(u) or cell(u))
+            k1 = mu + hu + km
             if (top[0], top[1]) < (k1, mu):  # k_old < k_new: U.Update(u, k_new)
                 e = (k1, mu, u)
                 entry[u] = e
@@ -479,7 +494,10 @@ class _DStarLite:
                     g2 = g.get(s2, INF)
                     if g2 != v:
                         m2 = g2 if g2 < v else v
-                        e = (m2 + h(sc, cells.get(s2) or cell(s2)) + km, m2, s2)
+                        h2 = hc.get(s2)
+                        if h2 is None:
+                            h2 = hc[s2] = h(sc, cells.get(s2) or cell(s2))
+                        e = (m2 + h2 + km, m2, s2)
                         entry[s2] = e
                         heappush(heap, e)
                     else:

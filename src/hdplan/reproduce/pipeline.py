@@ -48,6 +48,7 @@ from hdplan.reproduce.table_runs import (
     with_free_cells,
     write_table,
 )
+from hdplan.tables import Entry
 from hdplan.world import ArrayWorld
 
 if TYPE_CHECKING:
@@ -65,8 +66,15 @@ class Reproduction:
     skipped: tuple[str, ...]
 
 
-def table1_paper(occ: BoolGrid | None = None, *, log: Log | None = None) -> TableRun:
-    """Table 1 on the shipped map from :data:`PAPER_MAP_START` to :data:`PAPER_MAP_GOAL`."""
+def table1_paper(
+    occ: BoolGrid | None = None,
+    *,
+    entries: Sequence[Entry] | None = None,
+    log: Log | None = None,
+) -> TableRun:
+    """Table 1 on the shipped map from :data:`PAPER_MAP_START` to :data:`PAPER_MAP_GOAL`.
+
+    ``entries``: the rows (default :func:`table1_entries`); likewise below."""
     occ = load_paper_map() if occ is None else occ
     obs = int(occ.sum())
     rel = _repo_relative(paper_map_path())
@@ -78,7 +86,7 @@ def table1_paper(occ: BoolGrid | None = None, *, log: Log | None = None) -> Tabl
         ArrayWorld(occ),
         PAPER_MAP_START,
         PAPER_MAP_GOAL,
-        table1_entries(),
+        table1_entries() if entries is None else entries,
         paper_table=1,
         problem=(
             f"Map `{rel}` ({occ.size} cells, {obs} Obs = {100 * obs / occ.size:.1f} %, "
@@ -99,7 +107,9 @@ def table1_paper(occ: BoolGrid | None = None, *, log: Log | None = None) -> Tabl
     )
 
 
-def table1_maze(problem: MazeProblem, *, log: Log | None = None) -> TableRun:
+def table1_maze(
+    problem: MazeProblem, *, entries: Sequence[Entry] | None = None, log: Log | None = None
+) -> TableRun:
     """Table 1 on the maze's chosen problem, with A* checked against the .scen's length.
 
     The table uses corner cutting (the paper's digital map); the check runs A*
@@ -123,7 +133,7 @@ def table1_maze(problem: MazeProblem, *, log: Log | None = None) -> TableRun:
         ArrayWorld(m),
         sc.start,
         sc.goal,
-        table1_entries(),
+        table1_entries() if entries is None else entries,
         paper_table=1,
         problem=(
             f"`{MAZE_NAME}` ({m.size} cells, {mobs} Obs = {100 * mobs / m.size:.1f} %, "
@@ -145,7 +155,9 @@ def table1_maze(problem: MazeProblem, *, log: Log | None = None) -> TableRun:
     )
 
 
-def table2_scene(target: Target, *, log: Log | None = None) -> TableRun:
+def table2_scene(
+    target: Target, *, entries: Sequence[Entry] | None = None, log: Log | None = None
+) -> TableRun:
     """Table 2 on a scene target, planned lazily (call before classifying its grid)."""
     assert target.scene is not None
     name = target.name
@@ -157,7 +169,7 @@ def table2_scene(target: Target, *, log: Log | None = None) -> TableRun:
         target.world,
         target.start,
         target.goal,
-        table2_entries(),
+        table2_entries() if entries is None else entries,
         paper_table=2,
         problem=(
             f"Scene `{_repo_relative(target.source)}`, joints "
