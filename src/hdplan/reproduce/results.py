@@ -135,8 +135,8 @@ def write_results(out_dir: str | os.PathLike[str] | None = None) -> Path:
         "numbers come from `python scripts/bench.py`.",
         "",
         "Columns: N visited nodes, S the sum of moving distances (BF and A*: the "
-        "paper's straight-segment lower bound S_lb; Class1 and HD-I: the real motion "
-        "S_route), P the path length, checks the distinct cells classified (collision "
+        "paper's straight-segment lower bound S_lb; Class1, HD-I and D* Lite: the real "
+        "motion S_route), P the path length, checks the distinct cells classified (collision "
         "checks), hits the hit nodes, time the planning time including sensing. "
         "The paper's numbers are beside; they come from other maps, so compare the "
         f'relations, not the numbers. "≫" is taken to mean a ratio of at least {MUCH:g}.',
