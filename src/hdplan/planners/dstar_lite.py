@@ -75,7 +75,7 @@ def plan_dstar_lite(problem: Problem, sensor: Sensor, **options: Any) -> PlanRes
         robot's cell and the cost of its current plan (for tests and progress; it
         is not recorded in the result).
 
-    Metrics (README, "The metrics"): N counts the distinct cells the robot stood on
+    Metrics (README, "D* Lite"): N counts the distinct cells the robot stood on
     or the search expanded; ``expansions`` the vertex expansions (over- and
     under-consistent, every repeat counted); S the robot's motion; P its motion with
     loops removed (a cell met again cuts the walk back to its first visit); hits
