@@ -27,6 +27,8 @@ def plan(
     max_expansions: int | None = None,
     time_limit: float | None = None,
     check_endpoints: bool = True,
+    periodic: Sequence[bool] | None = None,
+    refine: bool = False,
     **options: Any,
 ) -> PlanResult:
     """Plan from start to goal in a world the planner learns only by sensing.
@@ -45,6 +47,14 @@ def plan(
       time_limit: Stop with ``Status.TIME_LIMIT`` after this many seconds [s].
       check_endpoints: Raise :class:`hdplan.errors.InvalidProblem` when start or
         goal is Obs (True), or return ``INVALID_START``/``INVALID_GOAL`` (False).
+      periodic: One bool per axis, True where the axis is circular (a continuous
+        joint: cells wrap around, distances go the short way round). Default: the
+        world's ``periodic`` attribute if it has one (a scene's continuous
+        joints), else no circular axis.
+      refine: After a successful run, also find the learned path: the shortest
+        path through the cells the robot sensed as Free, with no new check
+        (:func:`hdplan.refine.refine_path`); it is the result's ``refined_path``
+        and ``P_refined``.
       **options: Planner options: ``alpha``, ``lookahead`` (hdi); ``direction``,
         ``lookahead`` (class1).
 
@@ -61,6 +71,9 @@ def plan(
         raise InvalidProblem(f"the map must have at least 2 dimensions, got shape {shape}")
     s = validate_cell(start, shape, "start")
     g = validate_cell(goal, shape, "goal")
+    circular = tuple(
+        bool(p) for p in (getattr(world, "periodic", ()) if periodic is None else periodic)
+    )
     problem = Problem(
         shape=shape,
         start=s,
@@ -68,15 +81,21 @@ def plan(
         corner_cutting=corner_cutting,
         max_expansions=max_expansions,
         time_limit=time_limit,
+        periodic=circular if any(circular) else (),
     )
-    sensor = Sensor(world, eager=eager)
+    sensor = Sensor(world, eager=eager, periodic=problem.periodic)
     endpoints = ((s, "start", Status.INVALID_START), (g, "goal", Status.INVALID_GOAL))
     for cell, what, status in endpoints:
         if sensor.is_obs(cell):
             if check_endpoints:
                 raise InvalidProblem(f"the {what} cell {cell} is Obs; choose a Free cell")
             return _invalid(spec.name, problem, sensor, status)
-    return spec.run(problem, sensor, **options)
+    result = spec.run(problem, sensor, **options)
+    if refine and result.success:
+        from hdplan.refine import with_refined_path
+
+        result = with_refined_path(result, problem, sensor)
+    return result
 
 
 def _invalid(planner: str, problem: Problem, sensor: Sensor, status: Status) -> PlanResult:

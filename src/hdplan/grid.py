@@ -3,6 +3,27 @@ the digital segment toward a goal, and the two movement rules.
 
 Cells are tuples of ints, one per axis. Everything here works for any dimension
 m >= 2 and any number of cells per axis.
+
+Circular axes (continuous joints)
+---------------------------------
+An axis may be circular: its last cell's neighbour is its first (a continuous
+joint, whose range is one full turn). Every function whose answer depends on it
+takes ``periods``, one entry per axis: the axis's number of cells when it is
+circular, 0 when it is a line; the empty tuple ``()`` (the default) means "no
+circular axis" and runs exactly the code of a plain grid, so that results on maps
+without circular axes are unchanged bit for bit. Build it with :func:`make_periods`
+(``Problem.periods`` does). With circular axes:
+
+- :func:`wrap` brings a cell's index back into [0, n) on each circular axis; every
+  cell a planner meets is wrapped, so cells stay in the grid and are hashable keys.
+- :func:`neighbours` / :func:`neighbour_steps` wrap the 3^m - 1 neighbours (across
+  the seam); a circular axis needs n >= 3 cells so that they are distinct.
+- :func:`distance` / :func:`distances` take each circular axis's difference the
+  short way round, min(|d|, n - |d|): the metric (and the heuristic) on the torus.
+- :func:`segment_step` heads the short way round (half-way round: toward higher
+  indices), and wraps its result; :func:`difference` is b - a the short way round.
+- :func:`move_cost`, :func:`path_length` and :func:`box_cells` need nothing: they
+  read which axes differ, which is the same on either side of the seam.
 """
 
 from __future__ import annotations
@@ -17,6 +38,9 @@ import numpy as np
 import numpy.typing as npt
 
 Cell = tuple[int, ...]
+
+# Per axis: the number of cells of a circular axis, 0 for a line; () for none circular.
+Periods = tuple[int, ...]
 
 # Two path lengths closer than this are equal (sums of 1, sqrt(2), sqrt(3)).
 LENGTH_TOL = 1e-6
@@ -47,22 +71,98 @@ def offset_costs(m: int) -> npt.NDArray[np.float64]:
 _SQRT = tuple(math.sqrt(k) for k in range(0, 65))
 
 
+def make_periods(shape: Sequence[int], periodic: Sequence[bool]) -> Periods:
+    """The ``periods`` argument of this module from a grid's shape and circular axes.
+
+    Args:
+      shape: Cells per axis.
+      periodic: One bool per axis (True: circular), or empty for none.
+
+    Returns:
+      () when no axis is circular, else per axis n (circular) or 0 (a line).
+
+    Raises:
+      InvalidProblem: periodic has the wrong length, or a circular axis has fewer
+        than 3 cells (its two neighbours would be the same cell).
+    """
+    from hdplan.errors import InvalidProblem
+
+    flags = tuple(bool(p) for p in periodic)
+    if not any(flags):
+        return ()
+    if len(flags) != len(shape):
+        raise InvalidProblem(
+            f"periodic has {len(flags)} entries but the map has {len(shape)} axes "
+            f"(shape {tuple(shape)}); give one bool per axis"
+        )
+    small = [i for i, (f, n) in enumerate(zip(flags, shape, strict=True)) if f and n < 3]
+    if small:
+        raise InvalidProblem(
+            f"circular axes need at least 3 cells; axis {small[0]} has {shape[small[0]]}"
+        )
+    return tuple(int(n) if f else 0 for f, n in zip(flags, shape, strict=True))
+
+
+def wrap(c: Sequence[int], periods: Periods) -> Cell:
+    """A cell with each circular axis's index brought into [0, n); c itself if none."""
+    if not periods:
+        return tuple(c)
+    return tuple(x % p if p else x for x, p in zip(c, periods, strict=True))
+
+
+def neighbours(c: Cell, periods: Periods = ()) -> list[Cell]:
+    """The 3^m - 1 neighbour cells of c (some may lie outside the grid on its lines).
+
+    On circular axes the neighbours are wrapped (across the seam).
+    """
+    out = [tuple(map(operator.add, c, off)) for off in neighbour_offsets(len(c))]
+    if periods:
+        return [wrap(n, periods) for n in out]
+    return out
+
+
+def neighbour_steps(c: Cell, periods: Periods = ()) -> list[tuple[Cell, float]]:
+    """The 3^m - 1 neighbours of c (as :func:`neighbours`) with the cost of the move to each."""
+    return list(zip(neighbours(c, periods), _offset_costs(len(c)), strict=True))
+
+
+@cache
+def _offset_costs(m: int) -> tuple[float, ...]:
+    return tuple(offset_costs(m).tolist())
+
+
 def move_cost(a: Cell, b: Cell) -> float:
     """Cost of a move between neighbouring cells: sqrt(number of axes that change)."""
     return _SQRT[sum(1 for x, y in zip(a, b, strict=True) if x != y)]
 
 
-def distance(a: Sequence[int], b: Sequence[int]) -> float:
+def distance(a: Sequence[int], b: Sequence[int], periods: Periods = ()) -> float:
     """The piecewise L2 metric: the length of a shortest path from a to b on the empty grid.
 
     With |a - b| sorted so that d1 >= d2 >= ... >= dm and d(m+1) = 0,
-    d = sum_k sqrt(k) * (dk - d(k+1)).
+    d = sum_k sqrt(k) * (dk - d(k+1)). On a circular axis of n cells the
+    difference is taken the short way round, min(|d|, n - |d|).
     """
+    if periods:
+        return _sorted_metric(
+            sorted(
+                (_circ(abs(x - y), p) for x, y, p in zip(a, b, periods, strict=True)),
+                reverse=True,
+            )
+        )
     if len(a) == 2:  # the common cases, without sorting
         dx, dy = abs(a[0] - b[0]), abs(a[1] - b[1])
         lo, hi = (dx, dy) if dx < dy else (dy, dx)
         return (hi - lo) + _SQRT[2] * lo
-    ds = sorted((abs(x - y) for x, y in zip(a, b, strict=True)), reverse=True)
+    return _sorted_metric(sorted((abs(x - y) for x, y in zip(a, b, strict=True)), reverse=True))
+
+
+def _circ(d: int, p: int) -> int:
+    """|difference| d on an axis of period p (0: a line), the short way round."""
+    return min(d, p - d) if p else d
+
+
+def _sorted_metric(ds: list[int]) -> float:
     total = 0.0
     for k in range(len(ds)):
         nxt = ds[k + 1] if k + 1 < len(ds) else 0
@@ -70,18 +170,25 @@ def distance(a: Sequence[int], b: Sequence[int]) -> float:
     return total
 
 
-def distances(cells: npt.ArrayLike, goal: Sequence[int]) -> npt.NDArray[np.float64]:
+def distances(
+    cells: npt.ArrayLike, goal: Sequence[int], periods: Periods = ()
+) -> npt.NDArray[np.float64]:
     """Vectorised :func:`distance` from many cells to one goal.
 
     Args:
       cells: (n, m) int.
       goal: (m,) int.
+      periods: As for :func:`distance`.
 
     Returns:
       (n,) float.
     """
     arr = np.asarray(cells, dtype=np.int64)
-    d = np.sort(np.abs(arr - np.asarray(goal, dtype=np.int64)), axis=1)[:, ::-1]
+    ad = np.abs(arr - np.asarray(goal, dtype=np.int64))
+    if periods:
+        per = np.asarray(periods, dtype=np.int64)
+        ad = np.where(per > 0, np.minimum(ad, per - ad), ad)
+    d = np.sort(ad, axis=1)[:, ::-1]
     m = d.shape[1]
     nxt = np.concatenate([d[:, 1:], np.zeros((d.shape[0], 1), dtype=d.dtype)], axis=1)
     return ((d - nxt) * np.sqrt(np.arange(1, m + 1, dtype=np.float64))).sum(axis=1)
@@ -92,32 +199,52 @@ def path_length(cells: Sequence[Cell]) -> float:
     return math.fsum(move_cost(a, b) for a, b in itertools.pairwise(cells))
 
 
-def segment_step(p: Cell, g: Cell) -> Cell:
+def segment_step(p: Cell, g: Cell, periods: Periods = ()) -> Cell:
     """The next cell of the digital segment from p toward g (p itself when p == g).
 
     p + round(delta / max|delta|) per axis, delta = g - p. The step lowers
-    distance(., g) by exactly its own cost.
+    distance(., g) by exactly its own cost. On a circular axis delta is the short
+    way round (+n/2 when both ways are as long), and the step is wrapped.
     """
-    delta = [y - x for x, y in zip(p, g, strict=True)]
+    if periods:
+        delta = [_signed_circ(y - x, n) for x, y, n in zip(p, g, periods, strict=True)]
+    else:
+        delta = [y - x for x, y in zip(p, g, strict=True)]
     big = max(abs(d) for d in delta)
     if big == 0:
         return p
     # Round half away from zero so that the step is symmetric in the axes' signs.
-    return tuple(x + _round_half_away(d / big) for x, d in zip(p, delta, strict=True))
+    step = tuple(x + _round_half_away(d / big) for x, d in zip(p, delta, strict=True))
+    return wrap(step, periods) if periods else step
+
+
+def difference(a: Sequence[int], b: Sequence[int], periods: Periods = ()) -> Cell:
+    """b - a per axis; on a circular axis the short way round, in (-n/2, n/2]."""
+    if not periods:
+        return tuple(y - x for x, y in zip(a, b, strict=True))
+    return tuple(_signed_circ(y - x, n) for x, y, n in zip(a, b, periods, strict=True))
+
+
+def _signed_circ(d: int, n: int) -> int:
+    """A difference d on an axis of period n (0: a line) as the short way round, in (-n/2, n/2]."""
+    if not n:
+        return d
+    r = d % n
+    return r - n if r > n // 2 else r
 
 
 def _round_half_away(x: float) -> int:
     return math.floor(abs(x) + 0.5) * (1 if x >= 0 else -1)
 
 
-def segment_cells(p: Cell, g: Cell, k: int) -> list[Cell]:
+def segment_cells(p: Cell, g: Cell, k: int, periods: Periods = ()) -> list[Cell]:
     """The next k cells of the digital segment from p toward g (fewer if g comes first)."""
     out: list[Cell] = []
     c = p
     for _ in range(k):
         if c == g:
             break
-        c = segment_step(c, g)
+        c = segment_step(c, g, periods)
         out.append(c)
     return out
 
@@ -128,7 +255,11 @@ def in_grid(c: Sequence[int], shape: Sequence[int]) -> bool:
 
 
 def box_cells(a: Cell, b: Cell) -> Iterator[Cell]:
-    """Cells of the axis-aligned box spanned by neighbours a and b, other than a and b."""
+    """Cells of the axis-aligned box spanned by neighbours a and b, other than a and b.
+
+    Across the seam of a circular axis too: each box cell takes a's or b's index
+    on each axis, and those are wrapped when a and b are.
+    """
     axes = [i for i, (x, y) in enumerate(zip(a, b, strict=True)) if x != y]
     for choice in itertools.product((0, 1), repeat=len(axes)):
         if 0 < sum(choice) < len(axes):

@@ -63,6 +63,10 @@ class PlanResult:
       sensing: "lazy" (cells checked as sensed) or "eager" (whole grid first).
       corner_cutting: The movement rule used.
       shape: Cells per axis of the map.
+      refined_path: The learned path (``refine=True``): the shortest path from
+        start to goal through cells the robot sensed as Free, found after the run
+        with no new check (:mod:`hdplan.refine`); empty when not asked for.
+      P_refined: Its length [cells] (<= P), or None when not asked for.
     """
 
     planner: str
@@ -87,6 +91,8 @@ class PlanResult:
     sensing: str
     corner_cutting: bool
     shape: tuple[int, ...]
+    refined_path: tuple[Cell, ...] = ()
+    P_refined: float | None = None
 
     @property
     def success(self) -> bool:
@@ -99,9 +105,10 @@ class PlanResult:
     def summary(self) -> str:
         """One line for humans."""
         head = f"{self.planner}: {self.status.value}"
+        refined = "" if self.P_refined is None else f" P_refined={self.P_refined:.1f}"
         return (
             f"{head} N={self.N} S={self.S:.1f} (S_lb={self.S_lb:.1f}, "
-            f"S_route={self.S_route:.1f}) P={self.P:.1f} checks={self.checks} "
+            f"S_route={self.S_route:.1f}) P={self.P:.1f}{refined} checks={self.checks} "
             f"hits={self.hits} time={self.wall_time:.3f}s"
         )
 
@@ -120,6 +127,7 @@ class PlanResult:
             "S_lb": self.S_lb,
             "S_route": self.S_route,
             "P": self.P,
+            "P_refined": self.P_refined,
             "checks": self.checks,
             "hits": self.hits,
             "expansions": self.expansions,
@@ -134,6 +142,7 @@ class PlanResult:
             out["visited"] = [list(c) for c in self.visited]
             out["hit_nodes"] = [list(c) for c in self.hit_nodes]
             out["leave_nodes"] = [list(c) for c in self.leave_nodes]
+            out["refined_path"] = [list(c) for c in self.refined_path]
         return out
 
     @classmethod
@@ -166,4 +175,6 @@ class PlanResult:
             sensing=str(d["sensing"]),
             corner_cutting=bool(d["corner_cutting"]),
             shape=tuple(int(x) for x in d["shape"]),
+            refined_path=cells("refined_path"),
+            P_refined=None if d.get("P_refined") is None else float(d["P_refined"]),
         )

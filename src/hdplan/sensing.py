@@ -6,6 +6,10 @@ cells it asked about: each is one collision check. Cells outside the grid are Ob
 (algorithms.md, section 1) and cost nothing. The store is a dict, so memory grows
 with what was sensed, never with the grid: a 6-D grid of 64 cells per axis plans
 lazily in a few megabytes.
+
+On a circular axis (``periods``, see :mod:`hdplan.grid`) the sensor brings every
+cell it is asked about back into the grid modulo the axis's size before looking
+it up, so a cell one step past the seam is the cell on the other side of it.
 """
 
 from __future__ import annotations
@@ -15,7 +19,7 @@ from collections.abc import Iterable
 import numpy as np
 
 from hdplan.errors import InvalidProblem
-from hdplan.grid import Cell, box_cells, in_grid
+from hdplan.grid import Cell, Periods, box_cells, in_grid, make_periods, wrap
 from hdplan.world import World
 
 
@@ -26,12 +30,19 @@ class Sensor:
       world: The world that knows the true map.
       eager: Classify every cell before planning (model-based planners on a known
         map). Every cell then counts as a check.
+      periodic: One bool per axis, True where the axis is circular; () for none.
+
+    Attributes:
+      periods: The circular axes as :mod:`hdplan.grid` takes them (() for none).
     """
 
-    def __init__(self, world: World, *, eager: bool = False) -> None:
+    def __init__(
+        self, world: World, *, eager: bool = False, periodic: tuple[bool, ...] = ()
+    ) -> None:
         self.world = world
         self.shape: tuple[int, ...] = tuple(int(n) for n in world.shape)
         self.ndim = len(self.shape)
+        self.periods: Periods = make_periods(self.shape, periodic)
         self._obs: dict[Cell, bool] = {}
         self._dense: np.ndarray | None = None
         self.eager = eager
@@ -54,6 +65,8 @@ class Sensor:
 
     def known(self, cell: Cell) -> bool | None:
         """The cached state of a cell (True = Obs), or None if never sensed."""
+        if self.periods:
+            cell = wrap(cell, self.periods)
         if not in_grid(cell, self.shape):
             return True
         if self._dense is not None:
@@ -64,6 +77,8 @@ class Sensor:
 
     def is_obs(self, cell: Cell) -> bool:
         """Whether a cell is Obs, sensing it if it is not known yet."""
+        if self.periods:
+            cell = wrap(cell, self.periods)
         v = self._obs.get(cell)
         if v is not None:
             return v
@@ -88,6 +103,8 @@ class Sensor:
         """
         if self._dense is not None:
             return
+        if self.periods:
+            cells = (wrap(c, self.periods) for c in cells)
         todo = [c for c in dict.fromkeys(cells) if c not in self._obs and in_grid(c, self.shape)]
         if not todo:
             return

@@ -7,13 +7,12 @@ import itertools
 import time
 from typing import Any
 
-from hdplan.grid import LENGTH_TOL, Cell, distance
+from hdplan.grid import LENGTH_TOL, Cell, distance, neighbour_steps
 from hdplan.planners.base import (
     Budget,
     Problem,
     check_no_options,
     make_result,
-    neighbour_steps,
     straight_lower_bound,
     trace_back,
     tree_route_total,
@@ -33,12 +32,13 @@ def plan_astar(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
     check_no_options("astar", options, ())
     started = time.perf_counter()
     start, goal = problem.start, problem.goal
+    per = problem.periods  # () unless an axis is circular (hdplan.grid)
     budget = Budget(problem)
     counter = itertools.count()
     g: dict[Cell, float] = {start: 0.0}
     parents: dict[Cell, Cell | None] = {start: None}
     closed: set[Cell] = set()
-    h0 = distance(start, goal)
+    h0 = distance(start, goal, per)
     open_heap: list[tuple[float, float, int, Cell]] = [(h0, h0, next(counter), start)]
     expanded: list[Cell] = []
     visit_parent: dict[Cell, Cell | None] = {}
@@ -62,7 +62,7 @@ def plan_astar(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
         if p == goal:
             status, path = Status.SUCCESS, trace_back(parents, goal)
             break
-        steps = neighbour_steps(p)
+        steps = neighbour_steps(p, per)
         sensor.sense(n for n, _ in steps)
         gp = g[p]
         for n, step in steps:
@@ -75,7 +75,7 @@ def plan_astar(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
             g[n] = gn
             parents[n] = p
             closed.discard(n)  # re-open an improved CLOSED node
-            hn = distance(n, goal)
+            hn = distance(n, goal, per)
             heapq.heappush(open_heap, (gn + hn, hn, next(counter), n))
 
     return make_result(
@@ -87,8 +87,8 @@ def plan_astar(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
         path=path,
         motion=path,
         visited=expanded,
-        S=straight_lower_bound(expanded),
-        S_lb=straight_lower_bound(expanded),
+        S=straight_lower_bound(expanded, per),
+        S_lb=straight_lower_bound(expanded, per),
         S_route=tree_route_total(expanded, visit_parent),
         expansions=expansions,
         started=started,

@@ -15,10 +15,10 @@ import numpy as np
 
 from hdplan.grid import (
     Cell,
+    Periods,
     distance,
+    make_periods,
     move_cost,
-    neighbour_offsets,
-    offset_costs,
     path_length,
 )
 from hdplan.result import PlanResult, Status
@@ -37,6 +37,9 @@ class Problem:
         expansions (None: no limit).
       time_limit: Stop with ``Status.TIME_LIMIT`` after this many seconds [s]
         (None: no limit).
+      periodic: One bool per axis, True where the axis is circular (a continuous
+        joint: its last cell neighbours its first); () for none. Planners read
+        :attr:`periods` and pass it to the functions of :mod:`hdplan.grid`.
     """
 
     shape: tuple[int, ...]
@@ -45,10 +48,19 @@ class Problem:
     corner_cutting: bool = True
     max_expansions: int | None = None
     time_limit: float | None = None
+    periodic: tuple[bool, ...] = ()
+
+    def __post_init__(self) -> None:
+        make_periods(self.shape, self.periodic)  # validates length and sizes
 
     @property
     def ndim(self) -> int:
         return len(self.shape)
+
+    @property
+    def periods(self) -> Periods:
+        """The ``periods`` argument of :mod:`hdplan.grid`: () when no axis is circular."""
+        return make_periods(self.shape, self.periodic)
 
 
 class PlannerFn(Protocol):
@@ -97,28 +109,9 @@ class Budget:
         return None
 
 
-def neighbours(c: Cell) -> list[Cell]:
-    """The 3^m - 1 neighbour cells of c (some may lie outside the grid)."""
-    return [tuple(map(operator.add, c, off)) for off in neighbour_offsets(len(c))]
-
-
-def neighbour_steps(c: Cell) -> list[tuple[Cell, float]]:
-    """The 3^m - 1 neighbours of c with the cost of the move to each."""
-    costs = _offset_costs(len(c))
-    return [
-        (tuple(map(operator.add, c, off)), w)
-        for off, w in zip(neighbour_offsets(len(c)), costs, strict=True)
-    ]
-
-
-@functools.cache
-def _offset_costs(m: int) -> tuple[float, ...]:
-    return tuple(offset_costs(m).tolist())
-
-
-def straight_lower_bound(visits: Sequence[Cell]) -> float:
+def straight_lower_bound(visits: Sequence[Cell], periods: Periods = ()) -> float:
     """S_lb: sum of d(v_i, v_i+1) over consecutive visits."""
-    return math.fsum(distance(a, b) for a, b in itertools.pairwise(visits))
+    return math.fsum(distance(a, b, periods) for a, b in itertools.pairwise(visits))
 
 
 def tree_route_total(visits: Sequence[Cell], parents: Mapping[Cell, Cell | None]) -> float:

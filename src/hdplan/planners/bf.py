@@ -7,13 +7,12 @@ import itertools
 import time
 from typing import Any
 
-from hdplan.grid import Cell, distance
+from hdplan.grid import Cell, distance, neighbours
 from hdplan.planners.base import (
     Budget,
     Problem,
     check_no_options,
     make_result,
-    neighbours,
     straight_lower_bound,
     trace_back,
     tree_route_total,
@@ -31,10 +30,11 @@ def plan_bf(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
     check_no_options("bf", options, ())
     started = time.perf_counter()
     start, goal = problem.start, problem.goal
+    per = problem.periods  # () unless an axis is circular (hdplan.grid)
     budget = Budget(problem)
     counter = itertools.count()
     parents: dict[Cell, Cell | None] = {start: None}
-    open_heap: list[tuple[float, int, Cell]] = [(distance(start, goal), next(counter), start)]
+    open_heap: list[tuple[float, int, Cell]] = [(distance(start, goal, per), next(counter), start)]
     expanded: list[Cell] = []
     status = Status.NO_PATH
     path: tuple[Cell, ...] = ()
@@ -48,7 +48,7 @@ def plan_bf(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
             break
         _, _, p = heapq.heappop(open_heap)
         expanded.append(p)
-        nbrs = neighbours(p)
+        nbrs = neighbours(p, per)
         sensor.sense(nbrs)
         for n in nbrs:
             if n in parents or not sensor.can_move(p, n, problem.corner_cutting):
@@ -57,7 +57,7 @@ def plan_bf(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
             if n == goal:
                 status, path = Status.SUCCESS, trace_back(parents, goal)
                 break
-            heapq.heappush(open_heap, (distance(n, goal), next(counter), n))
+            heapq.heappush(open_heap, (distance(n, goal, per), next(counter), n))
 
     visits = expanded + ([goal] if status is Status.SUCCESS and expanded else [])
     return make_result(
@@ -69,8 +69,8 @@ def plan_bf(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
         path=path,
         motion=path,
         visited=expanded,
-        S=straight_lower_bound(visits),
-        S_lb=straight_lower_bound(visits),
+        S=straight_lower_bound(visits, per),
+        S_lb=straight_lower_bound(visits, per),
         S_route=tree_route_total(visits, parents),
         expansions=len(expanded),
         started=started,

@@ -12,7 +12,16 @@ import time
 from typing import Any
 
 from hdplan.errors import InvalidOption
-from hdplan.grid import LENGTH_TOL, Cell, distance, path_length, segment_step
+from hdplan.grid import (
+    LENGTH_TOL,
+    Cell,
+    Periods,
+    difference,
+    distance,
+    path_length,
+    segment_step,
+    wrap,
+)
 from hdplan.planners.base import Budget, Problem, check_no_options, int_option, make_result
 from hdplan.planners.straight import go_straight, lookahead_free
 from hdplan.result import PlanResult, Status
@@ -44,28 +53,29 @@ def plan_class1(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
         )
     if direction not in ("cw", "ccw"):
         raise InvalidOption(f"class1 direction must be 'cw' or 'ccw', got {direction!r}")
-    tracer = _Tracer(sensor, direction, problem.corner_cutting)
+    tracer = _Tracer(sensor, direction, problem.corner_cutting, problem.periods)
 
     started = time.perf_counter()
     start, goal, cc = problem.start, problem.goal, problem.corner_cutting
+    per = problem.periods  # () unless an axis is circular (hdplan.grid)
     budget = Budget(problem)
     motion: list[Cell] = [start]
     hits: list[Cell] = []
     leaves: list[Cell] = []
-    c = distance(start, goal)
+    c = distance(start, goal, per)
     cur = start
     status: Status | None = None
     steps = 0
 
     while status is None:
-        motion += go_straight(sensor, cur, goal, cc)
+        motion += go_straight(sensor, cur, goal, cc, per)
         cur = motion[-1]
         if cur == goal:
             status = Status.SUCCESS
             break
         hits.append(cur)
-        c = min(c, distance(cur, goal))
-        state = tracer.begin(cur, segment_step(cur, goal))
+        c = min(c, distance(cur, goal, per))
+        state = tracer.begin(cur, segment_step(cur, goal, per))
         seen: dict[tuple[Cell, int], int] = {}  # state -> index in motion
         closest: int | None = None  # index in motion of where c last fell
         looped = False
@@ -103,11 +113,11 @@ def plan_class1(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
                     leaves.append(cur)
                     break
                 continue
-            d = distance(cur, goal)
+            d = distance(cur, goal, per)
             if d < c - LENGTH_TOL:
                 c = d
                 closest = len(motion) - 1
-                if lookahead_free(sensor, cur, goal, lookahead, cc):
+                if lookahead_free(sensor, cur, goal, lookahead, cc, per):
                     leaves.append(cur)
                     break
 
@@ -152,9 +162,12 @@ class _Tracer:
     away, back), which is the same hand rule on the 4-connected grid.
     """
 
-    def __init__(self, sensor: Sensor, direction: str, corner_cutting: bool) -> None:
+    def __init__(
+        self, sensor: Sensor, direction: str, corner_cutting: bool, periods: Periods = ()
+    ) -> None:
         self.sensor = sensor
         self.cc = corner_cutting
+        self.periods = periods
         ring = _RING8_CCW if corner_cutting else _RING4_CCW
         # Scanning counter-clockwise around the robot from the obstacle keeps the
         # obstacle on its right: the robot circles it clockwise.
@@ -163,12 +176,12 @@ class _Tracer:
 
     def begin(self, hit: Cell, blocked: Cell) -> tuple[Cell, int]:
         """The state at a hit node whose step toward the goal, to ``blocked``, failed."""
-        off = (blocked[0] - hit[0], blocked[1] - hit[1])
+        off = difference(hit, blocked, self.periods)
         if self.cc:
             return hit, self.index[off]
         # A blocked diagonal step: start from one of its orthogonal parts that is Obs.
         parts = [(off[0], 0), (0, off[1])] if off[0] and off[1] else [off]
-        wall = next((o for o in parts if self.sensor.is_obs(_add(hit, o))), parts[0])
+        wall = next((o for o in parts if self.sensor.is_obs(self._add(hit, o))), parts[0])
         return hit, (self.index[wall] + 1) % 4
 
     def step(self, state: tuple[Cell, int]) -> tuple[Cell, int] | None:
@@ -177,18 +190,19 @@ class _Tracer:
         ring, n = self.ring, len(self.ring)
         if self.cc:
             for j in range(1, n + 1):
-                cand = _add(cur, ring[(k + j) % n])
+                cand = self._add(cur, ring[(k + j) % n])
                 if self.sensor.can_move(cur, cand, True):
-                    prev = _add(cur, ring[(k + j - 1) % n])
-                    return cand, self.index[(prev[0] - cand[0], prev[1] - cand[1])]
+                    prev = self._add(cur, ring[(k + j - 1) % n])
+                    return cand, self.index[difference(cand, prev, self.periods)]
             return None
         for j in (-1, 0, 1, 2):
             heading = (k + j) % n
-            cand = _add(cur, ring[heading])
+            cand = self._add(cur, ring[heading])
             if self.sensor.can_move(cur, cand, False):
                 return cand, heading
         return None
 
-
-def _add(c: Cell, o: Cell) -> Cell:
-    return (c[0] + o[0], c[1] + o[1])
+    def _add(self, c: Cell, o: Cell) -> Cell:
+        """The neighbour of c at offset o (wrapped on circular axes)."""
+        n = (c[0] + o[0], c[1] + o[1])
+        return wrap(n, self.periods) if self.periods else n

@@ -23,6 +23,7 @@ from hdplan.grid import (
     distance,
     move_cost,
     neighbour_offsets_array,
+    neighbours,
     path_length,
 )
 from hdplan.planners.base import (
@@ -31,7 +32,6 @@ from hdplan.planners.base import (
     check_no_options,
     int_option,
     make_result,
-    neighbours,
 )
 from hdplan.planners.straight import go_straight, lookahead_free
 from hdplan.result import PlanResult, Status
@@ -67,6 +67,7 @@ def plan_hdi(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
 
     started = time.perf_counter()
     start, goal, cc = problem.start, problem.goal, problem.corner_cutting
+    per = problem.periods  # () unless an axis is circular (hdplan.grid)
     budget = Budget(problem)
     motion: list[Cell] = [start]
     path: list[Cell] = [start]
@@ -74,7 +75,7 @@ def plan_hdi(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
     visited: dict[Cell, None] = {start: None}
     hits: list[Cell] = []
     leaves: list[Cell] = []
-    c = distance(start, goal)
+    c = distance(start, goal, per)
     cur = start
     expansions = 0
     status: Status | None = None
@@ -89,7 +90,7 @@ def plan_hdi(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
 
     while status is None:
         # Step 2: straight toward the goal.
-        steps = go_straight(sensor, cur, goal, cc)
+        steps = go_straight(sensor, cur, goal, cc, per)
         walk(steps)
         path += steps
         targets += steps
@@ -98,13 +99,13 @@ def plan_hdi(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
             status = Status.SUCCESS
             break
         hits.append(cur)
-        c = min(c, distance(cur, goal))
+        c = min(c, distance(cur, goal, per))
 
         # Steps 3-6: modified best-first around the obstacle, rooted at the hit node.
         tree = SearchTree(cur)
         open_ids = np.zeros(1024, dtype=np.intp)
         open_h = np.zeros(1024, dtype=np.float64)
-        open_ids[0], open_h[0], n_open = 0, distance(cur, goal), 1
+        open_ids[0], open_h[0], n_open = 0, distance(cur, goal, per), 1
         closest: int | None = None  # the tree node where c last fell
         left = False
         while status is None and not left:
@@ -134,7 +135,7 @@ def plan_hdi(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
             targets.append(p)
             visited[p] = None
 
-            nbrs = neighbours(p)
+            nbrs = neighbours(p, per)
             sensor.sense(nbrs)
             obs = np.fromiter((sensor.is_obs(o) for o in nbrs), dtype=bool, count=len(nbrs))
             if not obs.any():
@@ -150,11 +151,11 @@ def plan_hdi(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
                     path += [tree.cells[i] for i in tree.path_to_root(node)[-2::-1]] + [n]
                     status = Status.SUCCESS
                     break
-                d = distance(n, goal)
+                d = distance(n, goal, per)
                 lowered = d < c - LENGTH_TOL
                 if lowered:
                     c = d
-                    if lookahead_free(sensor, n, goal, lookahead, cc):
+                    if lookahead_free(sensor, n, goal, lookahead, cc, per):
                         walk([n])
                         targets.append(n)
                         path += [tree.cells[i] for i in tree.path_to_root(node)[-2::-1]] + [n]
@@ -183,7 +184,7 @@ def plan_hdi(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
         motion=motion,
         visited=list(visited),
         S=S,
-        S_lb=sum(distance(a, b) for a, b in itertools.pairwise(targets)),
+        S_lb=sum(distance(a, b, per) for a, b in itertools.pairwise(targets)),
         S_route=S,
         expansions=expansions,
         started=started,

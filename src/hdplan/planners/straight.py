@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
-from hdplan.grid import Cell, segment_step
+from hdplan.grid import Cell, Periods, segment_step
 from hdplan.sensing import Sensor
 
 
-def go_straight(sensor: Sensor, cur: Cell, goal: Cell, corner_cutting: bool) -> list[Cell]:
+def go_straight(
+    sensor: Sensor, cur: Cell, goal: Cell, corner_cutting: bool, periods: Periods = ()
+) -> list[Cell]:
     """Step along the digital segment toward the goal until blocked or at the goal.
+
+    ``periods``: the problem's circular axes (:mod:`hdplan.grid`); the segment goes
+    the short way round them.
 
     Returns:
       The cells stepped onto, in order (empty when the first step is blocked). The
@@ -15,7 +20,7 @@ def go_straight(sensor: Sensor, cur: Cell, goal: Cell, corner_cutting: bool) -> 
     """
     steps: list[Cell] = []
     while cur != goal:
-        nxt = segment_step(cur, goal)
+        nxt = segment_step(cur, goal, periods)
         if not sensor.can_move(cur, nxt, corner_cutting):
             break
         steps.append(nxt)
@@ -23,7 +28,14 @@ def go_straight(sensor: Sensor, cur: Cell, goal: Cell, corner_cutting: bool) -> 
     return steps
 
 
-def lookahead_free(sensor: Sensor, cell: Cell, goal: Cell, k: int, corner_cutting: bool) -> bool:
+def lookahead_free(
+    sensor: Sensor,
+    cell: Cell,
+    goal: Cell,
+    k: int,
+    corner_cutting: bool,
+    periods: Periods = (),
+) -> bool:
     """Whether the next k steps of the digital segment from ``cell`` toward the goal are free.
 
     Stops early (True) when the segment reaches the goal.
@@ -32,7 +44,7 @@ def lookahead_free(sensor: Sensor, cell: Cell, goal: Cell, k: int, corner_cuttin
     for _ in range(k):
         if cur == goal:
             return True
-        nxt = segment_step(cur, goal)
+        nxt = segment_step(cur, goal, periods)
         if not sensor.can_move(cur, nxt, corner_cutting):
             return False
         cur = nxt
