@@ -1,0 +1,85 @@
+"""The learned path (refine=True): the shortest path through the cells the robot
+sensed as Free, checked against a Dijkstra on that known-Free subgraph."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from reference import pick_free, random_map
+from torus_reference import torus_length
+
+import hdplan
+from hdplan.result import PlanResult
+
+TOL = 1e-6
+
+
+class RecordingWorld:
+    """An array world that remembers every cell it was asked about (the robot's knowledge)."""
+
+    def __init__(self, occ: np.ndarray) -> None:
+        self.occ = occ
+        self.asked = np.zeros(occ.shape, dtype=bool)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(int(n) for n in self.occ.shape)
+
+    def is_obs_many(self, cells: np.ndarray) -> np.ndarray:
+        idx = tuple(np.asarray(cells, dtype=np.intp).reshape(-1, self.occ.ndim).T)
+        self.asked[idx] = True
+        return self.occ[idx]
+
+
+CASES = [
+    ("hdi", (30, 30), (False, False), True),
+    ("hdi", (30, 30), (False, False), False),
+    ("hdi", (10, 10, 10), (False, False, False), True),
+    ("hdi", (24, 24), (True, True), True),
+    ("class1", (30, 30), (False, False), True),
+    ("class1", (24, 24), (True, False), False),
+    ("bf", (30, 30), (False, False), True),
+]
+
+
+@pytest.mark.parametrize(("planner", "shape", "periodic", "cc"), CASES)
+def test_refined_path_is_dijkstra_on_the_known_free_cells(planner, shape, periodic, cc):
+    rng = np.random.default_rng(7)
+    solved = 0
+    for _ in range(12):
+        occ = random_map(rng, shape, 0.3 if len(shape) == 2 else 0.2)
+        s, g = pick_free(rng, occ)
+        world = RecordingWorld(occ)
+        r = hdplan.plan(world, s, g, planner=planner, corner_cutting=cc, periodic=periodic,
+                        refine=True)  # fmt: skip
+        if not r.success:
+            assert r.P_refined is None and r.refined_path == ()
+            continue
+        solved += 1
+        known_obs = occ | ~world.asked  # unknown cells may not be used
+        ref = torus_length(known_obs, periodic, s, g, cc)
+        assert r.P_refined is not None
+        assert r.P_refined == pytest.approx(ref, abs=TOL)
+        assert r.P_refined <= r.P + TOL
+        path = r.refined_path
+        assert path[0] == s and path[-1] == g
+        assert all(world.asked[c] and not occ[c] for c in path)
+        plain = hdplan.plan(occ, s, g, planner=planner, corner_cutting=cc, periodic=periodic)
+        assert plain.checks == r.checks  # refinement senses nothing new
+    assert solved >= 6
+
+
+def test_refined_path_survives_json():
+    occ = np.zeros((20, 20), dtype=bool)
+    occ[5:15, 10] = True
+    r = hdplan.plan(occ, (10, 2), (10, 18), planner="hdi", refine=True)
+    assert r.success and r.P_refined is not None
+    back = PlanResult.from_dict(r.to_dict())
+    assert back.P_refined == r.P_refined and back.refined_path == r.refined_path
+    assert "P_refined" in r.summary()
+
+
+def test_without_refine_nothing_is_reported():
+    r = hdplan.plan(np.zeros((8, 8), dtype=bool), (0, 0), (7, 7), planner="hdi")
+    assert r.P_refined is None and r.refined_path == ()
+    assert r.to_dict()["P_refined"] is None
