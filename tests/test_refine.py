@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from reference import pick_free, random_map
-from torus_reference import torus_length
 
 import hdplan
 from hdplan.result import PlanResult
+from reference import pick_free, random_map
+from torus_reference import torus_length
 
 TOL = 1e-6
 

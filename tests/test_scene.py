@@ -403,15 +403,19 @@ def test_slide_joint_refused(tmp_path: Path) -> None:
         Scene.from_file(write(tmp_path, xml), joints=["j1", "j4"])
 
 
-def test_unlimited_joint(tmp_path: Path) -> None:
+def test_unlimited_joint_is_a_circle_unless_given_a_range(tmp_path: Path) -> None:
+    """An unlimited hinge is continuous: [-pi, pi), circular; a ranges_rad override makes a line."""
     xml = SIX_HINGES.replace(
         '<joint name="j2" axis="0 1 0" range="-1.5 1.5"/>', '<joint name="j2" axis="0 1 0"/>'
     )
     path = write(tmp_path, xml)
-    with pytest.raises(SceneError, match=r"'j2' .* has no range.*add range=.*ranges_rad=\{'j2'"):
-        Scene.from_file(path)
+    scene = Scene.from_file(path)
+    np.testing.assert_allclose(scene.ranges[1], [-math.pi, math.pi])
+    assert scene.periodic == (False, True, False)
+    assert scene.world(4).periodic == (False, True, False)
     scene = Scene.from_file(path, ranges_rad={"j2": (-math.pi / 2, math.pi / 2)})
     np.testing.assert_allclose(scene.ranges[1], [-math.pi / 2, math.pi / 2])
+    assert scene.periodic == (False, False, False)
 
 
 def test_unknown_keyframe(tmp_path: Path) -> None:

@@ -3,13 +3,15 @@ circle, the short way round, and every planner planning across it."""
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
-from torus_reference import torus_connected, torus_length
 
 import hdplan
 from hdplan.errors import InvalidProblem
 from hdplan.grid import difference, distance, distances, make_periods, neighbours, segment_step
+from torus_reference import torus_connected, torus_length
 
 TOL = 1e-6
 
@@ -119,6 +121,6 @@ def test_a_way_only_across_the_seam_is_found_there(planner):
     r = hdplan.plan(occ, s, g, planner=planner, periodic=(False, True))
     assert r.success
     cols = [c[1] for c in r.path]
-    assert any({a, b} == {0, 29} for a, b in zip(cols, cols[1:], strict=False))
+    assert any({a, b} == {0, 29} for a, b in itertools.pairwise(cols))
     if planner == "astar":
         assert r.P == pytest.approx(20.0)  # 10 -> 0, across, 29 -> 20

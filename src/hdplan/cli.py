@@ -70,6 +70,7 @@ def _parser() -> argparse.ArgumentParser:
     _planner_args(plan)
     _output_args(plan)
     plan.add_argument("--json", nargs="?", const=_DEFAULT, metavar="PATH", help="result JSON")
+    _refine_arg(plan)
     plan.set_defaults(run=_cmd_plan)
 
     cmp_ = sub.add_parser("compare", help="run every applicable planner and print the table")
@@ -81,12 +82,13 @@ def _parser() -> argparse.ArgumentParser:
     cmp_.add_argument("--markdown", metavar="PATH", help="also write the table as Markdown")
     cmp_.add_argument("--json", metavar="PATH", help="also write the table as JSON")
     cmp_.add_argument("--csv", metavar="PATH", help="also write the table as CSV")
+    _refine_arg(cmp_)
     cmp_.set_defaults(run=_cmd_compare)
 
     sample = sub.add_parser("sample", help="classify a scene's whole grid into the cache")
     sample.add_argument("scene", nargs="?", help="MJCF scene or shipped scene name")
     sample.add_argument("--resolution", "-l", type=int, default=DEFAULT_RESOLUTION)
-    sample.add_argument("--joints", type=_names, help="planning joints, comma-separated")
+    sample.add_argument("--joints", type=_names, help="planning joints, comma-separated, or 'all'")
     sample.add_argument("--hold", help="keyframe holding the other joints (default start)")
     sample.add_argument("--margin", type=float, default=0.0, help="clearance margin [m]")
     sample.add_argument("--cache-dir", help="cache folder (default $HDPLAN_CACHE or ~/.cache)")
@@ -97,7 +99,18 @@ def _parser() -> argparse.ArgumentParser:
     _output_args(render)
     render.set_defaults(run=_cmd_render)
 
-    scenes = sub.add_parser("scenes", help="list the shipped scenes and their keyframes")
+    scenes = sub.add_parser(
+        "scenes",
+        help="list the shipped scenes, or a scene file's hinges, ranges and keyframes",
+    )
+    scenes.add_argument(
+        "file", nargs="?", metavar="FILE",
+        help="an MJCF scene (or shipped scene name): list its hinges, ranges [deg], "
+        "keyframes and which joints would be planned or held",
+    )  # fmt: skip
+    scenes.add_argument("--joints", type=_names, help="planning joints, comma-separated, or 'all'")
+    scenes.add_argument("--hold", help="keyframe holding the other joints (default start)")
+    scenes.add_argument("--wrap", type=_names, help="joints of range 360 deg: continuous")
     scenes.set_defaults(run=_cmd_scenes)
 
     for sp in (plan, cmp_, sample, render, scenes):
@@ -143,8 +156,17 @@ def _target_args(p: argparse.ArgumentParser) -> None:
         "--resolution", "-l", type=int,
         help=f"scenes: 2^l cells per joint (default {DEFAULT_RESOLUTION})",
     )  # fmt: skip
-    p.add_argument("--joints", type=_names, help="scenes: planning joints, comma-separated")
+    p.add_argument(
+        "--joints", type=_names,
+        help="scenes: planning joints, comma-separated, or 'all' for every hinge "
+        "(default: the first three hinges)",
+    )  # fmt: skip
     p.add_argument("--hold", help="scenes: keyframe that holds the other joints (default start)")
+    p.add_argument(
+        "--wrap", type=_names, metavar="JOINTS",
+        help="scenes: planning joints whose range is exactly 360 deg to treat as continuous "
+        "(circular; unlimited hinges are continuous anyway)",
+    )  # fmt: skip
     p.add_argument(
         "--start",
         help="scenes: keyframe or joint values in degrees 'a,b,c' (default keyframe start); "
@@ -171,6 +193,14 @@ def _planner_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--time-limit", type=float, help="stop after this many seconds")
 
 
+def _refine_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--refine", action="store_true",
+        help="after a sensor-based planner reaches the goal, also report P_refined: the "
+        "shortest path through the cells the robot sensed as Free (no new checks)",
+    )  # fmt: skip
+
+
 def _output_args(p: argparse.ArgumentParser) -> None:
     for flag, what in (
         ("--video", "MP4 or GIF of the arm's motion"),
@@ -181,8 +211,9 @@ def _output_args(p: argparse.ArgumentParser) -> None:
         p.add_argument(
             flag, nargs="?", const=_DEFAULT, metavar="PATH", help=f"{what}; default under renders/"
         )
-    p.add_argument("--show", choices=("path", "motion"), default="path",
-                   help="what the video and strip replay (default path)")  # fmt: skip
+    p.add_argument("--show", choices=("path", "motion", "refined"), default="path",
+                   help="what the video and strip replay: the selected path (default), the "
+                   "whole motion, or the learned path (needs --refine)")  # fmt: skip
     p.add_argument("--width", type=int, default=640, help="video width [px]")
     p.add_argument("--height", type=int, default=480, help="video height [px]")
     p.add_argument("--fps", type=float, default=30.0, help="video frame rate [1/s]")
@@ -205,7 +236,7 @@ def _load(args: argparse.Namespace, *, lazy: bool = True) -> Target:
 
     _check_positive(args)
     if maps.is_map_file(resolve(args.target)):
-        given = [f"--{k.replace('_', '-')}" for k in ("resolution", "margin", "cache_dir")
+        given = [f"--{k.replace('_', '-')}" for k in ("resolution", "margin", "cache_dir", "wrap")
                  if getattr(args, k) is not None]  # fmt: skip
         if given:
             verb = "applies" if len(given) == 1 else "apply"
@@ -225,7 +256,13 @@ def _load(args: argparse.Namespace, *, lazy: bool = True) -> Target:
         lazy=lazy,
         margin=0.0 if args.margin is None else args.margin,
         cache_dir=args.cache_dir,
+        wrap=args.wrap or (),
     )
+
+
+def _warn(args: argparse.Namespace, target: Target) -> None:
+    for w in target.warnings:
+        print(f"hdplan {args.command}: warning: {w}", file=sys.stderr)
 
 
 def _renders_arm(args: argparse.Namespace) -> bool:
@@ -283,7 +320,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         raise UnknownName("planner", args.planner, PLANNERS)
     opts = _planner_options(args)
     camera = _camera(args)
+    if args.show == "refined" and not args.refine:
+        raise InvalidOption("--show refined replays the learned path: add --refine")
     target = _load(args)
+    _warn(args, target)
     _check_outputs(args, target)
     result = plan(
         target.world,
@@ -294,6 +334,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         eager=args.eager,
         max_expansions=args.max_expansions,
         time_limit=args.time_limit,
+        refine=args.refine,
         **opts,
     )
     print(target.describe())
@@ -360,6 +401,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     from hdplan.files import write_text
 
     target = _load(args)
+    _warn(args, target)
     entries = (
         tables.entries_from_names(_names(args.planners), target.ndim)
         if args.planners
@@ -377,6 +419,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         lookahead=args.lookahead,
         max_expansions=args.max_expansions,
         time_limit=args.time_limit,
+        refine=args.refine,
     )
     print(target.describe())
     print(tables.format_text(results))
@@ -432,6 +475,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
             start=src.get("start"),
             goal=src.get("goal"),
             margin=float(src.get("margin", 0.0)),
+            wrap=src.get("wrap") or (),
         )
     else:
         start, goal = (",".join(str(v) for v in doc[k]) for k in ("start", "goal"))
@@ -448,8 +492,16 @@ def _cmd_render(args: argparse.Namespace) -> int:
 def _cmd_scenes(args: argparse.Namespace) -> int:
     import mujoco
 
-    from hdplan.targets import models_dir, shipped_scenes
+    from hdplan.targets import models_dir, resolve, scene_name, shipped_scenes
 
+    if args.file is not None:
+        from hdplan.scene_info import describe_scene
+
+        print(describe_scene(resolve(args.file), joints=args.joints, hold=args.hold,
+                             wrap=args.wrap or ()))  # fmt: skip
+        return 0
+    if args.joints or args.hold or args.wrap:
+        raise InvalidOption("--joints, --hold and --wrap need a scene FILE to describe")
     scenes = shipped_scenes()
     if not scenes:
         print(f"no scenes under {models_dir()}")
@@ -463,7 +515,7 @@ def _cmd_scenes(args: argparse.Namespace) -> int:
             if path.is_relative_to(models_dir().parent)
             else path
         )
-        print(f"{path.stem:<14} {rel}{default}")
+        print(f"{scene_name(path):<14} {rel}{default}")
         print(f"{'':<14} keyframes: {', '.join(k for k in keys if k) or '(none)'}")
     return 0
 

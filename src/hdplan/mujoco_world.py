@@ -81,6 +81,7 @@ class MujocoWorld:
       scene: The scene.
       resolution: l.
       shape: (2**l,) * m.
+      periodic: (m,) bool, the scene's continuous joints (circular axes).
       lazy: Whether cells are checked when asked.
       checks: Cells answered by :meth:`is_obs_many`, repeats included.
       classified: Configurations this world ran through MuJoCo (0 after a cache hit).
@@ -104,6 +105,8 @@ class MujocoWorld:
         self.scene = scene
         self.resolution = _check_resolution(resolution)
         self.shape: tuple[int, ...] = (1 << self.resolution,) * scene.ndim
+        # Continuous joints are circular axes; hdplan.plan reads this (Problem.periodic).
+        self.periodic: tuple[bool, ...] = scene.periodic
         self.lazy = lazy
         self.cache_dir = default_cache_dir() if cache_dir is None else Path(cache_dir)
         self.progress = progress

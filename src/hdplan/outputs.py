@@ -23,6 +23,9 @@ if TYPE_CHECKING:
 
 FORMAT = "hdplan-result/1"
 
+# What a video or strip can replay: the selected path, the whole motion, the learned path.
+SHOW = ("path", "motion", "refined")
+
 
 def result_document(
     target: Target, result: PlanResult, *, relative_to: str | os.PathLike[str] | None = None
@@ -43,6 +46,8 @@ def result_document(
     )
     doc["source"] = {"kind": target.kind, "path": path, "abs_path": str(source), **target.settings}
     doc["path_q_rad"] = target.path_q_rad(result.path)
+    if result.refined_path:
+        doc["refined_path_q_rad"] = target.path_q_rad(result.refined_path)
     if target.q_start_rad is not None and target.q_goal_rad is not None:
         doc["q_start_rad"] = target.q_start_rad.tolist()
         doc["q_goal_rad"] = target.q_goal_rad.tolist()
@@ -86,8 +91,8 @@ def check_outputs(
     show: str = "path",
 ) -> None:
     """Raise InvalidOption for outputs the target cannot have (before planning)."""
-    if show not in ("path", "motion"):
-        raise InvalidOption(f"show must be 'path' or 'motion', got {show!r}")
+    if show not in SHOW:
+        raise InvalidOption(f"show must be one of {', '.join(map(repr, SHOW))}, got {show!r}")
     if (video is not None or strip is not None) and target.scene is None:
         raise InvalidOption("--video and --strip render an arm: they need an MJCF scene")
     if cspace is not None and (target.scene is None or target.ndim != 3):
@@ -123,8 +128,10 @@ def render_outputs(
       video, strip, cspace: Scenes: an MP4 or GIF of the motion, a Fig. 11-style
         strip (PNG), a Fig. 10-style C-space view (PNG, 3-D scenes).
       picture: 2-D: a Fig. 2-6 style picture of Obs, visited cells and path (PNG).
-      show: What the video and strip replay: "path" (the selected path) or
-        "motion" (the robot's whole motion, back-and-forth included).
+      show: What the video and strip replay: "path" (the selected path),
+        "motion" (the robot's whole motion, back-and-forth included) or "refined"
+        (the learned path: the shortest path through the cells the robot sensed as
+        Free, ``refine=True``).
       joint_speed_deg: Replay speed of the fastest joint [deg/s].
       fps: Video frame rate [1/s].
       camera: A camera name of the scene, or a :class:`hdplan.render.FreeCamera`;
@@ -135,10 +142,13 @@ def render_outputs(
     """
     check_outputs(target, video=video, strip=strip, cspace=cspace, picture=picture, show=show)
     written: list[Path] = []
-    cells = result.path if show == "path" else result.motion
+    cells = {"path": result.path, "motion": result.motion, "refined": result.refined_path}[show]
     wants_arm = video is not None or strip is not None
     if wants_arm and not cells:
-        raise InvalidOption(f"the result has no {show} to replay (status {result.status.value})")
+        hint = " (plan with --refine / refine=True)" if show == "refined" and result.success else ""
+        raise InvalidOption(
+            f"the result has no {show} to replay (status {result.status.value}){hint}"
+        )
 
     import hdplan.render as hr
 
@@ -180,7 +190,9 @@ def render_outputs(
             cspace,
             path_cells=result.path,
             visited_cells=result.visited,
+            refined_cells=result.refined_path,
             ranges_rad=target.scene.ranges,
+            periodic=target.scene.periodic,
             joint_names=target.scene.joint_names,
             title=f"{target.name}: {result.planner} ({result.status.value})",
         )

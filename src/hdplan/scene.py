@@ -26,6 +26,17 @@ obstacle from several convex meshes. The private copy also clears the
 ``constraint`` disable flag (MuJoCo skips collision detection when constraints are
 disabled); a model with contacts disabled is refused.
 
+Continuous joints
+-----------------
+A hinge without limits (``limited="false"``) is a continuous joint: its axis is
+the circle [-pi, pi), whose last cell neighbours its first (``Scene.periodic``;
+planners take it through ``Problem.periodic``, see :mod:`hdplan.grid`). A limited
+hinge whose range is exactly one turn (2 pi) can be declared continuous with
+``wrap=[name]``. A limited hinge whose range is wider than one turn (a UR5e's
++-2 pi) stays a line: both ends are the same pose, but the joint cannot pass its
+limits, so going round is not a move. Values on a circular axis are taken modulo
+2 pi and shown in (-180, 180] degrees.
+
 Degrees are for people (``parse_config``, the CLI); every array here is radians.
 A Scene owns MuJoCo state and is not thread-safe.
 """
@@ -67,6 +78,9 @@ BATCH_SIZE = 1 << 15
 # (an MJCF range written as 3.14159265 must still admit 180 degrees).
 RANGE_TOL = 1e-6
 
+# A range this close to 2 pi [rad] is one full turn (``wrap=`` accepts it).
+TURN_TOL = 1e-3
+
 # The highest resolution a grid may have (2**30 cells per axis fits an index).
 MAX_RESOLUTION = 30
 
@@ -83,13 +97,16 @@ class Scene:
       name: A short name (the file stem for :meth:`from_file`), used in messages
         and cache file names.
       path: The MJCF file the model came from, if any.
-      joints: The planning joints: hinge joint names in planning order, or a number
-        n for the model's first n hinge joints. Default: the first three hinges.
+      joints: The planning joints: hinge joint names in planning order, a number
+        n for the model's first n hinge joints, or ``"all"`` for every hinge.
+        Default: the first three hinges.
       hold: Keyframe that holds every joint that is not planned (and the mocap
         bodies). Default: the ``start`` keyframe if the model has one, else qpos0.
       ranges_rad: Overrides of the planning joints' ranges [rad]: a mapping from
         joint name to (low, high), or an (m, 2) array. Default: the MJCF ranges.
       margin: Clearance margin [m] >= 0; see the module docstring.
+      wrap: Planning joints whose range is exactly one turn (2 pi) to treat as
+        continuous (circular axes); unlimited hinges are continuous anyway.
 
     Attributes:
       name: The scene's name.
@@ -100,6 +117,7 @@ class Scene:
       margin: Clearance margin [m].
       hold: Name of the hold keyframe, or None for qpos0.
       hold_qpos: (nq,) float, the full qpos every configuration starts from.
+      periodic: (m,) bool, True for each continuous (circular) planning joint.
     """
 
     def __init__(
@@ -108,10 +126,11 @@ class Scene:
         *,
         name: str = "scene",
         path: str | os.PathLike[str] | None = None,
-        joints: Sequence[str] | int | None = None,
+        joints: Sequence[str] | int | str | None = None,
         hold: str | None = None,
         ranges_rad: Mapping[str, tuple[float, float]] | npt.ArrayLike | None = None,
         margin: float = 0.0,
+        wrap: Sequence[str] = (),
     ) -> None:
         self.name = name
         self.path: Path | None = None if path is None else Path(path)
@@ -123,6 +142,7 @@ class Scene:
         self._qadr = np.array([model.jnt_qposadr[j] for j in joint_ids], dtype=np.intp)
         self.ranges: RealArray = self._ranges(joint_ids, ranges_rad)
         self.ranges.flags.writeable = False
+        self.periodic: tuple[bool, ...] = self._periodic(joint_ids, ranges_rad, wrap)
 
         if not (isinstance(margin, int | float) and math.isfinite(margin) and margin >= 0):
             raise InvalidOption(
@@ -159,16 +179,17 @@ class Scene:
         cls,
         path: str | os.PathLike[str],
         *,
-        joints: Sequence[str] | int | None = None,
+        joints: Sequence[str] | int | str | None = None,
         hold: str | None = None,
         ranges_rad: Mapping[str, tuple[float, float]] | npt.ArrayLike | None = None,
         margin: float = 0.0,
+        wrap: Sequence[str] = (),
     ) -> Scene:
         """Load an MJCF scene. Includes and mesh files resolve relative to the file.
 
         Args:
           path: The MJCF (.xml) file, e.g. ``models/hd_arm/scene.xml``.
-          joints, hold, ranges_rad, margin: As for :class:`Scene`.
+          joints, hold, ranges_rad, margin, wrap: As for :class:`Scene`.
 
         Raises:
           SceneError: The file does not exist or MuJoCo cannot compile it.
@@ -200,11 +221,17 @@ class Scene:
             hold=hold,
             ranges_rad=ranges_rad,
             margin=margin,
+            wrap=wrap,
         )
 
-    def _select_joints(self, joints: Sequence[str] | int | None) -> list[int]:
+    def _select_joints(self, joints: Sequence[str] | int | str | None) -> list[int]:
         m = self.model
-        hinges = [j for j in range(m.njnt) if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE]
+        hinges = hinge_ids(m)
+        if joints == "all" or (not isinstance(joints, str | int) and joints is not None
+                               and list(joints) == ["all"]):  # fmt: skip
+            if len(hinges) < 2:
+                raise SceneError(f"{self._where} has {len(hinges)} hinge joint(s); plan at least 2")
+            return hinges
         if joints is None or isinstance(joints, int):
             want = DEFAULT_NUM_JOINTS if joints is None else int(joints)
             if want < 2:
@@ -219,8 +246,8 @@ class Scene:
             return hinges[:want]
         if isinstance(joints, str):
             raise SceneError(
-                f"joints must be a sequence of joint names, got the string {joints!r}; "
-                f"write joints=[{joints!r}, ...]"
+                f"joints must be a sequence of joint names or 'all', got the string "
+                f"{joints!r}; write joints=[{joints!r}, ...]"
             )
         names = list(joints)
         if len(names) < 2:
@@ -252,8 +279,8 @@ class Scene:
         mdim = len(joint_ids)
         ranges = np.full((mdim, 2), np.nan)
         for i, j in enumerate(joint_ids):
-            if m.jnt_limited[j]:
-                ranges[i] = m.jnt_range[j]
+            # An unlimited hinge is continuous: one turn, [-pi, pi) (see _periodic).
+            ranges[i] = m.jnt_range[j] if m.jnt_limited[j] else (-math.pi, math.pi)
         if isinstance(override, Mapping):
             for n, lohi in override.items():
                 if n not in self.joint_names:
@@ -280,6 +307,38 @@ class Scene:
                     f"range of joint {n!r} must be finite with low < high [rad], got ({lo}, {hi})"
                 )
         return ranges
+
+    def _periodic(
+        self,
+        joint_ids: list[int],
+        override: Mapping[str, tuple[float, float]] | npt.ArrayLike | None,
+        wrap: Sequence[str],
+    ) -> tuple[bool, ...]:
+        """Which planning joints are circular: unlimited hinges, and those in wrap."""
+        m = self.model
+        if isinstance(wrap, str):
+            raise SceneError(f"wrap must be a sequence of joint names, got the string {wrap!r}")
+        overridden = set(override) if isinstance(override, Mapping) else set()
+        if override is not None and not isinstance(override, Mapping):
+            overridden = set(self.joint_names)
+        out = [
+            not m.jnt_limited[j] and n not in overridden
+            for j, n in zip(joint_ids, self.joint_names, strict=True)
+        ]
+        for n in wrap:
+            if n not in self.joint_names:
+                raise UnknownName("planning joint", n, self.joint_names)
+            i = self.joint_names.index(n)
+            lo, hi = self.ranges[i]
+            if abs((hi - lo) - 2 * math.pi) > TURN_TOL:
+                raise SceneError(
+                    f"wrap: joint {n!r} has range [{math.degrees(lo):.2f}, "
+                    f"{math.degrees(hi):.2f}] deg, not one full turn (360 deg); only a "
+                    "range of exactly 2 pi is continuous (a wider one cannot pass its "
+                    "limits, so it stays a line)"
+                )
+            out[i] = True
+        return tuple(bool(x) for x in out)
 
     def _select_hold(self, hold: str | None) -> tuple[str | None, int]:
         if hold is None:
@@ -336,6 +395,42 @@ class Scene:
         """
         return np.array(self.model.key_qpos[self._key_id(name)][self._qadr], dtype=np.float64)
 
+    def held_joints(self) -> tuple[str, ...]:
+        """Names of the joints that are not planned (held at the hold pose), model order."""
+        planned = set(self.joint_names)
+        return tuple(
+            n for n in (_joint_name(self.model, j) for j in range(self.model.njnt))
+            if n not in planned
+        )  # fmt: skip
+
+    def held_differences(self, keyframe: str) -> tuple[str, ...]:
+        """Unplanned joints whose value in a keyframe differs from the hold pose.
+
+        Planning moves only the planning joints; these keep their hold values, so a
+        goal keyframe's values for them are not reached.
+        """
+        key = self.model.key_qpos[self._key_id(keyframe)]
+        out = []
+        planned = set(self.joint_names)
+        for j in range(self.model.njnt):
+            name = _joint_name(self.model, j)
+            if name in planned:
+                continue
+            adr = int(self.model.jnt_qposadr[j])
+            width = _QPOS_WIDTH[int(self.model.jnt_type[j])]
+            if not np.allclose(key[adr : adr + width], self.hold_qpos[adr : adr + width],
+                               atol=1e-9, rtol=0):  # fmt: skip
+                out.append(name)
+        return tuple(out)
+
+    def keyframe_collides(self, keyframe: str) -> bool:
+        """Whether a keyframe's own full pose (every joint at its values) collides."""
+        d = mujoco.MjData(self._check_model)
+        mujoco.mj_resetDataKeyframe(self._check_model, d, self._key_id(keyframe))
+        mujoco.mj_kinematics(self._check_model, d)  # poses, then contacts only
+        mujoco.mj_collision(self._check_model, d)
+        return bool(d.ncon > 0)
+
     def qpos(self, q_rad: npt.ArrayLike) -> RealArray:
         """The full qpos: the hold pose with the planning joints set.
 
@@ -370,11 +465,40 @@ class Scene:
         Raises:
           InvalidProblem: A value is outside its joint's range.
         """
-        q = self._as_config(q_rad)
+        q = self.wrap_config(self._as_config(q_rad))
         self.check_range(q, what=what)
         n = 1 << _check_resolution(resolution)
         k = np.floor((q - self.ranges[:, 0]) / self.cell_size(resolution)).astype(np.int64)
         return tuple(int(x) for x in np.clip(k, 0, n - 1))
+
+    def wrap_config(self, q_rad: npt.ArrayLike) -> RealArray:
+        """A configuration with each continuous joint's value brought into its range.
+
+        Args:
+          q_rad: (m,) float [rad].
+
+        Returns:
+          (m,) float [rad]: on circular axes lo + ((q - lo) mod 2 pi); others as given.
+        """
+        q = np.array(self._as_config(q_rad), dtype=np.float64)
+        per = np.asarray(self.periodic, dtype=bool)
+        if per.any():
+            lo = self.ranges[per, 0]
+            q[per] = lo + np.mod(q[per] - lo, 2 * math.pi)
+        return q
+
+    def display_deg(self, q_rad: npt.ArrayLike) -> RealArray:
+        """Joint values in degrees for people: continuous joints in (-180, 180].
+
+        Args:
+          q_rad: (..., m) float [rad].
+        """
+        deg = np.degrees(np.asarray(q_rad, dtype=np.float64))
+        per = np.asarray(self.periodic, dtype=bool)
+        if per.any():
+            deg = deg.copy()
+            deg[..., per] = wrap_deg(deg[..., per])
+        return np.asarray(deg, dtype=np.float64)
 
     def config(self, cell: Sequence[int], resolution: int) -> RealArray:
         """The configuration at a cell's centre.
@@ -417,7 +541,8 @@ class Scene:
         """
         q = self._as_config(q_rad)
         lo, hi = self.ranges[:, 0], self.ranges[:, 1]
-        bad = np.flatnonzero((q < lo - RANGE_TOL) | (q > hi + RANGE_TOL))
+        outside = (q < lo - RANGE_TOL) | (q > hi + RANGE_TOL)
+        bad = np.flatnonzero(outside & ~np.asarray(self.periodic, dtype=bool))
         if bad.size:
             parts = [
                 f"{self.joint_names[i]} = {math.degrees(q[i]):.2f} deg not in "
@@ -668,6 +793,26 @@ class Scene:
             for n, (lo, hi) in zip(self.joint_names, self.ranges, strict=True)
         )
         return f"Scene({self.name!r}, joints: {deg})"
+
+
+# qpos entries of each joint type: free, ball, slide, hinge.
+_QPOS_WIDTH = {
+    int(mujoco.mjtJoint.mjJNT_FREE): 7,
+    int(mujoco.mjtJoint.mjJNT_BALL): 4,
+    int(mujoco.mjtJoint.mjJNT_SLIDE): 1,
+    int(mujoco.mjtJoint.mjJNT_HINGE): 1,
+}
+
+
+def wrap_deg(deg: npt.ArrayLike) -> RealArray:
+    """Angles [deg] brought into (-180, 180]."""
+    d = np.asarray(deg, dtype=np.float64)
+    return np.asarray(180.0 - np.mod(180.0 - d, 360.0), dtype=np.float64)
+
+
+def hinge_ids(model: mujoco.MjModel) -> list[int]:
+    """The model's hinge joints, in model order."""
+    return [j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE]
 
 
 def _usable_cpus() -> int:

@@ -6,7 +6,7 @@
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from hdplan import tables
@@ -24,6 +24,9 @@ def run_scene(
     compare: bool = True,
     gl: str | None = None,
     log: Callable[[str], None] = lambda _msg: None,
+    joints: Sequence[str] | str | None = None,
+    hold: str | None = None,
+    refine: bool = False,
 ) -> list[Path]:
     """Plan a scene with HD-I; write video, strip, C-space view, JSON and table.
 
@@ -34,6 +37,10 @@ def run_scene(
       compare: Also run BF and A* and write the comparison table.
       gl: OpenGL back end ("egl", "osmesa"; default auto).
       log: Called with one line per step, for progress messages.
+      joints: Planning joints (names, or "all"); default the first three hinges.
+      hold: Keyframe holding the other joints; default ``start``.
+      refine: Also find HD-I's learned path (P_refined) and replay it
+        (``hdi_refined.mp4``).
 
     Returns:
       The files written.
@@ -41,10 +48,12 @@ def run_scene(
     import hdplan.render as hr
 
     hr.select_backend(gl)  # before the scene imports mujoco
-    target = load_target(scene, resolution=resolution)
+    target = load_target(scene, resolution=resolution, joints=joints, hold=hold)
     out = Path(out_dir) if out_dir is not None else Path("renders") / target.name
+    for w in target.warnings:
+        log(f"warning: {w}")
     log(target.describe())
-    result = plan(target.world, target.start, target.goal, planner="hdi")
+    result = plan(target.world, target.start, target.goal, planner="hdi", refine=refine)
     log(result.summary())
     doc = result_document(target, result, relative_to=out)
     written = [write_json(out / "hdi.json", doc)]
@@ -55,9 +64,17 @@ def run_scene(
         written += render_outputs(
             target, result, video=out / "hdi_motion.mp4", show="motion", gl=gl
         )
+        if result.refined_path:
+            written += render_outputs(
+                target, result, video=out / "hdi_refined.mp4", show="refined", gl=gl
+            )
     if compare:  # before the grid is classified, so that times include lazy checks
         results = tables.compare(
-            target.world, target.start, target.goal, tables.default_entries(target.ndim)
+            target.world,
+            target.start,
+            target.goal,
+            tables.default_entries(target.ndim),
+            refine=refine,
         )
         log(tables.format_text(results))
         written.append(write_text(out / "table.md", tables.format_markdown(results)))

@@ -67,12 +67,15 @@ def compare(
     lookahead: int | None = None,
     max_expansions: int | None = None,
     time_limit: float | None = None,
+    refine: bool = False,
 ) -> list[tuple[Entry, PlanResult]]:
     """Run each entry on the same problem (each with a fresh sensor).
 
     Args:
       alpha, lookahead: Override HD-I's (and Class1's lookahead) defaults.
       eager: Model-based planners (BF, A*) plan on the fully classified grid.
+      refine: Also find each sensor-based planner's learned path (P_refined):
+        the shortest path through the cells it sensed as Free.
     """
     out = []
     for e in entries:
@@ -90,6 +93,7 @@ def compare(
             eager=eager and not PLANNERS[e.planner].sensor_based,
             max_expansions=max_expansions,
             time_limit=time_limit,
+            refine=refine and PLANNERS[e.planner].sensor_based,
             **opts,
         )
         out.append((e, res))
@@ -97,6 +101,13 @@ def compare(
 
 
 COLUMNS = ("planner", "status", "N", "S", "S_lb", "S_route", "P", "checks", "hits", "time_s")
+# With learned paths (compare(refine=True)), P_refined follows P.
+COLUMNS_REFINED = (*COLUMNS[:7], "P_refined", *COLUMNS[7:])
+
+
+def columns(results: Sequence[tuple[Entry, PlanResult]]) -> tuple[str, ...]:
+    """The table's columns: P_refined appears when some result has a learned path."""
+    return COLUMNS_REFINED if any(r.P_refined is not None for _, r in results) else COLUMNS
 
 
 def rows(results: Sequence[tuple[Entry, PlanResult]]) -> list[dict[str, Any]]:
@@ -110,6 +121,7 @@ def rows(results: Sequence[tuple[Entry, PlanResult]]) -> list[dict[str, Any]]:
             "S_lb": r.S_lb,
             "S_route": r.S_route,
             "P": r.P,
+            **({} if r.P_refined is None else {"P_refined": r.P_refined}),
             "checks": r.checks,
             "hits": r.hits,
             "time_s": r.wall_time,
@@ -121,6 +133,8 @@ def rows(results: Sequence[tuple[Entry, PlanResult]]) -> list[dict[str, Any]]:
 
 
 def _fmt(v: Any) -> str:
+    if v is None:
+        return "-"
     if isinstance(v, float):
         return f"{v:.3f}" if abs(v) < 100 else f"{v:.0f}"
     return str(v)
@@ -128,11 +142,11 @@ def _fmt(v: Any) -> str:
 
 def format_text(results: Sequence[tuple[Entry, PlanResult]]) -> str:
     """A fixed-width table for the terminal."""
-    table = [[_fmt(r[c]) for c in COLUMNS] for r in rows(results)]
-    widths = [max(len(c), *(len(t[i]) for t in table)) for i, c in enumerate(COLUMNS)]
+    cols = columns(results)
+    table = [[_fmt(r.get(c)) for c in cols] for r in rows(results)]
+    widths = [max(len(c), *(len(t[i]) for t in table)) for i, c in enumerate(cols)]
     line = "  ".join(
-        c.rjust(w) if i else c.ljust(w)
-        for i, (c, w) in enumerate(zip(COLUMNS, widths, strict=True))
+        c.rjust(w) if i else c.ljust(w) for i, (c, w) in enumerate(zip(cols, widths, strict=True))
     )
     out = [line, "-" * len(line)]
     for t in table:
@@ -147,15 +161,16 @@ def format_text(results: Sequence[tuple[Entry, PlanResult]]) -> str:
 
 def format_markdown(results: Sequence[tuple[Entry, PlanResult]]) -> str:
     """A GitHub Markdown table."""
-    out = ["| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
+    cols = columns(results)
+    out = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for r in rows(results):
-        out.append("| " + " | ".join(_fmt(r[c]) for c in COLUMNS) + " |")
+        out.append("| " + " | ".join(_fmt(r.get(c)) for c in cols) + " |")
     return "\n".join(out) + "\n"
 
 
 def format_csv(results: Sequence[tuple[Entry, PlanResult]]) -> str:
     buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(COLUMNS), extrasaction="ignore")
+    w = csv.DictWriter(buf, fieldnames=list(columns(results)), extrasaction="ignore")
     w.writeheader()
     for r in rows(results):
         w.writerow(r)

@@ -27,6 +27,7 @@ if TYPE_CHECKING:
 
 DEFAULT_RESOLUTION = 7  # the paper's 3-D map: 2**7 = 128 cells per joint
 DEFAULT_SCENE = "scene"
+DEFAULT_SCENE_FILE = Path("hd_arm") / "scene.xml"  # under models_dir()
 
 
 def repo_dir() -> Path:
@@ -45,7 +46,25 @@ def models_dir() -> Path:
 def shipped_scenes() -> list[Path]:
     """Every shipped scene file (``models/*/scene*.xml``), default scene first."""
     found = sorted(models_dir().glob("*/scene*.xml"))
-    return sorted(found, key=lambda p: (p.stem != DEFAULT_SCENE, str(p)))
+    default = models_dir() / DEFAULT_SCENE_FILE
+    return sorted(found, key=lambda p: (p != default, p.stem != DEFAULT_SCENE, str(p)))
+
+
+def scene_name(path: Path) -> str:
+    """A scene's short name (output folders, shipped-scene lookup): the file's stem,
+    or for a ``scene.xml`` other than the default scene's, its folder's name
+    (``models/arm6/scene.xml`` is ``arm6``)."""
+    if path.stem == DEFAULT_SCENE and path.parent.name and not _is_default(path):
+        return path.parent.name
+    return path.stem
+
+
+def _is_default(path: Path) -> bool:
+    default = models_dir() / DEFAULT_SCENE_FILE
+    try:
+        return path.resolve() == default.resolve()
+    except OSError:
+        return False
 
 
 def default_scene() -> Path:
@@ -67,11 +86,11 @@ def resolve(spec: str | os.PathLike[str] | None) -> Path:
     p = Path(spec).expanduser()
     if p.exists():
         return p
-    by_name = {s.stem: s for s in shipped_scenes()}
+    by_name = {scene_name(s): s for s in reversed(shipped_scenes())}
     by_name.update({f"{s.parent.name}/{s.stem}": s for s in shipped_scenes()})
     if str(spec) in by_name:
         return by_name[str(spec)]
-    names = ", ".join(sorted(s.stem for s in shipped_scenes())) or "(none)"
+    names = ", ".join(sorted(scene_name(s) for s in shipped_scenes())) or "(none)"
     raise SceneError(
         f"{str(spec)!r} is neither a file nor a shipped scene; give an MJCF (.xml) or map "
         f"file ({', '.join(maps.MAP_SUFFIXES)}), or one of the shipped scenes: {names}"
@@ -93,6 +112,8 @@ class Target:
       occupancy: The whole map, True = Obs (maps only; scenes classify on demand).
       q_start_rad, q_goal_rad: (m,) the exact start and goal [rad] (scenes only).
       settings: What rebuilds this target (for saved results): joints, hold...
+      warnings: Things the user should know before trusting the result (e.g. a
+        goal keyframe whose unplanned joints differ from the hold pose).
     """
 
     name: str
@@ -107,6 +128,7 @@ class Target:
     q_start_rad: npt.NDArray[np.float64] | None = None
     q_goal_rad: npt.NDArray[np.float64] | None = None
     settings: dict[str, Any] = dataclasses.field(default_factory=dict)
+    warnings: tuple[str, ...] = ()
 
     @property
     def ndim(self) -> int:
@@ -137,6 +159,7 @@ class Target:
             info["joint_names"] = list(self.scene.joint_names)
             info["ranges_rad"] = np.asarray(self.scene.ranges).tolist()
             info["resolution"] = self.resolution
+            info["periodic"] = list(self.scene.periodic)
         return info
 
     def path_q_rad(self, cells: Sequence[Cell]) -> list[list[float]]:
@@ -150,7 +173,7 @@ def load_target(
     spec: str | os.PathLike[str] | None = None,
     *,
     resolution: int = DEFAULT_RESOLUTION,
-    joints: Sequence[str] | None = None,
+    joints: Sequence[str] | str | None = None,
     hold: str | None = None,
     start: str | None = None,
     goal: str | None = None,
@@ -159,6 +182,7 @@ def load_target(
     margin: float = 0.0,
     cache_dir: str | os.PathLike[str] | None = None,
     progress: bool | None = None,
+    wrap: Sequence[str] = (),
 ) -> Target:
     """Load a scene or map and its start and goal.
 
@@ -166,7 +190,8 @@ def load_target(
       spec: An MJCF scene, a map file, or a shipped scene's name; None: the default
         scene.
       resolution: l, 2**l cells per planning joint (scenes).
-      joints: Planning joint names (scenes); default the first three hinges.
+      joints: Planning joint names (scenes), or "all" (``["all"]``) for every
+        hinge; default the first three hinges.
       hold: Keyframe that holds the other joints (scenes); default ``start``.
       start, goal: Scenes: a keyframe name or comma-separated joint values in
         DEGREES (default keyframes ``start`` and ``goal``). Maps: comma-separated
@@ -177,23 +202,26 @@ def load_target(
       margin: Scenes: clearance margin [m].
       cache_dir: Scenes: where eager grids are cached.
       progress: Progress bar while classifying; default only on a terminal.
+      wrap: Scenes: planning joints of range exactly 2 pi to treat as continuous.
     """
     path = resolve(spec)
     if maps.is_map_file(path):
-        if joints or hold:
-            raise InvalidProblem("--joints and --hold apply to MJCF scenes, not to map files")
+        if joints or hold or wrap:
+            raise InvalidProblem(
+                "--joints, --hold and --wrap apply to MJCF scenes, not to map files"
+            )
         return _load_map_target(path, start, goal, scenario)
     if scenario is not None:
         raise InvalidProblem("--scenario applies to map files; scenes use --start/--goal")
     return _load_scene_target(
-        path, resolution, joints, hold, start, goal, lazy, margin, cache_dir, progress
+        path, resolution, joints, hold, start, goal, lazy, margin, cache_dir, progress, wrap
     )
 
 
 def _load_scene_target(
     path: Path,
     resolution: int,
-    joints: Sequence[str] | None,
+    joints: Sequence[str] | str | None,
     hold: str | None,
     start: str | None,
     goal: str | None,
@@ -201,19 +229,21 @@ def _load_scene_target(
     margin: float,
     cache_dir: str | os.PathLike[str] | None,
     progress: bool | None,
+    wrap: Sequence[str] = (),
 ) -> Target:
     from hdplan.scene import Scene
 
-    scene = Scene.from_file(path, joints=list(joints) if joints else None, hold=hold, margin=margin)
+    chosen = joints if isinstance(joints, str) or not joints else list(joints)
+    scene = Scene.from_file(path, joints=chosen, hold=hold, margin=margin, wrap=list(wrap))
     start_spec = start if start is not None else "start"
     goal_spec = goal if goal is not None else "goal"
     q_start = scene.parse_config(start_spec, what="start")
     q_goal = scene.parse_config(goal_spec, what="goal")
-    s = scene.free_cell(q_start, resolution, what="start")
-    g = scene.free_cell(q_goal, resolution, what="goal")
+    s = _free_cell(scene, q_start, start_spec, resolution, "start")
+    g = _free_cell(scene, q_goal, goal_spec, resolution, "goal")
     world = scene.world(resolution, lazy=lazy, cache_dir=cache_dir, progress=progress)
     return Target(
-        name=path.stem,
+        name=scene_name(path),
         kind="scene",
         source=path.resolve(),
         world=world,
@@ -230,8 +260,55 @@ def _load_scene_target(
             "goal": goal_spec,
             "resolution": resolution,
             "margin": margin,
+            "wrap": list(wrap),
         },
+        warnings=tuple(_hold_warnings(scene, {"start": start_spec, "goal": goal_spec})),
     )
+
+
+def _hold_label(scene: Scene) -> str:
+    return f"keyframe {scene.hold!r}" if scene.hold is not None else "qpos0 (no hold keyframe)"
+
+
+def _hold_warnings(scene: Scene, specs: dict[str, str]) -> list[str]:
+    """A warning for each keyframe endpoint whose unplanned joints differ from the hold pose."""
+    out = []
+    for what, spec in specs.items():
+        if spec not in scene.keyframe_names or spec == scene.hold:
+            continue
+        differ = scene.held_differences(spec)
+        if differ:
+            out.append(
+                f"the {what} keyframe {spec!r} sets joint(s) {', '.join(differ)} that are not "
+                f"planned: they stay at the hold pose ({_hold_label(scene)}), so the arm will "
+                f"not reach {spec!r} exactly; plan them too (--joints all) or hold them there "
+                f"(--hold {spec})"
+            )
+    return out
+
+
+def _free_cell(scene: Scene, q: npt.NDArray[np.float64], spec: str, resolution: int,
+               what: str) -> Cell:  # fmt: skip
+    """scene.free_cell, with a collision the hold pose causes said so."""
+    try:
+        return scene.free_cell(q, resolution, what=what)
+    except InvalidProblem as e:
+        held = scene.held_joints()
+        if not held or "in collision" not in str(e):
+            raise
+        note = (
+            f" The joints that are not planned ({', '.join(held)}) are held at "
+            f"{_hold_label(scene)}."
+        )
+        if spec in scene.keyframe_names and spec != scene.hold:
+            differ = scene.held_differences(spec)
+            if differ and not scene.keyframe_collides(spec):
+                note += (
+                    f" Keyframe {spec!r} itself is collision free: the collision comes from "
+                    f"holding {', '.join(differ)} at the hold pose; plan them too "
+                    f"(--joints all) or choose another --hold."
+                )
+        raise InvalidProblem(str(e) + note) from None
 
 
 def _load_map_target(

@@ -54,6 +54,17 @@ def _axis_values(
     return ranges[:, 0] + 0.5 * delta, delta
 
 
+def _seam_split(pts: FloatArray, cells: FloatArray, circular: npt.NDArray[np.bool_]) -> FloatArray:
+    """Plotted points with a NaN row where consecutive cells jump across a seam."""
+    if len(cells) < 2 or not circular.any():
+        return pts
+    jump = (np.abs(np.diff(cells, axis=0))[:, circular] > 1).any(axis=1)
+    if not jump.any():
+        return pts
+    gaps = np.flatnonzero(jump) + 1
+    return np.insert(pts, gaps, np.nan, axis=0)
+
+
 def obstacle_surface(
     occupancy: npt.ArrayLike,
     *,
@@ -118,7 +129,9 @@ def render_cspace(
     *,
     path_cells: Sequence[Sequence[int]] | npt.ArrayLike = (),
     visited_cells: Sequence[Sequence[int]] | npt.ArrayLike = (),
+    refined_cells: Sequence[Sequence[int]] | npt.ArrayLike = (),
     ranges_rad: npt.ArrayLike | None = None,
+    periodic: Sequence[bool] = (),
     joint_names: Sequence[str] | None = None,
     title: str | None = None,
     elev: float = 22.0,
@@ -131,6 +144,7 @@ def render_cspace(
     surface_rgba: tuple[float, float, float, float] = (0.55, 0.62, 0.78, 0.35),
     visited_rgba: tuple[float, float, float, float] = (0.55, 0.55, 0.55, 0.35),
     path_color: tuple[float, float, float] = (0.75, 0.08, 0.08),
+    refined_color: tuple[float, float, float] = (0.95, 0.65, 0.0),
 ) -> npt.NDArray[np.uint8]:
     """Fig. 10: the C-space obstacle surface, the visited cells and the path, as a PNG.
 
@@ -139,8 +153,12 @@ def render_cspace(
       out_path: A ``.png`` file (written atomically), or None to only return the image.
       path_cells: (n, 3) int, the path, start to goal.
       visited_cells: (n, 3) int, the cells the planner visited (light gray dots).
+      refined_cells: (n, 3) int, the learned path (``refine=True``), drawn beside
+        the path; empty: none.
       ranges_rad: (3, 2) float [rad], the joint ranges: the axes are then joint
         angles in degrees at the cell centres. None: cell indices.
+      periodic: (3,) bool, the continuous joints (circular axes): their ticks read
+        in (-180, 180] deg, and a path that crosses the seam is drawn in pieces.
       joint_names: Axis labels (default θ1, θ2, θ3).
       title: Figure title.
       elev, azim: The 3-D view [deg].
@@ -148,7 +166,7 @@ def render_cspace(
       max_faces: Most triangles of the obstacle surface (see :func:`obstacle_surface`).
       max_points: Most visited-cell markers (evenly subsampled, order kept).
       smooth: Smoothing of the obstacle surface [cells].
-      surface_rgba, visited_rgba, path_color: Colours in [0, 1].
+      surface_rgba, visited_rgba, path_color, refined_color: Colours in [0, 1].
 
     Returns:
       (H, W, 3) uint8, the picture (H, W = figsize * dpi).
@@ -173,6 +191,8 @@ def render_cspace(
         raise ValueError(f"joint_names must name 3 joints, got {names}")
     path = _cells_array(path_cells, 3, "path_cells")
     visited = _cells_array(visited_cells, 3, "visited_cells")
+    refined = _cells_array(refined_cells, 3, "refined_cells")
+    circular = np.asarray(periodic, dtype=bool) if len(periodic) else np.zeros(3, dtype=bool)
 
     fig = Figure(figsize=figsize, dpi=dpi)
     canvas = FigureCanvasAgg(fig)
@@ -217,9 +237,16 @@ def render_cspace(
         handles.append(
             Line2D([], [], ls="", marker="o", ms=4, color=visited_rgba[:3], label="visited cells")
         )
+    if len(refined):
+        pts = _seam_split(offset + refined * scale, refined, circular)
+        ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], color=refined_color, lw=2.2, ls="--", zorder=3)
+        handles.append(
+            Line2D([], [], color=refined_color, lw=2.2, ls="--", label="learned path (refined)")
+        )
     if len(path):
         pts = offset + path * scale
-        ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], color=path_color, lw=2.2, zorder=3)
+        lines = _seam_split(pts, path, circular)
+        ax.plot(lines[:, 0], lines[:, 1], lines[:, 2], color=path_color, lw=2.2, zorder=3)
         ax.scatter(*pts[0], s=50, c=[(0.0, 0.6, 0.1)], depthshade=False, zorder=4)
         ax.scatter(*pts[-1], s=50, c=[(0.05, 0.25, 0.85)], depthshade=False, zorder=4)
         handles.append(Line2D([], [], color=path_color, lw=2.2, label="path"))
@@ -235,6 +262,13 @@ def render_cspace(
     ax.set_xlabel(f"{names[0]} [{unit}]")
     ax.set_ylabel(f"{names[1]} [{unit}]")
     ax.set_zlabel(f"{names[2]} [{unit}]")
+    if circular.any() and ranges_rad is not None:
+        from matplotlib.ticker import FuncFormatter
+
+        wrapped = FuncFormatter(lambda v, _pos: f"{180.0 - (180.0 - v) % 360.0:g}")
+        for axis, c in zip((ax.xaxis, ax.yaxis, ax.zaxis), circular, strict=True):
+            if c:
+                axis.set_major_formatter(wrapped)
     ax.view_init(elev=elev, azim=azim)
     if title:
         ax.set_title(title)

@@ -193,8 +193,13 @@ def scene_trajectory(
 ) -> Trajectory:
     """:func:`trajectory_from_cells` with the scene's own cell-to-angle map.
 
+    On the scene's continuous joints (``scene.periodic``) consecutive waypoints are
+    joined the short way round: a move across the seam from 179 deg to -179 deg
+    turns 2 deg, not 358 deg (the angles are unwrapped).
+
     Args:
-      scene: Anything with ``config(cell, resolution) -> (m,) q_rad`` (a Scene).
+      scene: Anything with ``config(cell, resolution) -> (m,) q_rad`` (a Scene),
+        and optionally ``periodic``, (m,) bool.
       cells: (K, m) int, a result's ``path`` or ``motion``.
       resolution: l, 2^l cells per axis.
       joint_speed, fps, q_start_rad, q_goal_rad: As for :func:`trajectory_from_cells`.
@@ -206,6 +211,9 @@ def scene_trajectory(
         [np.asarray(scene.config(tuple(int(k) for k in c), resolution), float) for c in idx]
     )
     wp = _replace_ends(wp, q_start_rad, q_goal_rad)
+    periodic = np.asarray(getattr(scene, "periodic", ()) or [False] * wp.shape[1], dtype=bool)
+    if periodic.any():
+        wp[:, periodic] = np.unwrap(wp[:, periodic], period=2 * np.pi, axis=0)
     return trajectory_from_waypoints(wp, joint_speed=joint_speed, fps=fps)
 
 
