@@ -91,14 +91,21 @@ def test_scenes_are_shipped() -> None:
     assert len(SCENES) >= 3
 
 
-@pytest.mark.parametrize("path", SCENES, ids=lambda p: p.stem)
+# The joints each shipped model plans: all of its hinges.
+MODEL_JOINTS = {
+    "hd_arm": ("base_yaw", "shoulder_pitch", "elbow_pitch"),
+    "arm6": ("shoulder_pan", "shoulder_lift", "elbow", "wrist_1", "wrist_2", "wrist_3"),
+}
+
+
+@pytest.mark.parametrize("path", SCENES, ids=lambda p: f"{p.parent.name}/{p.stem}")
 def test_shipped_scene(path: Path) -> None:
-    scene = Scene.from_file(path)
+    scene = Scene.from_file(path, joints="all")
     assert scene.name == path.stem
     assert scene.path == path
     assert isinstance(scene.model, mujoco.MjModel)
-    assert scene.joint_names == ("base_yaw", "shoulder_pitch", "elbow_pitch")
-    assert scene.ranges.shape == (3, 2)
+    assert scene.joint_names == MODEL_JOINTS[path.parent.name]
+    assert scene.ranges.shape == (len(scene.joint_names), 2)
     assert np.all(scene.ranges[:, 0] < scene.ranges[:, 1])
     assert {"home", "start", "goal"} <= set(scene.keyframe_names)
     assert scene.hold == "start"
@@ -131,10 +138,11 @@ def test_every_element_named(path: Path) -> None:
         assert not unnamed, f"unnamed {kind}s {unnamed} in {path.name}"
 
 
-@pytest.mark.parametrize("path", SCENES, ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", SCENES, ids=lambda p: f"{p.parent.name}/{p.stem}")
 def test_arm_classes(path: Path) -> None:
     m = Scene.from_file(path).model
-    arm_bodies = {m.body(n).id for n in ("base_link", "upper_arm", "forearm")}
+    arm_bodies = {int(m.jnt_bodyid[j]) for j in range(m.njnt)}  # the moving links
+    assert len(arm_bodies) == m.njnt
     for g in range(m.ngeom):
         if m.geom_bodyid[g] not in arm_bodies:
             continue
