@@ -1,0 +1,122 @@
+"""The shipped 6-joint arm (models/arm6): every hinge planned, lazily, by HD-I; continuous
+joints in MuJoCo scenes; and goals whose unplanned joints the hold pose overrides."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import hdplan
+from hdplan.errors import InvalidProblem, SceneError
+from hdplan.scene import Scene
+from hdplan.targets import load_target
+
+ARM6 = Path(__file__).resolve().parents[1] / "models" / "arm6" / "scene.xml"
+JOINTS6 = ("shoulder_pan", "shoulder_lift", "elbow", "wrist_1", "wrist_2", "wrist_3")
+
+
+def test_arm6_needs_all_six_joints() -> None:
+    """Start and goal differ in every joint, and the straight joint-space line collides."""
+    scene = Scene.from_file(ARM6, joints="all")
+    assert scene.joint_names == JOINTS6
+    assert scene.periodic == (False,) * 6  # +-360 deg is wider than a turn: lines
+    start, goal = scene.keyframe("start"), scene.keyframe("goal")
+    assert np.all(np.abs(goal - start) > math.radians(5))
+    for k in ("home", "start", "goal"):
+        assert not scene.in_collision(scene.keyframe(k)), k
+    line = np.linspace(start, goal, 200)
+    assert scene.in_collision_many(line).any()
+
+
+def test_hdi_plans_all_six_joints_lazily() -> None:
+    """HD-I at 32^6 reaches the goal; every path cell is collision free (fresh check)."""
+    target = load_target(ARM6, resolution=5, joints="all")
+    assert target.warnings == ()
+    r = hdplan.plan(target.world, target.start, target.goal, planner="hdi", refine=True)
+    assert r.success and r.shape == (32,) * 6
+    assert r.checks < 32**6 // 1000  # lazy: a sliver of the 10^9 cells
+    assert r.P_refined is not None and r.P_refined <= r.P + 1e-9
+    fresh = Scene.from_file(ARM6, joints="all")
+    for path in (r.path, r.refined_path):
+        q = fresh.configs(np.asarray(path), 5)
+        assert not fresh.in_collision_many(q).any()
+
+
+def test_goal_keyframe_with_unplanned_joints_warns() -> None:
+    """Planning 3 of 6 joints: the goal keyframe's wrist values are not reached; say which."""
+    target = load_target(ARM6, resolution=5)
+    assert len(target.warnings) == 1
+    w = target.warnings[0]
+    assert "'goal'" in w and "wrist_1, wrist_2, wrist_3" in w and "keyframe 'start'" in w
+
+
+HELD = """
+<mujoco model="held">
+  <compiler angle="radian"/>
+  <worldbody>
+    <geom name="wall" type="box" size="0.05 1 1" pos="0.7 0 0.5"/>
+    <body name="b1" pos="0 0 0.5">
+      <joint name="j1" axis="0 0 1" {j1}/>
+      <geom name="g1" type="capsule" fromto="0 0 0 0.3 0 0" size="0.03"/>
+      <body name="b2" pos="0.3 0 0">
+        <joint name="j2" axis="0 0 1" range="-3 3"/>
+        <geom name="g2" type="capsule" fromto="0 0 0 0.2 0 0" size="0.03"/>
+        <body name="b3" pos="0.2 0 0">
+          <joint name="j3" axis="0 1 0" range="-2 2"/>
+          <geom name="g3" type="capsule" fromto="0.03 0 0 0.3 0 0" size="0.03"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <keyframe>
+    <key name="start" qpos="1.5 0 0"/>
+    <key name="goal" qpos="0 0 1.5"/>
+  </keyframe>
+</mujoco>
+"""
+
+
+def test_collision_caused_by_the_hold_pose_names_it(tmp_path: Path) -> None:
+    path = tmp_path / "held.xml"
+    path.write_text(HELD.format(j1='range="-3 3"'))
+    with pytest.raises(InvalidProblem) as e:
+        load_target(path, resolution=4, joints=["j1", "j2"])
+    msg = str(e.value)
+    assert "goal" in msg and "held at keyframe 'start'" in msg
+    assert "Keyframe 'goal' itself is collision free" in msg and "j3" in msg
+    # Planning the third joint too, the goal is reachable.
+    assert load_target(path, resolution=4, joints="all").goal is not None
+
+
+def test_unlimited_hinge_plans_across_the_seam(tmp_path: Path) -> None:
+    """170 deg -> -170 deg on a continuous joint is 20 deg, across the seam; a wall at
+    0 deg blocks the way through 0 so that with the joint as a line there is none."""
+    path = tmp_path / "turn.xml"
+    path.write_text(HELD.format(j1="").replace('pos="0.7 0 0.5"', 'pos="0.2 0 0.5"'))
+    q = {"start": "170, 0", "goal": "-170, 0"}
+    circ = load_target(path, resolution=6, joints=["j1", "j2"], **q)
+    assert circ.scene is not None and circ.scene.periodic == (True, False)
+    r = hdplan.plan(circ.world, circ.start, circ.goal, planner="hdi")
+    assert r.success
+    assert r.P == pytest.approx(math.radians(20) / circ.scene.cell_size(6)[0], abs=1.01)
+    scene = Scene.from_file(path, joints=["j1", "j2"], ranges_rad={"j1": (-math.pi, math.pi)})
+    assert scene.periodic == (False, False)
+    world = scene.world(6)
+    s, g = scene.parse_cell(q["start"], 6), scene.parse_cell(q["goal"], 6, what="goal")
+    assert hdplan.plan(world, s, g, planner="hdi").status is hdplan.Status.NO_PATH
+    assert hdplan.plan(world, s, g, planner="astar").status is hdplan.Status.NO_PATH
+
+
+def test_wrap_declares_a_full_turn_continuous(tmp_path: Path) -> None:
+    path = tmp_path / "w.xml"
+    path.write_text(HELD.format(j1=f'range="0 {2 * math.pi}"'))
+    scene = Scene.from_file(path, joints=["j1", "j2"], wrap=["j1"])
+    assert scene.periodic == (True, False)
+    # -10 deg is 350 deg on the circle: in range, in the last cells
+    assert scene.cell(np.radians([-10.0, 0.0]), 4)[0] == 15
+    assert scene.display_deg(np.radians([350.0, 10.0])) == pytest.approx([-10.0, 10.0])
+    with pytest.raises(SceneError, match="not one full turn"):
+        Scene.from_file(path, joints=["j2", "j3"], wrap=["j2"])
