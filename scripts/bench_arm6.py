@@ -2,6 +2,7 @@
 
     python scripts/bench_arm6.py                     # HD-I at l = 5, 6, 7
     python scripts/bench_arm6.py --astar             # also A* (full knowledge, lazy)
+    python scripts/bench_arm6.py -l 7 --planners astar --astar-time-limit 150
     python scripts/bench_arm6.py -l 5 6 --markdown renders/arm6/bench.md
 
 Each run is a fresh process, so that its peak resident memory (RSS, from
@@ -42,12 +43,18 @@ def main() -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     p.add_argument("-l", "--resolutions", type=int, nargs="+", default=[5, 6, 7])
     p.add_argument("--astar", action="store_true", help="also run A* (full knowledge)")
+    p.add_argument(
+        "--planners", help="comma-separated, e.g. astar (default hdi, --astar adds astar)"
+    )
     p.add_argument("--astar-time-limit", type=float, default=150.0, help="[s] per A* run")
     p.add_argument("--markdown", help="also write the table as Markdown to this file")
     args = p.parse_args()
     rows = []
     for res in args.resolutions:
-        for planner in ("hdi", "astar") if args.astar else ("hdi",):
+        planners = ("hdi", "astar") if args.astar else ("hdi",)
+        if args.planners:
+            planners = tuple(x.strip() for x in args.planners.split(","))
+        for planner in planners:
             limit = args.astar_time_limit if planner == "astar" else 0.0
             out = subprocess.run(
                 [sys.executable, "-c", CHILD, str(res), planner, str(limit)],

@@ -120,3 +120,55 @@ def test_wrap_declares_a_full_turn_continuous(tmp_path: Path) -> None:
     assert scene.display_deg(np.radians([350.0, 10.0])) == pytest.approx([-10.0, 10.0])
     with pytest.raises(SceneError, match="not one full turn"):
         Scene.from_file(path, joints=["j2", "j3"], wrap=["j2"])
+
+
+# -- the command line ------------------------------------------------------------------
+
+
+def run_cli(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:
+    from hdplan.cli import main
+
+    rc = main(list(args))
+    out = capsys.readouterr()
+    return rc, out.out, out.err
+
+
+def test_cli_plans_all_joints_with_the_learned_path(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    import json
+
+    doc_path = tmp_path / "hdi.json"
+    rc, out, err = run_cli(
+        capsys, "plan", str(ARM6), "-l", "5", "--joints", "all", "--refine", f"--json={doc_path}"
+    )
+    assert rc == 0 and err == ""
+    assert "joints shoulder_pan, shoulder_lift, elbow, wrist_1, wrist_2, wrist_3" in out
+    doc = json.loads(doc_path.read_text())
+    assert doc["P_refined"] <= doc["P"] and doc["refined_path"][0] == doc["start"]
+    assert len(doc["refined_path_q_rad"]) == len(doc["refined_path"])
+
+
+def test_cli_warns_about_unplanned_goal_joints(capsys: pytest.CaptureFixture[str]) -> None:
+    rc, _, err = run_cli(capsys, "plan", str(ARM6), "-l", "5")
+    assert rc == 0
+    assert err.startswith("hdplan plan: warning: the goal keyframe 'goal' sets joint(s) wrist_1")
+
+
+def test_cli_show_refined_needs_refine(capsys: pytest.CaptureFixture[str]) -> None:
+    rc, _, err = run_cli(capsys, "plan", str(ARM6), "-l", "5", "--video=x.mp4", "--show",
+                         "refined")  # fmt: skip
+    assert rc == 2 and "add --refine" in err
+
+
+def test_cli_scenes_describes_a_file(capsys: pytest.CaptureFixture[str]) -> None:
+    rc, out, _ = run_cli(capsys, "scenes", str(ARM6), "--joints", "shoulder_pan,elbow")
+    assert rc == 0
+    lines = out.splitlines()
+    assert "planning 2 joint(s), the others held at keyframe 'start'" in lines[0]
+    pan = next(x for x in lines if x.strip().startswith("shoulder_pan"))
+    assert "[-360.0, 360.0]" in pan and "planned (axis 1)" in pan
+    assert "held" in next(x for x in lines if x.strip().startswith("wrist_2"))
+    assert any(x.strip().startswith("goal") and "-37.0, 98.0" in x for x in lines)
+    rc, out, _ = run_cli(capsys, "scenes")
+    assert rc == 0 and "arm6" in out and "models/arm6/scene.xml" in out
