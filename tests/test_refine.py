@@ -83,3 +83,23 @@ def test_without_refine_nothing_is_reported():
     r = hdplan.plan(np.zeros((8, 8), dtype=bool), (0, 0), (7, 7), planner="hdi")
     assert r.P_refined is None and r.refined_path == ()
     assert r.to_dict()["P_refined"] is None
+
+
+def test_cspace_view_draws_the_learned_path():
+    """The C-space picture shows the learned path (dashed orange) only when given one."""
+    from hdplan.render import render_cspace
+
+    occ = np.zeros((12, 12, 12), dtype=bool)
+    occ[4:8, 4:8, :] = True
+    r = hdplan.plan(occ, (2, 2, 6), (9, 9, 6), planner="hdi", refine=True)
+    assert r.success and r.refined_path
+    kw = {"path_cells": r.path, "visited_cells": r.visited, "figsize": (4.0, 4.0), "dpi": 60}
+    plain = render_cspace(occ, **kw)
+    drawn = render_cspace(occ, refined_cells=r.refined_path, periodic=(True, False, False), **kw)
+    orange = (
+        (drawn[..., 0] > 200) & (drawn[..., 1] > 120) & (drawn[..., 1] < 200) & (drawn[..., 2] < 80)
+    )
+    orange_plain = (
+        (plain[..., 0] > 200) & (plain[..., 1] > 120) & (plain[..., 1] < 200) & (plain[..., 2] < 80)
+    )
+    assert orange.sum() > 20 and orange_plain.sum() == 0
