@@ -24,6 +24,14 @@ without circular axes are unchanged bit for bit. Build it with :func:`make_perio
   indices), and wraps its result; :func:`difference` is b - a the short way round.
 - :func:`move_cost`, :func:`path_length` and :func:`box_cells` need nothing: they
   read which axes differ, which is the same on either side of the seam.
+
+A planner adopts circular axes by reading ``per = problem.periods`` once and
+passing it to every call of :func:`neighbours`, :func:`neighbour_steps`,
+:func:`distance`, :func:`distances`, :func:`segment_step`, :func:`segment_cells`
+and :func:`difference` (a cell's offset to a neighbour, e.g. for a direction
+table). The neighbour relation stays symmetric, so predecessors are neighbours
+(incremental searches such as D* Lite need nothing else). :class:`hdplan.Sensor`
+gets the same flags from :func:`hdplan.plan` and wraps any cell it is asked about.
 """
 
 from __future__ import annotations

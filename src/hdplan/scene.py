@@ -789,8 +789,12 @@ class Scene:
 
     def __repr__(self) -> str:
         deg = ", ".join(
-            f"{n} [{math.degrees(lo):.0f}, {math.degrees(hi):.0f}] deg"
-            for n, (lo, hi) in zip(self.joint_names, self.ranges, strict=True)
+            f"{n} continuous"
+            if circular
+            else f"{n} [{math.degrees(lo):.0f}, {math.degrees(hi):.0f}] deg"
+            for n, (lo, hi), circular in zip(
+                self.joint_names, self.ranges, self.periodic, strict=True
+            )
         )
         return f"Scene({self.name!r}, joints: {deg})"
 

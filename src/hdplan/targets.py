@@ -163,10 +163,16 @@ class Target:
         return info
 
     def path_q_rad(self, cells: Sequence[Cell]) -> list[list[float]]:
-        """Joint values [rad] of cell centres (scenes only; [] for maps)."""
+        """Joint values [rad] of cell centres (scenes only; [] for maps).
+
+        Continuous joints read in (-pi, pi], as their pictures do in degrees.
+        """
         if self.scene is None or self.resolution is None or not cells:
             return []
-        return [self.scene.config(c, self.resolution).tolist() for c in cells]
+        q = self.scene.configs(np.asarray(cells, dtype=np.intp), self.resolution)
+        if any(self.scene.periodic):
+            q = np.radians(self.scene.display_deg(q))
+        return [row.tolist() for row in q]
 
 
 def load_target(
