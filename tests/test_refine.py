@@ -103,3 +103,17 @@ def test_cspace_view_draws_the_learned_path():
         (plain[..., 0] > 200) & (plain[..., 1] > 120) & (plain[..., 1] < 200) & (plain[..., 2] < 80)
     )
     assert orange.sum() > 20 and orange_plain.sum() == 0
+
+
+def test_huge_grid_refines_through_the_fallback_index():
+    """Over 2^62 cells (int64 linear indices would overflow) the learned path still works."""
+
+    class Huge:
+        shape = (1 << 21,) * 3  # 2^63 cells
+
+        def is_obs_many(self, cells):
+            c = np.asarray(cells).reshape(-1, 3)
+            return (c[:, 0] == 5) & (c[:, 1] < 8)  # a wall at x = 5 up to y = 8
+
+    r = hdplan.plan(Huge(), (2, 2, 2), (9, 2, 2), planner="hdi", refine=True)
+    assert r.success and r.P_refined is not None and r.P_refined <= r.P + TOL

@@ -9,6 +9,10 @@ Free: no new collision check, no knowledge of the map beyond the robot's own.
 
 The selected path's cells are all known Free (the robot stood on them), so the
 learned path is never longer than it: P_refined <= P.
+
+The known Free cells are indexed once (sorted linear indices); each expansion
+finds which of its 3^m - 1 neighbours are known Free with one vectorised search,
+so that a 6-D shell of tens of thousands of cells refines in about a second.
 """
 
 from __future__ import annotations
@@ -16,60 +20,135 @@ from __future__ import annotations
 import dataclasses
 import heapq
 import itertools
+import math
 
-from hdplan.grid import LENGTH_TOL, Cell, box_cells, distance, neighbour_steps, path_length
-from hdplan.planners.base import Problem, trace_back
+import numpy as np
+import numpy.typing as npt
+
+from hdplan.grid import (
+    LENGTH_TOL,
+    Cell,
+    distances,
+    neighbour_offsets_array,
+    offset_costs,
+    path_length,
+)
+from hdplan.planners.base import Problem
 from hdplan.result import PlanResult
 from hdplan.sensing import Sensor
+
+IntArray = npt.NDArray[np.int64]
 
 
 def refine_path(problem: Problem, sensor: Sensor) -> tuple[Cell, ...]:
     """The shortest path from start to goal through cells the sensor knows are Free.
 
     A* on the problem's grid (its movement rule and circular axes), where a cell
-    may be entered only if ``sensor.known(cell) is False`` (sensed, and Free);
-    without corner cutting the cells of a move's box must be known Free too.
-    Nothing is sensed: ``sensor.checks`` is unchanged.
+    may be entered only if the sensor has classified it Free; without corner
+    cutting the cells of a move's box must be known Free too. Nothing is sensed:
+    ``sensor.checks`` is unchanged.
 
     Returns:
       The path, start to goal; empty when the known Free cells do not connect them.
     """
     start, goal, per = problem.start, problem.goal, problem.periods
-    cc = problem.corner_cutting
     if sensor.known(start) is not False or sensor.known(goal) is not False:
         return ()
+    cells = sensor.known_free_cells()
+    shape = np.asarray(problem.shape, dtype=np.int64)
+    index: _Index | _DictIndex
+    if math.prod(problem.shape) < 2**62:
+        lin = np.ravel_multi_index(tuple(cells.T), problem.shape)
+        order = np.argsort(lin)
+        cells = cells[order]
+        index = _Index(lin[order], shape, per)
+    else:  # linear indices would overflow int64: look cells up one by one
+        index = _DictIndex(cells, shape, per)
 
-    def free(c: Cell) -> bool:
-        return sensor.known(c) is False
+    m = problem.ndim
+    offs = neighbour_offsets_array(m).astype(np.int64)
+    costs = offset_costs(m)
+    # box[k, j]: offset j is a corner of offset k's box (k itself included).
+    box = None if problem.corner_cutting else _box_table(offs)
 
+    s, t = index.find(np.asarray([start]))[0], index.find(np.asarray([goal]))[0]
+    n = len(cells)
+    g = np.full(n, np.inf)
+    parent = np.full(n, -1, dtype=np.int64)
+    closed = np.zeros(n, dtype=bool)
+    g[s] = 0.0
+    h0 = float(distances(cells[[s]], goal, per)[0])
     counter = itertools.count()
-    g: dict[Cell, float] = {start: 0.0}
-    parents: dict[Cell, Cell | None] = {start: None}
-    closed: set[Cell] = set()
-    h0 = distance(start, goal, per)
-    heap: list[tuple[float, float, int, Cell]] = [(h0, h0, next(counter), start)]
+    heap: list[tuple[float, float, int, int]] = [(h0, h0, next(counter), int(s))]
     while heap:
-        f, h, _, p = heapq.heappop(heap)
-        if p in closed or f > g[p] + h + LENGTH_TOL:
+        f, h, _, i = heapq.heappop(heap)
+        if closed[i] or f > g[i] + h + LENGTH_TOL:
+            continue  # a stale heap entry
+        if i == t:
+            out = [i]
+            while parent[out[-1]] >= 0:
+                out.append(int(parent[out[-1]]))
+            return tuple(tuple(int(x) for x in cells[k]) for k in reversed(out))
+        closed[i] = True
+        pos = index.find(cells[i] + offs)  # -1 where not known Free
+        free = pos >= 0
+        if box is not None:
+            free &= ~(box & ~free[None, :]).any(axis=1)
+        j, step = pos[free], costs[free]
+        gn = g[i] + step
+        better = (gn < g[j] - LENGTH_TOL * 1e-3) & ~closed[j]
+        if not better.any():
             continue
-        if p == goal:
-            return trace_back(parents, goal)
-        closed.add(p)
-        gp = g[p]
-        for n, step in neighbour_steps(p, per):
-            if n in closed or not free(n):
-                continue
-            if not cc and not all(free(b) for b in box_cells(p, n)):
-                continue
-            gn = gp + step
-            old = g.get(n)
-            if old is not None and old <= gn + LENGTH_TOL * 1e-3:
-                continue
-            g[n] = gn
-            parents[n] = p
-            hn = distance(n, goal, per)
-            heapq.heappush(heap, (gn + hn, hn, next(counter), n))
+        j, gn = j[better], gn[better]
+        hs = distances(cells[j], goal, per)
+        g[j] = gn
+        parent[j] = i
+        for jj, gg, hh in zip(j.tolist(), gn.tolist(), hs.tolist(), strict=True):
+            heapq.heappush(heap, (gg + hh, hh, next(counter), jj))
     return ()
+
+
+class _Index:
+    """Positions of cells among the known Free ones, by sorted linear index."""
+
+    def __init__(self, keys: IntArray, shape: IntArray, periods: tuple[int, ...]) -> None:
+        self.keys, self.shape = keys, shape
+        self.periodic = np.asarray(periods, dtype=np.int64) > 0 if periods else None
+        self.strides = np.array(
+            [int(np.prod(shape[k + 1 :])) for k in range(len(shape))], dtype=np.int64
+        )
+
+    def find(self, cells: IntArray) -> IntArray:
+        """(k,) int: each cell's position, or -1 where it is outside or not known Free."""
+        c = np.asarray(cells, dtype=np.int64)
+        if self.periodic is not None:
+            c = np.where(self.periodic, np.mod(c, self.shape), c)
+        inside = ((c >= 0) & (c < self.shape)).all(axis=1)
+        lin = np.where(inside, c @ self.strides, -1)
+        pos = np.minimum(np.searchsorted(self.keys, lin), len(self.keys) - 1)
+        return np.where(inside & (self.keys[pos] == lin), pos, -1)
+
+
+class _DictIndex:
+    """:class:`_Index` for grids too large for int64 linear indices (slower)."""
+
+    def __init__(self, cells: IntArray, shape: IntArray, periods: tuple[int, ...]) -> None:
+        self.pos = {tuple(int(x) for x in c): k for k, c in enumerate(cells)}
+        self.shape = shape
+        self.periodic = np.asarray(periods, dtype=np.int64) > 0 if periods else None
+
+    def find(self, cells: IntArray) -> IntArray:
+        c = np.asarray(cells, dtype=np.int64)
+        if self.periodic is not None:
+            c = np.where(self.periodic, np.mod(c, self.shape), c)
+        get = self.pos.get
+        return np.fromiter((get(tuple(r), -1) for r in c.tolist()), dtype=np.int64, count=len(c))
+
+
+def _box_table(offs: IntArray) -> npt.NDArray[np.bool_]:
+    """(K, K) bool: offset j is a non-zero corner of the box spanned by 0 and offset k."""
+    a, b = offs[:, None, :], offs[None, :, :]
+    return np.asarray(((b == 0) | (b == a)).all(axis=2), dtype=bool)
 
 
 def with_refined_path(result: PlanResult, problem: Problem, sensor: Sensor) -> PlanResult:

@@ -63,6 +63,13 @@ class Sensor:
         """Every classified cell, in the order it was first sensed."""
         return tuple(self._obs)
 
+    def known_free_cells(self) -> np.ndarray:
+        """(n, m) int: every cell known to be Free (sensed, or the whole map if eager)."""
+        if self._dense is not None:
+            return np.argwhere(~self._dense).astype(np.int64)
+        free = [c for c, v in self._obs.items() if not v]
+        return np.asarray(free, dtype=np.int64).reshape(len(free), self.ndim)
+
     def known(self, cell: Cell) -> bool | None:
         """The cached state of a cell (True = Obs), or None if never sensed."""
         if self.periods:
