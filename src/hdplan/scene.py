@@ -227,8 +227,7 @@ class Scene:
     def _select_joints(self, joints: Sequence[str] | int | str | None) -> list[int]:
         m = self.model
         hinges = hinge_ids(m)
-        if joints == "all" or (not isinstance(joints, str | int) and joints is not None
-                               and list(joints) == ["all"]):  # fmt: skip
+        if _means_all(joints):
             if len(hinges) < 2:
                 raise SceneError(f"{self._where} has {len(hinges)} hinge joint(s); plan at least 2")
             return hinges
@@ -806,6 +805,13 @@ _QPOS_WIDTH = {
     int(mujoco.mjtJoint.mjJNT_SLIDE): 1,
     int(mujoco.mjtJoint.mjJNT_HINGE): 1,
 }
+
+
+def _means_all(joints: Sequence[str] | int | str | None) -> bool:
+    """Whether a joints argument asks for every hinge: "all", or ["all"] (the CLI's)."""
+    if isinstance(joints, str):
+        return joints == "all"
+    return joints is not None and not isinstance(joints, int) and list(joints) == ["all"]
 
 
 def wrap_deg(deg: npt.ArrayLike) -> RealArray:
