@@ -6,13 +6,16 @@ import csv
 import dataclasses
 import io
 import json
-from collections.abc import Sequence
-from typing import Any
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, TypeAlias
 
 from hdplan.api import plan
 from hdplan.planners import PLANNERS
 from hdplan.result import PlanResult
 from hdplan.world import World
+
+if TYPE_CHECKING:
+    from hdplan.peers import PeerResult
 
 
 @dataclasses.dataclass(frozen=True)
@@ -101,19 +104,33 @@ def compare(
 
 
 COLUMNS = ("planner", "status", "N", "S", "S_lb", "S_route", "P", "checks", "hits", "time_s")
-# With learned paths (compare(refine=True)), P_refined follows P.
-COLUMNS_REFINED = (*COLUMNS[:7], "P_refined", *COLUMNS[7:])
+
+# With OMPL's planners beside (hdplan.peers): checks while simplifying the path, the
+# path's joint-space length [rad], and whether a dense MuJoCo re-check found it free.
+PEER_COLUMNS = (*COLUMNS, "checks_simplify", "P_rad", "dense_ok")
+
+# A row of a comparison: an hdplan planner's result, or an OMPL peer's.
+Result: TypeAlias = "PlanResult | PeerResult"
+
+# Extra columns for an hdplan result (e.g. its path re-checked in joint space).
+Extra = Callable[[PlanResult], Mapping[str, Any]]
 
 
-def columns(results: Sequence[tuple[Entry, PlanResult]]) -> tuple[str, ...]:
-    """The table's columns: P_refined appears when some result has a learned path."""
-    return COLUMNS_REFINED if any(r.P_refined is not None for _, r in results) else COLUMNS
+def rows(
+    results: Sequence[tuple[Entry, Result]], *, extra: Extra | None = None
+) -> list[dict[str, Any]]:
+    """One dict per result with the table's columns.
 
-
-def rows(results: Sequence[tuple[Entry, PlanResult]]) -> list[dict[str, Any]]:
-    """One dict per result with the table's columns."""
-    return [
-        {
+    Args:
+      results: hdplan results and OMPL peers' (:class:`hdplan.peers.PeerResult`).
+      extra: Adds columns to each hdplan result's row (the peers' columns).
+    """
+    out = []
+    for e, r in results:
+        if not isinstance(r, PlanResult):
+            out.append(r.row())
+            continue
+        row = {
             "planner": e.label,
             "status": r.status.value,
             "N": r.N,
@@ -128,22 +145,35 @@ def rows(results: Sequence[tuple[Entry, PlanResult]]) -> list[dict[str, Any]]:
             "options": r.options,
             "sensing": r.sensing,
         }
-        for e, r in results
-    ]
+        if extra is not None:
+            row.update(extra(r))
+        out.append(row)
+    return out
+
+
+def _columns(table: Sequence[Mapping[str, Any]]) -> tuple[str, ...]:
+    cols: tuple[str, ...] = PEER_COLUMNS if any("P_rad" in r for r in table) else COLUMNS
+    if any("P_refined" in r for r in table):  # learned paths (compare(refine=True))
+        i = cols.index("P") + 1
+        cols = (*cols[:i], "P_refined", *cols[i:])
+    return cols
 
 
 def _fmt(v: Any) -> str:
     if v is None:
         return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "NO"
     if isinstance(v, float):
         return f"{v:.3f}" if abs(v) < 100 else f"{v:.0f}"
     return str(v)
 
 
-def format_text(results: Sequence[tuple[Entry, PlanResult]]) -> str:
-    """A fixed-width table for the terminal."""
-    cols = columns(results)
-    table = [[_fmt(r.get(c)) for c in cols] for r in rows(results)]
+def format_text(results: Sequence[tuple[Entry, Result]], *, extra: Extra | None = None) -> str:
+    """A fixed-width table for the terminal (``extra``: as for :func:`rows`)."""
+    table_rows = rows(results, extra=extra)
+    cols = _columns(table_rows)
+    table = [[_fmt(r.get(c)) for c in cols] for r in table_rows]
     widths = [max(len(c), *(len(t[i]) for t in table)) for i, c in enumerate(cols)]
     line = "  ".join(
         c.rjust(w) if i else c.ljust(w) for i, (c, w) in enumerate(zip(cols, widths, strict=True))
@@ -159,23 +189,25 @@ def format_text(results: Sequence[tuple[Entry, PlanResult]]) -> str:
     return "\n".join(out)
 
 
-def format_markdown(results: Sequence[tuple[Entry, PlanResult]]) -> str:
+def format_markdown(results: Sequence[tuple[Entry, Result]], *, extra: Extra | None = None) -> str:
     """A GitHub Markdown table."""
-    cols = columns(results)
+    table_rows = rows(results, extra=extra)
+    cols = _columns(table_rows)
     out = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    for r in rows(results):
+    for r in table_rows:
         out.append("| " + " | ".join(_fmt(r.get(c)) for c in cols) + " |")
     return "\n".join(out) + "\n"
 
 
-def format_csv(results: Sequence[tuple[Entry, PlanResult]]) -> str:
+def format_csv(results: Sequence[tuple[Entry, Result]], *, extra: Extra | None = None) -> str:
+    table_rows = rows(results, extra=extra)
     buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(columns(results)), extrasaction="ignore")
+    w = csv.DictWriter(buf, fieldnames=list(_columns(table_rows)), extrasaction="ignore")
     w.writeheader()
-    for r in rows(results):
+    for r in table_rows:
         w.writerow(r)
     return buf.getvalue()
 
 
-def format_json(results: Sequence[tuple[Entry, PlanResult]]) -> str:
-    return json.dumps(rows(results), indent=1) + "\n"
+def format_json(results: Sequence[tuple[Entry, Result]], *, extra: Extra | None = None) -> str:
+    return json.dumps(rows(results, extra=extra), indent=1) + "\n"
