@@ -172,3 +172,31 @@ def test_cli_scenes_describes_a_file(capsys: pytest.CaptureFixture[str]) -> None
     assert any(x.strip().startswith("goal") and "-37.0, 98.0" in x for x in lines)
     rc, out, _ = run_cli(capsys, "scenes")
     assert rc == 0 and "arm6" in out and "models/arm6/scene.xml" in out
+
+
+def test_replay_turns_the_short_way_across_the_seam(tmp_path: Path) -> None:
+    """A path across the seam of a continuous joint replays as a small turn, not 340 deg."""
+    from hdplan.render import scene_trajectory
+
+    path = tmp_path / "turn.xml"
+    path.write_text(HELD.format(j1="").replace('pos="0.7 0 0.5"', 'pos="0.2 0 0.5"'))
+    t = load_target(path, resolution=6, joints=["j1", "j2"], start="170, 0", goal="-170, 0")
+    r = hdplan.plan(t.world, t.start, t.goal, planner="hdi")
+    assert t.scene is not None and r.success
+    traj = scene_trajectory(t.scene, r.path, resolution=6, joint_speed=1.0, fps=30.0,
+                            q_start_rad=t.q_start_rad, q_goal_rad=t.q_goal_rad)  # fmt: skip
+    turned = np.abs(np.diff(traj.q_rad[:, 0])).sum()
+    assert turned == pytest.approx(math.radians(20), abs=math.radians(6))
+
+
+def test_compare_table_shows_p_refined_only_when_asked() -> None:
+    from hdplan import tables
+
+    occ = np.zeros((12, 12), dtype=bool)
+    occ[2:10, 6] = True
+    entries = tables.default_entries(2)
+    plain = tables.format_text(tables.compare(occ, (6, 1), (6, 11), entries))
+    refined = tables.format_text(tables.compare(occ, (6, 1), (6, 11), entries, refine=True))
+    assert "P_refined" not in plain
+    head = refined.splitlines()[0].split()
+    assert head[head.index("P") + 1] == "P_refined"

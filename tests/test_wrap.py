@@ -124,3 +124,14 @@ def test_a_way_only_across_the_seam_is_found_there(planner):
     assert any({a, b} == {0, 29} for a, b in itertools.pairwise(cols))
     if planner == "astar":
         assert r.P == pytest.approx(20.0)  # 10 -> 0, across, 29 -> 20
+
+
+def test_sensor_wraps_cells_past_the_seam():
+    """A cell one step past the seam is the cell on the other side (one check, cached)."""
+    occ = np.zeros((6, 6), dtype=bool)
+    occ[5, 2] = True
+    sensor = hdplan.Sensor(hdplan.ArrayWorld(occ), periodic=(True, False))
+    assert sensor.is_obs((-1, 2)) and sensor.known((5, 2)) is True
+    assert sensor.checks == 1
+    assert sensor.is_obs((0, -1))  # axis 1 is a line: outside is Obs, no check
+    assert sensor.checks == 1
