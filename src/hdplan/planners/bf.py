@@ -31,7 +31,7 @@ def plan_bf(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
     started = time.perf_counter()
     start, goal = problem.start, problem.goal
     per = problem.periods  # () unless an axis is circular (hdplan.grid)
-    budget = Budget(problem)
+    budget = Budget(problem, wrap_up=0.2)  # S_route: the tree of every visit
     counter = itertools.count()
     parents: dict[Cell, Cell | None] = {start: None}
     open_heap: list[tuple[float, int, Cell]] = [(distance(start, goal, per), next(counter), start)]
@@ -69,8 +69,8 @@ def plan_bf(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
         path=path,
         motion=path,
         visited=expanded,
-        S=straight_lower_bound(visits, per),
-        S_lb=straight_lower_bound(visits, per),
+        S=(s_lb := straight_lower_bound(visits, per)),
+        S_lb=s_lb,
         S_route=tree_route_total(visits, parents),
         expansions=len(expanded),
         started=started,

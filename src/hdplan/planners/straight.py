@@ -2,17 +2,29 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from hdplan.grid import Cell, Periods, segment_step
 from hdplan.sensing import Sensor
 
+if TYPE_CHECKING:
+    from hdplan.planners.base import Budget
+
 
 def go_straight(
-    sensor: Sensor, cur: Cell, goal: Cell, corner_cutting: bool, periods: Periods = ()
+    sensor: Sensor,
+    cur: Cell,
+    goal: Cell,
+    corner_cutting: bool,
+    budget: Budget | None = None,
+    periods: Periods = (),
 ) -> list[Cell]:
     """Step along the digital segment toward the goal until blocked or at the goal.
 
-    ``periods``: the problem's circular axes (:mod:`hdplan.grid`); the segment goes
-    the short way round them.
+    Args:
+      budget: Stop early when its time limit passes (then ``budget.stopped`` is set).
+      periods: The problem's circular axes (:mod:`hdplan.grid`); the segment goes
+        the short way round them.
 
     Returns:
       The cells stepped onto, in order (empty when the first step is blocked). The
@@ -20,6 +32,8 @@ def go_straight(
     """
     steps: list[Cell] = []
     while cur != goal:
+        if budget is not None and budget.out_of_time():
+            break
         nxt = segment_step(cur, goal, periods)
         if not sensor.can_move(cur, nxt, corner_cutting):
             break
