@@ -324,6 +324,11 @@ def result_target(doc: Mapping[str, Any]) -> Target:
             isinstance(joints, list) and all(isinstance(j, str) for j in joints)
         ):
             raise InvalidOption(f"the result's joints must be a list of names, got {joints!r}")
+        cells = src.get("cells", "centre")
+        if cells not in ("centre", "certified"):
+            raise InvalidOption(
+                f"the result's cells must be 'centre' or 'certified', got {cells!r}"
+            )
         wrap = src.get("wrap") or []
         if not (isinstance(wrap, list) and all(isinstance(j, str) for j in wrap)):
             raise InvalidOption(f"the result's wrap must be a list of joint names, got {wrap!r}")
@@ -335,6 +340,7 @@ def result_target(doc: Mapping[str, Any]) -> Target:
             start=src.get("start"),
             goal=src.get("goal"),
             margin=float(margin),
+            cells=cells,
             wrap=wrap,
         )
     start, goal = (",".join(str(v) for v in doc[k]) for k in ("start", "goal"))

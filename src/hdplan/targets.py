@@ -159,8 +159,9 @@ class Target:
     def describe(self) -> str:
         """One line for humans: what is planned, on which grid, from where to where."""
         joints = f" joints {', '.join(self.scene.joint_names)}," if self.scene else ""
+        mode = " certified cells," if self.settings.get("cells") == "certified" else ""
         return (
-            f"{self.kind} {self.source.name}:{joints} grid {self.world.shape}, "
+            f"{self.kind} {self.source.name}:{joints} grid {self.world.shape},{mode} "
             f"start {self.start} -> goal {self.goal}"
         )
 
@@ -182,6 +183,7 @@ class Target:
             info["ranges_rad"] = np.asarray(self.scene.ranges).tolist()
             info["resolution"] = self.resolution
             info["periodic"] = list(self.scene.periodic)
+            info["cells"] = self.settings.get("cells", "centre")
         return info
 
     def path_q_rad(self, cells: Sequence[Cell]) -> list[list[float]]:
@@ -210,6 +212,7 @@ def load_target(
     margin: float = 0.0,
     cache_dir: str | os.PathLike[str] | None = None,
     progress: bool | None = None,
+    cells: str = "centre",
     wrap: Sequence[str] = (),
 ) -> Target:
     """Load a scene or map and its start and goal.
@@ -230,6 +233,8 @@ def load_target(
       margin: Scenes: clearance margin [m].
       cache_dir: Scenes: where eager grids are cached.
       progress: Progress bar while classifying; default only on a terminal.
+      cells: Scenes: ``"centre"`` or ``"certified"`` cells (:meth:`hdplan.Scene.world`);
+        with certified cells the start's and goal's cells must be certified Free.
       wrap: Scenes: planning joints of range exactly 2 pi to treat as continuous.
     """
     path = resolve(spec)
@@ -242,7 +247,18 @@ def load_target(
     if scenario is not None:
         raise InvalidProblem("--scenario applies to map files; scenes use --start/--goal")
     return _load_scene_target(
-        path, resolution, joints, hold, start, goal, lazy, margin, cache_dir, progress, wrap
+        path,
+        resolution,
+        joints,
+        hold,
+        start,
+        goal,
+        lazy,
+        margin,
+        cache_dir,
+        progress,
+        cells,
+        wrap,
     )
 
 
@@ -257,9 +273,13 @@ def _load_scene_target(
     margin: float,
     cache_dir: str | os.PathLike[str] | None,
     progress: bool | None,
+    cells: str = "centre",
     wrap: Sequence[str] = (),
 ) -> Target:
+    from hdplan.certify import check_cells
     from hdplan.scene import Scene
+
+    cells = check_cells(cells)
 
     chosen = joints if isinstance(joints, str) or not joints else list(joints)
     scene = Scene.from_file(path, joints=chosen, hold=hold, margin=margin, wrap=list(wrap))
@@ -269,7 +289,18 @@ def _load_scene_target(
     q_goal = scene.parse_config(goal_spec, what="goal")
     s = _free_cell(scene, q_start, start_spec, resolution, "start")
     g = _free_cell(scene, q_goal, goal_spec, resolution, "goal")
-    world = scene.world(resolution, lazy=lazy, cache_dir=cache_dir, progress=progress)
+    world = scene.world(resolution, lazy=lazy, cache_dir=cache_dir, progress=progress, cells=cells)
+    if cells == "certified":
+        half = scene.cell_size(resolution) / 2
+        _, obs = scene.certifier().classify(scene.configs([s, g], resolution), half)
+        for what, cell, bad in (("start", s, obs[0]), ("goal", g, obs[1])):
+            if bad:
+                raise InvalidProblem(
+                    f"the {what}'s cell {cell} at resolution {resolution} is not "
+                    "certified Free: the arm comes too close to an obstacle somewhere in "
+                    "the cell; choose a finer resolution, a configuration further from "
+                    "obstacles, or centre cells"
+                )
     return Target(
         name=scene_name(path),
         kind="scene",
@@ -288,6 +319,7 @@ def _load_scene_target(
             "goal": goal_spec,
             "resolution": resolution,
             "margin": margin,
+            "cells": cells,
             "wrap": list(wrap),
         },
         warnings=tuple(_hold_warnings(scene, {"start": start_spec, "goal": goal_spec})),
