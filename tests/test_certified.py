@@ -21,7 +21,9 @@ from hdplan.scene import BATCH_THRESHOLD, Scene
 from hdplan.targets import load_target
 
 MODELS = Path(__file__).resolve().parents[1] / "models"
-SCENES = sorted(MODELS.glob("**/scene*.xml"))
+# The 3-joint arm's scenes. arm6's +-360 deg joints make cells of 22.5 and 11.25 deg at
+# l = 5 and 6: the arm sweeps too far within a cell for any to be certified Free.
+SCENES = sorted(MODELS.glob("hd_arm/scene*.xml"))
 PLATE = MODELS / "hd_arm" / "scene_plate.xml"
 
 # A 3-link arm that can hit itself (link 3 folds back onto link 1) next to a 1 mm

@@ -250,3 +250,9 @@ def test_remove_loops_cuts_back_to_the_first_visit() -> None:
     a, b, c, d = (0, 0), (0, 1), (1, 1), (1, 2)
     assert remove_loops([a, b, c, b, a, b, d]) == [a, b, d]
     assert remove_loops([a]) == [a]
+
+
+def test_circular_axes_are_refused_with_the_planners_that_take_them() -> None:
+    occ = np.zeros((8, 8), dtype=bool)
+    with pytest.raises(hdplan.errors.InvalidProblem, match=r"circular axes.*bf, astar"):
+        hdplan.plan(occ, (0, 0), (0, 7), planner="dstar_lite", periodic=(False, True))

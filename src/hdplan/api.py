@@ -31,6 +31,8 @@ def plan(
     max_expansions: int | None = None,
     time_limit: float | None = None,
     check_endpoints: bool = True,
+    periodic: Sequence[bool] | None = None,
+    refine: bool = False,
     **options: Any,
 ) -> PlanResult:
     """Plan from start to goal in a world the planner learns only by sensing.
@@ -54,6 +56,14 @@ def plan(
         ``wall_time`` includes eager classification.
       check_endpoints: Raise :class:`hdplan.errors.InvalidProblem` when start or
         goal is Obs (True), or return ``INVALID_START``/``INVALID_GOAL`` (False).
+      periodic: One bool per axis, True where the axis is circular (a continuous
+        joint: cells wrap around, distances go the short way round). Default: the
+        world's ``periodic`` attribute if it has one (a scene's continuous
+        joints), else no circular axis.
+      refine: After a successful run, also find the learned path: the shortest
+        path through the cells the robot sensed as Free, with no new check
+        (:func:`hdplan.refine.refine_path`); it is the result's ``refined_path``
+        and ``P_refined``.
       **options: Planner options: ``alpha``, ``lookahead`` (hdi); ``direction``,
         ``lookahead`` (class1); ``lookahead`` (dstar_lite).
 
@@ -78,6 +88,9 @@ def plan(
         raise InvalidProblem(f"the map must have at least 2 dimensions, got shape {shape}")
     s = validate_cell(start, shape, "start")
     g = validate_cell(goal, shape, "goal")
+    circular = tuple(
+        bool(p) for p in (getattr(world, "periodic", ()) if periodic is None else periodic)
+    )
     problem = Problem(
         shape=shape,
         start=s,
@@ -85,12 +98,19 @@ def plan(
         corner_cutting=bool(corner_cutting),
         max_expansions=max_expansions,
         time_limit=time_limit,
+        periodic=circular if any(circular) else (),
     )
     deadline = None if time_limit is None else t0 + time_limit
     try:
-        sensor = Sensor(world, eager=bool(eager), deadline=deadline)
+        sensor = Sensor(world, eager=bool(eager), deadline=deadline, periodic=problem.periodic)
     except TimeLimitReached:  # eager classification did not finish in time
-        return _invalid(spec.name, problem, Sensor(world), Status.TIME_LIMIT, started=t0)
+        return _invalid(
+            spec.name,
+            problem,
+            Sensor(world, periodic=problem.periodic),
+            Status.TIME_LIMIT,
+            started=t0,
+        )
     endpoints = ((s, "start", Status.INVALID_START), (g, "goal", Status.INVALID_GOAL))
     for cell, what, status in endpoints:
         if sensor.is_obs(cell):
@@ -98,7 +118,7 @@ def plan(
                 raise InvalidProblem(f"the {what} cell {cell} is Obs; choose a Free cell")
             return _invalid(spec.name, problem, sensor, status)
     if not eager:
-        return spec.run(problem, sensor, **options)
+        return _refined(spec.run(problem, sensor, **options), problem, sensor, refine)
     # Eager: the planner gets what is left of the time limit, and its wall time
     # includes the classification.
     before = time.perf_counter() - t0
@@ -108,7 +128,17 @@ def plan(
             return _invalid(spec.name, problem, sensor, Status.TIME_LIMIT, started=t0)
         problem = dataclasses.replace(problem, time_limit=left)
     result = spec.run(problem, sensor, **options)
-    return dataclasses.replace(result, wall_time=result.wall_time + before)
+    result = dataclasses.replace(result, wall_time=result.wall_time + before)
+    return _refined(result, problem, sensor, refine)
+
+
+def _refined(result: PlanResult, problem: Problem, sensor: Sensor, refine: bool) -> PlanResult:
+    """The result with its learned path when asked for and successful."""
+    if not (refine and result.success):
+        return result
+    from hdplan.refine import with_refined_path
+
+    return with_refined_path(result, problem, sensor)
 
 
 def _check_flags(**flags: Any) -> None:

@@ -90,6 +90,7 @@ class MujocoWorld:
       scene: The scene.
       resolution: l.
       shape: (2**l,) * m.
+      periodic: (m,) bool, the scene's continuous joints (circular axes).
       lazy: Whether cells are checked when asked.
       cells: The cell mode, ``"centre"`` or ``"certified"``.
       checks: Cells answered by :meth:`is_obs_many`, repeats included.
@@ -122,6 +123,8 @@ class MujocoWorld:
         if self.cells == "certified":
             scene.certifier()  # refuses, now, a model whose cells cannot be certified
         self.shape: tuple[int, ...] = (1 << self.resolution,) * scene.ndim
+        # Continuous joints are circular axes; hdplan.plan reads this (Problem.periodic).
+        self.periodic: tuple[bool, ...] = scene.periodic
         self.lazy = lazy
         self.cache_dir = default_cache_dir() if cache_dir is None else Path(cache_dir)
         self.progress = progress

@@ -19,12 +19,15 @@ from hdplan.files import write_text
 from hdplan.render._files import PICTURE_SUFFIXES
 from hdplan.render.video import VIDEO_SUFFIXES
 from hdplan.result import PlanResult
-from hdplan.targets import Target, models_dir
+from hdplan.targets import Target, models_dir, scene_name
 
 if TYPE_CHECKING:
     from hdplan.render import CameraSpec
 
 FORMAT = "hdplan-result/1"
+
+# What a video or strip can replay: the selected path, the whole motion, the learned path.
+SHOW = ("path", "motion", "refined")
 
 #: The suffixes each kind of output may be written as (the format follows the suffix).
 OUTPUT_SUFFIXES: dict[str, tuple[str, ...]] = {
@@ -45,13 +48,15 @@ def default_output_dir(source: str | os.PathLike[str], renders: str | os.PathLik
     """The folder of a target's default outputs.
 
     A shipped model (under :func:`hdplan.targets.models_dir`) keeps
-    ``renders/<stem>/``; any other file gets ``renders/<stem>-<8 hex digits>/``,
+    ``renders/<name>/`` (its stem; a ``scene.xml`` outside ``hd_arm/`` its folder's
+    name, :func:`hdplan.targets.scene_name`: ``renders/arm6/``); any other file gets
+    ``renders/<stem>-<8 hex digits>/``,
     the digits from a sha256 of its resolved path, so two user files of one name
     (or a user file named like a shipped scene) never share a folder.
     """
     src = Path(source).resolve()
     if src.is_relative_to(models_dir().resolve()):
-        return Path(renders) / src.stem
+        return Path(renders) / scene_name(src)
     tag = hashlib.sha256(str(src).encode()).hexdigest()[:8]
     return Path(renders) / f"{src.stem}-{tag}"
 
@@ -60,10 +65,11 @@ def default_output_names(stem: str | os.PathLike[str], *, show: str = "path") ->
     """Each output kind's default file from a stem (``renders/scene/hdi``): one name a kind.
 
     ``show="motion"`` replays the whole motion: its video and strip get ``_motion``
-    in their names, so they never replace the path's (``hdi_motion.mp4``).
+    in their names, so they never replace the path's (``hdi_motion.mp4``);
+    ``show="refined"`` (the learned path) gets ``_refined``.
     """
     base = Path(stem)
-    motion = "_motion" if show == "motion" else ""
+    motion = {"motion": "_motion", "refined": "_refined"}.get(show, "")
     return {
         "json": base.with_name(base.name + ".json"),
         "video": base.with_name(f"{base.name}{motion}.mp4"),
@@ -161,6 +167,8 @@ def result_document(
         info["model_sha256"] = hashlib.sha256(target.scene.collision_model_bytes()).hexdigest()
     doc["source"] = {**info, **target.settings}
     doc["path_q_rad"] = target.path_q_rad(result.path)
+    if result.refined_path:
+        doc["refined_path_q_rad"] = target.path_q_rad(result.refined_path)
     if target.q_start_rad is not None and target.q_goal_rad is not None:
         doc["q_start_rad"] = target.q_start_rad.tolist()
         doc["q_goal_rad"] = target.q_goal_rad.tolist()
@@ -225,8 +233,8 @@ def check_outputs(
     ``cspace``/``picture`` needs, and the shortest replay any path could have
     (straight from start to goal) against the render limits.
     """
-    if show not in ("path", "motion"):
-        raise InvalidOption(f"show must be 'path' or 'motion', got {show!r}")
+    if show not in SHOW:
+        raise InvalidOption(f"show must be one of {', '.join(map(repr, SHOW))}, got {show!r}")
     if (video is not None or strip is not None) and target.scene is None:
         raise InvalidOption("--video and --strip render an arm: they need an MJCF scene")
     if cspace is not None and (target.scene is None or target.ndim != 3):
@@ -321,6 +329,9 @@ def result_target(doc: Mapping[str, Any]) -> Target:
             raise InvalidOption(
                 f"the result's cells must be 'centre' or 'certified', got {cells!r}"
             )
+        wrap = src.get("wrap") or []
+        if not (isinstance(wrap, list) and all(isinstance(j, str) for j in wrap)):
+            raise InvalidOption(f"the result's wrap must be a list of joint names, got {wrap!r}")
         return load_target(
             src["path"],
             resolution=res,
@@ -330,6 +341,7 @@ def result_target(doc: Mapping[str, Any]) -> Target:
             goal=src.get("goal"),
             margin=float(margin),
             cells=cells,
+            wrap=wrap,
         )
     start, goal = (",".join(str(v) for v in doc[k]) for k in ("start", "goal"))
     return load_target(src["path"], start=start, goal=goal)
@@ -407,8 +419,10 @@ def render_outputs(
       video, strip, cspace: Scenes: an MP4 or GIF of the motion, a Fig. 11-style
         strip (PNG), a Fig. 10-style C-space view (PNG, 3-D scenes).
       picture: 2-D: a Fig. 2-6 style picture of Obs, visited cells and path (PNG).
-      show: What the video and strip replay: "path" (the selected path) or
-        "motion" (the robot's whole motion, back-and-forth included).
+      show: What the video and strip replay: "path" (the selected path),
+        "motion" (the robot's whole motion, back-and-forth included) or "refined"
+        (the learned path: the shortest path through the cells the robot sensed as
+        Free, ``refine=True``).
       joint_speed_deg: Replay speed of the fastest joint [deg/s].
       fps: Video frame rate [1/s].
       camera: A camera name of the scene, or a :class:`hdplan.render.FreeCamera`;
@@ -422,10 +436,13 @@ def render_outputs(
         joint_speed_deg=joint_speed_deg, width=width, height=height,
     )  # fmt: skip
     written: list[Path] = []
-    cells = result.path if show == "path" else result.motion
+    cells = {"path": result.path, "motion": result.motion, "refined": result.refined_path}[show]
     wants_arm = video is not None or strip is not None
     if wants_arm and not cells:
-        raise InvalidOption(f"the result has no {show} to replay (status {result.status.value})")
+        hint = " (plan with --refine / refine=True)" if show == "refined" and result.success else ""
+        raise InvalidOption(
+            f"the result has no {show} to replay (status {result.status.value}){hint}"
+        )
 
     import hdplan.render as hr
 
@@ -471,7 +488,9 @@ def render_outputs(
             cspace,
             path_cells=result.path,
             visited_cells=result.visited,
+            refined_cells=result.refined_path,
             ranges_rad=target.scene.ranges,
+            periodic=target.scene.periodic,
             joint_names=target.scene.joint_names,
             title=f"{target.name}: {result.planner} ({result.status.value})",
             closeup=True,

@@ -6,6 +6,10 @@ cells it asked about: each is one collision check. Cells outside the grid are Ob
 (algorithms.md, section 1) and cost nothing. The store is a dict, so memory grows
 with what was sensed, never with the grid: a 6-D grid of 64 cells per axis plans
 lazily in a few megabytes.
+
+On a circular axis (``periods``, see :mod:`hdplan.grid`) the sensor brings every
+cell it is asked about back into the grid modulo the axis's size before looking
+it up, so a cell one step past the seam is the cell on the other side of it.
 """
 
 from __future__ import annotations
@@ -18,7 +22,7 @@ from collections.abc import Iterable
 import numpy as np
 
 from hdplan.errors import InvalidOption, InvalidProblem, TimeLimitReached
-from hdplan.grid import Cell, box_cells, in_grid
+from hdplan.grid import Cell, Periods, box_cells, in_grid, make_periods, wrap
 from hdplan.world import World
 
 
@@ -31,12 +35,24 @@ class Sensor:
         map). Every cell then counts as a check.
       deadline: Eager: a ``time.perf_counter()`` value at which to stop
         classifying (raises :class:`hdplan.errors.TimeLimitReached`).
+      periodic: One bool per axis, True where the axis is circular; () for none.
+
+    Attributes:
+      periods: The circular axes as :mod:`hdplan.grid` takes them (() for none).
     """
 
-    def __init__(self, world: World, *, eager: bool = False, deadline: float | None = None) -> None:
+    def __init__(
+        self,
+        world: World,
+        *,
+        eager: bool = False,
+        deadline: float | None = None,
+        periodic: tuple[bool, ...] = (),
+    ) -> None:
         self.world = world
         self.shape: tuple[int, ...] = tuple(int(n) for n in world.shape)
         self.ndim = len(self.shape)
+        self.periods: Periods = make_periods(self.shape, periodic)
         self._obs: dict[Cell, bool] = {}
         self._dense: np.ndarray | None = None
         self.eager = eager
@@ -57,8 +73,17 @@ class Sensor:
         """Every classified cell, in the order it was first sensed."""
         return tuple(self._obs)
 
+    def known_free_cells(self) -> np.ndarray:
+        """(n, m) int: every cell known to be Free (sensed, or the whole map if eager)."""
+        if self._dense is not None:
+            return np.argwhere(~self._dense).astype(np.int64)
+        free = [c for c, v in self._obs.items() if not v]
+        return np.asarray(free, dtype=np.int64).reshape(len(free), self.ndim)
+
     def known(self, cell: Cell) -> bool | None:
         """The cached state of a cell (True = Obs), or None if never sensed."""
+        if self.periods:
+            cell = wrap(cell, self.periods)
         if not in_grid(cell, self.shape):
             return True
         if self._dense is not None:
@@ -69,6 +94,8 @@ class Sensor:
 
     def is_obs(self, cell: Cell) -> bool:
         """Whether a cell is Obs, sensing it if it is not known yet."""
+        if self.periods:
+            cell = wrap(cell, self.periods)
         v = self._obs.get(cell)
         if v is not None:
             return v
@@ -93,6 +120,8 @@ class Sensor:
         """
         if self._dense is not None:
             return
+        if self.periods:
+            cells = (wrap(c, self.periods) for c in cells)
         todo = [c for c in dict.fromkeys(cells) if c not in self._obs and in_grid(c, self.shape)]
         if not todo:
             return

@@ -71,12 +71,15 @@ def compare(
     lookahead: int | None = None,
     max_expansions: int | None = None,
     time_limit: float | None = None,
+    refine: bool = False,
 ) -> list[tuple[Entry, PlanResult]]:
     """Run each entry on the same problem (each with a fresh sensor).
 
     Args:
       alpha, lookahead: Override HD-I's (and Class1's and D* Lite's lookahead) defaults.
       eager: Model-based planners (BF, A*) plan on the fully classified grid.
+      refine: Also find each sensor-based planner's learned path (P_refined):
+        the shortest path through the cells it sensed as Free.
     """
     out = []
     for e in entries:
@@ -94,6 +97,7 @@ def compare(
             eager=eager and not PLANNERS[e.planner].sensor_based,
             max_expansions=max_expansions,
             time_limit=time_limit,
+            refine=refine and PLANNERS[e.planner].sensor_based,
             **opts,
         )
         out.append((e, res))
@@ -135,6 +139,7 @@ def rows(
             "S_lb": r.S_lb,
             "S_route": r.S_route,
             "P": r.P,
+            **({} if r.P_refined is None else {"P_refined": r.P_refined}),
             "checks": r.checks,
             "hits": r.hits,
             "time_s": r.wall_time,
@@ -148,7 +153,11 @@ def rows(
 
 
 def _columns(table: Sequence[Mapping[str, Any]]) -> tuple[str, ...]:
-    return PEER_COLUMNS if any("P_rad" in r for r in table) else COLUMNS
+    cols: tuple[str, ...] = PEER_COLUMNS if any("P_rad" in r for r in table) else COLUMNS
+    if any("P_refined" in r for r in table):  # learned paths (compare(refine=True))
+        i = cols.index("P") + 1
+        cols = (*cols[:i], "P_refined", *cols[i:])
+    return cols
 
 
 def _fmt(v: Any) -> str:

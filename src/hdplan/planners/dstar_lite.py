@@ -31,11 +31,12 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from hdplan.errors import InvalidOption
+from hdplan.errors import InvalidOption, InvalidProblem
 from hdplan.grid import (
     Cell,
     box_cells,
     neighbour_offsets,
+    neighbours,
     offset_costs,
     path_length,
     segment_cells,
@@ -46,7 +47,6 @@ from hdplan.planners.base import (
     check_no_options,
     int_option,
     make_result,
-    neighbours,
 )
 from hdplan.planners.straight import lookahead_free
 from hdplan.result import PlanResult, Status
@@ -85,6 +85,13 @@ def plan_dstar_lite(problem: Problem, sensor: Sensor, **options: Any) -> PlanRes
     :func:`hdplan.grid.neighbour_offsets` order; queue ties to the lower cell id.
     """
     check_no_options("dstar_lite", options, ("lookahead", "on_step"))
+    if any(problem.periodic):
+        # Its flat-id tables pad the grid with an Obs border; circular axes would need
+        # neighbour ids across the seam instead (hdplan.grid.wrap).
+        raise InvalidProblem(
+            "dstar_lite does not plan on circular axes (continuous joints) yet; "
+            "use bf, astar, class1 or hdi, or give the joint a range below 360 degrees"
+        )
     lookahead = int_option("lookahead", options.get("lookahead", 1))
     on_step = options.get("on_step")
     if on_step is not None and not callable(on_step):

@@ -23,6 +23,7 @@ from hdplan.grid import (
     distance,
     move_cost,
     neighbour_offsets_array,
+    neighbours,
     path_length,
 )
 from hdplan.planners.base import (
@@ -31,7 +32,6 @@ from hdplan.planners.base import (
     check_no_options,
     int_option,
     make_result,
-    neighbours,
     real_option,
 )
 from hdplan.planners.straight import go_straight, lookahead_free
@@ -68,6 +68,7 @@ def plan_hdi(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
 
     started = time.perf_counter()
     start, goal, cc = problem.start, problem.goal, problem.corner_cutting
+    per = problem.periods  # () unless an axis is circular (hdplan.grid)
     budget = Budget(problem, wrap_up=0.1)  # the motion's metrics
     motion: list[Cell] = [start]
     path: list[Cell] = [start]
@@ -75,7 +76,7 @@ def plan_hdi(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
     visited: dict[Cell, None] = {start: None}
     hits: list[Cell] = []
     leaves: list[Cell] = []
-    c = distance(start, goal)
+    c = distance(start, goal, per)
     cur = start
     expansions = 0
     status: Status | None = None
@@ -90,7 +91,7 @@ def plan_hdi(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
 
     while status is None:
         # Step 2: straight toward the goal.
-        steps = go_straight(sensor, cur, goal, cc, budget)
+        steps = go_straight(sensor, cur, goal, cc, budget, per)
         walk(steps)
         path += steps
         targets += steps
@@ -102,13 +103,13 @@ def plan_hdi(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
             status = budget.stopped
             break
         hits.append(cur)
-        c = min(c, distance(cur, goal))
+        c = min(c, distance(cur, goal, per))
 
         # Steps 3-6: modified best-first around the obstacle, rooted at the hit node.
         tree = SearchTree(cur)
         open_ids = np.zeros(1024, dtype=np.intp)
         open_h = np.zeros(1024, dtype=np.float64)
-        open_ids[0], open_h[0], n_open = 0, distance(cur, goal), 1
+        open_ids[0], open_h[0], n_open = 0, distance(cur, goal, per), 1
         closest: int | None = None  # the tree node where c last fell
         left = False
         while status is None and not left:
@@ -138,7 +139,7 @@ def plan_hdi(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
             targets.append(p)
             visited[p] = None
 
-            nbrs = neighbours(p)
+            nbrs = neighbours(p, per)
             sensor.sense(nbrs)
             obs = np.fromiter((sensor.is_obs(o) for o in nbrs), dtype=bool, count=len(nbrs))
             if not obs.any():
@@ -154,11 +155,11 @@ def plan_hdi(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
                     path += [tree.cells[i] for i in tree.path_to_root(node)[-2::-1]] + [n]
                     status = Status.SUCCESS
                     break
-                d = distance(n, goal)
+                d = distance(n, goal, per)
                 lowered = d < c - LENGTH_TOL
                 if lowered:
                     c = d
-                    if lookahead_free(sensor, n, goal, lookahead, cc):
+                    if lookahead_free(sensor, n, goal, lookahead, cc, per):
                         walk([n])
                         targets.append(n)
                         path += [tree.cells[i] for i in tree.path_to_root(node)[-2::-1]] + [n]
@@ -187,7 +188,7 @@ def plan_hdi(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
         motion=motion,
         visited=list(visited),
         S=S,
-        S_lb=sum(distance(a, b) for a, b in itertools.pairwise(targets)),
+        S_lb=sum(distance(a, b, per) for a, b in itertools.pairwise(targets)),
         S_route=S,
         expansions=expansions,
         started=started,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from hdplan.grid import Cell, segment_step
+from hdplan.grid import Cell, Periods, segment_step
 from hdplan.sensing import Sensor
 
 if TYPE_CHECKING:
@@ -12,12 +12,19 @@ if TYPE_CHECKING:
 
 
 def go_straight(
-    sensor: Sensor, cur: Cell, goal: Cell, corner_cutting: bool, budget: Budget | None = None
+    sensor: Sensor,
+    cur: Cell,
+    goal: Cell,
+    corner_cutting: bool,
+    budget: Budget | None = None,
+    periods: Periods = (),
 ) -> list[Cell]:
     """Step along the digital segment toward the goal until blocked or at the goal.
 
     Args:
       budget: Stop early when its time limit passes (then ``budget.stopped`` is set).
+      periods: The problem's circular axes (:mod:`hdplan.grid`); the segment goes
+        the short way round them.
 
     Returns:
       The cells stepped onto, in order (empty when the first step is blocked). The
@@ -27,7 +34,7 @@ def go_straight(
     while cur != goal:
         if budget is not None and budget.out_of_time():
             break
-        nxt = segment_step(cur, goal)
+        nxt = segment_step(cur, goal, periods)
         if not sensor.can_move(cur, nxt, corner_cutting):
             break
         steps.append(nxt)
@@ -35,7 +42,14 @@ def go_straight(
     return steps
 
 
-def lookahead_free(sensor: Sensor, cell: Cell, goal: Cell, k: int, corner_cutting: bool) -> bool:
+def lookahead_free(
+    sensor: Sensor,
+    cell: Cell,
+    goal: Cell,
+    k: int,
+    corner_cutting: bool,
+    periods: Periods = (),
+) -> bool:
     """Whether the next k steps of the digital segment from ``cell`` toward the goal are free.
 
     Stops early (True) when the segment reaches the goal.
@@ -44,7 +58,7 @@ def lookahead_free(sensor: Sensor, cell: Cell, goal: Cell, k: int, corner_cuttin
     for _ in range(k):
         if cur == goal:
             return True
-        nxt = segment_step(cur, goal)
+        nxt = segment_step(cur, goal, periods)
         if not sensor.can_move(cur, nxt, corner_cutting):
             return False
         cur = nxt

@@ -58,6 +58,17 @@ def _axis_values(
     return ranges[:, 0] + 0.5 * delta, delta
 
 
+def _seam_split(pts: FloatArray, cells: FloatArray, circular: npt.NDArray[np.bool_]) -> FloatArray:
+    """Plotted points with a NaN row where consecutive cells jump across a seam."""
+    if len(cells) < 2 or not circular.any():
+        return pts
+    jump = (np.abs(np.diff(cells, axis=0))[:, circular] > 1).any(axis=1)
+    if not jump.any():
+        return pts
+    gaps = np.flatnonzero(jump) + 1
+    return np.insert(pts, gaps, np.nan, axis=0)
+
+
 def obstacle_surface(
     occupancy: npt.ArrayLike,
     *,
@@ -122,7 +133,9 @@ def render_cspace(
     *,
     path_cells: Sequence[Sequence[int]] | npt.ArrayLike = (),
     visited_cells: Sequence[Sequence[int]] | npt.ArrayLike = (),
+    refined_cells: Sequence[Sequence[int]] | npt.ArrayLike = (),
     ranges_rad: npt.ArrayLike | None = None,
+    periodic: Sequence[bool] = (),
     joint_names: Sequence[str] | None = None,
     title: str | None = None,
     elev: float = 22.0,
@@ -136,6 +149,7 @@ def render_cspace(
     surface_rgba: tuple[float, float, float, float] = (0.55, 0.62, 0.78, 0.35),
     visited_rgba: tuple[float, float, float, float] = (0.98, 0.6, 0.1, 0.55),
     path_color: tuple[float, float, float] = (0.75, 0.08, 0.08),
+    refined_color: tuple[float, float, float] = (0.95, 0.65, 0.0),
 ) -> npt.NDArray[np.uint8]:
     """Fig. 10: the C-space obstacle surface, the visited cells and the path, as a PNG.
 
@@ -151,8 +165,12 @@ def render_cspace(
       out_path: A ``.png`` file (written atomically), or None to only return the image.
       path_cells: (n, 3) int, the path, start to goal.
       visited_cells: (n, 3) int, the cells the planner visited.
+      refined_cells: (n, 3) int, the learned path (``refine=True``), drawn beside
+        the path; empty: none.
       ranges_rad: (3, 2) float [rad], the joint ranges: the axes are then joint
         angles in degrees at the cell centres. None: cell indices.
+      periodic: (3,) bool, the continuous joints (circular axes): their ticks read
+        in (-180, 180] deg, and a path that crosses the seam is drawn in pieces.
       joint_names: Axis labels (default θ1, θ2, θ3).
       title: Figure title.
       elev, azim: The 3-D view [deg].
@@ -161,7 +179,7 @@ def render_cspace(
       max_points: Most visited-cell markers (evenly subsampled, order kept).
       smooth: Smoothing of the obstacle surface [cells].
       closeup: Add the close-up panel (when there are cells to show).
-      surface_rgba, visited_rgba, path_color: Colours in [0, 1].
+      surface_rgba, visited_rgba, path_color, refined_color: Colours in [0, 1].
 
     Returns:
       (H, W, 3) uint8, the picture (H, W = figsize * dpi; twice as wide with a close-up).
@@ -183,23 +201,30 @@ def render_cspace(
         raise ValueError(f"joint_names must name 3 joints, got {names}")
     path = _cells_array(path_cells, 3, "path_cells")
     visited = _cells_array(visited_cells, 3, "visited_cells")
+    refined = _cells_array(refined_cells, 3, "refined_cells")
+    circular = np.asarray(periodic, dtype=bool) if len(periodic) else np.zeros(3, dtype=bool)
     box = _closeup_box(shape, path, visited) if closeup else None
 
     panels = 1 if box is None else 2
     fig = Figure(figsize=(figsize[0] * panels, figsize[1]), dpi=dpi)
     canvas = FigureCanvasAgg(fig)
-    style = _Style(surface_rgba, visited_rgba, path_color, max_faces, max_points, smooth)
+    style = _Style(
+        surface_rgba, visited_rgba, path_color, refined_color, max_faces, max_points, smooth
+    )
     full = (np.zeros(3, dtype=int), np.asarray(shape))
     ax: Any = fig.add_subplot(1, panels, 1, projection="3d")
-    handles = _draw_panel(ax, occ, full, path, visited, offset, scale, style)
-    _label_axes(ax, full, offset, scale, names, unit, elev, azim)
+    handles = _draw_panel(
+        ax, occ, full, path, visited, offset, scale, style, refined=refined, circular=circular
+    )
+    _label_axes(ax, full, offset, scale, names, unit, elev, azim, circular)
     if title:
         ax.set_title(title)
     if box is not None:
         _outline_box(ax, box, offset, scale)
         close: Any = fig.add_subplot(1, 2, 2, projection="3d")
-        _draw_panel(close, occ, box, path, visited, offset, scale, style, marker_size=30.0)
-        _label_axes(close, box, offset, scale, names, unit, elev, azim)
+        _draw_panel(close, occ, box, path, visited, offset, scale, style, marker_size=30.0,
+                    refined=refined, circular=circular)  # fmt: skip
+        _label_axes(close, box, offset, scale, names, unit, elev, azim, circular)
         close.set_title("close-up: the visited cells and the path", fontsize="medium")
     if handles:
         ax.legend(handles=handles, loc="upper left", fontsize="small", framealpha=0.8)
@@ -216,6 +241,7 @@ class _Style:
     surface_rgba: tuple[float, float, float, float]
     visited_rgba: tuple[float, float, float, float]
     path_color: tuple[float, float, float]
+    refined_color: tuple[float, float, float]
     max_faces: int
     max_points: int
     smooth: float
@@ -252,8 +278,13 @@ def _draw_panel(
     style: _Style,
     *,
     marker_size: float = 8.0,
+    refined: FloatArray | None = None,
+    circular: npt.NDArray[np.bool_] | None = None,
 ) -> list[Any]:
-    """Draw the obstacle surface inside ``box``, the visited cells and the path; legend handles."""
+    """Draw the obstacle surface inside ``box``, the visited cells, the learned path and
+    the path (broken where it crosses a circular axis's seam); legend handles."""
+    refined = np.zeros((0, 3)) if refined is None else refined
+    circular = np.zeros(3, dtype=bool) if circular is None else circular
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
@@ -302,8 +333,16 @@ def _draw_panel(
             Line2D([], [], ls="", marker="o", ms=5, color=style.visited_rgba[:3],
                    label=f"visited cells ({len(visited)})")
         )  # fmt: skip
+    if len(refined):
+        pts = _seam_split(offset + refined * scale, refined, circular)
+        ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], color=style.refined_color, lw=1.6, ls="--",
+                zorder=3)  # fmt: skip
+        handles.append(
+            Line2D([], [], color=style.refined_color, lw=1.6, ls="--",
+                   label=f"learned path ({len(refined)} cells)")
+        )  # fmt: skip
     if len(path):
-        pts = offset + path * scale
+        pts = _seam_split(offset + path * scale, path, circular)
         ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], color=style.path_color, lw=1.3, zorder=3)
         ax.scatter(*pts[0], s=50, c=[(0.0, 0.6, 0.1)], depthshade=False, zorder=4)
         ax.scatter(*pts[-1], s=50, c=[(0.05, 0.25, 0.85)], depthshade=False, zorder=4)
@@ -324,6 +363,7 @@ def _label_axes(
     unit: str,
     elev: float,
     azim: float,
+    circular: npt.NDArray[np.bool_],
 ) -> None:
     lo = offset + (box[0] - 0.5) * scale
     hi = offset + (box[1] - 0.5) * scale
@@ -334,6 +374,13 @@ def _label_axes(
     ax.set_xlabel(f"{names[0]} [{unit}]")
     ax.set_ylabel(f"{names[1]} [{unit}]")
     ax.set_zlabel(f"{names[2]} [{unit}]")
+    if circular.any() and unit == "deg":
+        from matplotlib.ticker import FuncFormatter
+
+        wrapped = FuncFormatter(lambda v, _pos: f"{180.0 - (180.0 - v) % 360.0:g}")
+        for axis, c in zip((ax.xaxis, ax.yaxis, ax.zaxis), circular, strict=True):
+            if c:
+                axis.set_major_formatter(wrapped)
     ax.view_init(elev=elev, azim=azim)
 
 
