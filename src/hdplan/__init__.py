@@ -30,6 +30,7 @@ __all__ = [
     "World",
     "maps",
     "plan",
+    "sweep",
 ]
 
 __version__ = "0.1.0"
@@ -37,6 +38,7 @@ __version__ = "0.1.0"
 _LAZY = {
     "Scene": "hdplan.scene",
     "MujocoWorld": "hdplan.mujoco_world",
+    "sweep": "hdplan.sweeps",  # imports Dask only when a sweep runs
 }
 
 

@@ -90,7 +90,10 @@ def _parser() -> argparse.ArgumentParser:
     sample.add_argument("--hold", help="keyframe holding the other joints (default start)")
     sample.add_argument("--margin", type=float, default=0.0, help="clearance margin [m]")
     sample.add_argument("--cache-dir", help="cache folder (default $HDPLAN_CACHE or ~/.cache)")
+    _cluster_args(sample, default="classify here with mujoco.batch on all cores")
     sample.set_defaults(run=_cmd_sample)
+
+    sweep = _sweep_parser(sub)
 
     render = sub.add_parser("render", help="re-render a saved result without planning again")
     render.add_argument("result", help="a JSON written by 'hdplan plan --json'")
@@ -100,7 +103,7 @@ def _parser() -> argparse.ArgumentParser:
     scenes = sub.add_parser("scenes", help="list the shipped scenes and their keyframes")
     scenes.set_defaults(run=_cmd_scenes)
 
-    for sp in (plan, cmp_, sample, render, scenes):
+    for sp in (plan, cmp_, sample, sweep, render, scenes):
         sp.add_argument(
             "--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks"
         )
@@ -402,7 +405,14 @@ def _cmd_sample(args: argparse.Namespace) -> int:
     scene = Scene.from_file(path, joints=args.joints, hold=args.hold, margin=args.margin)
     world = scene.world(args.resolution, lazy=True, cache_dir=args.cache_dir)
     t0 = time.perf_counter()
-    occ = world.occupancy()
+    if args.workers is None and args.scheduler is None:
+        occ = world.occupancy()
+    else:
+        from hdplan.cluster import classify_on_cluster, dask_client
+
+        _check_cluster_args(args)
+        with dask_client(scheduler=args.scheduler, workers=args.workers) as client:
+            occ = world.occupancy(classify=lambda w: classify_on_cluster(w, client))
     dt = time.perf_counter() - t0
     obs = int(occ.sum())
     how = "from the cache" if world.cache_hit else f"{world.classified} configurations classified"
@@ -410,6 +420,202 @@ def _cmd_sample(args: argparse.Namespace) -> int:
           f"({100 * obs / occ.size:.1f}% Obs); {how} in {dt:.2f} s")  # fmt: skip
     print(f"cache: {world.cache_path}")
     return 0
+
+
+# -- sweep ------------------------------------------------------------------------------
+
+
+def _cluster_args(p: argparse.ArgumentParser, *, default: str) -> None:
+    g = p.add_mutually_exclusive_group()
+    g.add_argument(
+        "--scheduler", metavar="ADDRESS", help="a running Dask scheduler, e.g. tcp://10.0.0.5:8786"
+    )
+    g.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help=f"a local Dask cluster of N worker processes (default: {default})",
+    )
+
+
+def _check_cluster_args(args: argparse.Namespace) -> None:
+    if args.workers is not None and args.workers < 0:
+        raise InvalidOption(f"--workers must be >= 0, got {args.workers}")
+    if args.workers == 0 and args.command == "sample":
+        raise InvalidOption("--workers must be >= 1 (leave it out to classify here)")
+
+
+def _floats(text: str) -> list[float]:
+    try:
+        return [float(v) for v in _names(text)]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated numbers, got {text!r}"
+        ) from None
+
+
+def _ints(text: str) -> list[int]:
+    try:
+        return [int(v) for v in _names(text)]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated integers, got {text!r}"
+        ) from None
+
+
+def _sweep_parser(sub: Any) -> argparse.ArgumentParser:
+    sw = sub.add_parser(
+        "sweep",
+        help="every combination of targets, problems, planners and options, on Dask",
+        description="Run every combination of targets, problems, planners and options on a "
+        "Dask cluster; one JSON line per run in --out, appended as results arrive. A rerun "
+        "runs only what is missing. '--summary RESULTS.jsonl' summarises a results file.",
+    )
+    sw.add_argument(
+        "targets",
+        nargs="*",
+        metavar="TARGET",
+        help="map files, MJCF scenes, shipped scene names, globs ('maps/*.png')",
+    )
+    sw.add_argument("--summary", metavar="RESULTS", help="only summarise this results file")
+    sw.add_argument("--out", "-o", metavar="RESULTS.jsonl", help="results file (JSON Lines)")
+    sw.add_argument(
+        "--planners",
+        type=_names,
+        default=["bf", "astar", "hdi"],
+        help="comma-separated registry names (default bf,astar,hdi)",
+    )
+    sw.add_argument(
+        "--scenarios",
+        metavar="all|A:B|N",
+        help="maps: the .scen beside each map: all, buckets A to B, or a seeded sample of N",
+    )
+    sw.add_argument(
+        "--pairs",
+        type=int,
+        default=0,
+        metavar="N",
+        help="N seeded random collision-free start/goal pairs per target",
+    )
+    sw.add_argument("--seed", type=int, default=0, help="seed of --pairs and of a sample")
+    sw.add_argument(
+        "--min-distance",
+        type=float,
+        default=0.0,
+        metavar="D",
+        help="pairs: least start-goal distance [cells]",
+    )
+    sw.add_argument(
+        "--min-hits",
+        type=int,
+        default=0,
+        metavar="K",
+        help="pairs: the straight start-goal segment enters Obs at least K times",
+    )
+    sw.add_argument(
+        "--keyframes",
+        type=_names,
+        default=[],
+        metavar="START:GOAL,...",
+        help="scenes: keyframe pairs (default start:goal without other problems)",
+    )
+    sw.add_argument("--alpha", type=_floats, metavar="LIST", help="hdi: alphas, e.g. 0.03,0.1")
+    sw.add_argument("--lookahead", type=_ints, metavar="LIST", help="hdi/class1: lookaheads")
+    sw.add_argument(
+        "--direction", type=_names, metavar="LIST", help="class1: cw, ccw or both (default cw,ccw)"
+    )
+    sw.add_argument(
+        "--corner-cutting",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="diagonal moves past Obs corners (default on)",
+    )
+    sw.add_argument(
+        "--resolution",
+        "-l",
+        type=int,
+        default=DEFAULT_RESOLUTION,
+        help=f"scenes: 2^l cells per joint (default {DEFAULT_RESOLUTION})",
+    )
+    sw.add_argument("--joints", type=_names, help="scenes: planning joints, comma-separated")
+    sw.add_argument("--hold", help="scenes: keyframe that holds the other joints")
+    sw.add_argument("--margin", type=float, default=0.0, help="scenes: clearance margin [m]")
+    sw.add_argument("--eager", action="store_true", help="bf/astar: classify the grid first")
+    sw.add_argument("--max-expansions", type=int, help="stop a run after this many expansions")
+    sw.add_argument("--time-limit", type=float, help="stop a run after this many seconds")
+    sw.add_argument("--cache-dir", help="scenes: cache of classified grids")
+    sw.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _cluster_args(sw, default="one per usable core; 0: in this process, without Dask")
+    sw.set_defaults(run=_cmd_sweep)
+    return sw
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from hdplan.sweep_summary import summarize, write_summary
+    from hdplan.sweeps import read_rows, sweep
+
+    if args.summary is not None:
+        if args.targets or args.out:
+            raise InvalidOption("--summary RESULTS only summarises; give no targets or --out")
+        if not Path(args.summary).is_file():
+            raise InvalidOption(f"--summary {args.summary}: no such results file")
+        read = read_rows(args.summary)
+        if read.dropped:
+            print(f"{args.summary}: {read.dropped} left out (damaged last line)")
+        summary = summarize(read.rows)
+        print(summary.markdown())
+        for p in write_summary(args.summary, summary):
+            print(f"wrote {p}")
+        return 0
+    if not args.targets:
+        raise InvalidOption("name at least one target (map, scene, glob), or give --summary")
+    if not args.out:
+        raise InvalidOption("give --out RESULTS.jsonl: the sweep's results file")
+    _check_cluster_args(args)
+    grid = {
+        k: getattr(args, k)
+        for k in ("alpha", "lookahead", "direction")
+        if getattr(args, k) is not None
+    }
+    report = sweep(
+        args.targets,
+        out=args.out,
+        planners=args.planners,
+        options=grid,
+        scenarios=args.scenarios,
+        pairs=args.pairs,
+        seed=args.seed,
+        min_distance=args.min_distance,
+        min_hits=args.min_hits,
+        keyframes=args.keyframes,
+        corner_cutting=args.corner_cutting,
+        resolution=args.resolution,
+        joints=args.joints,
+        hold=args.hold,
+        margin=args.margin,
+        eager=args.eager,
+        max_expansions=args.max_expansions,
+        time_limit=args.time_limit,
+        cache_dir=args.cache_dir,
+        scheduler=args.scheduler,
+        workers=args.workers,
+        progress=False if args.no_progress else None,
+        log=print,
+    )
+    where = f"{report.workers} Dask workers" if report.workers else "this process"
+    redo = f"; redid {report.redone}" if report.redone else ""
+    print(
+        f"{report.out}: {report.total} runs, {report.skipped} already there, "
+        f"{report.ran} run now on {where} in {report.wall_time:.1f} s{redo}"
+    )
+    rows = read_rows(report.out).rows
+    summary = summarize(rows)
+    print(summary.markdown())
+    from hdplan.sweep_summary import summary_paths
+
+    print("wrote " + ", ".join(str(p) for p in summary_paths(Path(report.out)).values()))
+    bad = sum(1 for r in rows if r.get("status") == "error")
+    return EXIT_NO_PATH if bad else 0
 
 
 def _cmd_render(args: argparse.Namespace) -> int:

@@ -18,6 +18,7 @@ import math
 import os
 import sys
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -148,8 +149,15 @@ class MujocoWorld:
 
     # -- eager classification ----------------------------------------------------------
 
-    def occupancy(self) -> npt.NDArray[np.bool_]:
+    def occupancy(
+        self, *, classify: Callable[[MujocoWorld], npt.NDArray[np.bool_]] | None = None
+    ) -> npt.NDArray[np.bool_]:
         """The whole grid, True = Obs, from the cache or classified now (and cached).
+
+        Args:
+          classify: How to classify the grid on a cache miss, instead of the local
+            batch (e.g. :func:`hdplan.cluster.classify_on_cluster` on Dask workers);
+            it must return the grid of this world's shape.
 
         Returns:
           (2**l,) * m bool, read-only.
@@ -166,7 +174,13 @@ class MujocoWorld:
         grid = _load(path, key, self.shape)
         self.cache_hit = grid is not None
         if grid is None:
-            grid = self._classify_all()
+            if classify is None:
+                grid = self._classify_all()
+            else:
+                grid = np.asarray(classify(self), dtype=bool)
+                if grid.shape != self.shape:
+                    raise InvalidOption(f"classify returned shape {grid.shape}, not {self.shape}")
+                self.classified += self.ncells
             _save(path, key, grid)
         grid.flags.writeable = False
         self._grid = grid

@@ -1,0 +1,1041 @@
+"""Sweeps: every combination of targets, problems, planners and options, on Dask.
+
+Not to be confused with :mod:`hdplan.reproduce.sweep`, HD-I's alpha swept on one
+problem. A sweep here is a benchmark set: Moving AI scenario files, seeded random
+start/goal pairs or keyframes on many maps and scenes, each planned by every chosen
+planner with every combination of its options.
+
+The pieces, in the order a sweep uses them:
+
+- :func:`expand_targets`: files, shipped scene names and globs to files;
+- :func:`scenario_problems`, :func:`random_pairs`, :func:`keyframe_problems`: the
+  start/goal problems of one target (each a :class:`SweepProblem`);
+- :func:`option_grid`: a planner's option combinations from a grid such as
+  ``{"alpha": [0.03, 0.1]}`` (an option goes to the planners whose registry entry
+  has it, so planners added to :data:`hdplan.PLANNERS` later take part unchanged);
+- :func:`build_tasks`: all of it as :class:`Task` s, each with a key (sha256 of the
+  target's content, the problem, the planner and its options);
+- :func:`run_tasks`: the tasks on a Dask cluster (or in this process), each result
+  appended to a JSON Lines file and flushed as it arrives; tasks whose key is
+  already in the file are skipped, so a rerun of an interrupted sweep runs only
+  what is missing;
+- :func:`read_rows`: the results file back, with a clear error for a damaged one.
+
+A task runs on a worker in :func:`run_task`: each worker process loads a map or
+scene once (a cache keyed by the target's content hash) and builds a fresh world
+for each run; eager scene grids go through the disk cache of
+:class:`hdplan.MujocoWorld`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import glob
+import hashlib
+import importlib.metadata
+import itertools
+import json
+import logging
+import os
+import re
+import sys
+import time
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import numpy.typing as npt
+
+from hdplan import maps
+from hdplan.errors import HdplanError, InvalidOption, InvalidProblem
+from hdplan.grid import Cell, distance, segment_step
+
+if TYPE_CHECKING:
+    from distributed import Client
+
+    from hdplan.scene import Scene
+
+logger = logging.getLogger(__name__)
+
+#: Bump when a row's meaning changes: rows of another format are not reused.
+ROW_FORMAT = 1
+
+#: Fields of a row that differ between two runs of the same task.
+RUN_FIELDS = ("time", "worker", "versions")
+
+#: The paper's row labels of the registry's planners (others are labelled by name).
+PAPER_LABELS = {"bf": "BF", "astar": "A*", "hdi": "HD-I"}
+
+#: Default option grid: Class1 in both tracing directions, as the paper's tables.
+DEFAULT_GRID: Mapping[str, tuple[Any, ...]] = {"direction": ("cw", "ccw")}
+
+
+class SweepFileError(HdplanError):
+    """A results file that is not a sweep's JSON Lines rows (or is damaged mid-file)."""
+
+
+# ---------------------------------------------------------------------------------
+# Targets
+# ---------------------------------------------------------------------------------
+
+
+def expand_targets(specs: Sequence[str]) -> list[Path]:
+    """Map and scene files from paths, shipped scene names and globs, in order, once each.
+
+    Raises:
+      InvalidProblem: No target given, or a glob that matches nothing.
+      SceneError: A name that is neither a file nor a shipped scene.
+    """
+    from hdplan.targets import resolve
+
+    if not specs:
+        raise InvalidProblem("no target given: name maps, scenes or globs (e.g. maps/*.png)")
+    out: list[Path] = []
+    for spec in specs:
+        if glob.has_magic(spec) and not Path(spec).exists():
+            found = sorted(Path(p) for p in glob.glob(os.path.expanduser(spec), recursive=True))
+            files = [p for p in found if p.is_file()]
+            if not files:
+                raise InvalidProblem(f"the glob {spec!r} matches no file")
+            out += files
+        else:
+            out.append(resolve(spec))
+    seen: set[Path] = set()
+    unique = []
+    for p in out:
+        r = p.resolve()
+        if r not in seen:
+            seen.add(r)
+            unique.append(r)
+    return unique
+
+
+def family_of(path: Path) -> str:
+    """A target's family: its file stem less trailing digits and separators.
+
+    ``random-0042.png`` and ``random-0043.png`` are family ``random``; a stem that is
+    only digits keeps its folder's name.
+    """
+    stem = re.sub(r"([-_.]*\d+)+$", "", path.stem)
+    return stem or path.parent.name or path.stem
+
+
+def file_hash(path: Path) -> str:
+    """sha256 (hex) of a file's bytes."""
+    h = hashlib.sha256()
+    with path.open("rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+@dataclasses.dataclass(frozen=True)
+class SceneSettings:
+    """What rebuilds a scene on a worker: its planning joints, hold keyframe, margin."""
+
+    joints: tuple[str, ...] | None = None
+    hold: str | None = None
+    margin: float = 0.0
+
+
+# ---------------------------------------------------------------------------------
+# Problems
+# ---------------------------------------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepProblem:
+    """One start/goal problem of a target.
+
+    Attributes:
+      id: Names it within its target: ``scen:17``, ``pair:s3:12``, ``key:start:goal``.
+      start, goal: Cells.
+      info: What made it (the scenario's bucket and optimal length, the seed...).
+    """
+
+    id: str
+    start: Cell
+    goal: Cell
+    info: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+
+
+def scenario_file(map_path: Path) -> Path:
+    """The Moving AI scenario file beside a map (``<map>.scen`` or ``<map>.3dscen``)."""
+    from hdplan.targets import _scenario_file
+
+    return _scenario_file(map_path)
+
+
+def parse_scenarios(spec: str) -> tuple[str, Any]:
+    """``all``, ``A:B`` (buckets A to B, both included) or ``N`` (a seeded sample of N).
+
+    Returns:
+      ("all", None), ("buckets", (A, B)) or ("sample", N).
+    """
+    s = spec.strip()
+    if s == "all":
+        return ("all", None)
+    try:
+        if ":" in s:
+            a, b = (int(v) for v in s.split(":"))
+            if a < 0 or b < a:
+                raise ValueError
+            return ("buckets", (a, b))
+        n = int(s)
+        if n < 1:
+            raise ValueError
+        return ("sample", n)
+    except ValueError:
+        raise InvalidOption(
+            f"--scenarios {spec!r}: give 'all', a bucket range 'A:B' (0 <= A <= B), "
+            "or a sample size N >= 1"
+        ) from None
+
+
+def scenario_problems(map_path: Path, spec: str, *, seed: int = 0) -> list[SweepProblem]:
+    """The problems of the scenario file beside a map: all, a bucket range, or a sample.
+
+    Args:
+      map_path: The map; its ``.scen``/``.3dscen`` lies beside it.
+      spec: See :func:`parse_scenarios`. A sample is drawn without replacement with
+        ``numpy.random.default_rng(seed)`` and kept in file order.
+    """
+    how, arg = parse_scenarios(spec)
+    scen = scenario_file(map_path)
+    problems = maps.load_scenarios(scen)
+    index = list(range(len(problems)))
+    if how == "buckets":
+        a, b = arg
+        index = [i for i in index if a <= problems[i].bucket <= b]
+        if not index:
+            buckets = sorted({p.bucket for p in problems})
+            raise InvalidOption(
+                f"--scenarios {spec}: {scen.name} has no problem in buckets {a} to {b} "
+                f"(its buckets: {buckets[0]} to {buckets[-1]})"
+            )
+    elif how == "sample":
+        rng = np.random.default_rng(seed)
+        k = min(int(arg), len(index))
+        index = sorted(int(i) for i in rng.choice(len(index), size=k, replace=False))
+    return [
+        SweepProblem(
+            f"scen:{i}",
+            problems[i].start,
+            problems[i].goal,
+            {"scenario": i, "bucket": problems[i].bucket, "optimal": problems[i].optimal},
+        )
+        for i in index
+    ]
+
+
+def segment_hits(
+    is_obs: Callable[[npt.NDArray[np.intp]], npt.NDArray[np.bool_]], start: Cell, goal: Cell
+) -> int:
+    """How often the digital segment from start to goal enters Obs.
+
+    The segment is the one HD-I and Class1 move along toward the goal
+    (:func:`hdplan.grid.segment_step`); a problem with at least one entry makes a
+    sensor-based planner hit an obstacle at least once.
+    """
+    cells = [start]
+    c = start
+    while c != goal:
+        c = segment_step(c, goal)
+        cells.append(c)
+    obs = is_obs(np.asarray(cells, dtype=np.intp))
+    return int(np.count_nonzero(obs[1:] & ~obs[:-1]))
+
+
+def random_pairs(
+    shape: tuple[int, ...],
+    is_obs: Callable[[npt.NDArray[np.intp]], npt.NDArray[np.bool_]],
+    n: int,
+    *,
+    seed: int,
+    min_distance: float = 0.0,
+    min_hits: int = 0,
+    component: npt.NDArray[np.int32] | None = None,
+    max_tries: int = 200_000,
+) -> list[SweepProblem]:
+    """Seeded random collision-free start/goal pairs.
+
+    Candidates are drawn uniformly over the grid from ``numpy.random.default_rng(seed)``
+    (so a seed gives the same pairs on the same target); a pair is kept when both
+    cells are Free, their distance is at least ``min_distance`` [cells], the
+    straight segment between them enters Obs at least ``min_hits`` times
+    (:func:`segment_hits`), and, where ``component`` labels the Free cells, both lie
+    in the same connected region.
+
+    Raises:
+      InvalidProblem: Fewer than n pairs found in ``max_tries`` candidates.
+    """
+    if n < 1:
+        raise InvalidOption(f"--pairs must be >= 1, got {n}")
+    rng = np.random.default_rng(seed)
+    hi = np.asarray(shape, dtype=np.int64)
+    out: list[SweepProblem] = []
+    tries = 0
+    while len(out) < n and tries < max_tries:
+        batch = 256
+        tries += batch
+        cand = rng.integers(0, hi, size=(batch, 2, len(shape)))
+        obs = is_obs(cand.reshape(-1, len(shape)).astype(np.intp)).reshape(batch, 2)
+        for (s_arr, g_arr), (so, go) in zip(cand, obs, strict=True):
+            if so or go or len(out) >= n:
+                continue
+            s = tuple(int(v) for v in s_arr)
+            g = tuple(int(v) for v in g_arr)
+            if s == g or distance(s, g) < min_distance:
+                continue
+            if component is not None and component[s] != component[g]:
+                continue
+            hits = segment_hits(is_obs, s, g) if min_hits > 0 else 0
+            if hits < min_hits:
+                continue
+            out.append(SweepProblem(f"pair:s{seed}:{len(out)}", s, g, {"seed": seed}))
+    if len(out) < n:
+        raise InvalidProblem(
+            f"found only {len(out)} of {n} random pairs in {tries} candidates "
+            f"(min distance {min_distance:g}, min hits {min_hits}); lower them"
+        )
+    return out
+
+
+def keyframe_problems(scene: Scene, resolution: int, pairs: Sequence[str]) -> list[SweepProblem]:
+    """Problems from keyframe pairs ``"start:goal"`` of a scene."""
+    out = []
+    for spec in pairs:
+        a, sep, b = spec.partition(":")
+        if not sep or not a or not b:
+            raise InvalidOption(f"--keyframes {spec!r}: give START:GOAL keyframe names")
+        s = scene.free_cell(scene.parse_config(a, what="start"), resolution, what="start")
+        g = scene.free_cell(scene.parse_config(b, what="goal"), resolution, what="goal")
+        out.append(SweepProblem(f"key:{a}:{b}", s, g, {"keyframes": [a, b]}))
+    return out
+
+
+# ---------------------------------------------------------------------------------
+# Planners and options
+# ---------------------------------------------------------------------------------
+
+
+def option_grid(
+    planners: Sequence[str], grid: Mapping[str, Sequence[Any]]
+) -> list[tuple[str, dict[str, Any]]]:
+    """(planner, options) for every planner and every combination of its options.
+
+    An option of the grid goes to each planner whose registry entry
+    (:data:`hdplan.PLANNERS`) has it among its defaults; :data:`DEFAULT_GRID` fills
+    in what the grid does not give.
+
+    Raises:
+      UnknownName: A planner not in the registry.
+      InvalidOption: An empty planner list, or an option no chosen planner takes.
+    """
+    from hdplan.errors import UnknownName
+    from hdplan.planners import PLANNERS
+
+    if not planners:
+        raise InvalidOption(f"no planner named; choose from {', '.join(PLANNERS)}")
+    for p in planners:
+        if p not in PLANNERS:
+            raise UnknownName("planner", p, PLANNERS)
+    for k, values in grid.items():
+        if not any(k in PLANNERS[p].defaults for p in planners):
+            takers = [n for n, s in PLANNERS.items() if k in s.defaults]
+            raise InvalidOption(
+                f"--{k} is an option of {', '.join(takers) or 'no planner'}, "
+                f"not of {', '.join(planners)}"
+            )
+        if not values:
+            raise InvalidOption(f"--{k}: give at least one value")
+    full = {**DEFAULT_GRID, **grid}
+    out: list[tuple[str, dict[str, Any]]] = []
+    for p in dict.fromkeys(planners):
+        keys = [k for k in full if k in PLANNERS[p].defaults]
+        for combo in itertools.product(*(full[k] for k in keys)):
+            out.append((p, dict(zip(keys, combo, strict=True))))
+    return out
+
+
+def label_of(planner: str, options: Mapping[str, Any]) -> str:
+    """The paper's row label ("BF", "A*", "Class1 CW", "HD-I"), or the planner's name."""
+    if planner == "class1":
+        return f"Class1 {str(options.get('direction', 'cw')).upper()}"
+    return PAPER_LABELS.get(planner, planner)
+
+
+# ---------------------------------------------------------------------------------
+# Tasks
+# ---------------------------------------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class Task:
+    """One planning run of a sweep.
+
+    Attributes:
+      target: The map or scene file (absolute).
+      kind: "map" or "scene".
+      target_hash: sha256 of the target's content (maps: the file; scenes: the key
+        of their classified grid, which covers the model, joints, ranges, hold pose,
+        margin and resolution).
+      family: The target's family (:func:`family_of`).
+      problem: The start/goal problem.
+      planner, options: The registry's planner and its options.
+      corner_cutting: The movement rule.
+      resolution: l (scenes), else None.
+      scene: How to rebuild the scene (scenes), else None.
+      eager: Classify the grid first (model-based planners; scenes: from the cache).
+      max_expansions, time_limit: Limits of the run.
+      cache_dir: Cache of classified grids (None: the default).
+    """
+
+    target: str
+    kind: str
+    target_hash: str
+    family: str
+    problem: SweepProblem
+    planner: str
+    options: Mapping[str, Any]
+    corner_cutting: bool = True
+    resolution: int | None = None
+    scene: SceneSettings | None = None
+    eager: bool = False
+    max_expansions: int | None = None
+    time_limit: float | None = None
+    cache_dir: str | None = None
+
+    @property
+    def name(self) -> str:
+        return Path(self.target).stem
+
+    def identity(self) -> dict[str, Any]:
+        """What decides the run's outcome (the key hashes it)."""
+        return {
+            "format": ROW_FORMAT,
+            "target_hash": self.target_hash,
+            "problem": self.problem.id,
+            "start": list(self.problem.start),
+            "goal": list(self.problem.goal),
+            "planner": self.planner,
+            "options": dict(sorted(self.options.items())),
+            "corner_cutting": self.corner_cutting,
+            "resolution": self.resolution,
+            "eager": self.eager,
+            "max_expansions": self.max_expansions,
+            "time_limit": self.time_limit,
+        }
+
+    @property
+    def key(self) -> str:
+        """sha256 (hex, 32 digits) of :meth:`identity`: the row's key in the results file."""
+        text = json.dumps(self.identity(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+@dataclasses.dataclass(frozen=True)
+class ProblemSource:
+    """Which problems each target gets (the CLI's problem options).
+
+    Attributes:
+      scenarios: Moving AI scenario selection (:func:`parse_scenarios`), maps only.
+      pairs: Number of seeded random pairs per target (0: none).
+      seed: Seed of the pairs and of a scenario sample.
+      min_distance: Pairs: least start-goal distance [cells].
+      min_hits: Pairs: least Obs entries of the straight segment.
+      keyframes: Scenes: keyframe pairs "start:goal"; default ("start:goal",) for a
+        scene when nothing else is given.
+      problems: Explicit problems for every target (the API; scripts).
+    """
+
+    scenarios: str | None = None
+    pairs: int = 0
+    seed: int = 0
+    min_distance: float = 0.0
+    min_hits: int = 0
+    keyframes: tuple[str, ...] = ()
+    problems: tuple[SweepProblem, ...] = ()
+
+
+def build_tasks(
+    targets: Sequence[str | os.PathLike[str]],
+    source: ProblemSource,
+    planners: Sequence[tuple[str, Mapping[str, Any]]],
+    *,
+    corner_cutting: bool = True,
+    resolution: int = 7,
+    scene: SceneSettings | None = None,
+    eager: bool = False,
+    max_expansions: int | None = None,
+    time_limit: float | None = None,
+    cache_dir: str | os.PathLike[str] | None = None,
+    log: Callable[[str], None] | None = None,
+) -> list[Task]:
+    """Every (target, problem, planner, options) as a :class:`Task`.
+
+    Planners that do not apply to a target's dimension (Class1 in 3-D) are left out
+    for that target (and said so through ``log``).
+    """
+    from hdplan.planners import PLANNERS
+
+    tasks: list[Task] = []
+    for t in targets:
+        path = Path(t).resolve()
+        if maps.is_map_file(path):
+            kind, settings, res = "map", None, None
+            occ = maps.load(path)
+            shape: tuple[int, ...] = tuple(occ.shape)
+            h = file_hash(path)
+            problems = _map_problems(path, occ, source, corner_cutting)
+        else:
+            from hdplan.scene import Scene
+
+            kind, settings, res = "scene", scene or SceneSettings(), resolution
+            sc = Scene.from_file(
+                path,
+                joints=list(settings.joints) if settings.joints else None,
+                hold=settings.hold,
+                margin=settings.margin,
+            )
+            world = sc.world(res, lazy=True, cache_dir=cache_dir)
+            shape = world.shape
+            h = world.cache_key()
+            problems = _scene_problems(sc, res, source)
+        ndim = len(shape)
+        skipped = sorted({p for p, _ in planners if not PLANNERS[p].applies_to(ndim)})
+        if skipped and log is not None:
+            log(f"{path.name}: {', '.join(skipped)} left out (does not plan in {ndim}-D)")
+        for prob in problems:
+            for planner, opts in planners:
+                if not PLANNERS[planner].applies_to(ndim):
+                    continue
+                tasks.append(
+                    Task(
+                        target=str(path),
+                        kind=kind,
+                        target_hash=h,
+                        family=family_of(path),
+                        problem=prob,
+                        planner=planner,
+                        options=dict(opts),
+                        corner_cutting=corner_cutting,
+                        resolution=res,
+                        scene=settings,
+                        eager=eager and not PLANNERS[planner].sensor_based,
+                        max_expansions=max_expansions,
+                        time_limit=time_limit,
+                        cache_dir=None if cache_dir is None else str(cache_dir),
+                    )
+                )
+    return tasks
+
+
+def _map_problems(
+    path: Path, occ: npt.NDArray[np.bool_], source: ProblemSource, corner_cutting: bool
+) -> list[SweepProblem]:
+    from scipy import ndimage
+
+    out = list(source.problems)
+    if source.scenarios is not None:
+        out += scenario_problems(path, source.scenarios, seed=source.seed)
+    if source.pairs:
+        # Free cells joined by moves: 3^m - 1 neighbours with corner cutting, else the
+        # 2m face neighbours (a diagonal move then needs its whole box Free).
+        structure = (
+            np.ones((3,) * occ.ndim, dtype=bool)
+            if corner_cutting
+            else ndimage.generate_binary_structure(occ.ndim, 1)
+        )
+        labels, _ = ndimage.label(~occ, structure=structure)
+
+        def is_obs(c: npt.NDArray[np.intp]) -> npt.NDArray[np.bool_]:
+            return np.asarray(occ[tuple(c.T)], dtype=bool)
+
+        out += random_pairs(
+            tuple(occ.shape),
+            is_obs,
+            source.pairs,
+            seed=source.seed,
+            min_distance=source.min_distance,
+            min_hits=source.min_hits,
+            component=labels,
+        )
+    if source.keyframes:
+        raise InvalidOption(f"--keyframes applies to MJCF scenes; {path.name} is a map file")
+    if not out:
+        raise InvalidProblem(
+            f"{path.name}: no problems; give --scenarios (the .scen beside the map) or --pairs N"
+        )
+    return out
+
+
+def _scene_problems(scene: Scene, resolution: int, source: ProblemSource) -> list[SweepProblem]:
+    out = list(source.problems)
+    if source.scenarios is not None:
+        raise InvalidOption(f"--scenarios applies to map files; {scene.name} is a scene")
+    if source.pairs:
+        shape = (1 << resolution,) * scene.ndim
+
+        def is_obs(c: npt.NDArray[np.intp]) -> npt.NDArray[np.bool_]:
+            return scene.in_collision_many(scene.configs(c, resolution))
+
+        out += random_pairs(
+            shape,
+            is_obs,
+            source.pairs,
+            seed=source.seed,
+            min_distance=source.min_distance,
+            min_hits=source.min_hits,
+        )
+    keyframes = source.keyframes or (() if out else ("start:goal",))
+    out += keyframe_problems(scene, resolution, keyframes)
+    return out
+
+
+# ---------------------------------------------------------------------------------
+# One run, on a worker
+# ---------------------------------------------------------------------------------
+
+# Per worker process: target hash -> the loaded map (bool array) or Scene; eager
+# scene worlds by (hash, cache_dir). Kept small: a sweep visits targets in order.
+_LOADED: dict[str, Any] = {}
+_MAX_LOADED = 8
+
+
+def _loaded(task: Task) -> Any:
+    got = _LOADED.get(task.target_hash)
+    if got is None:
+        if task.kind == "map":
+            got = maps.load(task.target)
+        else:
+            from hdplan.scene import Scene
+
+            s = task.scene or SceneSettings()
+            got = Scene.from_file(
+                task.target,
+                joints=list(s.joints) if s.joints else None,
+                hold=s.hold,
+                margin=s.margin,
+            )
+        while len(_LOADED) >= _MAX_LOADED:
+            _LOADED.pop(next(iter(_LOADED)))
+        _LOADED[task.target_hash] = got
+    return got
+
+
+def versions() -> dict[str, str]:
+    """Versions of hdplan and what decides its numbers."""
+    out = {"python": sys.version.split()[0]}
+    for dist in ("hdplan", "mujoco", "numpy"):
+        try:
+            out[dist] = importlib.metadata.version(dist)
+        except importlib.metadata.PackageNotFoundError:
+            out[dist] = "unknown"
+    return out
+
+
+def _worker_name() -> str:
+    try:
+        from distributed import get_worker
+
+        return str(get_worker().name)
+    except (ImportError, ValueError):
+        return f"local-{os.getpid()}"
+
+
+def run_task(task: Task) -> dict[str, Any]:
+    """Run one task and return its row. A planner error becomes status "error"."""
+    from hdplan.api import plan
+    from hdplan.world import ArrayWorld, World
+
+    t0 = time.perf_counter()
+    row = task_row(task)
+    try:
+        obj = _loaded(task)
+        world: World
+        if task.kind == "map":
+            world = ArrayWorld(obj)
+        else:
+            assert task.resolution is not None
+            world = obj.world(task.resolution, lazy=not task.eager, cache_dir=task.cache_dir)
+        r = plan(
+            world,
+            task.problem.start,
+            task.problem.goal,
+            planner=task.planner,
+            corner_cutting=task.corner_cutting,
+            eager=task.eager,
+            max_expansions=task.max_expansions,
+            time_limit=task.time_limit,
+            check_endpoints=False,
+            **task.options,
+        )
+        row.update(
+            status=r.status.value,
+            N=r.N,
+            S=r.S,
+            S_lb=r.S_lb,
+            S_route=r.S_route,
+            P=r.P,
+            checks=r.checks,
+            hits=r.hits,
+            expansions=r.expansions,
+            time=r.wall_time,
+            options=dict(r.options),
+        )
+    except Exception as exc:  # a run that fails is a row to redo, not a lost sweep
+        row.update(
+            status="error", error=f"{type(exc).__name__}: {exc}", time=time.perf_counter() - t0
+        )
+    row["worker"] = _worker_name()
+    row["versions"] = versions()
+    return row
+
+
+def task_row(task: Task) -> dict[str, Any]:
+    """The fields of a row that the task decides (before it runs)."""
+    return {
+        "key": task.key,
+        "format": ROW_FORMAT,
+        "target": task.target,
+        "name": task.name,
+        "family": task.family,
+        "kind": task.kind,
+        "target_hash": task.target_hash,
+        "problem": task.problem.id,
+        "problem_info": dict(task.problem.info),
+        "start": list(task.problem.start),
+        "goal": list(task.problem.goal),
+        "planner": task.planner,
+        "label": label_of(task.planner, task.options),
+        "options": dict(task.options),
+        "sweep_options": dict(task.options),
+        "corner_cutting": task.corner_cutting,
+        "resolution": task.resolution,
+        "eager": task.eager,
+    }
+
+
+# ---------------------------------------------------------------------------------
+# The results file
+# ---------------------------------------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class RowsRead:
+    """A results file read back.
+
+    Attributes:
+      rows: The complete rows, in file order.
+      good_bytes: Length of the file's intact part (a damaged last line starts there).
+      dropped: A damaged last line was found and will be redone ("" if none).
+    """
+
+    rows: tuple[dict[str, Any], ...]
+    good_bytes: int
+    dropped: str = ""
+
+
+def read_rows(path: str | os.PathLike[str]) -> RowsRead:
+    """Read a sweep's JSON Lines results.
+
+    A last line that is incomplete (no newline: the writer was killed mid-line) or
+    not JSON is reported in ``dropped``; its run is redone. A damaged line before
+    the last is an error: rows after it could not be trusted to be what they say.
+
+    Raises:
+      SweepFileError: A line before the last is not a row; or the file is not a
+        sweep's results at all.
+    """
+    p = Path(path)
+    if not p.exists():
+        return RowsRead((), 0)
+    data = p.read_bytes()
+    rows: list[dict[str, Any]] = []
+    pos = 0
+    lines = data.split(b"\n")
+    for i, raw in enumerate(lines):
+        last = i == len(lines) - 1
+        if last and raw == b"":
+            break
+        row = _parse_row(raw)
+        if row is None or last:  # last and non-empty: no newline after it
+            if last or all(not rest.strip() for rest in lines[i + 1 :]):
+                why = "incomplete" if last else "not a JSON row"
+                return RowsRead(tuple(rows), pos, f"line {i + 1} ({why}, {len(raw)} bytes)")
+            raise SweepFileError(
+                f"{p}: line {i + 1} is not a sweep result row ({_preview(raw)}); this file "
+                "is damaged or is not a sweep's results: give another --out, or delete the "
+                "damaged line to keep the other rows"
+            )
+        rows.append(row)
+        pos += len(raw) + 1
+    return RowsRead(tuple(rows), pos)
+
+
+def _parse_row(raw: bytes) -> dict[str, Any] | None:
+    try:
+        row = json.loads(raw)
+    except (ValueError, UnicodeDecodeError):
+        return None
+    if not isinstance(row, dict) or not isinstance(row.get("key"), str) or "status" not in row:
+        return None
+    return row
+
+
+def _preview(raw: bytes) -> str:
+    text = raw[:60].decode("utf-8", "replace")
+    return repr(text + ("..." if len(raw) > 60 else ""))
+
+
+def _done_keys(rows: Iterable[Mapping[str, Any]]) -> set[str]:
+    """Keys of rows that need no rerun (an "error" row is run again)."""
+    return {
+        str(r["key"]) for r in rows if r.get("status") != "error" and r.get("format") == ROW_FORMAT
+    }
+
+
+def check_output(out: Path, tasks: Sequence[Task]) -> None:
+    """Refuse a results file that is one of the sweep's inputs."""
+    inputs = {Path(t.target).resolve() for t in tasks}
+    for t in tasks:
+        if t.kind == "map":
+            with contextlib.suppress(HdplanError):
+                inputs.add(scenario_file(Path(t.target)).resolve())
+    if out.resolve() in inputs:
+        raise InvalidOption(f"--out {out} is one of the sweep's inputs; give a new .jsonl file")
+    if maps.is_map_file(out) or out.suffix.lower() in (".xml", ".scen", ".3dscen"):
+        raise InvalidOption(
+            f"--out {out} looks like a map, scene or scenario file; give a .jsonl file"
+        )
+
+
+# ---------------------------------------------------------------------------------
+# Running a sweep
+# ---------------------------------------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepReport:
+    """What :func:`run_tasks` did.
+
+    Attributes:
+      out: The results file.
+      total: Tasks of the sweep.
+      skipped: Tasks already in the file (not run again).
+      ran: Tasks run now (rows appended).
+      redone: A damaged last line that was dropped and redone ("" if none).
+      wall_time: Seconds from the first submission to the last row [s].
+      workers: Workers the cluster had at the start (0: in this process).
+    """
+
+    out: Path
+    total: int
+    skipped: int
+    ran: int
+    redone: str
+    wall_time: float
+    workers: int
+
+
+def run_tasks(
+    tasks: Sequence[Task],
+    out: str | os.PathLike[str],
+    *,
+    client: Client | None = None,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    progress: bool | None = None,
+    on_row: Callable[[dict[str, Any]], None] | None = None,
+) -> SweepReport:
+    """Run the tasks not yet in ``out`` and append one JSON line per result.
+
+    Rows are appended and flushed on the client as each result arrives
+    (``distributed.as_completed``), so an interrupted sweep loses at most the runs
+    in flight; run it again to do only what is missing. A task whose worker dies is
+    rescheduled by Dask on another worker; its row is written once.
+
+    Args:
+      tasks: From :func:`build_tasks`.
+      out: The JSON Lines results file (created, or extended).
+      client: An existing ``distributed.Client`` to use (not closed here).
+      scheduler: Address of a running Dask scheduler (``tcp://host:8786``).
+      workers: Without client or scheduler: worker processes of a ``LocalCluster``
+        (default: this machine's usable cores); 0 runs every task in this process,
+        without Dask.
+      progress: Progress bar on stderr (default: when stderr is a terminal).
+      on_row: Called with each row after it is written (tests; progress hooks).
+    """
+    from tqdm.auto import tqdm
+
+    from hdplan.cluster import dask_client
+
+    path = Path(out)
+    check_output(path, tasks)
+    read = read_rows(path)
+    if read.dropped:
+        logger.warning("%s: %s dropped; that run is redone", path, read.dropped)
+    done = _done_keys(read.rows)
+    todo: dict[str, Task] = {}
+    for t in tasks:
+        if t.key not in done:
+            todo.setdefault(t.key, t)
+    unique_total = len({t.key for t in tasks})
+    skipped = unique_total - len(todo)
+    show = sys.stderr.isatty() if progress is None else progress
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if read.dropped or (path.exists() and path.stat().st_size != read.good_bytes):
+        os.truncate(path, read.good_bytes)  # only our own damaged last line goes
+    t0 = time.perf_counter()
+    n_workers = 0
+    with (
+        path.open("a", encoding="utf-8") as f,
+        tqdm(
+            total=unique_total,
+            initial=skipped,
+            unit="run",
+            desc="sweep",
+            disable=not show,
+            file=sys.stderr,
+            smoothing=0.1,
+        ) as bar,
+    ):
+
+        def write(row: dict[str, Any]) -> None:
+            f.write(json.dumps(row, separators=(",", ":"), allow_nan=True) + "\n")
+            f.flush()
+            bar.update(1)
+            if on_row is not None:
+                on_row(row)
+
+        if not todo:
+            pass
+        elif client is None and scheduler is None and workers == 0:
+            for t in todo.values():
+                write(run_task(t))
+        else:
+            with dask_client(client=client, scheduler=scheduler, workers=workers) as c:
+                n_workers = len(c.scheduler_info().get("workers", {}))
+                for row in _submit(c, list(todo.values())):
+                    write(row)
+    return SweepReport(
+        path, unique_total, skipped, len(todo), read.dropped, time.perf_counter() - t0, n_workers
+    )
+
+
+def _submit(client: Client, tasks: Sequence[Task]) -> Iterator[dict[str, Any]]:
+    """Rows as tasks complete; a task whose worker keeps dying becomes an "error" row."""
+    from distributed import as_completed
+
+    by_key = {f"hdplan-sweep-{t.key}": t for t in tasks}
+    futures = client.map(run_task, list(by_key.values()), key=list(by_key), pure=False)
+    try:
+        for fut in as_completed(futures):
+            if fut.status == "finished":
+                yield fut.result()
+            else:  # KilledWorker after repeated worker deaths, a cancelled future...
+                row = task_row(by_key[str(fut.key)])
+                exc = fut.exception() if fut.status == "error" else None
+                row.update(
+                    status="error",
+                    error=f"{type(exc).__name__}: {exc}" if exc else f"task {fut.status}",
+                    time=None,
+                    worker="",
+                    versions=versions(),
+                )
+                yield row
+            fut.release()
+    finally:
+        client.cancel(futures)
+
+
+# ---------------------------------------------------------------------------------
+# One call
+# ---------------------------------------------------------------------------------
+
+
+def sweep(
+    targets: Sequence[str | os.PathLike[str]],
+    *,
+    out: str | os.PathLike[str],
+    planners: Sequence[str] = ("bf", "astar", "hdi"),
+    options: Mapping[str, Sequence[Any]] | None = None,
+    scenarios: str | None = None,
+    pairs: int = 0,
+    seed: int = 0,
+    min_distance: float = 0.0,
+    min_hits: int = 0,
+    keyframes: Sequence[str] = (),
+    corner_cutting: bool = True,
+    resolution: int = 7,
+    joints: Sequence[str] | None = None,
+    hold: str | None = None,
+    margin: float = 0.0,
+    eager: bool = False,
+    max_expansions: int | None = None,
+    time_limit: float | None = None,
+    cache_dir: str | os.PathLike[str] | None = None,
+    client: Client | None = None,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    progress: bool | None = None,
+    summary: bool = True,
+    log: Callable[[str], None] | None = None,
+) -> SweepReport:
+    """Run every (target, problem, planner, options) combination; rows go to ``out``.
+
+    Args:
+      targets: Map files, scene files, shipped scene names, globs.
+      out: The JSON Lines results file; a rerun skips the rows already there.
+      planners: Keys of :data:`hdplan.PLANNERS`.
+      options: Option grid, e.g. ``{"alpha": [0.03, 0.1, 0.5]}`` (see :func:`option_grid`).
+      scenarios: Maps: the Moving AI problems beside each map, ``all``, ``A:B``
+        (buckets) or ``N`` (a seeded sample).
+      pairs, seed, min_distance, min_hits: Seeded random collision-free start/goal
+        pairs per target (:func:`random_pairs`).
+      keyframes: Scenes: keyframe pairs ``START:GOAL`` (default ``start:goal`` when
+        no other problem is given).
+      corner_cutting, resolution, joints, hold, margin, eager, max_expansions,
+        time_limit, cache_dir: As for ``hdplan plan``.
+      client, scheduler, workers: Where to run (:func:`run_tasks`).
+      summary: Also write ``<out stem>.summary.md``/``.json``/``.png``.
+      log: Messages for people (planners left out for a dimension...).
+
+    Returns:
+      What ran (:class:`SweepReport`).
+    """
+    files = expand_targets([str(t) for t in targets])
+    grid = option_grid(list(planners), dict(options or {}))
+    source = ProblemSource(
+        scenarios=scenarios,
+        pairs=pairs,
+        seed=seed,
+        min_distance=min_distance,
+        min_hits=min_hits,
+        keyframes=tuple(keyframes),
+    )
+    settings = SceneSettings(tuple(joints) if joints else None, hold, margin)
+    tasks = build_tasks(
+        files,
+        source,
+        grid,
+        corner_cutting=corner_cutting,
+        resolution=resolution,
+        scene=settings,
+        eager=eager,
+        max_expansions=max_expansions,
+        time_limit=time_limit,
+        cache_dir=cache_dir,
+        log=log,
+    )
+    report = run_tasks(
+        tasks, out, client=client, scheduler=scheduler, workers=workers, progress=progress
+    )
+    if summary:
+        from hdplan.sweep_summary import summarize, write_summary
+
+        write_summary(out, summarize(read_rows(out).rows))
+    return report
