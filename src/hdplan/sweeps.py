@@ -29,6 +29,7 @@ for each run; eager scene grids go through the disk cache of
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
 import dataclasses
 import glob
@@ -927,26 +928,31 @@ def run_tasks(
 
 
 def _submit(client: Client, tasks: Sequence[Task]) -> Iterator[dict[str, Any]]:
-    """Rows as tasks complete; a task whose worker keeps dying becomes an "error" row."""
+    """Rows as tasks complete; a task Dask gives up on becomes an "error" row.
+
+    Dask reruns a task whose worker died (up to ``distributed.scheduler.allowed-failures``
+    times, then ``KilledWorker``).
+    """
     from distributed import as_completed
 
     by_key = {f"hdplan-sweep-{t.key}": t for t in tasks}
     futures = client.map(run_task, list(by_key.values()), key=list(by_key), pure=False)
     try:
         for fut in as_completed(futures):
-            if fut.status == "finished":
-                yield fut.result()
-            else:  # KilledWorker after repeated worker deaths, a cancelled future...
+            try:
+                # A result lost with its worker (killed after it finished) is computed
+                # again first: result() waits for it.
+                row = fut.result()
+            except (Exception, asyncio.CancelledError) as exc:  # KilledWorker, cancelled
                 row = task_row(by_key[str(fut.key)])
-                exc = fut.exception() if fut.status == "error" else None
                 row.update(
                     status="error",
-                    error=f"{type(exc).__name__}: {exc}" if exc else f"task {fut.status}",
+                    error=f"{type(exc).__name__}: {exc}",
                     time=None,
                     worker="",
                     versions=versions(),
                 )
-                yield row
+            yield row
             fut.release()
     finally:
         client.cancel(futures)

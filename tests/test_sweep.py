@@ -1,0 +1,317 @@
+"""Sweeps on real Dask (a LocalCluster of worker processes): same rows as serial, no row
+lost or doubled when a worker or the client dies, damaged results files handled, and
+the summary's hold-rates checked against a direct count."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from conftest import BENCHMARKS, MODELS
+from hdplan import cli
+from hdplan.sweep_summary import summarize
+from hdplan.sweeps import (
+    RUN_FIELDS,
+    ProblemSource,
+    SweepFileError,
+    build_tasks,
+    option_grid,
+    random_pairs,
+    read_rows,
+    run_tasks,
+    scenario_problems,
+)
+
+distributed = pytest.importorskip("distributed")
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+
+
+def _map_file(folder: Path, name: str, n: int, seed: int) -> Path:
+    """A seeded random map of rectangles, n x n, written as a PNG (dark = Obs)."""
+    rng = np.random.default_rng(seed)
+    occ = np.zeros((n, n), dtype=bool)
+    for _ in range(n // 4):
+        r, c = rng.integers(0, n, 2)
+        h, w = rng.integers(2, max(3, n // 6), 2)
+        occ[r : r + h, c : c + w] = True
+    path = folder / f"{name}.png"
+    Image.fromarray(np.where(occ, 0, 255).astype(np.uint8), mode="L").save(path)
+    return path
+
+
+def _comparable(rows: Any) -> dict[str, dict[str, Any]]:
+    """Rows by key, without the fields that differ between two runs (time, worker)."""
+    return {r["key"]: {k: v for k, v in r.items() if k not in RUN_FIELDS} for r in rows}
+
+
+@pytest.fixture(scope="module")
+def client() -> Any:
+    with (
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as c,
+    ):
+        yield c
+
+
+@pytest.fixture(scope="module")
+def small_tasks(tmp_path_factory: pytest.TempPathFactory) -> list[Any]:
+    """2 maps x 10 random pairs x BF, A*, Class1 CW/CCW, HD-I = 100 small tasks."""
+    folder = tmp_path_factory.mktemp("maps")
+    files = [_map_file(folder, f"rect-{i}", 32, seed=i) for i in range(2)]
+    source = ProblemSource(pairs=10, seed=3, min_distance=12, min_hits=1)
+    return build_tasks(files, source, option_grid(["bf", "astar", "class1", "hdi"], {}))
+
+
+def test_two_workers_give_exactly_the_serial_rows(
+    client: Any, small_tasks: list[Any], tmp_path: Path
+) -> None:
+    """Rows from 2 Dask worker processes equal rows run one by one in this process."""
+    assert len({(t.target, t.problem.id) for t in small_tasks}) >= 20
+    assert len(small_tasks) >= 40
+    serial = run_tasks(small_tasks, tmp_path / "serial.jsonl", workers=0, progress=False)
+    dask = run_tasks(small_tasks, tmp_path / "dask.jsonl", client=client, progress=False)
+    assert serial.ran == dask.ran == len(small_tasks)
+    a = read_rows(tmp_path / "serial.jsonl").rows
+    b = read_rows(tmp_path / "dask.jsonl").rows
+    assert _comparable(a) == _comparable(b)
+    assert {r["worker"] for r in b} == {"0", "1"}  # both workers took part
+    assert all(r["status"] == "success" for r in a)
+    # "At least one hit": every HD-I run hit an obstacle.
+    assert all(r["hits"] >= 1 for r in a if r["planner"] == "hdi")
+
+
+def test_a_worker_killed_mid_sweep_loses_no_row_and_doubles_none(
+    client: Any, small_tasks: list[Any], tmp_path: Path
+) -> None:
+    """Killing a worker process after a few rows: Dask reruns its tasks; each row once."""
+    out = tmp_path / "killed.jsonl"
+    pids = client.run(os.getpid)
+    victim = sorted(pids.values())[0]
+    seen: list[str] = []
+
+    def kill_after_five(row: dict[str, Any]) -> None:
+        seen.append(row["key"])
+        if len(seen) == 5:
+            os.kill(victim, signal.SIGKILL)
+
+    report = run_tasks(small_tasks, out, client=client, progress=False, on_row=kill_after_five)
+    rows = read_rows(out).rows
+    keys = [r["key"] for r in rows]
+    assert sorted(keys) == sorted(t.key for t in small_tasks)  # none missing, none twice
+    assert report.ran == len(small_tasks)
+    assert [r.get("error") for r in rows if r["status"] == "error"] == []
+    client.wait_for_workers(2, timeout=30)  # the nanny restarted it (the next tests use it)
+    assert victim not in client.run(os.getpid).values()  # the worker really died
+
+
+def test_distributed_classification_is_bit_for_bit_the_local_batch(
+    client: Any, tmp_path: Path
+) -> None:
+    """sample on the cluster (small chunks, l = 4) caches the grid the local batch gives."""
+    from hdplan.cluster import classify_on_cluster
+    from hdplan.scene import Scene
+
+    scene = Scene.from_file(MODELS / "hd_arm" / "scene.xml")
+    local = scene.world(4, lazy=True, cache_dir=tmp_path / "local").occupancy()
+    world = scene.world(4, lazy=True, cache_dir=tmp_path / "dask")
+    grid = world.occupancy(classify=lambda w: classify_on_cluster(w, client, chunk=1000))
+    assert grid.dtype == bool and grid.shape == (16, 16, 16)
+    assert np.array_equal(grid, local)
+    assert 0 < grid.sum() < grid.size
+    again = scene.world(4, lazy=True, cache_dir=tmp_path / "dask")
+    assert np.array_equal(again.occupancy(), local) and again.cache_hit
+
+
+def test_an_interrupted_sweep_resumes_with_only_the_missing_tasks(tmp_path: Path) -> None:
+    """The client process killed mid-sweep (SIGKILL); a rerun runs only what is missing."""
+    files = [_map_file(tmp_path, f"big-{i}", 128, seed=10 + i) for i in range(2)]
+    out = tmp_path / "resume.jsonl"
+    argv = [sys.executable, "-m", "hdplan", "sweep", *map(str, files), "--planners", "astar",
+            "--pairs", "40", "--seed", "1", "--min-distance", "64", "--out", str(out),
+            "--workers", "1", "--no-progress"]  # fmt: skip
+    env = {**os.environ, "PYTHONPATH": str(SRC)}
+    proc = subprocess.Popen(argv, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and proc.poll() is None:
+            if out.exists() and out.read_bytes().count(b"\n") >= 5:
+                break
+            time.sleep(0.005)
+        assert proc.poll() is None, "the sweep ended before it could be interrupted"
+        proc.send_signal(signal.SIGKILL)
+    finally:
+        proc.wait(timeout=30)
+    before = read_rows(out)
+    assert 5 <= len(before.rows) < 80
+    tasks = build_tasks(
+        files,
+        ProblemSource(pairs=40, seed=1, min_distance=64),
+        option_grid(["astar"], {}),
+    )
+    ran: list[str] = []
+    report = run_tasks(tasks, out, workers=0, progress=False, on_row=lambda r: ran.append(r["key"]))
+    done = {r["key"] for r in before.rows}
+    assert sorted(ran) == sorted(t.key for t in tasks if t.key not in done)
+    assert report.skipped == len(done) and report.ran == len(tasks) - len(done)
+    after = read_rows(out)
+    assert not after.dropped
+    assert sorted(r["key"] for r in after.rows) == sorted(t.key for t in tasks)
+
+
+def _serial_file(tmp_path: Path, tasks: list[Any]) -> Path:
+    out = tmp_path / "r.jsonl"
+    run_tasks(tasks, out, workers=0, progress=False)
+    return out
+
+
+def test_a_truncated_last_line_is_redone(small_tasks: list[Any], tmp_path: Path) -> None:
+    """A row cut off mid-write (no newline) is dropped and its run done again, once."""
+    tasks = small_tasks[:12]
+    out = _serial_file(tmp_path, tasks)
+    data = out.read_bytes()
+    cut = data.rstrip(b"\n").rfind(b"\n") + 1
+    out.write_bytes(data[: cut + 40])  # the last row, half written
+    read = read_rows(out)
+    assert len(read.rows) == 11 and "incomplete" in read.dropped
+    ran: list[str] = []
+    report = run_tasks(tasks, out, workers=0, progress=False, on_row=lambda r: ran.append(r["key"]))
+    assert report.ran == 1 and report.redone
+    assert sorted(r["key"] for r in read_rows(out).rows) == sorted(t.key for t in tasks)
+    assert out.read_bytes().endswith(b"\n")
+
+
+def test_a_damaged_line_mid_file_is_a_clear_error_never_a_traceback(
+    small_tasks: list[Any], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Garbage before the last row: SweepFileError naming the line; the CLI exits 2."""
+    tasks = small_tasks[:6]
+    out = _serial_file(tmp_path, tasks)
+    lines = out.read_text().splitlines(keepends=True)
+    lines[2] = "{not json\n"
+    out.write_text("".join(lines))
+    original = out.read_bytes()
+    with pytest.raises(SweepFileError, match="line 3"):
+        run_tasks(tasks, out, workers=0, progress=False)
+    assert out.read_bytes() == original  # the file is left as it was
+    target = tasks[0].target
+    rc = cli.main(["sweep", target, "--pairs", "2", "--out", str(out), "--workers", "0"])
+    err = capsys.readouterr().err
+    assert rc == cli.EXIT_ERROR
+    assert "line 3 is not a sweep result row" in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1
+    rc = cli.main(["sweep", "--summary", str(out)])
+    assert rc == cli.EXIT_ERROR and "line 3" in capsys.readouterr().err
+
+
+def test_the_results_file_is_never_an_input(small_tasks: list[Any], tmp_path: Path) -> None:
+    """--out naming a target map, or a file that is not JSON Lines rows, is refused."""
+    target = small_tasks[0].target
+    before = Path(target).read_bytes()
+    rc = cli.main(["sweep", target, "--pairs", "2", "--out", target, "--workers", "0"])
+    assert rc == cli.EXIT_ERROR
+    assert Path(target).read_bytes() == before
+    text = tmp_path / "notes.jsonl"
+    text.write_text("hello\nworld\n")
+    with pytest.raises(SweepFileError, match="line 1"):
+        read_rows(text)
+
+
+def test_summary_hold_rates_match_a_direct_count(small_tasks: list[Any], tmp_path: Path) -> None:
+    """N(BF) > N(HD-I) and P(A*) shortest: the summary's counts equal counting the rows."""
+    rows = read_rows(_serial_file(tmp_path, small_tasks)).rows
+    by_problem: dict[tuple[str, str], dict[str, dict[str, Any]]] = {}
+    for r in rows:
+        by_problem.setdefault((r["target_hash"], r["problem"]), {})[r["label"]] = r
+    bf_hdi = [p["BF"]["N"] > p["HD-I"]["N"] for p in by_problem.values()]
+    shortest = [
+        p["A*"]["P"] <= min(v["P"] for k, v in p.items() if k != "A*") + 1e-9
+        for p in by_problem.values()
+    ]
+    s = summarize(rows)
+    got = {r.relation: r for r in s.relations}
+    assert s.problems == len(by_problem) == 20
+    assert got["N(BF) > N(HD-I)"].held == sum(bf_hdi)
+    assert got["N(BF) > N(HD-I)"].problems == 20
+    assert got["P(A*) shortest"].held == sum(shortest) == 20  # A* is optimal
+    ratios = sorted(p["BF"]["N"] / p["HD-I"]["N"] for p in by_problem.values())
+    assert got["N(BF) > N(HD-I)"].quartiles.median == pytest.approx(float(np.median(ratios)))
+    assert "N(BF) > N(HD-I)" in s.markdown()
+
+
+def test_option_grids_and_the_registry() -> None:
+    """--alpha LIST gives one HD-I per alpha; Class1 both directions; unknown names listed."""
+    grid = option_grid(["bf", "class1", "hdi"], {"alpha": [0.03, 0.1, 0.5]})
+    assert grid == [
+        ("bf", {}),
+        ("class1", {"direction": "cw"}),
+        ("class1", {"direction": "ccw"}),
+        ("hdi", {"alpha": 0.03}),
+        ("hdi", {"alpha": 0.1}),
+        ("hdi", {"alpha": 0.5}),
+    ]
+    with pytest.raises(Exception, match="known planners"):
+        option_grid(["nope"], {})
+    with pytest.raises(Exception, match="--alpha is an option of hdi"):
+        option_grid(["bf"], {"alpha": [0.1]})
+
+
+def test_random_pairs_are_free_far_apart_and_seeded() -> None:
+    """Pairs: Free endpoints, distance >= the minimum, segment through Obs; same seed, same."""
+    occ = np.zeros((40, 40), dtype=bool)
+    occ[10:30, 18:22] = True
+
+    def is_obs(c: np.ndarray) -> np.ndarray:
+        return occ[tuple(c.T)]
+
+    a = random_pairs(occ.shape, is_obs, 15, seed=5, min_distance=15, min_hits=1)
+    b = random_pairs(occ.shape, is_obs, 15, seed=5, min_distance=15, min_hits=1)
+    assert a == b
+    for p in a:
+        assert not occ[p.start] and not occ[p.goal]
+        assert max(abs(x - y) for x, y in zip(p.start, p.goal, strict=True)) >= 10
+        lo, hi = sorted((p.start[1], p.goal[1]))
+        assert lo < 18 and hi > 21  # the segment crosses the wall's columns
+
+
+@pytest.mark.skipif(not (BENCHMARKS / "arena.map.scen").is_file(), reason="no Moving AI maps")
+def test_scenario_selection() -> None:
+    """all, a bucket range (both ends included) and a seeded sample of arena.map.scen."""
+    m = BENCHMARKS / "arena.map"
+    every = scenario_problems(m, "all")
+    assert len(every) == 160
+    some = scenario_problems(m, "2:3")
+    assert some and {p.info["bucket"] for p in some} == {2, 3}
+    s1, s2 = scenario_problems(m, "7", seed=1), scenario_problems(m, "7", seed=1)
+    assert s1 == s2 and len(s1) == 7 and len({p.id for p in s1}) == 7
+    with pytest.raises(Exception, match="bucket range"):
+        scenario_problems(m, "x")
+
+
+def test_cli_sweep_writes_rows_and_summary(
+    small_tasks: list[Any], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """hdplan sweep ... --out: rows with P and status; the summary beside; a rerun skips all."""
+    target = small_tasks[0].target
+    out = tmp_path / "cli.jsonl"
+    argv = ["sweep", target, "--planners", "bf,hdi", "--pairs", "3", "--alpha", "0.03,0.5",
+            "--out", str(out), "--workers", "0", "--no-progress"]  # fmt: skip
+    assert cli.main(argv) == 0
+    rows = [json.loads(line) for line in out.read_text().splitlines()]
+    assert len(rows) == 9 and all("P" in r and r["status"] == "success" for r in rows)
+    assert (tmp_path / "cli.summary.md").is_file() and (tmp_path / "cli.summary.png").is_file()
+    assert cli.main(argv) == 0
+    assert "9 already there, 0 run now" in capsys.readouterr().out
+    assert len(out.read_text().splitlines()) == 9
