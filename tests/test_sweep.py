@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import distributed
 import numpy as np
 import pytest
 from PIL import Image
@@ -31,8 +32,6 @@ from hdplan.sweeps import (
     run_tasks,
     scenario_problems,
 )
-
-distributed = pytest.importorskip("distributed")
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 

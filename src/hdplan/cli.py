@@ -441,6 +441,8 @@ def _cluster_args(p: argparse.ArgumentParser, *, default: str) -> None:
 def _check_cluster_args(args: argparse.Namespace) -> None:
     if args.workers is not None and args.workers < 0:
         raise InvalidOption(f"--workers must be >= 0, got {args.workers}")
+    if getattr(args, "batch", None) is not None and args.batch < 1:
+        raise InvalidOption(f"--batch must be >= 1, got {args.batch}")
     if args.workers == 0 and args.command == "sample":
         raise InvalidOption("--workers must be >= 1 (leave it out to classify here)")
 
@@ -544,6 +546,7 @@ def _sweep_parser(sub: Any) -> argparse.ArgumentParser:
     sw.add_argument("--max-expansions", type=int, help="stop a run after this many expansions")
     sw.add_argument("--time-limit", type=float, help="stop a run after this many seconds")
     sw.add_argument("--cache-dir", help="scenes: cache of classified grids")
+    sw.add_argument("--batch", type=int, metavar="K", help="runs per Dask task (default: auto)")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
     _cluster_args(sw, default="one per usable core; 0: in this process, without Dask")
     sw.set_defaults(run=_cmd_sweep)
@@ -599,6 +602,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         cache_dir=args.cache_dir,
         scheduler=args.scheduler,
         workers=args.workers,
+        batch=args.batch,
         progress=False if args.no_progress else None,
         log=print,
     )

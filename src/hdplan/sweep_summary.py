@@ -288,7 +288,9 @@ def plot_ratios(summary: Summary, out_path: str | os.PathLike[str]) -> Path:
             ax.set_axis_off()
             continue
         data = [np.clip(r.ratios, 1e-3, None) for r in rels]
-        ax.boxplot(data, orientation="horizontal", whis=(5, 95), showfliers=True, flierprops={"ms": 2})
+        ax.boxplot(
+            data, orientation="horizontal", whis=(5, 95), showfliers=True, flierprops={"ms": 2}
+        )
         ax.set_yticks(
             range(1, len(rels) + 1),
             [f"{r.relation} ({100 * r.hold_rate:.0f} %)" for r in rels],

@@ -29,7 +29,6 @@ for each run; eager scene grids go through the disk cache of
 
 from __future__ import annotations
 
-import asyncio
 import contextlib
 import dataclasses
 import glob
@@ -38,6 +37,7 @@ import importlib.metadata
 import itertools
 import json
 import logging
+import math
 import os
 import re
 import sys
@@ -849,6 +849,7 @@ def run_tasks(
     client: Client | None = None,
     scheduler: str | None = None,
     workers: int | None = None,
+    batch: int | None = None,
     progress: bool | None = None,
     on_row: Callable[[dict[str, Any]], None] | None = None,
 ) -> SweepReport:
@@ -867,6 +868,7 @@ def run_tasks(
       workers: Without client or scheduler: worker processes of a ``LocalCluster``
         (default: this machine's usable cores); 0 runs every task in this process,
         without Dask.
+      batch: Runs per Dask task (default :func:`auto_batch`).
       progress: Progress bar on stderr (default: when stderr is a terminal).
       on_row: Called with each row after it is written (tests; progress hooks).
     """
@@ -920,39 +922,56 @@ def run_tasks(
         else:
             with dask_client(client=client, scheduler=scheduler, workers=workers) as c:
                 n_workers = len(c.scheduler_info().get("workers", {}))
-                for row in _submit(c, list(todo.values())):
+                size = batch or auto_batch(len(todo), n_workers)
+                for row in _submit(c, list(todo.values()), size):
                     write(row)
     return SweepReport(
         path, unique_total, skipped, len(todo), read.dropped, time.perf_counter() - t0, n_workers
     )
 
 
-def _submit(client: Client, tasks: Sequence[Task]) -> Iterator[dict[str, Any]]:
-    """Rows as tasks complete; a task Dask gives up on becomes an "error" row.
+def auto_batch(tasks: int, workers: int) -> int:
+    """Tasks per Dask task: about 8 Dask tasks per worker, 1 to 16 runs each.
 
-    Dask reruns a task whose worker died (up to ``distributed.scheduler.allowed-failures``
-    times, then ``KilledWorker``).
+    One Dask task costs a few milliseconds of scheduler, network and client time;
+    batching amortises that over small runs and still balances the load.
+    """
+    return max(1, min(16, math.ceil(tasks / (8 * max(1, workers)))))
+
+
+def run_batch(tasks: Sequence[Task]) -> list[dict[str, Any]]:
+    """Run tasks one after the other on a worker; their rows, in order."""
+    return [run_task(t) for t in tasks]
+
+
+def _submit(client: Client, tasks: Sequence[Task], batch: int) -> Iterator[dict[str, Any]]:
+    """Rows as batches complete; a batch Dask gives up on becomes "error" rows.
+
+    Dask reruns a task whose worker died, and recomputes a finished result lost with
+    its worker (up to ``distributed.scheduler.allowed-failures`` times, then
+    ``KilledWorker``). Results are gathered in the background (``with_results``).
     """
     from distributed import as_completed
 
-    by_key = {f"hdplan-sweep-{t.key}": t for t in tasks}
-    futures = client.map(run_task, list(by_key.values()), key=list(by_key), pure=False)
+    batches = [tuple(tasks[i : i + batch]) for i in range(0, len(tasks), batch)]
+    keys = [f"hdplan-sweep-{b[0].key}-{len(b)}" for b in batches]
+    by_key = dict(zip(keys, batches, strict=True))
+    futures = client.map(run_batch, batches, key=keys, pure=False)
     try:
-        for fut in as_completed(futures):
-            try:
-                # A result lost with its worker (killed after it finished) is computed
-                # again first: result() waits for it.
-                row = fut.result()
-            except (Exception, asyncio.CancelledError) as exc:  # KilledWorker, cancelled
-                row = task_row(by_key[str(fut.key)])
-                row.update(
-                    status="error",
-                    error=f"{type(exc).__name__}: {exc}",
-                    time=None,
-                    worker="",
-                    versions=versions(),
-                )
-            yield row
+        for fut, result in as_completed(futures, with_results=True, raise_errors=False):
+            if isinstance(result, BaseException):  # KilledWorker, cancelled...
+                for t in by_key[str(fut.key)]:
+                    row = task_row(t)
+                    row.update(
+                        status="error",
+                        error=f"{type(result).__name__}: {result}",
+                        time=None,
+                        worker="",
+                        versions=versions(),
+                    )
+                    yield row
+            else:
+                yield from result
             fut.release()
     finally:
         client.cancel(futures)
@@ -987,6 +1006,7 @@ def sweep(
     client: Client | None = None,
     scheduler: str | None = None,
     workers: int | None = None,
+    batch: int | None = None,
     progress: bool | None = None,
     summary: bool = True,
     log: Callable[[str], None] | None = None,
@@ -1006,7 +1026,7 @@ def sweep(
         no other problem is given).
       corner_cutting, resolution, joints, hold, margin, eager, max_expansions,
         time_limit, cache_dir: As for ``hdplan plan``.
-      client, scheduler, workers: Where to run (:func:`run_tasks`).
+      client, scheduler, workers, batch: Where and how to run (:func:`run_tasks`).
       summary: Also write ``<out stem>.summary.md``/``.json``/``.png``.
       log: Messages for people (planners left out for a dimension...).
 
@@ -1038,7 +1058,13 @@ def sweep(
         log=log,
     )
     report = run_tasks(
-        tasks, out, client=client, scheduler=scheduler, workers=workers, progress=progress
+        tasks,
+        out,
+        client=client,
+        scheduler=scheduler,
+        workers=workers,
+        batch=batch,
+        progress=progress,
     )
     if summary:
         from hdplan.sweep_summary import summarize, write_summary
