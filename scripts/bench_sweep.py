@@ -10,7 +10,8 @@
    are checked equal (less time and worker).
 2. Scheduler overhead per task in CPU seconds, which the machine's load does not
    change: (CPU of the workers + CPU of the client and scheduler - CPU of the run
-   in one process) / tasks, with warm workers (hdplan imported, the map loaded); and the wall time per task of 200 tiny tasks (arena.map, ~1 ms).
+   in one process) / tasks, with warm workers (hdplan imported, the map loaded);
+   and the wall time per task of 160 tiny tasks (arena.map, ~1 ms), one per Dask task.
 3. Classification: ``hdplan sample``'s grid of the default scene at l = 7 (128^3)
    with the local batch (mujoco.batch on all cores) and on the cluster, both into
    fresh cache folders, checked bit for bit equal.
