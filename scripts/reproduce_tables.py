@@ -1,6 +1,7 @@
 """Reproduce the paper's Tables 1 and 2 and write them, their pictures and an alpha sweep.
 
     python scripts/reproduce_tables.py [--out renders/tables] [--no-maze] [--no-pictures]
+    python scripts/reproduce_tables.py --statistics reduced|full [--workers N | --scheduler A]
 
 Table 1 (2-D, 512x512): BF, A*, Class1 CW and CCW, HD-I at alpha = 0.03 on the
 shipped map ``models/maps/paper512.png`` and on the Moving AI maze ``maze512-1-1``
@@ -17,6 +18,12 @@ montage per table (Fig. 2-6 and Fig. 10 styles), ``alpha_sweep.png``/``.md``, an
 The first run classifies the two 128^3 grids for the C-space views (after the lazy
 planning, so the planning times stay lazy); later runs load them from the cache
 (``$HDPLAN_CACHE`` or ``~/.cache/hdplan``).
+
+``--statistics`` runs instead the tables as statistics (``hdplan.reproduce.statistics``):
+each table as a sweep over many problems on Dask, each relation as the share of
+problems where it held and its median ratio [IQR]; into ``renders/tables/statistics/``
+(``table1-<size>.jsonl``, ``.summary.md/.json/.png``, ``STATISTICS-<size>.md``). A rerun
+resumes where an interrupted one stopped.
 """
 
 from __future__ import annotations
@@ -33,7 +40,16 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=reproduce.default_out_dir(), help="folder")
     parser.add_argument("--no-maze", action="store_true", help="skip Table 1 on the maze")
     parser.add_argument("--no-pictures", action="store_true", help="skip the pictures")
+    parser.add_argument(
+        "--statistics", choices=("reduced", "full"), help="the tables as sweep statistics"
+    )
+    parser.add_argument("--tables", default="1,2", help="--statistics: which tables (1,2)")
+    parser.add_argument("--workers", type=int, help="--statistics: local Dask workers")
+    parser.add_argument("--scheduler", help="--statistics: a running Dask scheduler")
     args = parser.parse_args()
+    if args.statistics:
+        _statistics(args)
+        return
 
     t0 = time.perf_counter()
     out = reproduce.reproduce(
@@ -49,6 +65,27 @@ def main() -> None:
     stages = ", ".join(f"{k} {v:.1f} s" for k, v in out.times.items() if k != "total")
     print(f"wrote {len(out.files)} files to {args.out}")
     print(f"total {time.perf_counter() - t0:.1f} s ({stages})")
+
+
+def _statistics(args: argparse.Namespace) -> None:
+    from hdplan.files import write_text
+    from hdplan.reproduce import statistics
+
+    scale = statistics.SCALES[args.statistics]
+    out = args.out / "statistics"
+    t0 = time.perf_counter()
+    done = statistics.run_statistics(
+        out,
+        scale,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        tables=[int(t) for t in args.tables.split(",")],
+        log=print,
+    )
+    text = statistics.statistics_markdown(done, scale)
+    path = write_text(out / f"STATISTICS-{scale.name}.md", text)
+    print(text)
+    print(f"wrote {path}; total {time.perf_counter() - t0:.0f} s")
 
 
 if __name__ == "__main__":

@@ -314,3 +314,20 @@ def test_cli_sweep_writes_rows_and_summary(
     assert cli.main(argv) == 0
     assert "9 already there, 0 run now" in capsys.readouterr().out
     assert len(out.read_text().splitlines()) == 9
+
+
+@pytest.mark.skipif(not (BENCHMARKS / "arena.map.scen").is_file(), reason="no Moving AI maps")
+def test_readme_sweep_example_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The README's hdplan.sweep example, run in this process (workers=0) in a temp folder."""
+    import re
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    m = re.search(r"From Python \(a script that starts.*?```python\n(.*?)```", readme, re.S)
+    assert m is not None, "the README lost its sweep example"
+    code = m.group(1).replace("workers=2", "workers=0")
+    code = code.replace("../shared/benchmarks/arena.map", str(BENCHMARKS / "arena.map"))
+    monkeypatch.chdir(tmp_path)
+    namespace: dict[str, Any] = {"__name__": "__main__"}
+    exec(code, namespace)
+    assert namespace["report"].ran == 160 * 4
+    assert len((tmp_path / "arena.jsonl").read_text().splitlines()) == 160 * 4

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import functools
 import glob
 import hashlib
 import importlib.metadata
@@ -504,7 +505,7 @@ def build_tasks(
             world = sc.world(res, lazy=True, cache_dir=cache_dir)
             shape = world.shape
             h = world.cache_key()
-            problems = _scene_problems(sc, res, source)
+            problems = _scene_problems(sc, res, source, cache_dir, corner_cutting)
         ndim = len(shape)
         skipped = sorted({p for p, _ in planners if not PLANNERS[p].applies_to(ndim)})
         if skipped and log is not None:
@@ -537,32 +538,19 @@ def build_tasks(
 def _map_problems(
     path: Path, occ: npt.NDArray[np.bool_], source: ProblemSource, corner_cutting: bool
 ) -> list[SweepProblem]:
-    from scipy import ndimage
 
     out = list(source.problems)
     if source.scenarios is not None:
         out += scenario_problems(path, source.scenarios, seed=source.seed)
     if source.pairs:
-        # Free cells joined by moves: 3^m - 1 neighbours with corner cutting, else the
-        # 2m face neighbours (a diagonal move then needs its whole box Free).
-        structure = (
-            np.ones((3,) * occ.ndim, dtype=bool)
-            if corner_cutting
-            else ndimage.generate_binary_structure(occ.ndim, 1)
-        )
-        labels, _ = ndimage.label(~occ, structure=structure)
-
-        def is_obs(c: npt.NDArray[np.intp]) -> npt.NDArray[np.bool_]:
-            return np.asarray(occ[tuple(c.T)], dtype=bool)
-
         out += random_pairs(
             tuple(occ.shape),
-            is_obs,
+            _grid_obs(occ),
             source.pairs,
             seed=source.seed,
             min_distance=source.min_distance,
             min_hits=source.min_hits,
-            component=labels,
+            component=_components(occ, corner_cutting),
         )
     if source.keyframes:
         raise InvalidOption(f"--keyframes applies to MJCF scenes; {path.name} is a map file")
@@ -573,27 +561,59 @@ def _map_problems(
     return out
 
 
-def _scene_problems(scene: Scene, resolution: int, source: ProblemSource) -> list[SweepProblem]:
+def _scene_problems(
+    scene: Scene,
+    resolution: int,
+    source: ProblemSource,
+    cache_dir: str | os.PathLike[str] | None,
+    corner_cutting: bool,
+) -> list[SweepProblem]:
     out = list(source.problems)
     if source.scenarios is not None:
         raise InvalidOption(f"--scenarios applies to map files; {scene.name} is a scene")
     if source.pairs:
-        shape = (1 << resolution,) * scene.ndim
-
-        def is_obs(c: npt.NDArray[np.intp]) -> npt.NDArray[np.bool_]:
-            return scene.in_collision_many(scene.configs(c, resolution))
-
+        # Pairs come from the classified grid (the disk cache; classified once), so
+        # that both cells lie in one connected region: a lazy A* between two regions
+        # would search all of one before it says "no path". Planning stays lazy.
+        occ = scene.world(resolution, lazy=True, cache_dir=cache_dir).occupancy()
         out += random_pairs(
-            shape,
-            is_obs,
+            tuple(occ.shape),
+            _grid_obs(occ),
             source.pairs,
             seed=source.seed,
             min_distance=source.min_distance,
             min_hits=source.min_hits,
+            component=_components(occ, corner_cutting),
         )
     keyframes = source.keyframes or (() if out else ("start:goal",))
     out += keyframe_problems(scene, resolution, keyframes)
     return out
+
+
+def _grid_obs(
+    occ: npt.NDArray[np.bool_],
+) -> Callable[[npt.NDArray[np.intp]], npt.NDArray[np.bool_]]:
+    def is_obs(c: npt.NDArray[np.intp]) -> npt.NDArray[np.bool_]:
+        return np.asarray(occ[tuple(c.T)], dtype=bool)
+
+    return is_obs
+
+
+def _components(occ: npt.NDArray[np.bool_], corner_cutting: bool) -> npt.NDArray[np.int32]:
+    """Labels of the Free cells' connected regions under the movement rule.
+
+    With corner cutting a move may go to any of the 3^m - 1 neighbours; without, a
+    diagonal move needs its whole box Free, so regions join through the 2m faces.
+    """
+    from scipy import ndimage
+
+    structure = (
+        np.ones((3,) * occ.ndim, dtype=bool)
+        if corner_cutting
+        else ndimage.generate_binary_structure(occ.ndim, 1)
+    )
+    labels, _ = ndimage.label(~occ, structure=structure)
+    return np.asarray(labels, dtype=np.int32)
 
 
 # ---------------------------------------------------------------------------------
@@ -628,7 +648,12 @@ def _loaded(task: Task) -> Any:
 
 
 def versions() -> dict[str, str]:
-    """Versions of hdplan and what decides its numbers."""
+    """Versions of hdplan and what decides its numbers (a copy; looked up once)."""
+    return dict(_versions())
+
+
+@functools.cache
+def _versions() -> dict[str, str]:
     out = {"python": sys.version.split()[0]}
     for dist in ("hdplan", "mujoco", "numpy"):
         try:

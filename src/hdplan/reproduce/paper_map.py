@@ -103,7 +103,7 @@ def _free_components(occ: BoolGrid) -> int:
     return int(k)
 
 
-def draw_paper_map(seed: int = PAPER_MAP_SEED) -> BoolGrid:
+def draw_paper_map(seed: int = PAPER_MAP_SEED, *, designed: bool = True) -> BoolGrid:
     """The 2-D map of Table 1, drawn deterministically (no tuning to any result).
 
     512 x 512 cells, True = Obs, indexed [row, col]. First the designed concave
@@ -121,6 +121,9 @@ def draw_paper_map(seed: int = PAPER_MAP_SEED) -> BoolGrid:
 
     Pure numpy geometry on cell centres, so the picture does not depend on a
     drawing library's rasteriser.
+
+    With ``designed=False`` the map has only the seeded random obstacles (the
+    random maps of the Table-1 sweep), drawn by the same rules.
     """
     from scipy import ndimage
 
@@ -132,7 +135,7 @@ def draw_paper_map(seed: int = PAPER_MAP_SEED) -> BoolGrid:
         return np.asarray(origin + uv[0] * u + uv[1] * v, dtype=np.float64)
 
     occ = np.zeros((h, w), dtype=bool)
-    for bars in PAPER_MAP_SHAPES.values():
+    for bars in PAPER_MAP_SHAPES.values() if designed else ():
         for p0, p1, half_width in bars:
             occ |= _bar_mask(xx, yy, at(p0), at(p1), half_width)
 

@@ -1,0 +1,223 @@
+"""The paper's Tables 1 and 2 as statistics: the relations over many problems, by sweep.
+
+One problem per table decides a relation by the luck of that problem. Here each
+table is a sweep (:mod:`hdplan.sweeps`) over many problems, and each relation is
+reported as the share of problems where it held, with the median ratio and its
+quartiles (:mod:`hdplan.sweep_summary`):
+
+- Table 1 (2-D, BF, A*, Class1 CW and CCW, HD-I at alpha = 0.03, corner cutting as
+  the paper's digital map):
+  ``paper-random``: seeded 512 x 512 maps of random obstacles only
+  (:func:`draw_paper_map` with ``designed=False``: 12-13 % Obs like the paper's),
+  start and goal at opposite corners (:data:`PAPER_MAP_START`, :data:`PAPER_MAP_GOAL`);
+  ``paper``: seeded random start/goal pairs on ``models/maps/paper512.png``, each
+  with at least one obstacle on the straight segment; ``maze`` and ``arena``: seeded
+  samples of the Moving AI scenario files beside the maps.
+- Table 2 (3-D C-space of the arm at 128^3, BF, A*, HD-I at alpha = 0.5, planned
+  lazily): seeded random collision-free pairs with at least one hit on each
+  shipped scene.
+
+:data:`REDUCED` and :data:`FULL` are the sizes; :func:`run_statistics` runs both
+tables on one Dask client and writes their rows and summaries.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from hdplan.reproduce._common import Log, _quiet
+from hdplan.reproduce.paper_map import (
+    PAPER_MAP_GOAL,
+    PAPER_MAP_START,
+    draw_paper_map,
+    paper_map_path,
+    save_map_png,
+)
+
+if TYPE_CHECKING:
+    from distributed import Client
+
+    from hdplan.sweeps import Task
+
+
+@dataclasses.dataclass(frozen=True)
+class Scale:
+    """How many problems each part of the two tables gets.
+
+    Attributes:
+      maps: Seeded random 512 x 512 maps (Table 1, corner to corner).
+      pairs: Random pairs on paper512.png (Table 1).
+      maze, arena: Scenario samples of the Moving AI maps (Table 1).
+      scene_pairs: Random pairs per shipped scene (Table 2).
+      seed: Seed of the pairs and samples; map k has seed ``seed + k``.
+    """
+
+    name: str
+    maps: int
+    pairs: int
+    maze: int
+    arena: int
+    scene_pairs: int
+    seed: int = 1
+
+
+#: What the issue asks: >= 100 maps, >= 100 pairs, >= 50 pairs per scene.
+FULL = Scale("full", maps=100, pairs=100, maze=100, arena=160, scene_pairs=50)
+#: A run that fits a shared machine in minutes (the README says which it shows).
+REDUCED = Scale("reduced", maps=12, pairs=24, maze=12, arena=40, scene_pairs=8)
+
+SCALES = {s.name: s for s in (REDUCED, FULL)}
+
+TABLE1_PLANNERS = ("bf", "astar", "class1", "hdi")
+TABLE2_PLANNERS = ("bf", "astar", "hdi")
+#: Least start-goal distance of random pairs [cells]: Table 1 (512) and Table 2 (128).
+MIN_DISTANCE = {1: 128.0, 2: 32.0}
+
+
+def random_map_path(folder: Path, seed: int) -> Path:
+    return folder / f"paper-random-{seed:04d}.png"
+
+
+def _draw(folder: str, seed: int) -> str:
+    """Draw and save one random map (runs on a worker)."""
+    out = random_map_path(Path(folder), seed)
+    if not out.exists():
+        save_map_png(draw_paper_map(seed, designed=False), out)
+    return str(out)
+
+
+def random_maps(folder: Path, seeds: Sequence[int], client: Client | None) -> list[Path]:
+    """The seeded random maps as PNG files in ``folder`` (drawn once, on the cluster)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    missing = [s for s in seeds if not random_map_path(folder, s).exists()]
+    if missing and client is not None:
+        client.gather(client.map(_draw, [str(folder)] * len(missing), missing, pure=False))
+    else:
+        for s in missing:
+            _draw(str(folder), s)
+    return [random_map_path(folder, s) for s in seeds]
+
+
+def table1_tasks(scale: Scale, maps_dir: Path, client: Client | None) -> list[Task]:
+    """Table 1's sweep: random maps corner to corner, paper512 pairs, Moving AI samples."""
+    from hdplan.reproduce.maze import benchmarks_dir
+    from hdplan.sweeps import ProblemSource, SweepProblem, build_tasks, option_grid
+
+    grid = option_grid(list(TABLE1_PLANNERS), {})
+    corners = SweepProblem("corners", PAPER_MAP_START, PAPER_MAP_GOAL, {"rule": "corners"})
+    seeds = [scale.seed + k for k in range(scale.maps)]
+    tasks = build_tasks(
+        random_maps(maps_dir, seeds, client), ProblemSource(problems=(corners,)), grid
+    )
+    tasks += build_tasks(
+        [paper_map_path()],
+        ProblemSource(pairs=scale.pairs, seed=scale.seed, min_distance=MIN_DISTANCE[1], min_hits=1),
+        grid,
+    )
+    bench = benchmarks_dir()
+    for name, n in (("maze512-1-1.map", scale.maze), ("arena.map", scale.arena)):
+        if n and (bench / name).is_file():
+            tasks += build_tasks(
+                [bench / name], ProblemSource(scenarios=str(n), seed=scale.seed), grid
+            )
+    return tasks
+
+
+def table2_tasks(scale: Scale) -> list[Task]:
+    """Table 2's sweep: random pairs with at least one hit on each shipped scene, 128^3."""
+    from hdplan.sweeps import ProblemSource, build_tasks, option_grid
+    from hdplan.targets import shipped_scenes
+
+    return build_tasks(
+        shipped_scenes(),
+        ProblemSource(
+            pairs=scale.scene_pairs,
+            seed=scale.seed,
+            min_distance=MIN_DISTANCE[2],
+            min_hits=1,
+        ),
+        option_grid(list(TABLE2_PLANNERS), {}),
+        resolution=7,
+    )
+
+
+def run_statistics(
+    out_dir: str | os.PathLike[str],
+    scale: Scale = REDUCED,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    tables: Sequence[int] = (1, 2),
+    progress: bool | None = None,
+    log: Log = _quiet,
+) -> dict[str, Any]:
+    """Run the tables' sweeps; write ``table<k>-<scale>.jsonl`` and summaries in ``out_dir``.
+
+    A rerun resumes: rows already in the files are not run again.
+
+    Returns:
+      Table number -> {"rows": path, "summary": the Summary, "report": SweepReport}.
+    """
+    from hdplan.cluster import dask_client
+    from hdplan.mujoco_world import default_cache_dir
+    from hdplan.sweep_summary import summarize, write_summary
+    from hdplan.sweeps import read_rows, run_tasks
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    done: dict[str, Any] = {}
+    with dask_client(scheduler=scheduler, workers=workers) as client:
+        for k in tables:
+            tasks = (
+                table1_tasks(scale, default_cache_dir() / "paper-maps", client)
+                if k == 1
+                else table2_tasks(scale)
+            )
+            rows = out / f"table{k}-{scale.name}.jsonl"
+            log(f"Table {k} ({scale.name}): {len(tasks)} runs into {rows}")
+            report = run_tasks(tasks, rows, client=client, progress=progress)
+            summary = summarize(read_rows(rows).rows)
+            write_summary(rows, summary)
+            log(f"  {report.ran} run now, {report.skipped} already there, "
+                f"{report.wall_time:.0f} s")  # fmt: skip
+            done[str(k)] = {"rows": rows, "summary": summary, "report": report}
+    return done
+
+
+_WHAT = {
+    1: "Table 1 (2-D, 512 x 512 and Moving AI maps; BF, A*, Class1 CW/CCW, HD-I at "
+    "alpha = 0.03; corner cutting)",
+    2: "Table 2 (3-DOF arm, 128^3 C-space, planned lazily; BF, A*, HD-I at alpha = 0.5)",
+}
+
+
+def statistics_markdown(done: dict[str, Any], scale: Scale) -> str:
+    """The tables' summaries as one Markdown document (the README's statistics section)."""
+    parts = [
+        f"Sweep size: {scale.name} ({scale.maps} random maps, {scale.pairs} pairs on "
+        f"paper512, {scale.maze} maze and {scale.arena} arena scenarios, "
+        f"{scale.scene_pairs} pairs per scene; seed {scale.seed}).",
+        "",
+    ]
+    for k, d in done.items():
+        rep = d["report"]
+        parts += [
+            f"#### {_WHAT[int(k)]}",
+            "",
+            f"`{_rel(d['rows'])}`: {rep.total} runs.",
+            "",
+            d["summary"].markdown(),
+            f"![ratios](./{_rel(d['rows']).with_suffix('')}.summary.png)",
+            "",
+        ]
+    return "\n".join(parts)
+
+
+def _rel(p: Path) -> Path:
+    from hdplan.reproduce._common import _repo_relative
+
+    return _repo_relative(p)
