@@ -223,9 +223,12 @@ def test_the_results_file_is_never_an_input(small_tasks: list[Any], tmp_path: Pa
     assert rc == cli.EXIT_ERROR
     assert Path(target).read_bytes() == before
     text = tmp_path / "notes.jsonl"
-    text.write_text("hello\nworld\n")
-    with pytest.raises(SweepFileError, match="line 1"):
-        read_rows(text)
+    for content in ("hello\nworld\n", "hello"):
+        text.write_text(content)
+        with pytest.raises(SweepFileError, match="line 1"):
+            read_rows(text)
+        rc = cli.main(["sweep", target, "--pairs", "2", "--out", str(text), "--workers", "0"])
+        assert rc == cli.EXIT_ERROR and text.read_text() == content  # left as it was
 
 
 def test_summary_hold_rates_match_a_direct_count(small_tasks: list[Any], tmp_path: Path) -> None:

@@ -25,6 +25,9 @@ import numpy as np
 from hdplan.files import atomic_output, write_text
 
 METRICS = ("N", "S", "P", "checks", "time")
+#: Derived per run: S/P, how far the robot moved per unit of the path it selected
+#: (1 for a robot that walks only its path; the paper's HD-I: 2466/1365 = 1.81).
+RATIO_METRICS = ("S/P",)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -121,12 +124,12 @@ class Summary:
             "",
             "Per family and planner, over the successful runs: median [lower\u2013upper quartile].",
             "",
-            "| family | planner | runs | success | N | S | P | checks | time [s] |",
-            "|---|---|--:|--:|--:|--:|--:|--:|--:|",
+            "| family | planner | runs | success | N | S | P | checks | time [s] | S/P |",
+            "|---|---|--:|--:|--:|--:|--:|--:|--:|--:|",
         ]
         for p in self.planners:
             label = p.label + (f" ({p.options})" if p.options else "")
-            cells = [p.metrics[m].text() for m in METRICS]
+            cells = [p.metrics[m].text() for m in (*METRICS, *RATIO_METRICS)]
             rate = f"{100 * p.successes / p.runs:.0f} %" if p.runs else "\u2013"
             out.append(f"| {p.family} | {label} | {p.runs} | {rate} | " + " | ".join(cells) + " |")
         out += [
@@ -212,6 +215,7 @@ def summarize(rows: Sequence[Mapping[str, Any]]) -> Summary:
     for (family, label, opts), rs in sorted(by_planner.items()):
         ok = [r for r in rs if r["status"] == "success"]
         metrics = {m: Quartiles.of(float(r[m]) for r in ok) for m in METRICS}
+        metrics["S/P"] = Quartiles.of(r["S"] / r["P"] for r in ok if r["P"] > 0)
         planners.append(PlannerStats(family, label, opts, len(rs), len(ok), metrics))
 
     # Problems: one target's start/goal under one movement rule and resolution.

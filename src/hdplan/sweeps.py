@@ -771,6 +771,8 @@ def read_rows(path: str | os.PathLike[str]) -> RowsRead:
     A last line that is incomplete (no newline: the writer was killed mid-line) or
     not JSON is reported in ``dropped``; its run is redone. A damaged line before
     the last is an error: rows after it could not be trusted to be what they say.
+    So is a file whose first line is neither a row nor the start of one (it is not
+    a sweep's results, and is never truncated).
 
     Raises:
       SweepFileError: A line before the last is not a row; or the file is not a
@@ -789,7 +791,8 @@ def read_rows(path: str | os.PathLike[str]) -> RowsRead:
             break
         row = _parse_row(raw)
         if row is None or last:  # last and non-empty: no newline after it
-            if last or all(not rest.strip() for rest in lines[i + 1 :]):
+            ours = bool(rows) or raw.startswith(b'{"key":')  # a row, or our first row cut
+            if ours and (last or all(not rest.strip() for rest in lines[i + 1 :])):
                 why = "incomplete" if last else "not a JSON row"
                 return RowsRead(tuple(rows), pos, f"line {i + 1} ({why}, {len(raw)} bytes)")
             raise SweepFileError(
