@@ -38,7 +38,6 @@ from hdplan.reproduce.maze import benchmarks_dir
 from hdplan.sweeps import (
     RUN_FIELDS,
     ProblemSource,
-    auto_batch,
     build_tasks,
     option_grid,
     read_rows,
@@ -103,7 +102,6 @@ def main() -> None:
     out.update(
         tasks=n,
         planner=args.planner,
-        batch=auto_batch(n, args.workers),
         serial_s=serial,
         dask_s=dask,
         speedup=serial / dask,
@@ -121,7 +119,7 @@ def main() -> None:
         f"(on {os.cpu_count()} cores)"
     )
     print(
-        f"{n} maze512 problems, {args.planner}, {out['batch']} runs per Dask task: one "
+        f"{n} maze512 problems, {args.planner}, batches sized to ~0.5 s: one "
         f"process {serial:.1f} s wall, {args.workers} Dask workers {dask:.1f} s wall: "
         f"{serial / dask:.2f}x; rows equal: {same}"
     )

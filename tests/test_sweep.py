@@ -332,5 +332,5 @@ def test_readme_sweep_example_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPat
     monkeypatch.chdir(tmp_path)
     namespace: dict[str, Any] = {"__name__": "__main__"}
     exec(code, namespace)
-    assert namespace["report"].ran == 160 * 4
-    assert len((tmp_path / "arena.jsonl").read_text().splitlines()) == 160 * 4
+    assert namespace["report"].ran == 40 * 4  # 40 scenarios x BF, A*, HD-I at two alphas
+    assert len((tmp_path / "arena.jsonl").read_text().splitlines()) == 40 * 4

@@ -546,7 +546,9 @@ def _sweep_parser(sub: Any) -> argparse.ArgumentParser:
     sw.add_argument("--max-expansions", type=int, help="stop a run after this many expansions")
     sw.add_argument("--time-limit", type=float, help="stop a run after this many seconds")
     sw.add_argument("--cache-dir", help="scenes: cache of classified grids")
-    sw.add_argument("--batch", type=int, metavar="K", help="runs per Dask task (default: auto)")
+    sw.add_argument(
+        "--batch", type=int, metavar="K", help="runs per Dask task (default: sized to ~0.5 s)"
+    )
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
     _cluster_args(sw, default="one per usable core; 0: in this process, without Dask")
     sw.set_defaults(run=_cmd_sweep)

@@ -896,7 +896,7 @@ def run_tasks(
       workers: Without client or scheduler: worker processes of a ``LocalCluster``
         (default: this machine's usable cores); 0 runs every task in this process,
         without Dask.
-      batch: Runs per Dask task (default :func:`auto_batch`).
+      batch: Runs per Dask task (default: sized by :func:`batch_size`).
       progress: Progress bar on stderr (default: when stderr is a terminal).
       on_row: Called with each row after it is written (tests; progress hooks).
     """
@@ -950,21 +950,31 @@ def run_tasks(
         else:
             with dask_client(client=client, scheduler=scheduler, workers=workers) as c:
                 n_workers = len(c.scheduler_info().get("workers", {}))
-                size = batch or auto_batch(len(todo), n_workers)
-                for row in _submit(c, list(todo.values()), size):
+                for row in _submit(c, list(todo.values()), batch):
                     write(row)
     return SweepReport(
         path, unique_total, skipped, len(todo), read.dropped, time.perf_counter() - t0, n_workers
     )
 
 
-def auto_batch(tasks: int, workers: int) -> int:
-    """Tasks per Dask task: about 8 Dask tasks per worker, 1 to 16 runs each.
+#: Batches are sized to take about this long on a worker [s] (at most 16 runs).
+BATCH_SECONDS = 0.5
+MAX_BATCH = 16
+
+
+def batch_size(recent: Sequence[float]) -> int:
+    """Runs per Dask task, from the planning times [s] of a target's recent runs.
 
     One Dask task costs a few milliseconds of scheduler, network and client time;
-    batching amortises that over small runs and still balances the load.
+    batching amortises that over quick runs. A target with no finished run yet
+    gets batches of 1, so that a slow one (seconds a run) is never held up behind
+    others in a batch.
     """
-    return max(1, min(16, math.ceil(tasks / (8 * max(1, workers)))))
+    ts = [t for t in recent if t is not None and math.isfinite(t)]
+    if not ts:
+        return 1
+    med = float(np.median(ts))
+    return max(1, min(MAX_BATCH, int(BATCH_SECONDS / max(med, 1e-4))))
 
 
 def run_batch(tasks: Sequence[Task]) -> list[dict[str, Any]]:
@@ -972,23 +982,45 @@ def run_batch(tasks: Sequence[Task]) -> list[dict[str, Any]]:
     return [run_task(t) for t in tasks]
 
 
-def _submit(client: Client, tasks: Sequence[Task], batch: int) -> Iterator[dict[str, Any]]:
+def _submit(client: Client, tasks: Sequence[Task], batch: int | None) -> Iterator[dict[str, Any]]:
     """Rows as batches complete; a batch Dask gives up on becomes "error" rows.
 
-    Dask reruns a task whose worker died, and recomputes a finished result lost with
-    its worker (up to ``distributed.scheduler.allowed-failures`` times, then
-    ``KilledWorker``). Results are gathered in the background (``with_results``).
+    Batches are submitted as others complete, two per worker in flight, each of one
+    target's runs and sized by :func:`batch_size` (or ``batch``). Dask reruns a task
+    whose worker died, and recomputes a finished result lost with its worker (up to
+    ``distributed.scheduler.allowed-failures`` times, then ``KilledWorker``).
+    Results are gathered in the background (``with_results``).
     """
+    from collections import deque
+
     from distributed import as_completed
 
-    batches = [tuple(tasks[i : i + batch]) for i in range(0, len(tasks), batch)]
-    keys = [f"hdplan-sweep-{b[0].key}-{len(b)}" for b in batches]
-    by_key = dict(zip(keys, batches, strict=True))
-    futures = client.map(run_batch, batches, key=keys, pure=False)
+    queue = deque(tasks)
+    recent: dict[str, list[float]] = {}
+    by_key: dict[str, list[Task]] = {}
+    pending: set[Any] = set()
+    done = as_completed(with_results=True, raise_errors=False)
+
+    def submit_more() -> None:
+        workers = max(1, len(client.scheduler_info().get("workers", {})))
+        while queue and len(pending) < 2 * workers:
+            first = queue[0]
+            n = batch or batch_size(recent.get(first.target_hash, [])[-20:])
+            part: list[Task] = []
+            while queue and len(part) < n and queue[0].target_hash == first.target_hash:
+                part.append(queue.popleft())
+            key = f"hdplan-sweep-{part[0].key}-{len(part)}"
+            fut = client.submit(run_batch, tuple(part), key=key, pure=False)
+            by_key[key] = part
+            pending.add(fut)
+            done.add(fut)
+
+    submit_more()
     try:
-        for fut, result in as_completed(futures, with_results=True, raise_errors=False):
+        for fut, result in done:
+            pending.discard(fut)
             if isinstance(result, BaseException):  # KilledWorker, cancelled...
-                for t in by_key[str(fut.key)]:
+                for t in by_key.pop(str(fut.key)):
                     row = task_row(t)
                     row.update(
                         status="error",
@@ -999,10 +1031,14 @@ def _submit(client: Client, tasks: Sequence[Task], batch: int) -> Iterator[dict[
                     )
                     yield row
             else:
-                yield from result
+                by_key.pop(str(fut.key), None)
+                for row in result:
+                    recent.setdefault(row["target_hash"], []).append(row.get("time"))
+                    yield row
             fut.release()
+            submit_more()
     finally:
-        client.cancel(futures)
+        client.cancel(list(pending))
 
 
 # ---------------------------------------------------------------------------------
