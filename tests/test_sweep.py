@@ -334,3 +334,15 @@ def test_readme_sweep_example_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPat
     exec(code, namespace)
     assert namespace["report"].ran == 40 * 4  # 40 scenarios x BF, A*, HD-I at two alphas
     assert len((tmp_path / "arena.jsonl").read_text().splitlines()) == 40 * 4
+
+
+def test_two_sweeps_never_write_one_file(small_tasks: list[Any], tmp_path: Path) -> None:
+    """While one sweep holds the results file, a second is refused with a clear message."""
+    import fcntl
+
+    out = tmp_path / "shared.jsonl"
+    with out.open("a") as f:
+        fcntl.flock(f.fileno(), fcntl.LOCK_EX)  # as a running sweep holds it
+        with pytest.raises(SweepFileError, match="being written by another sweep"):
+            run_tasks(small_tasks[:3], out, workers=0, progress=False)
+    assert run_tasks(small_tasks[:3], out, workers=0, progress=False).ran == 3

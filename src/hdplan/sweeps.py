@@ -900,40 +900,75 @@ def run_tasks(
       progress: Progress bar on stderr (default: when stderr is a terminal).
       on_row: Called with each row after it is written (tests; progress hooks).
     """
+
+
+    path = Path(out)
+    check_output(path, tasks)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with _locked(path) as f:
+        read = read_rows(path)
+        if read.dropped:
+            logger.warning("%s: %s dropped; that run is redone", path, read.dropped)
+        done = _done_keys(read.rows)
+        todo: dict[str, Task] = {}
+        for t in tasks:
+            if t.key not in done:
+                todo.setdefault(t.key, t)
+        unique_total = len({t.key for t in tasks})
+        skipped = unique_total - len(todo)
+        show = sys.stderr.isatty() if progress is None else progress
+        if path.stat().st_size != read.good_bytes:
+            os.truncate(path, read.good_bytes)  # only our own damaged last line goes
+        t0 = time.perf_counter()
+        n_workers = _run_todo(
+            list(todo.values()),
+            f,
+            client=client,
+            scheduler=scheduler,
+            workers=workers,
+            batch=batch,
+            on_row=on_row,
+            bar_args={"total": unique_total, "initial": skipped, "disable": not show},
+        )
+    return SweepReport(
+        path, unique_total, skipped, len(todo), read.dropped, time.perf_counter() - t0, n_workers
+    )
+
+
+@contextlib.contextmanager
+def _locked(path: Path) -> Iterator[Any]:
+    """The results file open for appending, locked against a second sweep writing it."""
+    import fcntl
+
+    with path.open("a", encoding="utf-8") as f:
+        try:
+            fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            raise SweepFileError(
+                f"{path} is being written by another sweep (it holds the file's lock); "
+                "wait for it, or give another --out"
+            ) from None
+        yield f
+
+
+def _run_todo(
+    todo: Sequence[Task],
+    f: Any,
+    *,
+    client: Client | None,
+    scheduler: str | None,
+    workers: int | None,
+    batch: int | None,
+    on_row: Callable[[dict[str, Any]], None] | None,
+    bar_args: dict[str, Any],
+) -> int:
+    """Run the tasks, appending each row to f; the number of Dask workers (0: here)."""
     from tqdm.auto import tqdm
 
     from hdplan.cluster import dask_client
 
-    path = Path(out)
-    check_output(path, tasks)
-    read = read_rows(path)
-    if read.dropped:
-        logger.warning("%s: %s dropped; that run is redone", path, read.dropped)
-    done = _done_keys(read.rows)
-    todo: dict[str, Task] = {}
-    for t in tasks:
-        if t.key not in done:
-            todo.setdefault(t.key, t)
-    unique_total = len({t.key for t in tasks})
-    skipped = unique_total - len(todo)
-    show = sys.stderr.isatty() if progress is None else progress
-    path.parent.mkdir(parents=True, exist_ok=True)
-    if read.dropped or (path.exists() and path.stat().st_size != read.good_bytes):
-        os.truncate(path, read.good_bytes)  # only our own damaged last line goes
-    t0 = time.perf_counter()
     n_workers = 0
-    with (
-        path.open("a", encoding="utf-8") as f,
-        tqdm(
-            total=unique_total,
-            initial=skipped,
-            unit="run",
-            desc="sweep",
-            disable=not show,
-            file=sys.stderr,
-            smoothing=0.1,
-        ) as bar,
-    ):
+    with tqdm(unit="run", desc="sweep", file=sys.stderr, smoothing=0.1, **bar_args) as bar:
 
         def write(row: dict[str, Any]) -> None:
             f.write(json.dumps(row, separators=(",", ":"), allow_nan=True) + "\n")
@@ -945,16 +980,14 @@ def run_tasks(
         if not todo:
             pass
         elif client is None and scheduler is None and workers == 0:
-            for t in todo.values():
+            for t in todo:
                 write(run_task(t))
         else:
             with dask_client(client=client, scheduler=scheduler, workers=workers) as c:
                 n_workers = len(c.scheduler_info().get("workers", {}))
-                for row in _submit(c, list(todo.values()), batch):
+                for row in _submit(c, todo, batch):
                     write(row)
-    return SweepReport(
-        path, unique_total, skipped, len(todo), read.dropped, time.perf_counter() - t0, n_workers
-    )
+    return n_workers
 
 
 #: Batches are sized to take about this long on a worker [s] (at most 16 runs).
