@@ -901,7 +901,6 @@ def run_tasks(
       on_row: Called with each row after it is written (tests; progress hooks).
     """
 
-
     path = Path(out)
     check_output(path, tasks)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -202,6 +202,10 @@ def statistics_markdown(done: dict[str, Any], scale: Scale) -> str:
         f"paper512, {scale.maze} maze and {scale.arena} arena scenarios, "
         f"{scale.scene_pairs} pairs per scene; seed {scale.seed}).",
         "",
+        "Each cell: held in X % of the problems (where every row it compares reached the "
+        "goal): median ratio [lower\u2013upper quartile]. The paper: held, at its ratio.",
+        "",
+        relations_table([d["summary"] for d in done.values()]),
     ]
     for k, d in done.items():
         rep = d["report"]
@@ -221,3 +225,35 @@ def _rel(p: Path) -> Path:
     from hdplan.reproduce._common import _repo_relative
 
     return _repo_relative(p)
+
+
+def relations_table(summaries: Sequence[Any]) -> str:
+    """One Markdown table: a row per relation, a column per family (held %, median
+    ratio [IQR]), and the paper's ratio for each table."""
+    from hdplan.reproduce.relations import RELATIONS
+
+    cols: list[tuple[str, Any]] = []
+    for s in summaries:
+        for fam in dict.fromkeys(r.family for r in s.relations):
+            cols.append((fam, s))
+    head = ["relation", *[f"{fam}" for fam, _ in cols], "paper (T1; T2)"]
+    lines = ["| " + " | ".join(head) + " |", "|---|" + "--:|" * (len(head) - 1)]
+    for spec in RELATIONS:
+        cells = [spec.text]
+        papers: dict[str, str] = {}
+        for fam, s in cols:
+            got = [r for r in s.relations if r.family == fam and r.relation == spec.text]
+            if not got or not got[0].problems:
+                cells.append("\u2013")
+                continue
+            r = got[0]
+            q = r.quartiles
+            cells.append(
+                f"{100 * r.hold_rate:.0f} % of {r.problems}: "
+                f"{q.median:.3g} [{q.q1:.3g}\u2013{q.q3:.3g}]"
+            )
+            if r.paper_ratio is not None:
+                papers.setdefault(str(id(s)), f"{r.paper_ratio:.2f}")
+        cells.append("; ".join(papers.values()) or "\u2013")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
