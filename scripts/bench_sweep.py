@@ -129,9 +129,11 @@ def main() -> None:
         f"CPU seconds say the overhead)"
     )
     print(
-        f"median task {1e3 * out['median_task_s']:.0f} ms (planning, one process); Dask "
-        f"overhead {1e3 * overhead:.1f} ms CPU per task "
-        f"({100 * overhead / out['median_task_s']:.1f} % of the median)"
+        f"median task {1e3 * out['median_task_s']:.0f} ms wall (planning, one process, "
+        f"under load), {1e3 * serial_cpu / n:.1f} ms CPU on average; Dask overhead "
+        f"{1e3 * overhead:.1f} ms CPU per task ({100 * overhead / out['median_task_s']:.1f} % "
+        f"of the median task time, {100 * overhead * n / serial_cpu:.1f} % of the mean "
+        "task CPU)"
     )
     print(
         f"{len(tiny)} tiny tasks (arena.map, A*, ~1 ms), one per Dask task: "
