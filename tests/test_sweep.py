@@ -346,3 +346,27 @@ def test_two_sweeps_never_write_one_file(small_tasks: list[Any], tmp_path: Path)
         with pytest.raises(SweepFileError, match="being written by another sweep"):
             run_tasks(small_tasks[:3], out, workers=0, progress=False)
     assert run_tasks(small_tasks[:3], out, workers=0, progress=False).ran == 3
+
+
+def test_random_paper_maps_and_the_table1_sweep(tmp_path: Path) -> None:
+    """Random-only Table-1 maps: 12-13 % Obs, corners Free and joined; the sweep's tasks."""
+    from scipy import ndimage
+
+    from hdplan.reproduce import statistics
+    from hdplan.reproduce.paper_map import PAPER_MAP_GOAL, PAPER_MAP_START, draw_paper_map
+
+    a = draw_paper_map(5, designed=False)
+    assert 0.12 <= a.mean() <= 0.13
+    assert not a[PAPER_MAP_START] and not a[PAPER_MAP_GOAL]
+    labels, _ = ndimage.label(~a, structure=np.ones((3, 3), dtype=bool))
+    assert labels[PAPER_MAP_START] == labels[PAPER_MAP_GOAL]
+    assert not np.array_equal(a, draw_paper_map(6, designed=False))
+    scale = statistics.Scale("tiny", maps=1, pairs=2, maze=0, arena=2, scene_pairs=0, seed=5)
+    tasks = statistics.table1_tasks(scale, tmp_path, client=None)
+    assert (tmp_path / "paper-random-0005.png").is_file()
+    fams = {(t.family, t.problem.id) for t in tasks}
+    assert ("paper-random", "corners") in fams
+    assert sum(1 for f, _ in fams if f == "paper") == 2
+    assert {t.planner for t in tasks} == {"bf", "astar", "class1", "hdi"}
+    per_problem = {len([t for t in tasks if (t.family, t.problem.id) == k]) for k in fams}
+    assert per_problem == {5}  # BF, A*, Class1 CW and CCW, HD-I
