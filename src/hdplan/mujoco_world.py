@@ -19,6 +19,7 @@ import math
 import os
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -179,11 +180,20 @@ class MujocoWorld:
 
     # -- eager classification ----------------------------------------------------------
 
-    def occupancy(self, *, deadline: float | None = None) -> npt.NDArray[np.bool_]:
+    def occupancy(
+        self,
+        *,
+        deadline: float | None = None,
+        classify: Callable[[MujocoWorld], npt.NDArray[np.bool_]] | None = None,
+    ) -> npt.NDArray[np.bool_]:
         """The whole grid, True = Obs, from the cache or classified now (and cached).
 
         Args:
-          deadline: A ``time.perf_counter()`` value: stop classifying when it passes.
+          deadline: A ``time.perf_counter()`` value: stop classifying when it passes
+            (the local batch only).
+          classify: How to classify the grid on a cache miss, instead of the local
+            batch (e.g. :func:`hdplan.cluster.classify_on_cluster` on Dask workers);
+            it must return the grid of this world's shape.
 
         Returns:
           (2**l,) * m bool, read-only.
@@ -203,7 +213,13 @@ class MujocoWorld:
         grid = _load(path, key, self.shape)
         self.cache_hit = grid is not None
         if grid is None:
-            grid = self._classify_all(deadline)
+            if classify is None:
+                grid = self._classify_all(deadline)
+            else:
+                grid = np.asarray(classify(self), dtype=bool)
+                if grid.shape != self.shape:
+                    raise InvalidOption(f"classify returned shape {grid.shape}, not {self.shape}")
+                self.classified += self.ncells
             self.cache_error = _save(path, key, grid)
             self.cache_saved = self.cache_error is None
         grid.flags.writeable = False
