@@ -386,3 +386,33 @@ def test_random_paper_maps_and_the_table1_sweep(tmp_path: Path) -> None:
     assert {t.planner for t in tasks} == {"bf", "astar", "class1", "hdi"}
     per_problem = {len([t for t in tasks if (t.family, t.problem.id) == k]) for k in fams}
     assert per_problem == {5}  # BF, A*, Class1 CW and CCW, HD-I
+
+
+def test_ompl_planners_join_a_scene_sweep_and_are_left_out_on_maps(tmp_path: Path) -> None:
+    """The sweep accepts OMPL's planners: rows with P, checks and the dense re-check,
+    no N or S; a map target leaves them out and says so; the summary still adds up."""
+    if os.environ.get("HDPLAN_REQUIRE_PEERS"):
+        from hdplan import peers
+
+        peers.require_ompl()
+    else:
+        pytest.importorskip("ompl", reason="OMPL is the extra hdplan[peers]")
+    from hdplan.sweeps import sweep
+
+    said: list[str] = []
+    out = tmp_path / "peers.jsonl"
+    report = sweep(
+        [MODELS / "hd_arm" / "scene.xml", _map_file(tmp_path, "m", 16, seed=3)],
+        out=out, planners=["hdi", "rrtconnect"], options={"seed": [1, 2]}, pairs=2, seed=1,
+        resolution=5, workers=0, time_limit=2.0, progress=False, log=said.append,
+        cache_dir=tmp_path / "cache",
+    )  # fmt: skip
+    rows = [json.loads(line) for line in out.read_text().splitlines()]
+    peer_rows = [r for r in rows if r["planner"] == "rrtconnect"]
+    assert {r["options"]["seed"] for r in peer_rows} == {1, 2}
+    for r in peer_rows:
+        assert r["kind"] == "scene" and r["status"] == "success"
+        assert r["N"] is None and r["S"] is None and r["P"] > 0 and r["checks"] > 0
+        assert r["dense_ok"] in (True, False)
+    assert any("rrtconnect left out" in s for s in said)
+    assert report is not None

@@ -40,7 +40,7 @@ class Quartiles:
     n: int
 
     @classmethod
-    def of(cls, values: Iterable[float]) -> Quartiles:
+    def of(cls, values: Iterable[float | None]) -> Quartiles:
         v = np.asarray([x for x in values if x is not None and math.isfinite(x)], dtype=float)
         if v.size == 0:
             return cls(math.nan, math.nan, math.nan, 0)
@@ -214,8 +214,11 @@ def summarize(rows: Sequence[Mapping[str, Any]]) -> Summary:
     planners = []
     for (family, label, opts), rs in sorted(by_planner.items()):
         ok = [r for r in rs if r["status"] == "success"]
-        metrics = {m: Quartiles.of(float(r[m]) for r in ok) for m in METRICS}
-        metrics["S/P"] = Quartiles.of(r["S"] / r["P"] for r in ok if r["P"] > 0)
+        # OMPL's rows have no N or S (None): they do not sense their way.
+        metrics = {m: Quartiles.of(_number(r.get(m)) for r in ok) for m in METRICS}
+        metrics["S/P"] = Quartiles.of(
+            r["S"] / r["P"] for r in ok if r.get("S") is not None and (r.get("P") or 0) > 0
+        )
         planners.append(PlannerStats(family, label, opts, len(rs), len(ok), metrics))
 
     # Problems: one target's start/goal under one movement rule and resolution.
@@ -238,6 +241,8 @@ def summarize(rows: Sequence[Mapping[str, Any]]) -> Summary:
                     continue
                 if r["label"] in measured:
                     continue
+                if r.get("N") is None and r["status"] == "success":
+                    continue  # OMPL's rows: no N or S, in none of the paper's relations
                 ok = r["status"] == "success"
                 measured[r["label"]] = Numbers(r["N"], r["S"], r["P"]) if ok else None
             for rel in check_relations(measured, paper=paper, specs=RELATIONS):
@@ -317,6 +322,10 @@ def plot_ratios(summary: Summary, out_path: str | os.PathLike[str]) -> Path:
     with atomic_output(out) as tmp:
         fig.savefig(tmp, format="png")
     return out
+
+
+def _number(v: Any) -> float | None:
+    return None if v is None else float(v)
 
 
 def summary_paths(results: Path) -> dict[str, Path]:

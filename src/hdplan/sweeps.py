@@ -337,16 +337,16 @@ def option_grid(
       InvalidOption: An empty planner list, or an option no chosen planner takes.
     """
     from hdplan.errors import UnknownName
-    from hdplan.planners import PLANNERS
 
+    known = _option_names()
     if not planners:
-        raise InvalidOption(f"no planner named; choose from {', '.join(PLANNERS)}")
+        raise InvalidOption(f"no planner named; choose from {', '.join(known)}")
     for p in planners:
-        if p not in PLANNERS:
-            raise UnknownName("planner", p, PLANNERS)
+        if p not in known:
+            raise UnknownName("planner", p, known)
     for k, values in grid.items():
-        if not any(k in PLANNERS[p].defaults for p in planners):
-            takers = [n for n, s in PLANNERS.items() if k in s.defaults]
+        if not any(k in known[p] for p in planners):
+            takers = [n for n, opts in known.items() if k in opts]
             raise InvalidOption(
                 f"--{k} is an option of {', '.join(takers) or 'no planner'}, "
                 f"not of {', '.join(planners)}"
@@ -356,14 +356,37 @@ def option_grid(
     full = {**DEFAULT_GRID, **grid}
     out: list[tuple[str, dict[str, Any]]] = []
     for p in dict.fromkeys(planners):
-        keys = [k for k in full if k in PLANNERS[p].defaults]
+        keys = [k for k in full if k in known[p]]
         for combo in itertools.product(*(full[k] for k in keys)):
             out.append((p, dict(zip(keys, combo, strict=True))))
     return out
 
 
+def _option_names() -> dict[str, tuple[str, ...]]:
+    """Every planner a sweep runs, with the options it takes: the registry's planners
+    (:data:`hdplan.PLANNERS`) and OMPL's (:data:`hdplan.peers.PEER_NAMES`, scenes only;
+    their option ``seed``, OMPL's random seed)."""
+    from hdplan.peers import PEER_NAMES
+    from hdplan.planners import PLANNERS
+
+    names = {n: tuple(spec.defaults) for n, spec in PLANNERS.items()}
+    names.update({n: ("seed",) for n in PEER_NAMES})
+    return names
+
+
+def is_peer(planner: str) -> bool:
+    """Whether a sweep's planner is one of OMPL's (:mod:`hdplan.peers`)."""
+    from hdplan.peers import PEER_NAMES
+
+    return planner in PEER_NAMES
+
+
 def label_of(planner: str, options: Mapping[str, Any]) -> str:
     """The paper's row label ("BF", "A*", "Class1 CW", "HD-I"), or the planner's name."""
+    if is_peer(planner):
+        from hdplan.peers import peer
+
+        return peer(planner).label
     if planner == "class1":
         return f"Class1 {str(options.get('direction', 'cw')).upper()}"
     return PAPER_LABELS.get(planner, planner)
@@ -507,12 +530,17 @@ def build_tasks(
             h = world.cache_key()
             problems = _scene_problems(sc, res, source, cache_dir, corner_cutting)
         ndim = len(shape)
-        skipped = sorted({p for p, _ in planners if not PLANNERS[p].applies_to(ndim)})
+
+        def applies(p: str) -> bool:
+            return kind == "scene" if is_peer(p) else PLANNERS[p].applies_to(ndim)  # noqa: B023
+
+        skipped = sorted({p for p, _ in planners if not applies(p)})
         if skipped and log is not None:
-            log(f"{path.name}: {', '.join(skipped)} left out (does not plan in {ndim}-D)")
+            why = "maps have no joint space" if kind == "map" else f"does not plan in {ndim}-D"
+            log(f"{path.name}: {', '.join(skipped)} left out ({why})")
         for prob in problems:
             for planner, opts in planners:
-                if not PLANNERS[planner].applies_to(ndim):
+                if not applies(planner):
                     continue
                 tasks.append(
                     Task(
@@ -526,7 +554,7 @@ def build_tasks(
                         corner_cutting=corner_cutting,
                         resolution=res,
                         scene=settings,
-                        eager=eager and not PLANNERS[planner].sensor_based,
+                        eager=eager and not is_peer(planner) and not PLANNERS[planner].sensor_based,
                         max_expansions=max_expansions,
                         time_limit=time_limit,
                         cache_dir=None if cache_dir is None else str(cache_dir),
@@ -674,44 +702,11 @@ def _worker_name() -> str:
 
 def run_task(task: Task) -> dict[str, Any]:
     """Run one task and return its row. A planner error becomes status "error"."""
-    from hdplan.api import plan
-    from hdplan.world import ArrayWorld, World
-
     t0 = time.perf_counter()
     row = task_row(task)
     try:
         obj = _loaded(task)
-        world: World
-        if task.kind == "map":
-            world = ArrayWorld(obj)
-        else:
-            assert task.resolution is not None
-            world = obj.world(task.resolution, lazy=not task.eager, cache_dir=task.cache_dir)
-        r = plan(
-            world,
-            task.problem.start,
-            task.problem.goal,
-            planner=task.planner,
-            corner_cutting=task.corner_cutting,
-            eager=task.eager,
-            max_expansions=task.max_expansions,
-            time_limit=task.time_limit,
-            check_endpoints=False,
-            **task.options,
-        )
-        row.update(
-            status=r.status.value,
-            N=r.N,
-            S=r.S,
-            S_lb=r.S_lb,
-            S_route=r.S_route,
-            P=r.P,
-            checks=r.checks,
-            hits=r.hits,
-            expansions=r.expansions,
-            time=r.wall_time,
-            options=dict(r.options),
-        )
+        row.update(_run_peer(task, obj) if is_peer(task.planner) else _run_planner(task, obj))
     except Exception as exc:  # a run that fails is a row to redo, not a lost sweep
         row.update(
             status="error", error=f"{type(exc).__name__}: {exc}", time=time.perf_counter() - t0
@@ -719,6 +714,82 @@ def run_task(task: Task) -> dict[str, Any]:
     row["worker"] = _worker_name()
     row["versions"] = versions()
     return row
+
+
+def _run_planner(task: Task, loaded: Any) -> dict[str, Any]:
+    """One run of a registry planner on a fresh world of the loaded map or scene."""
+    from hdplan.api import plan
+    from hdplan.world import ArrayWorld, World
+
+    world: World
+    if task.kind == "map":
+        world = ArrayWorld(loaded)
+    else:
+        assert task.resolution is not None
+        world = loaded.world(task.resolution, lazy=not task.eager, cache_dir=task.cache_dir)
+    r = plan(
+        world,
+        task.problem.start,
+        task.problem.goal,
+        planner=task.planner,
+        corner_cutting=task.corner_cutting,
+        eager=task.eager,
+        max_expansions=task.max_expansions,
+        time_limit=task.time_limit,
+        check_endpoints=False,
+        **task.options,
+    )
+    return {
+        "status": r.status.value,
+        "N": r.N,
+        "S": r.S,
+        "S_lb": r.S_lb,
+        "S_route": r.S_route,
+        "P": r.P,
+        "checks": r.checks,
+        "hits": r.hits,
+        "expansions": r.expansions,
+        "time": r.wall_time,
+        "options": dict(r.options),
+    }
+
+
+def _run_peer(task: Task, scene: Any) -> dict[str, Any]:
+    """One OMPL run between the problem's cell centres, on the scene's own checker.
+
+    N, S and hits do not apply to a planner that does not sense its way (None);
+    P is the path's length in the grid's cell metric; ``checks`` counts planning
+    and simplifying; ``dense_ok`` is the dense re-check of :func:`hdplan.peers.dense_check`.
+    """
+    from hdplan import peers
+
+    assert task.resolution is not None
+    q = scene.configs([task.problem.start, task.problem.goal], task.resolution)
+    r = peers.plan_peer(
+        scene,
+        q[0],
+        q[1],
+        planner=task.planner,
+        time_limit=task.time_limit or peers.DEFAULT_TIME_LIMIT,
+        seed=int(task.options.get("seed", peers.DEFAULT_SEED)),
+        resolution=task.resolution,
+    )
+    return {
+        "status": r.status.value,
+        "N": None,
+        "S": None,
+        "S_lb": None,
+        "S_route": None,
+        "P": r.P if r.success else None,
+        "checks": r.checks + r.checks_simplify,
+        "checks_simplify": r.checks_simplify,
+        "hits": None,
+        "expansions": None,
+        "time": r.wall_time,
+        "P_rad": r.length_rad,
+        "dense_ok": r.collision_free,
+        "options": dict(r.options),
+    }
 
 
 def task_row(task: Task) -> dict[str, Any]:
@@ -1112,7 +1183,8 @@ def sweep(
     Args:
       targets: Map files, scene files, shipped scene names, globs.
       out: The JSON Lines results file; a rerun skips the rows already there.
-      planners: Keys of :data:`hdplan.PLANNERS`.
+      planners: Keys of :data:`hdplan.PLANNERS`, or OMPL planners of
+        :data:`hdplan.peers.PEER_NAMES` (scenes only; their option ``seed``).
       options: Option grid, e.g. ``{"alpha": [0.03, 0.1, 0.5]}`` (see :func:`option_grid`).
       scenarios: Maps: the Moving AI problems beside each map, ``all``, ``A:B``
         (buckets) or ``N`` (a seeded sample).
