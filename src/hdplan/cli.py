@@ -834,6 +834,11 @@ def _sweep_parser(sub: Any) -> argparse.ArgumentParser:
         "--direction", type=_names, metavar="LIST", help="class1: cw, ccw or both (default cw,ccw)"
     )
     sw.add_argument(
+        "--peer-seeds", dest="seed_grid", type=_ints, metavar="LIST",
+        help="OMPL planners (rrtconnect, bitstar, aorrtc, prmstar; scenes): their random "
+        "seeds, e.g. 1,2,3 (default 1); their budget is --time-limit (default 1 s)",
+    )  # fmt: skip
+    sw.add_argument(
         "--corner-cutting",
         action=argparse.BooleanOptionalAction,
         default=True,
@@ -889,6 +894,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         for k in ("alpha", "lookahead", "direction")
         if getattr(args, k) is not None
     }
+    if args.seed_grid is not None:
+        grid["seed"] = args.seed_grid
     report = sweep(
         args.targets,
         out=args.out,
