@@ -69,6 +69,21 @@ def test_playback_matches_the_video_trajectory(planned: tuple) -> None:
     assert slow.duration == pytest.approx(2 * pb.duration)
 
 
+def test_playback_of_the_learned_path_replays_the_refined_cells(planned: tuple) -> None:
+    """--show refined replays refined_path (planned with refine=True); without it, a clear error."""
+    _, target, result = planned
+    with pytest.raises(InvalidOption, match="plan with --refine"):
+        playback_from_result(target, result, show="refined")
+    refined = hdplan.plan(target.world, target.start, target.goal, planner="hdi", refine=True)
+    pb = playback_from_result(target, refined, show="refined")
+    traj = scene_trajectory(
+        target.scene, refined.refined_path, resolution=RES, joint_speed=np.radians(90.0),
+        fps=30.0, q_start_rad=target.q_start_rad, q_goal_rad=target.q_goal_rad,
+    )  # fmt: skip
+    np.testing.assert_allclose(pb.times, traj.waypoint_times)
+    assert refined.P_refined is not None and refined.P_refined <= refined.P
+
+
 def test_playback_loops_and_steps_waypoint_by_waypoint() -> None:
     """wrap() loops after the dwell at the goal; next_waypoint() steps to the next cell, then 0."""
     pb = Playback(times=np.array([0.0, 1.0, 3.0]), qpos=np.array([[0.0], [1.0], [5.0]]), dwell=0.5)

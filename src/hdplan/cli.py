@@ -156,7 +156,7 @@ def _parser() -> argparse.ArgumentParser:
         "view", help="replay a saved result in MuJoCo Studio's web viewer (a browser)"
     )
     view.add_argument("result", help="a JSON written by 'hdplan plan --json'")
-    view.add_argument("--show", choices=("path", "motion"), default="path",
+    view.add_argument("--show", choices=("path", "motion", "refined"), default="path",
                       help="what to replay in a loop (default path)")  # fmt: skip
     view.add_argument("--joint-speed", type=float, default=90.0, help="replay speed [deg/s]")
     _view_args(view)

@@ -125,7 +125,8 @@ def playback_from_result(
     Args:
       target: The scene the result was planned on.
       result: The result.
-      show: "path" (the selected path) or "motion" (everything the robot did).
+      show: "path" (the selected path), "motion" (everything the robot did) or
+        "refined" (the learned path of a result planned with ``refine=True``).
       joint_speed_deg: Speed of the fastest joint [deg/s], > 0.
       dwell: Seconds at the last pose before the loop restarts.
 
@@ -136,15 +137,19 @@ def playback_from_result(
 
     if target.scene is None or target.resolution is None:
         raise InvalidOption("view shows an arm: the result must be planned on an MJCF scene")
-    if show not in ("path", "motion"):
-        raise InvalidOption(f"show must be 'path' or 'motion', got {show!r}")
+    if show not in ("path", "motion", "refined"):
+        raise InvalidOption(f"show must be 'path', 'motion' or 'refined', got {show!r}")
     if not (math.isfinite(joint_speed_deg) and joint_speed_deg > 0):
         raise InvalidOption(f"--joint-speed must be a number > 0, got {joint_speed_deg}")
-    cells = result.path if show == "path" else result.motion
+    cells = {"path": result.path, "motion": result.motion, "refined": result.refined_path}[show]
     if not cells:
+        hint = ""
+        if show == "path" and result.motion:
+            hint = "; try --show motion"
+        elif show == "refined" and result.success:
+            hint = "; plan with --refine for the learned path"
         raise InvalidOption(
-            f"the result has no {show} to replay (status {result.status.value})"
-            + ("; try --show motion" if show == "path" and result.motion else "")
+            f"the result has no {show} to replay (status {result.status.value}){hint}"
         )
     traj = scene_trajectory(
         target.scene,
