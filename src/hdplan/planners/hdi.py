@@ -25,6 +25,7 @@ from hdplan.grid import (
     neighbour_offsets_array,
     path_length,
 )
+from hdplan.planners import _select_kernel
 from hdplan.planners.base import (
     Budget,
     Problem,
@@ -199,6 +200,22 @@ def default_alpha(ndim: int) -> float:
 
 def _select(tree: SearchTree, ids: np.ndarray, h: np.ndarray, alpha: float) -> int:
     """Index into ids of the OPEN node with the lowest q = alpha * m + h.
+
+    The compiled loop of :mod:`hdplan.planners._select_kernel`: the same rule and
+    the same float operations as :func:`_select_numpy` (tests compare the two), in
+    one pass without temporary arrays.
+    """
+    if len(ids) == 1:
+        return 0
+    return int(
+        _select_kernel.select(
+            ids, h, alpha, tree.anchor, tree.on_path, tree.up, tree.cost, _SEEDS, _TIE
+        )
+    )
+
+
+def _select_numpy(tree: SearchTree, ids: np.ndarray, h: np.ndarray, alpha: float) -> int:
+    """Index into ids of the OPEN node with the lowest q = alpha * m + h (NumPy).
 
     m is the tree route from the robot (the tree's anchor). Equivalent to scoring
     all of OPEN, but only the nodes that can win are scored: since m >= 0, q >= h,

@@ -1,0 +1,80 @@
+"""HD-I's selection of the best OPEN node as one compiled loop (numba).
+
+The same rule, in the same floating-point operations, as the NumPy version in
+:func:`hdplan.planners.hdi._select_numpy`: bound the lowest q = alpha * m + h by
+scoring the seeds (the last ``seeds`` opened nodes and the lowest-h node), then
+score only the nodes whose h does not exceed that bound (q >= h since m >= 0), and
+among the scores within ``tie`` of the lowest take the lower h, then the earlier
+node. The route m from the anchor a to x is cost(a) + cost(x) - 2 cost(lca), with
+the lca lifted by the tree's binary-lifting table; the lca is unique, so the score
+is the same float the NumPy version computes (numba does not fuse a * b + c
+without fastmath). Compiled once and cached on disk (``cache=True``).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True, nogil=True)
+def _route(
+    x: int, anchor: int, on_path: np.ndarray, up: np.ndarray, cost: np.ndarray
+) -> float:  # pragma: no cover - compiled
+    y = x
+    if not on_path[y]:
+        for k in range(up.shape[0] - 1, -1, -1):
+            z = up[k, y]
+            if not on_path[z]:
+                y = z
+        y = up[0, y]
+    return cost[anchor] + cost[x] - 2.0 * cost[y]
+
+
+@numba.njit(cache=True, nogil=True)
+def select(
+    ids: np.ndarray,
+    h: np.ndarray,
+    alpha: float,
+    anchor: int,
+    on_path: np.ndarray,
+    up: np.ndarray,
+    cost: np.ndarray,
+    seeds: int,
+    tie: float,
+) -> int:  # pragma: no cover - compiled
+    """Index into ids of the OPEN node with the lowest q (see the module docstring)."""
+    n = ids.shape[0]
+    if n == 1:
+        return 0
+    k_min_h = 0
+    for i in range(1, n):
+        if h[i] < h[k_min_h]:
+            k_min_h = i
+    q0 = alpha * _route(ids[k_min_h], anchor, on_path, up, cost) + h[k_min_h]
+    for i in range(max(0, n - seeds), n):
+        q = alpha * _route(ids[i], anchor, on_path, up, cost) + h[i]
+        if q < q0:
+            q0 = q
+    bound = q0 + tie
+    # Score the candidates once; keep them to apply the tie rule against the true minimum.
+    cand = np.empty(n, dtype=np.intp)
+    qs = np.empty(n, dtype=np.float64)
+    m = 0
+    q_min = np.inf
+    for i in range(n):
+        if h[i] <= bound:
+            q = alpha * _route(ids[i], anchor, on_path, up, cost) + h[i]
+            cand[m] = i
+            qs[m] = q
+            m += 1
+            if q < q_min:
+                q_min = q
+    limit = q_min + tie
+    best = -1
+    for j in range(m):
+        if qs[j] <= limit:
+            i = cand[j]
+            if best < 0 or h[i] < h[best] or (h[i] == h[best] and ids[i] < ids[best]):
+                best = i
+    return best

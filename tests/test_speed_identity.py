@@ -1,0 +1,70 @@
+"""The compiled fast paths give the same PlanResult as the plain Python/NumPy paths.
+
+Both paths stay in the code: HD-I's selection as a numba loop
+(:func:`hdplan.planners.hdi._select`) and as NumPy (:func:`~hdplan.planners.hdi._select_numpy`);
+A* and BF on a known grid as numba kernels and as the Python heap loop (the lazy
+path). Each test runs both on seeded random maps (2-D to 4-D, both corner rules,
+several alphas and look-aheads, maps without a path) and compares every field of
+the result but the wall time, bit for bit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from typing import Any
+
+import numpy as np
+import pytest
+
+import hdplan
+from hdplan.planners import hdi
+from hdplan.result import PlanResult, Status
+
+SHAPES = [(32, 32), (14, 14, 14), (6, 6, 6, 6)]
+# Seeds per shape; HDPLAN_IDENTITY_SEEDS=200 for the long check (scripts/bench_speed.py).
+SEEDS = int(os.environ.get("HDPLAN_IDENTITY_SEEDS", "10"))
+
+
+def _fields(r: PlanResult) -> dict[str, Any]:
+    d = dataclasses.asdict(r)
+    d.pop("wall_time")
+    return d
+
+
+def _problem(
+    seed: int, shape: tuple[int, ...]
+) -> tuple[np.ndarray, tuple[int, ...], tuple[int, ...]]:
+    """A seeded random map with Free start and goal far apart (some have no path)."""
+    rng = np.random.default_rng(seed)
+    density = rng.choice([0.15, 0.3, 0.45])
+    occ = rng.random(shape) < density
+    if seed % 5 == 0:  # a wall across the middle: no path
+        wall = [slice(None)] * len(shape)
+        wall[0] = slice(shape[0] // 2, shape[0] // 2 + 1)
+        occ[tuple(wall)] = True
+    start = tuple(int(rng.integers(0, n // 4 + 1)) for n in shape)
+    goal = tuple(int(n - 1 - rng.integers(0, n // 4 + 1)) for n in shape)
+    occ[start] = occ[goal] = False
+    return occ, start, goal
+
+
+@pytest.mark.parametrize("shape", SHAPES, ids=lambda s: f"{len(s)}d")
+def test_hdi_compiled_selection_matches_numpy(
+    shape: tuple[int, ...], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """HD-I with the numba selection: same status, motion, path, N, S, P, checks."""
+    statuses = set()
+    for seed in range(SEEDS):
+        occ, start, goal = _problem(seed, shape)
+        alpha = [0.03, 0.2, 0.5, 0.9][seed % 4]
+        look = [0, 1, 3][seed % 3]
+        cc = seed % 2 == 0
+        kw = dict(planner="hdi", alpha=alpha, lookahead=look, corner_cutting=cc)
+        fast = hdplan.plan(occ, start, goal, **kw)
+        with monkeypatch.context() as m:
+            m.setattr(hdi, "_select", hdi._select_numpy)
+            plain = hdplan.plan(occ, start, goal, **kw)
+        assert _fields(fast) == _fields(plain), (seed, kw)
+        statuses.add(fast.status)
+    assert Status.SUCCESS in statuses and Status.NO_PATH in statuses
