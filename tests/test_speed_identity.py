@@ -68,3 +68,36 @@ def test_hdi_compiled_selection_matches_numpy(
         assert _fields(fast) == _fields(plain), (seed, kw)
         statuses.add(fast.status)
     assert Status.SUCCESS in statuses and Status.NO_PATH in statuses
+
+
+GRID_SHAPES = [(48, 48), (20, 20, 20), (8, 8, 8, 8)]
+
+
+@pytest.mark.parametrize("planner", ["astar", "bf"])
+@pytest.mark.parametrize("shape", GRID_SHAPES, ids=lambda s: f"{len(s)}d")
+def test_known_grid_kernel_matches_python_loop(
+    planner: str, shape: tuple[int, ...], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A*/BF on a known grid through numba: the same result as the Python heap loop."""
+    from hdplan.planners import astar, bf
+
+    module = astar if planner == "astar" else bf
+    statuses = set()
+    for seed in range(SEEDS):
+        occ, start, goal = _problem(seed, shape)
+        limit = 3 if seed % 7 == 3 else None
+        kw = dict(planner=planner, eager=True, corner_cutting=seed % 2 == 0, max_expansions=limit)
+        fast = hdplan.plan(occ, start, goal, **kw)
+        with monkeypatch.context() as m:
+            m.setattr(module, "known_grid", lambda problem, sensor: None)
+            plain = hdplan.plan(occ, start, goal, **kw)
+        assert _fields(fast) == _fields(plain), (seed, kw)
+        statuses.add(fast.status)
+    assert {Status.SUCCESS, Status.NO_PATH, Status.EXPANSION_LIMIT} <= statuses
+
+
+def test_known_grid_kernel_start_is_goal() -> None:
+    """A* through the kernel with start == goal: one expansion, the one-cell path."""
+    occ = np.zeros((5, 5, 5), dtype=bool)
+    r = hdplan.plan(occ, (2, 2, 2), (2, 2, 2), planner="astar", eager=True)
+    assert r.status is Status.SUCCESS and r.path == ((2, 2, 2),) and r.expansions == 1

@@ -48,6 +48,15 @@ class Sensor:
         return len(self._obs)
 
     @property
+    def occupancy(self) -> np.ndarray | None:
+        """The whole grid (True = Obs) when the sensor is eager, else None. Read-only view."""
+        if self._dense is None:
+            return None
+        view = self._dense.view()
+        view.flags.writeable = False
+        return view
+
+    @property
     def sensed(self) -> tuple[Cell, ...]:
         """Every classified cell, in the order it was first sensed."""
         return tuple(self._obs)

@@ -8,10 +8,13 @@ import time
 from typing import Any
 
 from hdplan.grid import LENGTH_TOL, Cell, distance
+from hdplan.planners import _grid_kernels
 from hdplan.planners.base import (
     Budget,
     Problem,
+    cells_of,
     check_no_options,
+    known_grid,
     make_result,
     neighbour_steps,
     straight_lower_bound,
@@ -33,6 +36,25 @@ def plan_astar(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
     check_no_options("astar", options, ())
     started = time.perf_counter()
     start, goal = problem.start, problem.goal
+    occ = known_grid(problem, sensor)
+    if occ is not None:  # the whole grid is known: the compiled loop, the same search
+        k = _grid_kernels.astar(occ, start, goal, problem.corner_cutting, problem.max_expansions)
+        visits = cells_of(k.visits, problem.shape)
+        return make_result(
+            planner="astar",
+            options={},
+            problem=problem,
+            sensor=sensor,
+            status=_STATUS[k.status],
+            path=cells_of(k.path, problem.shape),
+            motion=cells_of(k.path, problem.shape),
+            visited=visits,
+            S=k.S_lb,
+            S_lb=k.S_lb,
+            S_route=k.S_route,
+            expansions=k.expansions,
+            started=started,
+        )
     budget = Budget(problem)
     counter = itertools.count()
     g: dict[Cell, float] = {start: 0.0}
@@ -93,3 +115,10 @@ def plan_astar(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
         expansions=expansions,
         started=started,
     )
+
+
+_STATUS = {
+    _grid_kernels.NO_PATH: Status.NO_PATH,
+    _grid_kernels.SUCCESS: Status.SUCCESS,
+    _grid_kernels.EXPANSION_LIMIT: Status.EXPANSION_LIMIT,
+}

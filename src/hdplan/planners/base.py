@@ -97,6 +97,32 @@ class Budget:
         return None
 
 
+def known_grid(problem: Problem, sensor: Sensor) -> np.ndarray | None:
+    """The occupancy grid a compiled known-grid search may run on, else None.
+
+    The kernels (:mod:`hdplan.planners._grid_kernels`) need the whole grid known
+    (an eager sensor) and no time limit (they do not look at the clock); a Problem
+    field they do not know (a movement rule added later) sends the search to the
+    Python loop, which always applies.
+    """
+    occ = sensor.occupancy
+    if occ is None or problem.time_limit is not None:
+        return None
+    if {f.name for f in dataclasses.fields(problem)} != _KERNEL_FIELDS:
+        return None
+    return occ
+
+
+_KERNEL_FIELDS = {"shape", "start", "goal", "corner_cutting", "max_expansions", "time_limit"}
+
+
+def cells_of(flat: np.ndarray, shape: tuple[int, ...]) -> list[Cell]:
+    """Flat C-order cell ids as cells."""
+    if len(flat) == 0:
+        return []
+    return list(zip(*(axis.tolist() for axis in np.unravel_index(flat, shape)), strict=True))
+
+
 def neighbours(c: Cell) -> list[Cell]:
     """The 3^m - 1 neighbour cells of c (some may lie outside the grid)."""
     return [tuple(map(operator.add, c, off)) for off in neighbour_offsets(len(c))]

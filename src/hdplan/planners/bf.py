@@ -8,10 +8,14 @@ import time
 from typing import Any
 
 from hdplan.grid import Cell, distance
+from hdplan.planners import _grid_kernels
+from hdplan.planners.astar import _STATUS
 from hdplan.planners.base import (
     Budget,
     Problem,
+    cells_of,
     check_no_options,
+    known_grid,
     make_result,
     neighbours,
     straight_lower_bound,
@@ -31,6 +35,25 @@ def plan_bf(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
     check_no_options("bf", options, ())
     started = time.perf_counter()
     start, goal = problem.start, problem.goal
+    occ = known_grid(problem, sensor)
+    if occ is not None and start != goal:  # the whole grid known: the compiled loop
+        k = _grid_kernels.bf(occ, start, goal, problem.corner_cutting, problem.max_expansions)
+        path_k = cells_of(k.path, problem.shape)
+        return make_result(
+            planner="bf",
+            options={},
+            problem=problem,
+            sensor=sensor,
+            status=_STATUS[k.status],
+            path=path_k,
+            motion=path_k,
+            visited=cells_of(k.visits[: k.expansions], problem.shape),
+            S=k.S_lb,
+            S_lb=k.S_lb,
+            S_route=k.S_route,
+            expansions=k.expansions,
+            started=started,
+        )
     budget = Budget(problem)
     counter = itertools.count()
     parents: dict[Cell, Cell | None] = {start: None}

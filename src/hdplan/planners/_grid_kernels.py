@@ -1,0 +1,511 @@
+"""A* and BF on a known grid as compiled loops (numba), cell for cell the Python ones.
+
+When the whole occupancy grid is known (an eager sensor) nothing has to go back
+to Python during the search, so :func:`hdplan.planners.astar.plan_astar` and
+:func:`hdplan.planners.bf.plan_bf` hand it to these kernels; the Python heap loops
+stay for lazy sensing. Cells are flat C-order ids; the neighbours of a cell come in
+:func:`hdplan.grid.neighbour_offsets` order, the heap orders entries by the same
+keys as the Python tuples ((f, h, generation) for A*, (h, generation) for BF, all
+distinct), and every float is computed by the same operations in the same order
+(:func:`hdplan.grid.distance`, g + step, the route lengths of the visit tree), so
+the results are identical: the tests compare both paths on seeded maps.
+
+Memory: about 26 bytes per grid cell (g, parent, flags) beside the grid itself.
+Compiled once and cached on disk (``cache=True``).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numba
+import numpy as np
+import numpy.typing as npt
+
+from hdplan.grid import LENGTH_TOL, neighbour_offsets_array, offset_costs
+
+# Status codes the kernels return.
+NO_PATH, SUCCESS, EXPANSION_LIMIT = 0, 1, 2
+
+
+class GridSearch(NamedTuple):
+    """What a kernel found: flat ids and the sums the metrics need.
+
+    Attributes:
+      status: NO_PATH, SUCCESS or EXPANSION_LIMIT.
+      path: Flat ids from start to goal (empty without success).
+      visits: Flat ids of the visits (expansions, BF: and the goal) in order.
+      expansions: Number of expansions.
+      S_lb: Sum of d(v_i, v_i+1) over consecutive visits (math.fsum).
+      S_route: Sum of the visit-tree routes between consecutive visits (math.fsum).
+    """
+
+    status: int
+    path: npt.NDArray[np.int64]
+    visits: npt.NDArray[np.int64]
+    expansions: int
+    S_lb: float
+    S_route: float
+
+
+def astar(
+    occ: npt.NDArray[np.bool_],
+    start: tuple[int, ...],
+    goal: tuple[int, ...],
+    corner_cutting: bool,
+    max_expansions: int | None,
+) -> GridSearch:
+    """A* (see :func:`hdplan.planners.astar.plan_astar`) on a known grid, True = Obs."""
+    g = _Geometry(occ, start, goal)
+    status, path, visits, vpar, expansions = _astar(
+        g.occ,
+        g.shape,
+        g.strides,
+        g.offsets,
+        g.deltas,
+        g.costs,
+        g.boxes,
+        g.box_n,
+        g.start,
+        g.goal,
+        g.goal_coords,
+        corner_cutting,
+        -1 if max_expansions is None else max_expansions,
+        LENGTH_TOL,
+        LENGTH_TOL * 1e-3,
+    )
+    return _finish(g, status, path, visits, vpar, expansions)
+
+
+def bf(
+    occ: npt.NDArray[np.bool_],
+    start: tuple[int, ...],
+    goal: tuple[int, ...],
+    corner_cutting: bool,
+    max_expansions: int | None,
+) -> GridSearch:
+    """Best-first (see :func:`hdplan.planners.bf.plan_bf`) on a known grid; start != goal."""
+    g = _Geometry(occ, start, goal)
+    status, path, visits, vpar, expansions = _bf(
+        g.occ,
+        g.shape,
+        g.strides,
+        g.offsets,
+        g.deltas,
+        g.boxes,
+        g.box_n,
+        g.start,
+        g.goal,
+        g.goal_coords,
+        corner_cutting,
+        -1 if max_expansions is None else max_expansions,
+    )
+    return _finish(g, status, path, visits, vpar, expansions)
+
+
+class _Geometry:
+    """The grid flattened, and the neighbourhood as flat-id deltas."""
+
+    def __init__(self, occ: npt.NDArray[np.bool_], start: tuple[int, ...], goal: tuple[int, ...]):
+        m = occ.ndim
+        self.occ = np.ascontiguousarray(occ, dtype=np.bool_).reshape(-1)
+        self.shape = np.asarray(occ.shape, dtype=np.int64)
+        strides = np.ones(m, dtype=np.int64)
+        for k in range(m - 2, -1, -1):
+            strides[k] = strides[k + 1] * self.shape[k + 1]
+        self.strides = strides
+        offs = neighbour_offsets_array(m).astype(np.int64)
+        self.offsets = offs
+        self.deltas = offs @ strides
+        self.costs = np.asarray(offset_costs(m), dtype=np.float64)
+        # The box cells of each move other than its two ends (the corner rule), as deltas.
+        boxes: list[list[int]] = []
+        for o in offs:
+            axes = np.flatnonzero(o)
+            cells = []
+            for bits in range(1, (1 << len(axes)) - 1):
+                cells.append(
+                    int(sum(o[a] * strides[a] for i, a in enumerate(axes) if bits >> i & 1))
+                )
+            boxes.append(cells)
+        width = max(1, max(len(b) for b in boxes))
+        self.boxes = np.zeros((len(offs), width), dtype=np.int64)
+        self.box_n = np.zeros(len(offs), dtype=np.int64)
+        for i, b in enumerate(boxes):
+            self.boxes[i, : len(b)] = b
+            self.box_n[i] = len(b)
+        self.start = int(np.ravel_multi_index(start, occ.shape))
+        self.goal = int(np.ravel_multi_index(goal, occ.shape))
+        self.goal_coords = np.asarray(goal, dtype=np.int64)
+        self.sqrt = np.sqrt(np.arange(m + 1, dtype=np.float64))
+
+
+def _finish(
+    g: _Geometry,
+    status: int,
+    path: npt.NDArray[np.int64],
+    visits: npt.NDArray[np.int64],
+    vpar: npt.NDArray[np.int64],
+    expansions: int,
+) -> GridSearch:
+    dist, route = _visit_metrics(visits, vpar, g.shape, g.sqrt)
+    return GridSearch(
+        status=int(status),
+        path=path,
+        visits=visits,
+        expansions=int(expansions),
+        S_lb=math.fsum(dist.tolist()),
+        S_route=math.fsum(route.tolist()) if len(visits) >= 2 else 0.0,
+    )
+
+
+# -- compiled parts -------------------------------------------------------------------
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _decode(i: int, shape: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover
+    for k in range(shape.shape[0] - 1, -1, -1):
+        out[k] = i % shape[k]
+        i //= shape[k]
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _metric(diff: np.ndarray) -> float:  # pragma: no cover
+    """hdplan.grid.distance of |diff| (sorted decreasing in place), the same operations."""
+    m = diff.shape[0]
+    for k in range(m):
+        diff[k] = abs(diff[k])
+    for k in range(1, m):  # insertion sort, decreasing
+        v = diff[k]
+        j = k - 1
+        while j >= 0 and diff[j] < v:
+            diff[j + 1] = diff[j]
+            j -= 1
+        diff[j + 1] = v
+    total = 0.0
+    for k in range(m):
+        nxt = diff[k + 1] if k + 1 < m else 0
+        total += math.sqrt(k + 1) * (diff[k] - nxt)
+    return total
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _less(f: np.ndarray, h: np.ndarray, c: np.ndarray, i: int, j: int) -> bool:  # pragma: no cover
+    if f[i] != f[j]:
+        return f[i] < f[j]
+    if h[i] != h[j]:
+        return h[i] < h[j]
+    return c[i] < c[j]
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _sift_up(f, h, c, v, pos):  # type: ignore[no-untyped-def]  # pragma: no cover
+    while pos > 0:
+        up = (pos - 1) >> 1
+        if _less(f, h, c, pos, up):
+            f[pos], f[up] = f[up], f[pos]
+            h[pos], h[up] = h[up], h[pos]
+            c[pos], c[up] = c[up], c[pos]
+            v[pos], v[up] = v[up], v[pos]
+            pos = up
+        else:
+            break
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _sift_down(f, h, c, v, n):  # type: ignore[no-untyped-def]  # pragma: no cover
+    pos = 0
+    while True:
+        a = 2 * pos + 1
+        if a >= n:
+            break
+        b = a + 1
+        s = b if b < n and _less(f, h, c, b, a) else a
+        if _less(f, h, c, s, pos):
+            f[pos], f[s] = f[s], f[pos]
+            h[pos], h[s] = h[s], h[pos]
+            c[pos], c[s] = c[s], c[pos]
+            v[pos], v[s] = v[s], v[pos]
+            pos = s
+        else:
+            break
+
+
+@numba.njit(cache=True, nogil=True)
+def _grow_f(a: np.ndarray) -> np.ndarray:  # pragma: no cover
+    out = np.empty(2 * a.shape[0], dtype=a.dtype)
+    out[: a.shape[0]] = a
+    return out
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _neighbour(p, pc, k, shape, offsets, deltas, occ, boxes, box_n, corner_cutting):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Flat id of neighbour k of p if the robot may step there, else -1."""
+    m = shape.shape[0]
+    for a in range(m):
+        x = pc[a] + offsets[k, a]
+        if x < 0 or x >= shape[a]:
+            return -1
+    n = p + deltas[k]
+    if occ[n]:
+        return -1
+    if not corner_cutting:
+        for j in range(box_n[k]):
+            if occ[p + boxes[k, j]]:
+                return -1
+    return n
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _h(n, shape, goal_coords, nc, diff):  # type: ignore[no-untyped-def]  # pragma: no cover
+    _decode(n, shape, nc)
+    for a in range(shape.shape[0]):
+        diff[a] = nc[a] - goal_coords[a]
+    return _metric(diff)
+
+
+@numba.njit(cache=True, nogil=True)
+def _trace(parent: np.ndarray, goal: int) -> np.ndarray:  # pragma: no cover
+    n = 1
+    i = goal
+    while parent[i] >= 0:
+        i = parent[i]
+        n += 1
+    out = np.empty(n, dtype=np.int64)
+    i = goal
+    for k in range(n - 1, -1, -1):
+        out[k] = i
+        i = parent[i]
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
+    occ,
+    shape,
+    strides,
+    offsets,
+    deltas,
+    costs,
+    boxes,
+    box_n,
+    start,
+    goal,
+    goal_coords,
+    corner_cutting,
+    max_expansions,
+    tol,
+    tol_improve,
+):
+    size = occ.shape[0]
+    m = shape.shape[0]
+    g = np.full(size, np.inf)
+    parent = np.full(size, -1, dtype=np.int64)
+    closed = np.zeros(size, dtype=np.bool_)
+    visit_index = np.full(size, -1, dtype=np.int64)
+    visits = np.empty(1024, dtype=np.int64)
+    vpar = np.empty(1024, dtype=np.int64)
+    n_visits = 0
+    hf = np.empty(1024)
+    hh = np.empty(1024)
+    hc = np.empty(1024, dtype=np.int64)
+    hv = np.empty(1024, dtype=np.int64)
+    pc = np.empty(m, dtype=np.int64)
+    nc = np.empty(m, dtype=np.int64)
+    diff = np.empty(m, dtype=np.int64)
+    counter = 0
+    h0 = _h(start, shape, goal_coords, nc, diff)
+    g[start] = 0.0
+    hf[0], hh[0], hc[0], hv[0] = h0, h0, counter, start
+    counter += 1
+    n_heap = 1
+    status = NO_PATH
+    expansions = 0
+    path = np.empty(0, dtype=np.int64)
+    while n_heap > 0:
+        if max_expansions >= 0 and expansions >= max_expansions:
+            status = EXPANSION_LIMIT
+            break
+        f, hp, p = hf[0], hh[0], hv[0]
+        n_heap -= 1
+        if n_heap > 0:
+            hf[0], hh[0], hc[0], hv[0] = hf[n_heap], hh[n_heap], hc[n_heap], hv[n_heap]
+            _sift_down(hf, hh, hc, hv, n_heap)
+        if closed[p] or f > g[p] + hp + tol:
+            continue
+        closed[p] = True
+        expansions += 1
+        if visit_index[p] < 0:
+            if n_visits == visits.shape[0]:
+                visits = _grow_f(visits)
+                vpar = _grow_f(vpar)
+            visit_index[p] = n_visits
+            visits[n_visits] = p
+            vpar[n_visits] = -1 if parent[p] < 0 else visit_index[parent[p]]
+            n_visits += 1
+        if p == goal:
+            status = SUCCESS
+            path = _trace(parent, goal)
+            break
+        _decode(p, shape, pc)
+        gp = g[p]
+        for k in range(deltas.shape[0]):
+            n = _neighbour(p, pc, k, shape, offsets, deltas, occ, boxes, box_n, corner_cutting)
+            if n < 0:
+                continue
+            gn = gp + costs[k]
+            if g[n] <= gn + tol_improve:
+                continue
+            g[n] = gn
+            parent[n] = p
+            closed[n] = False
+            hn = _h(n, shape, goal_coords, nc, diff)
+            if n_heap == hf.shape[0]:
+                hf, hh, hc, hv = _grow_f(hf), _grow_f(hh), _grow_f(hc), _grow_f(hv)
+            hf[n_heap], hh[n_heap], hc[n_heap], hv[n_heap] = gn + hn, hn, counter, n
+            counter += 1
+            _sift_up(hf, hh, hc, hv, n_heap)
+            n_heap += 1
+    return status, path, visits[:n_visits].copy(), vpar[:n_visits].copy(), expansions
+
+
+@numba.njit(cache=True, nogil=True)
+def _bf(  # type: ignore[no-untyped-def]  # pragma: no cover
+    occ,
+    shape,
+    strides,
+    offsets,
+    deltas,
+    boxes,
+    box_n,
+    start,
+    goal,
+    goal_coords,
+    corner_cutting,
+    max_expansions,
+):
+    size = occ.shape[0]
+    m = shape.shape[0]
+    parent = np.full(size, -2, dtype=np.int64)  # -2: not generated; the start's is -1
+    visit_index = np.full(size, -1, dtype=np.int64)
+    visits = np.empty(1024, dtype=np.int64)
+    vpar = np.empty(1024, dtype=np.int64)
+    n_visits = 0
+    hf = np.empty(1024)
+    hh = np.zeros(1024)
+    hc = np.empty(1024, dtype=np.int64)
+    hv = np.empty(1024, dtype=np.int64)
+    pc = np.empty(m, dtype=np.int64)
+    nc = np.empty(m, dtype=np.int64)
+    diff = np.empty(m, dtype=np.int64)
+    counter = 0
+    parent[start] = -1
+    hf[0], hc[0], hv[0] = _h(start, shape, goal_coords, nc, diff), counter, start
+    counter += 1
+    n_heap = 1
+    status = NO_PATH
+    path = np.empty(0, dtype=np.int64)
+    while status == NO_PATH and n_heap > 0:
+        if max_expansions >= 0 and n_visits >= max_expansions:
+            status = EXPANSION_LIMIT
+            break
+        p = hv[0]
+        n_heap -= 1
+        if n_heap > 0:
+            hf[0], hh[0], hc[0], hv[0] = hf[n_heap], hh[n_heap], hc[n_heap], hv[n_heap]
+            _sift_down(hf, hh, hc, hv, n_heap)
+        if n_visits == visits.shape[0]:
+            visits = _grow_f(visits)
+            vpar = _grow_f(vpar)
+        visit_index[p] = n_visits
+        visits[n_visits] = p
+        vpar[n_visits] = -1 if parent[p] < 0 else visit_index[parent[p]]
+        n_visits += 1
+        _decode(p, shape, pc)
+        for k in range(deltas.shape[0]):
+            n = _neighbour(p, pc, k, shape, offsets, deltas, occ, boxes, box_n, corner_cutting)
+            if n < 0 or parent[n] != -2:
+                continue
+            parent[n] = p
+            if n == goal:
+                status = SUCCESS
+                path = _trace(parent, goal)
+                break
+            if n_heap == hf.shape[0]:
+                hf, hh, hc, hv = _grow_f(hf), _grow_f(hh), _grow_f(hc), _grow_f(hv)
+            hf[n_heap], hh[n_heap], hc[n_heap], hv[n_heap] = (
+                _h(n, shape, goal_coords, nc, diff),
+                0.0,
+                counter,
+                n,
+            )
+            counter += 1
+            _sift_up(hf, hh, hc, hv, n_heap)
+            n_heap += 1
+    expansions = n_visits
+    if status == SUCCESS:  # the goal is the last visit
+        if n_visits == visits.shape[0]:
+            visits = _grow_f(visits)
+            vpar = _grow_f(vpar)
+        visits[n_visits] = goal
+        vpar[n_visits] = visit_index[parent[goal]]
+        n_visits += 1
+    return status, path, visits[:n_visits].copy(), vpar[:n_visits].copy(), expansions
+
+
+@numba.njit(cache=True, nogil=True)
+def _visit_metrics(visits, vpar, shape, sqrt):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """d(v_i, v_i+1) and the visit-tree route v_i -> v_i+1, as hdplan computes them."""
+    n = visits.shape[0]
+    m = shape.shape[0]
+    cost = np.zeros(n)
+    depth = np.zeros(n, dtype=np.int64)
+    a = np.empty(m, dtype=np.int64)
+    b = np.empty(m, dtype=np.int64)
+    diff = np.empty(m, dtype=np.int64)
+    for i in range(1, n):
+        j = vpar[i]
+        _decode(visits[i], shape, a)
+        _decode(visits[j], shape, b)
+        changed = 0
+        for k in range(m):
+            if a[k] != b[k]:
+                changed += 1
+        cost[i] = cost[j] + sqrt[changed]
+        depth[i] = depth[j] + 1
+    # Binary lifting: up[k, i] is the 2^k-th ancestor of visit i (the root its own).
+    levels = 1
+    while (1 << levels) <= (depth.max() if n > 0 else 0):
+        levels += 1
+    up = np.zeros((levels, n), dtype=np.int64)
+    for i in range(1, n):
+        up[0, i] = vpar[i]
+    for k in range(1, levels):
+        for i in range(n):
+            up[k, i] = up[k - 1, up[k - 1, i]]
+    dist = np.empty(max(0, n - 1))
+    route = np.empty(max(0, n - 1))
+    for i in range(n - 1):
+        _decode(visits[i], shape, a)
+        _decode(visits[i + 1], shape, b)
+        for k in range(m):
+            diff[k] = a[k] - b[k]
+        dist[i] = _metric(diff)
+        x, y = i, i + 1
+        if depth[x] < depth[y]:
+            x, y = y, x
+        lift = depth[x] - depth[y]
+        k = 0
+        while lift > 0:
+            if lift & 1:
+                x = up[k, x]
+            lift >>= 1
+            k += 1
+        if x != y:
+            for k in range(levels - 1, -1, -1):
+                if up[k, x] != up[k, y]:
+                    x, y = up[k, x], up[k, y]
+            x = up[0, x]
+        route[i] = cost[i] + cost[i + 1] - 2.0 * cost[x]
+    return dist, route
