@@ -61,8 +61,6 @@ def astar(
     status, path, visits, vpar, expansions = _astar(
         g.occ,
         g.shape,
-        g.strides,
-        g.offsets,
         g.deltas,
         g.costs,
         g.boxes,
@@ -90,8 +88,6 @@ def bf(
     status, path, visits, vpar, expansions = _bf(
         g.occ,
         g.shape,
-        g.strides,
-        g.offsets,
         g.deltas,
         g.boxes,
         g.box_n,
@@ -109,14 +105,18 @@ class _Geometry:
 
     def __init__(self, occ: npt.NDArray[np.bool_], start: tuple[int, ...], goal: tuple[int, ...]):
         m = occ.ndim
-        self.occ = np.ascontiguousarray(occ, dtype=np.bool_).reshape(-1)
-        self.shape = np.asarray(occ.shape, dtype=np.int64)
+        # A border of Obs one cell wide: every neighbour of a grid cell is then a cell
+        # of the padded grid, and the search needs no bounds tests (outside is Obs).
+        padded = np.ones(tuple(n + 2 for n in occ.shape), dtype=np.bool_)
+        padded[(slice(1, -1),) * m] = occ
+        self.padded_shape = padded.shape
+        self.occ = padded.reshape(-1)
+        self.shape = np.asarray(padded.shape, dtype=np.int64)
         strides = np.ones(m, dtype=np.int64)
         for k in range(m - 2, -1, -1):
             strides[k] = strides[k + 1] * self.shape[k + 1]
         self.strides = strides
         offs = neighbour_offsets_array(m).astype(np.int64)
-        self.offsets = offs
         self.deltas = offs @ strides
         self.costs = np.asarray(offset_costs(m), dtype=np.float64)
         # The box cells of each move other than its two ends (the corner rule), as deltas.
@@ -135,10 +135,16 @@ class _Geometry:
         for i, b in enumerate(boxes):
             self.boxes[i, : len(b)] = b
             self.box_n[i] = len(b)
-        self.start = int(np.ravel_multi_index(start, occ.shape))
-        self.goal = int(np.ravel_multi_index(goal, occ.shape))
-        self.goal_coords = np.asarray(goal, dtype=np.int64)
+        self.start = int(np.ravel_multi_index(tuple(x + 1 for x in start), padded.shape))
+        self.goal = int(np.ravel_multi_index(tuple(x + 1 for x in goal), padded.shape))
+        self.goal_coords = np.asarray(goal, dtype=np.int64) + 1
         self.sqrt = np.sqrt(np.arange(m + 1, dtype=np.float64))
+
+    def unpad(self, flat: npt.NDArray[np.int64]) -> npt.NDArray[np.int64]:
+        """Padded flat ids as flat ids of the grid itself."""
+        coords = np.unravel_index(flat, self.padded_shape)
+        inner = tuple(n - 2 for n in self.padded_shape)
+        return np.asarray(np.ravel_multi_index(tuple(c - 1 for c in coords), inner), dtype=np.int64)
 
 
 def _finish(
@@ -152,8 +158,8 @@ def _finish(
     dist, route = _visit_metrics(visits, vpar, g.shape, g.sqrt)
     return GridSearch(
         status=int(status),
-        path=path,
-        visits=visits,
+        path=g.unpad(path),
+        visits=g.unpad(visits),
         expansions=int(expansions),
         S_lb=math.fsum(dist.tolist()),
         S_route=math.fsum(route.tolist()) if len(visits) >= 2 else 0.0,
@@ -200,21 +206,26 @@ def _less(f: np.ndarray, h: np.ndarray, c: np.ndarray, i: int, j: int) -> bool: 
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _sift_up(f, h, c, v, pos):  # type: ignore[no-untyped-def]  # pragma: no cover
+def _push(f, h, c, v, n, fi, hi, ci, vi):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Put entry (fi, hi, ci, vi) into the heap of n entries (room for n + 1)."""
+    pos = n
     while pos > 0:
         up = (pos - 1) >> 1
-        if _less(f, h, c, pos, up):
-            f[pos], f[up] = f[up], f[pos]
-            h[pos], h[up] = h[up], h[pos]
-            c[pos], c[up] = c[up], c[pos]
-            v[pos], v[up] = v[up], v[pos]
+        if fi < f[up] or (fi == f[up] and (hi < h[up] or (hi == h[up] and ci < c[up]))):
+            f[pos], h[pos], c[pos], v[pos] = f[up], h[up], c[up], v[up]
             pos = up
         else:
             break
+    f[pos], h[pos], c[pos], v[pos] = fi, hi, ci, vi
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _sift_down(f, h, c, v, n):  # type: ignore[no-untyped-def]  # pragma: no cover
+def _pop(f, h, c, v, n):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Remove the top of the heap of n entries (it is read before); n - 1 remain."""
+    n -= 1
+    if n == 0:
+        return
+    fi, hi, ci, vi = f[n], h[n], c[n], v[n]
     pos = 0
     while True:
         a = 2 * pos + 1
@@ -222,14 +233,12 @@ def _sift_down(f, h, c, v, n):  # type: ignore[no-untyped-def]  # pragma: no cov
             break
         b = a + 1
         s = b if b < n and _less(f, h, c, b, a) else a
-        if _less(f, h, c, s, pos):
-            f[pos], f[s] = f[s], f[pos]
-            h[pos], h[s] = h[s], h[pos]
-            c[pos], c[s] = c[s], c[pos]
-            v[pos], v[s] = v[s], v[pos]
+        if f[s] < fi or (f[s] == fi and (h[s] < hi or (h[s] == hi and c[s] < ci))):
+            f[pos], h[pos], c[pos], v[pos] = f[s], h[s], c[s], v[s]
             pos = s
         else:
             break
+    f[pos], h[pos], c[pos], v[pos] = fi, hi, ci, vi
 
 
 @numba.njit(cache=True, nogil=True)
@@ -240,13 +249,8 @@ def _grow_f(a: np.ndarray) -> np.ndarray:  # pragma: no cover
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _neighbour(p, pc, k, shape, offsets, deltas, occ, boxes, box_n, corner_cutting):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """Flat id of neighbour k of p if the robot may step there, else -1."""
-    m = shape.shape[0]
-    for a in range(m):
-        x = pc[a] + offsets[k, a]
-        if x < 0 or x >= shape[a]:
-            return -1
+def _neighbour(p, k, deltas, occ, boxes, box_n, corner_cutting):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Flat id of neighbour k of p if the robot may step there, else -1 (padded grid)."""
     n = p + deltas[k]
     if occ[n]:
         return -1
@@ -284,8 +288,6 @@ def _trace(parent: np.ndarray, goal: int) -> np.ndarray:  # pragma: no cover
 def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
     occ,
     shape,
-    strides,
-    offsets,
     deltas,
     costs,
     boxes,
@@ -311,7 +313,6 @@ def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
     hh = np.empty(1024)
     hc = np.empty(1024, dtype=np.int64)
     hv = np.empty(1024, dtype=np.int64)
-    pc = np.empty(m, dtype=np.int64)
     nc = np.empty(m, dtype=np.int64)
     diff = np.empty(m, dtype=np.int64)
     counter = 0
@@ -328,10 +329,8 @@ def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
             status = EXPANSION_LIMIT
             break
         f, hp, p = hf[0], hh[0], hv[0]
+        _pop(hf, hh, hc, hv, n_heap)
         n_heap -= 1
-        if n_heap > 0:
-            hf[0], hh[0], hc[0], hv[0] = hf[n_heap], hh[n_heap], hc[n_heap], hv[n_heap]
-            _sift_down(hf, hh, hc, hv, n_heap)
         if closed[p] or f > g[p] + hp + tol:
             continue
         closed[p] = True
@@ -348,10 +347,9 @@ def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
             status = SUCCESS
             path = _trace(parent, goal)
             break
-        _decode(p, shape, pc)
         gp = g[p]
         for k in range(deltas.shape[0]):
-            n = _neighbour(p, pc, k, shape, offsets, deltas, occ, boxes, box_n, corner_cutting)
+            n = _neighbour(p, k, deltas, occ, boxes, box_n, corner_cutting)
             if n < 0:
                 continue
             gn = gp + costs[k]
@@ -363,9 +361,8 @@ def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
             hn = _h(n, shape, goal_coords, nc, diff)
             if n_heap == hf.shape[0]:
                 hf, hh, hc, hv = _grow_f(hf), _grow_f(hh), _grow_f(hc), _grow_f(hv)
-            hf[n_heap], hh[n_heap], hc[n_heap], hv[n_heap] = gn + hn, hn, counter, n
+            _push(hf, hh, hc, hv, n_heap, gn + hn, hn, counter, n)
             counter += 1
-            _sift_up(hf, hh, hc, hv, n_heap)
             n_heap += 1
     return status, path, visits[:n_visits].copy(), vpar[:n_visits].copy(), expansions
 
@@ -374,8 +371,6 @@ def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
 def _bf(  # type: ignore[no-untyped-def]  # pragma: no cover
     occ,
     shape,
-    strides,
-    offsets,
     deltas,
     boxes,
     box_n,
@@ -396,7 +391,6 @@ def _bf(  # type: ignore[no-untyped-def]  # pragma: no cover
     hh = np.zeros(1024)
     hc = np.empty(1024, dtype=np.int64)
     hv = np.empty(1024, dtype=np.int64)
-    pc = np.empty(m, dtype=np.int64)
     nc = np.empty(m, dtype=np.int64)
     diff = np.empty(m, dtype=np.int64)
     counter = 0
@@ -411,10 +405,8 @@ def _bf(  # type: ignore[no-untyped-def]  # pragma: no cover
             status = EXPANSION_LIMIT
             break
         p = hv[0]
+        _pop(hf, hh, hc, hv, n_heap)
         n_heap -= 1
-        if n_heap > 0:
-            hf[0], hh[0], hc[0], hv[0] = hf[n_heap], hh[n_heap], hc[n_heap], hv[n_heap]
-            _sift_down(hf, hh, hc, hv, n_heap)
         if n_visits == visits.shape[0]:
             visits = _grow_f(visits)
             vpar = _grow_f(vpar)
@@ -422,9 +414,8 @@ def _bf(  # type: ignore[no-untyped-def]  # pragma: no cover
         visits[n_visits] = p
         vpar[n_visits] = -1 if parent[p] < 0 else visit_index[parent[p]]
         n_visits += 1
-        _decode(p, shape, pc)
         for k in range(deltas.shape[0]):
-            n = _neighbour(p, pc, k, shape, offsets, deltas, occ, boxes, box_n, corner_cutting)
+            n = _neighbour(p, k, deltas, occ, boxes, box_n, corner_cutting)
             if n < 0 or parent[n] != -2:
                 continue
             parent[n] = p
@@ -434,14 +425,8 @@ def _bf(  # type: ignore[no-untyped-def]  # pragma: no cover
                 break
             if n_heap == hf.shape[0]:
                 hf, hh, hc, hv = _grow_f(hf), _grow_f(hh), _grow_f(hc), _grow_f(hv)
-            hf[n_heap], hh[n_heap], hc[n_heap], hv[n_heap] = (
-                _h(n, shape, goal_coords, nc, diff),
-                0.0,
-                counter,
-                n,
-            )
+            _push(hf, hh, hc, hv, n_heap, _h(n, shape, goal_coords, nc, diff), 0.0, counter, n)
             counter += 1
-            _sift_up(hf, hh, hc, hv, n_heap)
             n_heap += 1
     expansions = n_visits
     if status == SUCCESS:  # the goal is the last visit
@@ -478,12 +463,11 @@ def _visit_metrics(visits, vpar, shape, sqrt):  # type: ignore[no-untyped-def]  
     levels = 1
     while (1 << levels) <= (depth.max() if n > 0 else 0):
         levels += 1
-    up = np.zeros((levels, n), dtype=np.int64)
+    up = np.zeros((n, levels), dtype=np.int64)  # up[i, k]: node-major, one cache line
     for i in range(1, n):
-        up[0, i] = vpar[i]
-    for k in range(1, levels):
-        for i in range(n):
-            up[k, i] = up[k - 1, up[k - 1, i]]
+        up[i, 0] = vpar[i]
+        for k in range(1, levels):  # ancestors come first: their rows are complete
+            up[i, k] = up[up[i, k - 1], k - 1]
     dist = np.empty(max(0, n - 1))
     route = np.empty(max(0, n - 1))
     for i in range(n - 1):
@@ -499,13 +483,13 @@ def _visit_metrics(visits, vpar, shape, sqrt):  # type: ignore[no-untyped-def]  
         k = 0
         while lift > 0:
             if lift & 1:
-                x = up[k, x]
+                x = up[x, k]
             lift >>= 1
             k += 1
         if x != y:
             for k in range(levels - 1, -1, -1):
-                if up[k, x] != up[k, y]:
-                    x, y = up[k, x], up[k, y]
-            x = up[0, x]
+                if up[x, k] != up[y, k]:
+                    x, y = up[x, k], up[y, k]
+            x = up[x, 0]
         route[i] = cost[i] + cost[i + 1] - 2.0 * cost[x]
     return dist, route
