@@ -26,11 +26,13 @@ import math
 import os
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from hdplan.api import plan
+from hdplan.grid import path_length
 from hdplan.planners import hdi
 from hdplan.planners.base import Problem
 from hdplan.reproduce.bench import bare_collision_loop
@@ -119,12 +121,155 @@ def bench_hdi_maze(repeat: int) -> None:
     )
 
 
+def bench_grid(repeat: int, plain: bool) -> None:
+    from skimage.graph import MCP_Geometric
+
+    from hdplan.planners import astar, bf
+
+    print("[2] A*/BF on a known grid (corner cutting) vs skimage MCP_Geometric, CPU seconds")
+    print(
+        "    grid            planner  kernel[s]  python loop[s]  MCP[s]  kernel/MCP  P      MCP P"
+    )
+    problems = []
+    target = load_target(None, resolution=7)
+    assert target.scene is not None
+    occ = target.scene.world(7, lazy=False, progress=False).occupancy()
+    problems.append(("scene 128^3", occ, target.start, target.goal))
+    maze = load_maze()
+    if maze is not None:
+        problems.append(("maze512-1-1", maze.occupancy, maze.scenario.start, maze.scenario.goal))
+    for name, grid, s, g in problems:
+
+        def mcp(grid: Any = grid, s: Any = s, g: Any = g) -> float:
+            m = MCP_Geometric(np.where(grid, np.inf, 1.0), fully_connected=True)
+            m.find_costs([s], [g])
+            return path_length([tuple(int(x) for x in c) for c in m.traceback(g)])
+
+        t_mcp, p_mcp = cpu_best_of(repeat, mcp)
+        for planner, module in (("astar", astar), ("bf", bf)):
+
+            def run(planner: str = planner, grid: Any = grid, s: Any = s, g: Any = g) -> PlanResult:
+                return plan(grid, s, g, planner=planner, eager=True)
+
+            t_k, r_k = cpu_best_of(repeat, run)
+            t_py, same_py = math.nan, "-"
+            if plain:
+                saved = module.known_grid
+                module.known_grid = lambda problem, sensor: None
+                try:
+                    t_py, r_py = cpu_best_of(1, run)
+                finally:
+                    module.known_grid = saved
+                same_py = str(same(r_k, r_py))
+            print(
+                f"    {name:15s} {planner:7s} {t_k:9.3f}  {t_py:14.3f}  {t_mcp:6.3f}"
+                f"  {t_k / t_mcp:10.2f}  {r_k.P:.2f}  {p_mcp:.2f}  same as loop: {same_py}"
+            )
+
+
+def cpu_best_of(repeat: int, fn: Callable[[], Any]) -> tuple[float, Any]:
+    """The least CPU time [s] of ``repeat`` calls (CPU time: the machine may be loaded)."""
+    best, out = math.inf, None
+    for _ in range(repeat):
+        t0 = time.process_time()
+        out = fn()
+        best = min(best, time.process_time() - t0)
+    return best, out
+
+
+SCALING_CODE = """
+import json, resource, sys, time
+from hdplan.api import plan
+from hdplan.grid import path_length
+from hdplan.targets import load_target
+import numpy as np
+lev = int(sys.argv[1])
+wall = np.zeros((8, 8), dtype=bool)
+wall[1:7, 4] = True
+plan(wall, (4, 0), (4, 7), planner="hdi")  # load the compiled selection first
+t = load_target(None, resolution=lev)
+w = t.scene.world(lev)
+def rss_now():
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * resource.getpagesize() / 2**20
+rss0 = rss_now()
+t0 = time.perf_counter(); c0 = time.process_time()
+r = plan(w, t.start, t.goal, planner="hdi")
+wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+rss1 = rss_now()
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+print(json.dumps(dict(l=lev, wall=wall, cpu=cpu, checks=r.checks, N=r.N,
+      rss_mb=peak, rss_above_mb=rss1 - rss0, status=r.status.value)))
+"""
+
+
+def bench_scaling(levels: list[int], out: Path) -> None:
+    """HD-I lazy on the default scene against resolution, one fresh process per level."""
+    import json
+    import subprocess
+    import sys
+
+    print("[3] HD-I lazy scaling, default scene (3 joints), one process per level")
+    print("    l  cells       checks   N      wall[s]  CPU[s]  peak RSS[MB]  grown[MB]  B/check")
+    rows = []
+    for lev in levels:
+        res = subprocess.run(
+            [sys.executable, "-c", SCALING_CODE, str(lev)],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        row = json.loads(res.stdout.strip().splitlines()[-1])
+        rows.append(row)
+        print(
+            f"    {lev}  {8**lev:10d}  {row['checks']:7d}  {row['N']:5d}  {row['wall']:7.2f}"
+            f"  {row['cpu']:6.2f}  {row['rss_mb']:12.0f}  {row['rss_above_mb']:9.1f}"
+            f"  {row['rss_above_mb'] * 2**20 / max(1, row['checks']):7.0f}"
+        )
+    _scaling_plot(rows, out)
+    print(f"wrote {out}")
+
+
+def _scaling_plot(rows: list[dict[str, Any]], out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from hdplan.files import atomic_output
+
+    ls = [r["l"] for r in rows]
+    fig, axes = plt.subplots(1, 3, figsize=(11, 3.2))
+    axes[0].semilogy(ls, [r["wall"] for r in rows], "o-", label="wall")
+    axes[0].semilogy(ls, [r["cpu"] for r in rows], "s--", label="CPU")
+    axes[0].set_ylabel("planning time [s]")
+    axes[0].legend()
+    axes[1].semilogy(ls, [r["checks"] for r in rows], "o-")
+    axes[1].set_ylabel("collision checks")
+    axes[2].plot(ls, [r["rss_above_mb"] for r in rows], "o-")
+    axes[2].set_ylabel("RSS grown while planning [MB]")
+    for ax in axes:
+        ax.set_xlabel("resolution l (2^l cells per joint)")
+        ax.grid(True, alpha=0.3)
+    fig.suptitle("HD-I, lazy, default scene (3 joints), under load")
+    fig.tight_layout()
+    with atomic_output(out) as tmp:
+        fig.savefig(tmp, format="png", dpi=100)
+    plt.close(fig)
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--levels", type=int, nargs="+", default=[7, 8, 9])
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--no-maze", action="store_true", help="skip maze512-1-1")
     parser.add_argument("--no-grid", action="store_true", help="skip the known-grid A*/BF part")
+    parser.add_argument("--no-plain", action="store_true", help="skip the Python A*/BF loops")
+    parser.add_argument("--no-scaling", action="store_true", help="skip the scaling table")
+    parser.add_argument("--scaling-levels", type=int, nargs="+", default=[5, 6, 7, 8, 9])
+    parser.add_argument(
+        "--plot", type=Path, default=Path("renders/speed_scaling.png"), help="scaling plot"
+    )
     args = parser.parse_args(argv)
     load = os.getloadavg()[0]
     print(f"load average {load:.2f} before the run ({os.cpu_count()} CPUs): timings under load")
@@ -136,6 +281,10 @@ def main(argv: list[str] | None = None) -> None:
     bench_hdi_scene(args.levels, args.repeat)
     if not args.no_maze:
         bench_hdi_maze(args.repeat)
+    if not args.no_grid:
+        bench_grid(args.repeat, plain=not args.no_plain)
+    if not args.no_scaling:
+        bench_scaling(args.scaling_levels, args.plot)
 
 
 if __name__ == "__main__":

@@ -5,7 +5,9 @@ The same rule, in the same floating-point operations, as the NumPy version in
 scoring the seeds (the last ``seeds`` opened nodes and the lowest-h node), then
 score only the nodes whose h does not exceed that bound (q >= h since m >= 0), and
 among the scores within ``tie`` of the lowest take the lower h, then the earlier
-node. The route m from the anchor a to x is cost(a) + cost(x) - 2 cost(lca), with
+node. A second, cheaper bound (m >= |cost(anchor) - cost(x)|) skips most of the
+lifting; with its margin it drops only nodes the NumPy version scores and cannot
+pick. The route m from the anchor a to x is cost(a) + cost(x) - 2 cost(lca), with
 the lca lifted by the tree's binary-lifting table; the lca is unique, so the score
 is the same float the NumPy version computes (numba does not fuse a * b + c
 without fastmath). Compiled once and cached on disk (``cache=True``).
@@ -15,6 +17,9 @@ from __future__ import annotations
 
 import numba
 import numpy as np
+
+# Far above the rounding of route bounds (costs < 1e6 cells: rounding < 1e-9).
+_MARGIN = 1e-6
 
 
 @numba.njit(cache=True, nogil=True)
@@ -57,13 +62,20 @@ def select(
         if q < q0:
             q0 = q
     bound = q0 + tie
+    # A cheaper bound first: the route is at least |cost(anchor) - cost(x)| (the lca
+    # costs no more than either end), so q >= alpha * |cost(a) - cost(x)| + h. With a
+    # margin far above the rounding of either float, no node that can reach the lowest
+    # q, or tie with it, is skipped: the candidates that matter are those of the NumPy
+    # version.
+    loose = bound + _MARGIN
+    c_anchor = cost[anchor]
     # Score the candidates once; keep them to apply the tie rule against the true minimum.
     cand = np.empty(n, dtype=np.intp)
     qs = np.empty(n, dtype=np.float64)
     m = 0
     q_min = np.inf
     for i in range(n):
-        if h[i] <= bound:
+        if h[i] <= bound and alpha * abs(c_anchor - cost[ids[i]]) + h[i] <= loose:
             q = alpha * _route(ids[i], anchor, on_path, up, cost) + h[i]
             cand[m] = i
             qs[m] = q
