@@ -16,6 +16,9 @@ On the default scene at resolution 7 (128^3 = 2097152 cells):
    and quality mode, ``--frames`` frames each;
 5. OMPL side by side (``scripts/bench_peers.py``, skipped with ``--no-peers`` or
    without the extra hdplan[peers]): every shipped scene, medians of 10 seeds.
+6. planning speed (``scripts/bench_speed.py``, skipped with ``--no-speed``): HD-I
+   against a bare MuJoCo loop over the cells it sensed at l = 7, 8, 9, the compiled
+   known-grid A*/BF against MCP_Geometric, and HD-I's scaling plot (about 3 minutes).
 
 Times are the best of ``--repeat`` runs (other processes on the machine add noise).
 
@@ -42,6 +45,7 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3, help="best of this many runs")
     parser.add_argument("--no-render", action="store_true", help="skip the rendering benchmark")
     parser.add_argument("--no-peers", action="store_true", help="skip the OMPL side by side")
+    parser.add_argument("--no-speed", action="store_true", help="skip scripts/bench_speed.py")
     parser.add_argument("--out", type=Path, default=None, help="folder (renders/tables)")
     args = parser.parse_args()
 
@@ -68,11 +72,16 @@ def main() -> None:
 
         if not peers.have_ompl():
             print(f"[5] OMPL side by side skipped: {peers.INSTALL_HINT} installs OMPL")
-            return
-        import bench_peers  # scripts/bench_peers.py, beside this file
+        else:
+            import bench_peers  # scripts/bench_peers.py, beside this file
 
-        print("\n[5] OMPL side by side")
-        bench_peers.main(["--out", str(args.out)] if args.out else [])
+            print("\n[5] OMPL side by side")
+            bench_peers.main(["--out", str(args.out)] if args.out else [])
+    if not args.no_speed:
+        import bench_speed  # scripts/bench_speed.py, beside this file
+
+        print("\n[6] planning speed")
+        bench_speed.main(["--repeat", "1"])
 
 
 if __name__ == "__main__":

@@ -41,6 +41,15 @@ from hdplan.result import PlanResult
 from hdplan.sensing import Sensor
 from hdplan.targets import load_target
 
+REPO = Path(__file__).resolve().parents[1]
+_LINES: list[str] = []
+
+
+def say(line: str) -> None:
+    """Print a line of the report and keep it for ``renders/tables/speed.md``."""
+    print(line)
+    _LINES.append(line)
+
 
 def best_of(repeat: int, fn: Callable[[], Any]) -> tuple[float, Any]:
     best, out = math.inf, None
@@ -72,8 +81,12 @@ def hdi_run(world: Any, start: Any, goal: Any, *, numpy_select: bool) -> tuple[P
 
 
 def bench_hdi_scene(levels: list[int], repeat: int) -> None:
-    print("[1] HD-I lazy, default scene: planning vs a bare MuJoCo loop over the same cells")
-    print("    l  checks  compiled[s]  numpy[s]  bare loop[s]  compiled/loop  numpy/loop  same")
+    say("[1] HD-I lazy, default scene: planning vs a bare MuJoCo loop over the same cells")
+    say("    wall: best of --repeat; CPU: this process's CPU time (all its threads)")
+    say(
+        "    l  checks  compiled[s]  numpy[s]  bare loop[s]  compiled/loop  numpy/loop  same"
+        "   CPU[s]  loop CPU  CPU ratio"
+    )
     for lev in levels:
         hdi_scene_row(lev, repeat)
 
@@ -87,20 +100,23 @@ def hdi_scene_row(lev: int, repeat: int) -> None:
         return hdi_run(scene.world(lev), target.start, target.goal, numpy_select=numpy_select)
 
     t_fast, (r_fast, sensor) = best_of(repeat, lambda: run(False))
+    c_fast, _ = cpu_best_of(repeat, lambda: run(False))
     t_np, (r_np, _) = best_of(repeat, lambda: run(True))
     q = scene.configs(np.asarray(sensor.sensed), lev)
     loop = bare_collision_loop(scene.path, scene.joint_names)
     t_loop, _ = best_of(repeat, lambda: loop(q))
-    print(
+    c_loop, _ = cpu_best_of(repeat, lambda: loop(q))
+    say(
         f"    {lev}  {r_fast.checks:6d}  {t_fast:11.3f}  {t_np:8.3f}  {t_loop:12.3f}"
-        f"  {t_fast / t_loop:13.1f}  {t_np / t_loop:10.1f}  {same(r_fast, r_np)}"
+        f"  {t_fast / t_loop:13.1f}  {t_np / t_loop:10.1f}  {same(r_fast, r_np)!s:5s}"
+        f"  {c_fast:8.3f}  {c_loop:8.3f}  {c_fast / c_loop:7.1f}"
     )
 
 
 def bench_hdi_maze(repeat: int) -> None:
     maze = load_maze()
     if maze is None:
-        print("[1b] maze512-1-1 not found (set HDPLAN_BENCHMARKS): skipped")
+        say("[1b] maze512-1-1 not found (set HDPLAN_BENCHMARKS): skipped")
         return
     s, g = maze.scenario.start, maze.scenario.goal
     t_fast, r_fast = best_of(
@@ -114,7 +130,7 @@ def bench_hdi_maze(repeat: int) -> None:
         )
     finally:
         hdi._select = saved
-    print(
+    say(
         f"[1b] HD-I on maze512-1-1 (no corner cutting): compiled selection {t_fast:.2f} s, "
         f"NumPy selection {t_np:.2f} s ({t_np / t_fast:.1f}x), N {r_fast.N}, "
         f"same result {same(r_fast, r_np)}"
@@ -126,10 +142,8 @@ def bench_grid(repeat: int, plain: bool) -> None:
 
     from hdplan.planners import astar, bf
 
-    print("[2] A*/BF on a known grid (corner cutting) vs skimage MCP_Geometric, CPU seconds")
-    print(
-        "    grid            planner  kernel[s]  python loop[s]  MCP[s]  kernel/MCP  P      MCP P"
-    )
+    say("[2] A*/BF on a known grid (corner cutting) vs skimage MCP_Geometric, CPU seconds")
+    say("    grid            planner  kernel[s]  python loop[s]  MCP[s]  kernel/MCP  P      MCP P")
     problems = []
     target = load_target(None, resolution=7)
     assert target.scene is not None
@@ -161,7 +175,7 @@ def bench_grid(repeat: int, plain: bool) -> None:
                 finally:
                     module.known_grid = saved
                 same_py = str(same(r_k, r_py))
-            print(
+            say(
                 f"    {name:15s} {planner:7s} {t_k:9.3f}  {t_py:14.3f}  {t_mcp:6.3f}"
                 f"  {t_k / t_mcp:10.2f}  {r_k.P:.2f}  {p_mcp:.2f}  same as loop: {same_py}"
             )
@@ -180,7 +194,6 @@ def cpu_best_of(repeat: int, fn: Callable[[], Any]) -> tuple[float, Any]:
 SCALING_CODE = """
 import json, resource, sys, time
 from hdplan.api import plan
-from hdplan.grid import path_length
 from hdplan.targets import load_target
 import numpy as np
 lev = int(sys.argv[1])
@@ -209,8 +222,8 @@ def bench_scaling(levels: list[int], out: Path) -> None:
     import subprocess
     import sys
 
-    print("[3] HD-I lazy scaling, default scene (3 joints), one process per level")
-    print("    l  cells       checks   N      wall[s]  CPU[s]  peak RSS[MB]  grown[MB]  B/check")
+    say("[3] HD-I lazy scaling, default scene (3 joints), one process per level")
+    say("    l  cells       checks   N      wall[s]  CPU[s]  peak RSS[MB]  grown[MB]  B/check")
     rows = []
     for lev in levels:
         res = subprocess.run(
@@ -221,13 +234,13 @@ def bench_scaling(levels: list[int], out: Path) -> None:
         )
         row = json.loads(res.stdout.strip().splitlines()[-1])
         rows.append(row)
-        print(
+        say(
             f"    {lev}  {8**lev:10d}  {row['checks']:7d}  {row['N']:5d}  {row['wall']:7.2f}"
             f"  {row['cpu']:6.2f}  {row['rss_mb']:12.0f}  {row['rss_above_mb']:9.1f}"
             f"  {row['rss_above_mb'] * 2**20 / max(1, row['checks']):7.0f}"
         )
     _scaling_plot(rows, out)
-    print(f"wrote {out}")
+    say(f"wrote {out.relative_to(REPO) if out.is_relative_to(REPO) else out}")
 
 
 def _scaling_plot(rows: list[dict[str, Any]], out: Path) -> None:
@@ -268,16 +281,26 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--no-scaling", action="store_true", help="skip the scaling table")
     parser.add_argument("--scaling-levels", type=int, nargs="+", default=[5, 6, 7, 8, 9])
     parser.add_argument(
-        "--plot", type=Path, default=Path("renders/speed_scaling.png"), help="scaling plot"
+        "--plot", type=Path, default=REPO / "renders" / "speed_scaling.png", help="scaling plot"
+    )
+    parser.add_argument(
+        "--table",
+        type=Path,
+        default=REPO / "renders" / "tables" / "speed.md",
+        help="where the report goes",
     )
     args = parser.parse_args(argv)
+    if argv is None:
+        import sys
+
+        argv = sys.argv[1:]
     load = os.getloadavg()[0]
-    print(f"load average {load:.2f} before the run ({os.cpu_count()} CPUs): timings under load")
+    say(f"load average {load:.2f} before the run ({os.cpu_count()} CPUs): timings under load")
     t0 = time.perf_counter()
     wall = np.zeros((8, 8), dtype=bool)
     wall[1:7, 4] = True  # HD-I must go round it: the selection runs
     plan(wall, (4, 0), (4, 7), planner="hdi")
-    print(f"numba cache load / compile on first call: {time.perf_counter() - t0:.2f} s")
+    say(f"numba cache load / compile on first call: {time.perf_counter() - t0:.2f} s")
     bench_hdi_scene(args.levels, args.repeat)
     if not args.no_maze:
         bench_hdi_maze(args.repeat)
@@ -285,6 +308,13 @@ def main(argv: list[str] | None = None) -> None:
         bench_grid(args.repeat, plain=not args.no_plain)
     if not args.no_scaling:
         bench_scaling(args.scaling_levels, args.plot)
+    if args.table is not None:
+        from hdplan.files import write_text
+
+        cmd = "python scripts/bench_speed.py " + " ".join(argv if argv is not None else [])
+        text = "# Planning speed\n\n`" + cmd.strip() + "`\n\n```\n" + "\n".join(_LINES) + "\n```\n"
+        write_text(args.table, text)
+        print(f"wrote {args.table}")
 
 
 if __name__ == "__main__":
