@@ -101,3 +101,39 @@ def test_known_grid_kernel_start_is_goal() -> None:
     occ = np.zeros((5, 5, 5), dtype=bool)
     r = hdplan.plan(occ, (2, 2, 2), (2, 2, 2), planner="astar", eager=True)
     assert r.status is Status.SUCCESS and r.path == ((2, 2, 2),) and r.expansions == 1
+
+
+def test_search_tree_compiled_bookkeeping_matches_naive_walks() -> None:
+    """SearchTree's compiled lifting table and anchor moves against plain parent walks."""
+    from hdplan.tree import SearchTree
+
+    rng = np.random.default_rng(7)
+    tree = SearchTree((0,), capacity=4)
+    parents = [-1]
+    for i in range(1, 600):
+        # Mostly deep chains (long routes), sometimes a branch off an early node.
+        p = i - 1 if rng.random() < 0.8 else int(rng.integers(0, i))
+        tree.add((i,), p, 1.0)
+        parents.append(p)
+
+    def root_path(x: int) -> list[int]:
+        out = [x]
+        while parents[out[-1]] >= 0:
+            out.append(parents[out[-1]])
+        return out
+
+    for i in range(len(parents)):
+        for k in range(tree.up.shape[0]):
+            a = i
+            for _ in range(1 << k):
+                a = max(parents[a], 0)
+            assert tree.up[k, i] == a, (i, k)
+    anchor = 0
+    for node in rng.integers(0, len(parents), size=200).tolist():
+        up, down = root_path(anchor), root_path(node)
+        lca = next(x for x in up if x in set(down))
+        want = up[: up.index(lca) + 1] + down[: down.index(lca)][::-1]
+        assert tree.move_anchor(node) == want
+        marked = set(np.flatnonzero(tree.on_path[: len(parents)]).tolist())
+        assert marked == set(root_path(node))
+        anchor = node

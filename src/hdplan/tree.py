@@ -8,6 +8,7 @@ with thousands of others are found at once by binary lifting over numpy arrays.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 import numpy.typing as npt
 
@@ -57,12 +58,7 @@ class SearchTree:
         self.cost[i] = self.cost[parent] + step_cost
         if d >= (1 << self.up.shape[0]):
             self._add_level()
-        up = self.up
-        a = parent
-        up[0, i] = a
-        for k in range(1, up.shape[0]):
-            a = int(up[k - 1, a])
-            up[k, i] = a
+        _fill_lifting(self.up, i, parent)
         return i
 
     def lca(self, a: IntArray, b: IntArray) -> IntArray:
@@ -90,17 +86,9 @@ class SearchTree:
 
     def move_anchor(self, node: int) -> list[int]:
         """Move the anchor to ``node``; return the tree route walked (ids, both ends)."""
-        parent, on_path = self.parent, self.on_path
-        down = [node]  # node up to the first ancestor on the anchor's path: the LCA
-        while not on_path[down[-1]]:
-            down.append(int(parent[down[-1]]))
-        up = [self.anchor]
-        while up[-1] != down[-1]:
-            up.append(int(parent[up[-1]]))
-        on_path[up[:-1]] = False
-        on_path[down] = True
+        route = _move_anchor(self.parent, self.on_path, self.anchor, node)
         self.anchor = node
-        return up + down[-2::-1]
+        return list(route.tolist())
 
     def anchor_route_lengths(self, b: IntArray) -> npt.NDArray[np.float64]:
         """Lengths of the tree routes from the anchor to each node of b.
@@ -157,3 +145,48 @@ class SearchTree:
     def _add_level(self) -> None:
         prev = self.up[-1]
         self.up = np.vstack([self.up, prev[prev]])
+
+
+# -- compiled parts (integer bookkeeping only: nothing here rounds) ----------------------
+
+
+@numba.njit(cache=True, nogil=True)
+def _fill_lifting(up: IntArray, i: int, parent: int) -> None:  # pragma: no cover - compiled
+    """up[k, i] = the 2^k-th ancestor of the new node i."""
+    a = parent
+    up[0, i] = a
+    for k in range(1, up.shape[0]):
+        a = up[k - 1, a]
+        up[k, i] = a
+
+
+@numba.njit(cache=True, nogil=True)
+def _move_anchor(
+    parent: IntArray, on_path: npt.NDArray[np.bool_], anchor: int, node: int
+) -> IntArray:  # pragma: no cover - compiled
+    """Re-mark the anchor's root path for ``node``; the tree route walked, both ends."""
+    # node up to the first ancestor on the anchor's path (the LCA), then anchor up to it.
+    n_down = 1
+    x = node
+    while not on_path[x]:
+        x = parent[x]
+        n_down += 1
+    lca = x
+    n_up = 1
+    x = anchor
+    while x != lca:
+        x = parent[x]
+        n_up += 1
+    route = np.empty(n_up + n_down - 1, dtype=np.intp)
+    x = anchor
+    for j in range(n_up - 1):
+        route[j] = x
+        on_path[x] = False
+        x = parent[x]
+    route[n_up - 1] = lca
+    x = node
+    for j in range(n_down - 1):
+        route[n_up + n_down - 2 - j] = x
+        on_path[x] = True
+        x = parent[x]
+    return route
