@@ -152,6 +152,12 @@ def bench_grid(repeat: int, plain: bool) -> None:
     maze = load_maze()
     if maze is not None:
         problems.append(("maze512-1-1", maze.occupancy, maze.scenario.start, maze.scenario.goal))
+        voxels = maze.path.parent / "Simple.3dmap"
+        if voxels.is_file():  # the Moving AI 3-D map, its longest problem
+            from hdplan import maps
+
+            scen = max(maps.load_scenarios(f"{voxels}.3dscen"), key=lambda sc: sc.optimal)
+            problems.append(("Simple.3dmap", maps.load(voxels), scen.start, scen.goal))
     for name, grid, s, g in problems:
 
         def mcp(grid: Any = grid, s: Any = s, g: Any = g) -> float:
@@ -276,6 +282,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--levels", type=int, nargs="+", default=[7, 8, 9])
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--no-maze", action="store_true", help="skip maze512-1-1")
+    parser.add_argument("--no-hdi", action="store_true", help="skip the HD-I part [1]")
     parser.add_argument("--no-grid", action="store_true", help="skip the known-grid A*/BF part")
     parser.add_argument("--no-plain", action="store_true", help="skip the Python A*/BF loops")
     parser.add_argument("--no-scaling", action="store_true", help="skip the scaling table")
@@ -299,11 +306,13 @@ def main(argv: list[str] | None = None) -> None:
     t0 = time.perf_counter()
     wall = np.zeros((8, 8), dtype=bool)
     wall[1:7, 4] = True  # HD-I must go round it: the selection runs
-    plan(wall, (4, 0), (4, 7), planner="hdi")
+    for planner in ("hdi", "astar", "bf"):  # load every compiled kernel once
+        plan(wall, (4, 0), (4, 7), planner=planner, eager=planner != "hdi")
     say(f"numba cache load / compile on first call: {time.perf_counter() - t0:.2f} s")
-    bench_hdi_scene(args.levels, args.repeat)
-    if not args.no_maze:
-        bench_hdi_maze(args.repeat)
+    if not args.no_hdi:
+        bench_hdi_scene(args.levels, args.repeat)
+        if not args.no_maze:
+            bench_hdi_maze(args.repeat)
     if not args.no_grid:
         bench_grid(args.repeat, plain=not args.no_plain)
     if not args.no_scaling:

@@ -10,7 +10,8 @@ distinct), and every float is computed by the same operations in the same order
 (:func:`hdplan.grid.distance`, g + step, the route lengths of the visit tree), so
 the results are identical: the tests compare both paths on seeded maps.
 
-Memory: about 26 bytes per grid cell (g, parent, flags) beside the grid itself.
+Memory: up to 26 bytes per grid cell reached (g, parent, flags; zeroed pages are
+mapped only when written) and a padded copy of the grid (1 byte per cell).
 Compiled once and cached on disk (``cache=True``).
 """
 
@@ -27,6 +28,8 @@ from hdplan.grid import LENGTH_TOL, neighbour_offsets_array, offset_costs
 
 # Status codes the kernels return.
 NO_PATH, SUCCESS, EXPANSION_LIMIT = 0, 1, 2
+# A* cell states (bits).
+_SEEN, _CLOSED = 1, 2
 
 
 class GridSearch(NamedTuple):
@@ -273,14 +276,14 @@ def _h(n, shape, goal_coords, nc, diff):  # type: ignore[no-untyped-def]  # prag
 def _trace(parent: np.ndarray, goal: int) -> np.ndarray:  # pragma: no cover
     n = 1
     i = goal
-    while parent[i] >= 0:
-        i = parent[i]
+    while parent[i] > 0:
+        i = parent[i] - 1
         n += 1
     out = np.empty(n, dtype=np.int64)
     i = goal
     for k in range(n - 1, -1, -1):
         out[k] = i
-        i = parent[i]
+        i = parent[i] - 1
     return out
 
 
@@ -302,10 +305,12 @@ def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
 ):
     size = occ.shape[0]
     m = shape.shape[0]
-    g = np.full(size, np.inf)
-    parent = np.full(size, -1, dtype=np.int64)
-    closed = np.zeros(size, dtype=np.bool_)
-    visit_index = np.full(size, -1, dtype=np.int64)
+    # Zeroed (or unread) until a cell is reached, so the OS maps the pages lazily: a
+    # short search in a large grid touches little memory. Ids are stored plus one.
+    g = np.empty(size)  # read only where state has SEEN
+    parent = np.zeros(size, dtype=np.int64)  # parent + 1; 0: none
+    state = np.zeros(size, dtype=np.uint8)  # SEEN | CLOSED
+    visit_index = np.zeros(size, dtype=np.int64)  # visit + 1; 0: not visited
     visits = np.empty(1024, dtype=np.int64)
     vpar = np.empty(1024, dtype=np.int64)
     n_visits = 0
@@ -318,6 +323,7 @@ def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
     counter = 0
     h0 = _h(start, shape, goal_coords, nc, diff)
     g[start] = 0.0
+    state[start] = _SEEN
     hf[0], hh[0], hc[0], hv[0] = h0, h0, counter, start
     counter += 1
     n_heap = 1
@@ -331,17 +337,17 @@ def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
         f, hp, p = hf[0], hh[0], hv[0]
         _pop(hf, hh, hc, hv, n_heap)
         n_heap -= 1
-        if closed[p] or f > g[p] + hp + tol:
+        if state[p] & _CLOSED or f > g[p] + hp + tol:
             continue
-        closed[p] = True
+        state[p] |= _CLOSED
         expansions += 1
-        if visit_index[p] < 0:
+        if visit_index[p] == 0:
             if n_visits == visits.shape[0]:
                 visits = _grow_f(visits)
                 vpar = _grow_f(vpar)
-            visit_index[p] = n_visits
+            visit_index[p] = n_visits + 1
             visits[n_visits] = p
-            vpar[n_visits] = -1 if parent[p] < 0 else visit_index[parent[p]]
+            vpar[n_visits] = visit_index[parent[p] - 1] - 1 if parent[p] > 0 else -1
             n_visits += 1
         if p == goal:
             status = SUCCESS
@@ -353,11 +359,11 @@ def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
             if n < 0:
                 continue
             gn = gp + costs[k]
-            if g[n] <= gn + tol_improve:
+            if state[n] & _SEEN and g[n] <= gn + tol_improve:
                 continue
             g[n] = gn
-            parent[n] = p
-            closed[n] = False
+            parent[n] = p + 1
+            state[n] = _SEEN  # re-opens an improved CLOSED cell
             hn = _h(n, shape, goal_coords, nc, diff)
             if n_heap == hf.shape[0]:
                 hf, hh, hc, hv = _grow_f(hf), _grow_f(hh), _grow_f(hc), _grow_f(hv)
@@ -382,8 +388,9 @@ def _bf(  # type: ignore[no-untyped-def]  # pragma: no cover
 ):
     size = occ.shape[0]
     m = shape.shape[0]
-    parent = np.full(size, -2, dtype=np.int64)  # -2: not generated; the start's is -1
-    visit_index = np.full(size, -1, dtype=np.int64)
+    parent = np.zeros(size, dtype=np.int64)  # parent + 1; 0: none (pages mapped lazily)
+    seen = np.zeros(size, dtype=np.bool_)
+    visit_index = np.zeros(size, dtype=np.int64)  # visit + 1
     visits = np.empty(1024, dtype=np.int64)
     vpar = np.empty(1024, dtype=np.int64)
     n_visits = 0
@@ -394,7 +401,7 @@ def _bf(  # type: ignore[no-untyped-def]  # pragma: no cover
     nc = np.empty(m, dtype=np.int64)
     diff = np.empty(m, dtype=np.int64)
     counter = 0
-    parent[start] = -1
+    seen[start] = True
     hf[0], hc[0], hv[0] = _h(start, shape, goal_coords, nc, diff), counter, start
     counter += 1
     n_heap = 1
@@ -410,15 +417,16 @@ def _bf(  # type: ignore[no-untyped-def]  # pragma: no cover
         if n_visits == visits.shape[0]:
             visits = _grow_f(visits)
             vpar = _grow_f(vpar)
-        visit_index[p] = n_visits
+        visit_index[p] = n_visits + 1
         visits[n_visits] = p
-        vpar[n_visits] = -1 if parent[p] < 0 else visit_index[parent[p]]
+        vpar[n_visits] = visit_index[parent[p] - 1] - 1 if parent[p] > 0 else -1
         n_visits += 1
         for k in range(deltas.shape[0]):
             n = _neighbour(p, k, deltas, occ, boxes, box_n, corner_cutting)
-            if n < 0 or parent[n] != -2:
+            if n < 0 or seen[n]:
                 continue
-            parent[n] = p
+            seen[n] = True
+            parent[n] = p + 1
             if n == goal:
                 status = SUCCESS
                 path = _trace(parent, goal)
@@ -434,7 +442,7 @@ def _bf(  # type: ignore[no-untyped-def]  # pragma: no cover
             visits = _grow_f(visits)
             vpar = _grow_f(vpar)
         visits[n_visits] = goal
-        vpar[n_visits] = visit_index[parent[goal]]
+        vpar[n_visits] = visit_index[parent[goal] - 1] - 1
         n_visits += 1
     return status, path, visits[:n_visits].copy(), vpar[:n_visits].copy(), expansions
 
