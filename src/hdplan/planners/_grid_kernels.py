@@ -25,9 +25,15 @@ import numpy as np
 import numpy.typing as npt
 
 from hdplan.grid import LENGTH_TOL, neighbour_offsets_array, offset_costs
+from hdplan.result import Status
 
 # Status codes the kernels return.
 NO_PATH, SUCCESS, EXPANSION_LIMIT = 0, 1, 2
+_STATUS = {
+    NO_PATH: Status.NO_PATH,
+    SUCCESS: Status.SUCCESS,
+    EXPANSION_LIMIT: Status.EXPANSION_LIMIT,
+}
 # A* cell states (bits).
 _SEEN, _CLOSED = 1, 2
 
@@ -36,7 +42,7 @@ class GridSearch(NamedTuple):
     """What a kernel found: flat ids and the sums the metrics need.
 
     Attributes:
-      status: NO_PATH, SUCCESS or EXPANSION_LIMIT.
+      status: SUCCESS, NO_PATH or EXPANSION_LIMIT.
       path: Flat ids from start to goal (empty without success).
       visits: Flat ids of the visits (expansions, BF: and the goal) in order.
       expansions: Number of expansions.
@@ -44,7 +50,7 @@ class GridSearch(NamedTuple):
       S_route: Sum of the visit-tree routes between consecutive visits (math.fsum).
     """
 
-    status: int
+    status: Status
     path: npt.NDArray[np.int64]
     visits: npt.NDArray[np.int64]
     expansions: int
@@ -160,7 +166,7 @@ def _finish(
 ) -> GridSearch:
     dist, route = _visit_metrics(visits, vpar, g.shape, g.sqrt)
     return GridSearch(
-        status=int(status),
+        status=_STATUS[int(status)],
         path=g.unpad(path),
         visits=g.unpad(visits),
         expansions=int(expansions),

@@ -45,7 +45,7 @@ def plan_astar(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
             options={},
             problem=problem,
             sensor=sensor,
-            status=_STATUS[k.status],
+            status=k.status,
             path=cells_of(k.path, problem.shape),
             motion=cells_of(k.path, problem.shape),
             visited=visits,
@@ -115,10 +115,3 @@ def plan_astar(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
         expansions=expansions,
         started=started,
     )
-
-
-_STATUS = {
-    _grid_kernels.NO_PATH: Status.NO_PATH,
-    _grid_kernels.SUCCESS: Status.SUCCESS,
-    _grid_kernels.EXPANSION_LIMIT: Status.EXPANSION_LIMIT,
-}

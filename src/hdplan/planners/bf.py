@@ -9,7 +9,6 @@ from typing import Any
 
 from hdplan.grid import Cell, distance
 from hdplan.planners import _grid_kernels
-from hdplan.planners.astar import _STATUS
 from hdplan.planners.base import (
     Budget,
     Problem,
@@ -44,7 +43,7 @@ def plan_bf(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
             options={},
             problem=problem,
             sensor=sensor,
-            status=_STATUS[k.status],
+            status=k.status,
             path=path_k,
             motion=path_k,
             visited=cells_of(k.visits[: k.expansions], problem.shape),

@@ -202,8 +202,8 @@ def _select(tree: SearchTree, ids: np.ndarray, h: np.ndarray, alpha: float) -> i
     """Index into ids of the OPEN node with the lowest q = alpha * m + h.
 
     The compiled loop of :mod:`hdplan.planners._select_kernel`: the same rule and
-    the same float operations as :func:`_select_numpy` (tests compare the two), in
-    one pass without temporary arrays.
+    the same float operations as :func:`_select_numpy` (tests compare the two), with
+    a cheaper exact bound that skips most of the route computations.
     """
     if len(ids) == 1:
         return 0
