@@ -39,16 +39,16 @@ def plan_astar(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
     occ = known_grid(problem, sensor)
     if occ is not None:  # the whole grid is known: the compiled loop, the same search
         k = _grid_kernels.astar(occ, start, goal, problem.corner_cutting, problem.max_expansions)
-        visits = cells_of(k.visits, problem.shape)
+        path_k = cells_of(k.path, problem.shape)
         return make_result(
             planner="astar",
             options={},
             problem=problem,
             sensor=sensor,
             status=k.status,
-            path=cells_of(k.path, problem.shape),
-            motion=cells_of(k.path, problem.shape),
-            visited=visits,
+            path=path_k,
+            motion=path_k,
+            visited=cells_of(k.visits, problem.shape),
             S=k.S_lb,
             S_lb=k.S_lb,
             S_route=k.S_route,
