@@ -147,6 +147,35 @@ class Budget:
         return False
 
 
+def known_grid(problem: Problem, sensor: Sensor) -> np.ndarray | None:
+    """The occupancy grid a compiled known-grid search may run on, else None.
+
+    The kernels (:mod:`hdplan.planners._grid_kernels`) need the whole grid known
+    (an eager sensor), no time limit (they do not look at the clock) and no circular
+    axis (their neighbours do not wrap); a Problem
+    field they do not know (a movement rule added later) sends the search to the
+    Python loop, which always applies.
+    """
+    occ = sensor.occupancy
+    if occ is None or problem.time_limit is not None or any(problem.periodic):
+        return None
+    if {f.name for f in dataclasses.fields(problem)} != _KERNEL_FIELDS:
+        return None
+    return occ
+
+
+_KERNEL_FIELDS = {
+    "shape", "start", "goal", "corner_cutting", "max_expansions", "time_limit", "periodic"
+}  # fmt: skip
+
+
+def cells_of(flat: np.ndarray, shape: tuple[int, ...]) -> list[Cell]:
+    """Flat C-order cell ids as cells."""
+    if len(flat) == 0:
+        return []
+    return list(zip(*(axis.tolist() for axis in np.unravel_index(flat, shape)), strict=True))
+
+
 def straight_lower_bound(visits: Sequence[Cell], periods: Periods = ()) -> float:
     """S_lb: sum of d(v_i, v_i+1) over consecutive visits."""
     return math.fsum(distance(a, b, periods) for a, b in itertools.pairwise(visits))

@@ -1,0 +1,139 @@
+"""The compiled fast paths give the same PlanResult as the plain Python/NumPy paths.
+
+Both paths stay in the code: HD-I's selection as a numba loop
+(:func:`hdplan.planners.hdi._select`) and as NumPy (:func:`~hdplan.planners.hdi._select_numpy`);
+A* and BF on a known grid as numba kernels and as the Python heap loop (the lazy
+path). Each test runs both on seeded random maps (2-D to 4-D, both corner rules,
+several alphas and look-aheads, maps without a path) and compares every field of
+the result but the wall time, bit for bit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from typing import Any
+
+import numpy as np
+import pytest
+
+import hdplan
+from hdplan.planners import hdi
+from hdplan.result import PlanResult, Status
+
+SHAPES = [(32, 32), (14, 14, 14), (6, 6, 6, 6)]
+# Seeds per shape; HDPLAN_IDENTITY_SEEDS=200 for the long check (scripts/bench_speed.py).
+SEEDS = int(os.environ.get("HDPLAN_IDENTITY_SEEDS", "10"))
+
+
+def _fields(r: PlanResult) -> dict[str, Any]:
+    d = dataclasses.asdict(r)
+    d.pop("wall_time")
+    return d
+
+
+def _problem(
+    seed: int, shape: tuple[int, ...]
+) -> tuple[np.ndarray, tuple[int, ...], tuple[int, ...]]:
+    """A seeded random map with Free start and goal far apart (some have no path)."""
+    rng = np.random.default_rng(seed)
+    density = rng.choice([0.15, 0.3, 0.45])
+    occ = rng.random(shape) < density
+    if seed % 5 == 0:  # a wall across the middle: no path
+        wall = [slice(None)] * len(shape)
+        wall[0] = slice(shape[0] // 2, shape[0] // 2 + 1)
+        occ[tuple(wall)] = True
+    start = tuple(int(rng.integers(0, n // 4 + 1)) for n in shape)
+    goal = tuple(int(n - 1 - rng.integers(0, n // 4 + 1)) for n in shape)
+    occ[start] = occ[goal] = False
+    return occ, start, goal
+
+
+@pytest.mark.parametrize("shape", SHAPES, ids=lambda s: f"{len(s)}d")
+def test_hdi_compiled_selection_matches_numpy(
+    shape: tuple[int, ...], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """HD-I with the numba selection: same status, motion, path, N, S, P, checks."""
+    statuses = set()
+    for seed in range(SEEDS):
+        occ, start, goal = _problem(seed, shape)
+        alpha = [0.03, 0.2, 0.5, 0.9][seed % 4]
+        look = [0, 1, 3][seed % 3]
+        cc = seed % 2 == 0
+        kw = dict(planner="hdi", alpha=alpha, lookahead=look, corner_cutting=cc)
+        fast = hdplan.plan(occ, start, goal, **kw)
+        with monkeypatch.context() as m:
+            m.setattr(hdi, "_select", hdi._select_numpy)
+            plain = hdplan.plan(occ, start, goal, **kw)
+        assert _fields(fast) == _fields(plain), (seed, kw)
+        statuses.add(fast.status)
+    assert Status.SUCCESS in statuses and Status.NO_PATH in statuses
+
+
+GRID_SHAPES = [(48, 48), (20, 20, 20), (8, 8, 8, 8)]
+
+
+@pytest.mark.parametrize("planner", ["astar", "bf"])
+@pytest.mark.parametrize("shape", GRID_SHAPES, ids=lambda s: f"{len(s)}d")
+def test_known_grid_kernel_matches_python_loop(
+    planner: str, shape: tuple[int, ...], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A*/BF on a known grid through numba: the same result as the Python heap loop."""
+    from hdplan.planners import astar, bf
+
+    module = astar if planner == "astar" else bf
+    statuses = set()
+    for seed in range(SEEDS):
+        occ, start, goal = _problem(seed, shape)
+        limit = 3 if seed % 7 == 3 else None
+        kw = dict(planner=planner, eager=True, corner_cutting=seed % 2 == 0, max_expansions=limit)
+        fast = hdplan.plan(occ, start, goal, **kw)
+        with monkeypatch.context() as m:
+            m.setattr(module, "known_grid", lambda problem, sensor: None)
+            plain = hdplan.plan(occ, start, goal, **kw)
+        assert _fields(fast) == _fields(plain), (seed, kw)
+        statuses.add(fast.status)
+    assert {Status.SUCCESS, Status.NO_PATH, Status.EXPANSION_LIMIT} <= statuses
+
+
+def test_known_grid_kernel_start_is_goal() -> None:
+    """A* through the kernel with start == goal: one expansion, the one-cell path."""
+    occ = np.zeros((5, 5, 5), dtype=bool)
+    r = hdplan.plan(occ, (2, 2, 2), (2, 2, 2), planner="astar", eager=True)
+    assert r.status is Status.SUCCESS and r.path == ((2, 2, 2),) and r.expansions == 1
+
+
+def test_search_tree_compiled_bookkeeping_matches_naive_walks() -> None:
+    """SearchTree's compiled lifting table and anchor moves against plain parent walks."""
+    from hdplan.tree import SearchTree
+
+    rng = np.random.default_rng(7)
+    tree = SearchTree((0,), capacity=4)
+    parents = [-1]
+    for i in range(1, 600):
+        # Mostly deep chains (long routes), sometimes a branch off an early node.
+        p = i - 1 if rng.random() < 0.8 else int(rng.integers(0, i))
+        tree.add((i,), p, 1.0)
+        parents.append(p)
+
+    def root_path(x: int) -> list[int]:
+        out = [x]
+        while parents[out[-1]] >= 0:
+            out.append(parents[out[-1]])
+        return out
+
+    for i in range(len(parents)):
+        for k in range(tree.up.shape[0]):
+            a = i
+            for _ in range(1 << k):
+                a = max(parents[a], 0)
+            assert tree.up[k, i] == a, (i, k)
+    anchor = 0
+    for node in rng.integers(0, len(parents), size=200).tolist():
+        up, down = root_path(anchor), root_path(node)
+        lca = next(x for x in up if x in set(down))
+        want = up[: up.index(lca) + 1] + down[: down.index(lca)][::-1]
+        assert tree.move_anchor(node) == want
+        marked = set(np.flatnonzero(tree.on_path[: len(parents)]).tolist())
+        assert marked == set(root_path(node))
+        anchor = node
