@@ -196,7 +196,9 @@ class _Tracer:
                 cand = self._add(cur, ring[(k + j) % n])
                 if self.sensor.can_move(cur, cand, True):
                     prev = self._add(cur, ring[(k + j - 1) % n])
-                    return cand, self.index[difference(cand, prev, self.periods)]
+                    if self.periods:
+                        return cand, self.index[difference(cand, prev, self.periods)]
+                    return cand, self.index[(prev[0] - cand[0], prev[1] - cand[1])]  # hot path
             return None
         for j in (-1, 0, 1, 2):
             heading = (k + j) % n
