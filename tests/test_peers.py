@@ -269,3 +269,26 @@ def test_side_by_side_rows_are_medians_over_seeds_one_to_n(ompl: None, tmp_path:
     assert "| OMPL RRTConnect | yes | 3/3 |" in text
     written = sbs.write_side_by_side(doc, tmp_path)
     assert [p.name for p in written] == ["peers.md", "peers.json"]
+
+
+def test_side_by_side_plans_all_six_joints_of_arm6_and_leaves_out_the_unclassifiable_grid(
+    ompl: None, tmp_path: Path
+) -> None:
+    """arm6 beside OMPL in all six joints: 64^6 cells cannot be classified, so A*'s row
+    says it did not run; HD-I (lazy) and OMPL plan the same problem."""
+    from hdplan.reproduce import side_by_side as sbs
+
+    doc = sbs.run_side_by_side(
+        ["arm6"], seeds=1, time_limit=0.3, resolution=6, planners=["rrtconnect"],
+        cache_dir=tmp_path,
+    )  # fmt: skip
+    sc = doc["scenes"][0]
+    assert "wrist_3" in sc["describe"]  # every hinge planned
+    astar, hdi, rrt = sc["rows"]
+    assert astar["successes"] == 0 and astar["checks"] is None
+    assert list(astar["statuses"]) == ["not run: 6.9e+10 cells"]
+    assert hdi["successes"] == 1 and 0 < hdi["checks"] < 64**6
+    assert rrt["runs"] == 1
+    assert "| hdplan A* (classified grid) | yes | 0/1 (not run: 6.9e+10 cells) |" in (
+        sbs.side_by_side_markdown(doc)
+    )

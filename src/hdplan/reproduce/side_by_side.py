@@ -1,7 +1,9 @@
 """hdplan beside OMPL on every shipped scene: one collision check, one metric, medians over seeds.
 
-For each scene: hdplan's A* on the classified grid (eager: the whole map known, as
-OMPL's planners assume) and HD-I planning lazily (it senses as it moves), each run
+For each scene, with every hinge planned (``--joints all``: the 6-joint ``arm6`` in
+all six): hdplan's A* on the classified grid (eager: the whole map known, as
+OMPL's planners assume; left out where that grid cannot be held in memory, as
+128^6 cells cannot) and HD-I planning lazily (it senses as it moves), each run
 once (they are deterministic), and each OMPL planner of :data:`hdplan.peers.PEERS`
 run with seeds 1..n under the same time budget. Every path is measured the same
 way: its length in the grid's cell metric (P) and in radians, and a dense MuJoCo
@@ -23,6 +25,7 @@ import mujoco
 
 from hdplan import peers
 from hdplan.api import plan
+from hdplan.errors import InvalidOption
 from hdplan.files import write_text
 from hdplan.reproduce._common import NONE, TIMES, Log, _quiet, default_out_dir
 from hdplan.targets import DEFAULT_RESOLUTION, Target, load_target, shipped_scenes
@@ -85,7 +88,7 @@ def run_side_by_side(
         "scenes": [],
     }
     for spec in specs:
-        target = load_target(spec, resolution=resolution, cache_dir=cache_dir)
+        target = load_target(spec, resolution=resolution, cache_dir=cache_dir, joints="all")
         log(target.describe())
         rows = _hdplan_rows(target, hdplan_time_limit, cache_dir, log)
         for name in planners:
@@ -117,6 +120,13 @@ def _hdplan_rows(
     for label, planner, eager in HDPLAN_ROWS:
         world = scene.world(res, lazy=True, cache_dir=cache_dir, progress=False)
         classify_s = None
+        if eager:
+            try:
+                world.check_memory()
+            except InvalidOption as e:  # 128^6 cells: no classified grid to plan on
+                log(f"  {label}: not run ({e})")
+                out.append(_not_run(label, f"not run: {world.ncells:.2g} cells"))
+                continue
         if eager:  # the whole grid now (or from the cache), timed apart from planning
             t = time.perf_counter()
             world.occupancy()
@@ -143,6 +153,15 @@ def _hdplan_rows(
             }
         )
     return out
+
+
+def _not_run(label: str, why: str) -> dict[str, Any]:
+    """A row for an hdplan planner that could not run on this scene."""
+    return {
+        "planner": label, "whole_map": True, "runs": 1, "successes": 0, "statuses": {why: 1},
+        "time_s": None, "classify_s": None, "cache_hit": None, "checks": None,
+        "checks_simplify": None, "P": None, "P_rad": None, "dense_free": 0,
+    }  # fmt: skip
 
 
 def _median(values: Sequence[float]) -> float | None:
