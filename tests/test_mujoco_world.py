@@ -15,7 +15,6 @@ from scipy import ndimage
 from hdplan.errors import InvalidOption
 from hdplan.mujoco_world import CACHE_FORMAT, MujocoWorld, default_cache_dir
 from hdplan.scene import BATCH_THRESHOLD, Scene
-from hdplan.world import World
 
 MODELS = Path(__file__).resolve().parents[1] / "models"
 SCENES = sorted(MODELS.glob("**/scene*.xml"))
@@ -111,10 +110,10 @@ def test_batch_handles_more_than_one_chunk(tmp_path: Path, monkeypatch: pytest.M
     np.testing.assert_array_equal(scene.in_collision_many(q), [scene.in_collision(x) for x in q])
 
 
-def test_world_protocol(tmp_path: Path) -> None:
+def test_mujoco_world_maps_cells_to_configurations_and_counts_checks(tmp_path: Path) -> None:
     scene = tiny(tmp_path)
     world = scene.world(5, cache_dir=tmp_path)
-    assert isinstance(world, World) and isinstance(world, MujocoWorld)
+    assert isinstance(world, MujocoWorld)
     assert world.shape == (32, 32) and world.resolution == 5 and world.scene is scene
     assert world.lazy and world.cache_hit is None
     np.testing.assert_allclose(world.config((3, 4)), scene.config((3, 4), 5))

@@ -237,14 +237,16 @@ def test_results_are_deterministic() -> None:
             assert a == b, planner
 
 
-def test_bf_never_reopens_and_astar_expands_fewer_than_grid() -> None:
+def test_bf_and_astar_never_expand_a_node_twice() -> None:
+    """With h depending on the node only (BF) and a consistent h (A*), nothing is
+    re-opened: expansions == N == distinct expanded cells. (The expansion order
+    itself is checked against references in test_metrics_reference.py.)"""
     rng = np.random.default_rng(11)
     occ = ref.random_map(rng, (40, 40), 0.3)
     s, g = ref.pick_free(rng, occ)
-    bf = hdplan.plan(occ, s, g, planner="bf")
-    assert bf.expansions == bf.N == len(set(bf.visited))
-    astar = hdplan.plan(occ, s, g, planner="astar")
-    assert astar.N <= (~occ).sum()
+    for planner in ("bf", "astar"):
+        r = hdplan.plan(occ, s, g, planner=planner)
+        assert r.expansions == r.N == len(set(r.visited)) > 1, planner
 
 
 def test_straight_line_on_an_empty_map() -> None:

@@ -11,7 +11,7 @@ import hdplan
 import reference as ref
 from hdplan.errors import InvalidProblem
 from hdplan.sensing import Sensor
-from hdplan.world import ArrayWorld, World
+from hdplan.world import ArrayWorld
 
 
 def _tiny() -> np.ndarray:
@@ -21,10 +21,21 @@ def _tiny() -> np.ndarray:
     return occ
 
 
-def test_recording_and_formula_worlds_satisfy_the_protocol() -> None:
-    assert isinstance(ref.RecordingWorld(_tiny()), World)
-    assert isinstance(ref.FormulaWorld(8, 3, [((4, 4, 4), 2.0)]), World)
-    assert isinstance(ArrayWorld(_tiny()), World)
+def test_any_object_with_shape_and_is_obs_many_is_a_world_plan_accepts() -> None:
+    """plan() plans through a user world (not an ArrayWorld) by asking only it, and a
+    bare array plans exactly as the ArrayWorld around it."""
+    occ = _tiny()
+    world = ref.RecordingWorld(occ)
+    r = hdplan.plan(world, (0, 0), (3, 4), planner="hdi")
+    assert r.success and r.checks == len(world.asked) > 0
+    a = hdplan.plan(occ, (0, 0), (3, 4), planner="hdi").to_dict()
+    b = hdplan.plan(ArrayWorld(occ), (0, 0), (3, 4), planner="hdi").to_dict()
+    a.pop("wall_time")
+    b.pop("wall_time")
+    assert a == b
+    formula = ref.FormulaWorld(8, 3, [((4, 4, 4), 2.0)])
+    assert hdplan.plan(formula, (0, 0, 0), (7, 7, 7), planner="hdi").success
+    assert formula.queries > 0
 
 
 def test_a_cell_is_checked_once_and_cached() -> None:
