@@ -1,0 +1,75 @@
+"""Small behaviours of the planning core that the reference comparisons do not reach:
+limits checked exactly at their boundary, option parsing, HD-I's default alpha and its
+Fig. 7 adjacency table. (Several were found by mutation testing: tests/mutation/.)
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from hdplan.errors import InvalidOption
+from hdplan.planners import hdi
+from hdplan.planners.base import Budget, Problem, check_no_options, int_option
+from hdplan.result import Status
+
+
+def problem(**limits: float | int | None) -> Problem:
+    return Problem(shape=(4, 4), start=(0, 0), goal=(3, 3), **limits)  # type: ignore[arg-type]
+
+
+def test_budget_stops_at_exactly_max_expansions() -> None:
+    b = Budget(problem(max_expansions=5))
+    assert [b.exceeded(k) for k in range(7)] == [None] * 5 + [Status.EXPANSION_LIMIT] * 2
+    assert Budget(problem(max_expansions=0)).exceeded(0) is Status.EXPANSION_LIMIT
+    assert all(Budget(problem()).exceeded(k) is None for k in (0, 1, 63, 64, 10**6))
+
+
+def test_budget_reads_the_clock_every_64_expansions_only() -> None:
+    spent = Budget(problem(time_limit=-1.0))  # the deadline has passed
+    assert spent.exceeded(0) is Status.TIME_LIMIT
+    assert spent.exceeded(64) is Status.TIME_LIMIT and spent.exceeded(128) is Status.TIME_LIMIT
+    assert spent.exceeded(1) is None and spent.exceeded(63) is None and spent.exceeded(65) is None
+    fresh = Budget(problem(time_limit=3600.0))
+    assert fresh.exceeded(0) is None and fresh.exceeded(64) is None
+    both = Budget(problem(time_limit=-1.0, max_expansions=64))
+    assert both.exceeded(64) is Status.EXPANSION_LIMIT  # the count is checked first
+
+
+def test_int_option_accepts_integers_from_the_minimum_and_names_bad_values() -> None:
+    assert int_option("lookahead", 0) == 0
+    assert int_option("lookahead", np.int64(3)) == 3
+    assert int_option("k", 2, minimum=2) == 2
+    for bad in (-1, 1.5, "2", True, None):
+        with pytest.raises(InvalidOption, match=r"^lookahead must be an integer >= 0, got "):
+            int_option("lookahead", bad)
+    with pytest.raises(InvalidOption, match=r"k must be an integer >= 2, got 1"):
+        int_option("k", 1, minimum=2)
+
+
+def test_unknown_options_are_listed_with_the_valid_ones() -> None:
+    check_no_options("hdi", {"alpha": 0.1}, ("alpha", "lookahead"))
+    with pytest.raises(InvalidOption) as e:
+        check_no_options("hdi", {"beta": 1, "gamma": 2}, ("lookahead", "alpha"))
+    assert str(e.value) == (
+        "planner 'hdi' does not take option(s) beta, gamma; its options are: alpha, lookahead"
+    )
+    with pytest.raises(InvalidOption, match=r"its options are: \(none\)$"):
+        check_no_options("bf", {"alpha": 1}, ())
+
+
+def test_default_alpha_is_the_papers() -> None:
+    assert hdi.default_alpha(2) == 0.03
+    assert hdi.default_alpha(3) == 0.5 and hdi.default_alpha(6) == 0.5
+
+
+@pytest.mark.parametrize("m", [2, 3, 4])
+def test_touch_table_marks_pairs_of_offsets_that_are_neighbours(m: int) -> None:
+    offs = [o for o in itertools.product((-1, 0, 1), repeat=m) if any(o)]
+    want = np.array(
+        [[a != b and all(abs(x - y) <= 1 for x, y in zip(a, b, strict=True)) for b in offs]
+         for a in offs]
+    )  # fmt: skip
+    np.testing.assert_array_equal(hdi._touch_table(m), want)
