@@ -182,6 +182,7 @@ class Run:
     hits: list[Cell]
     leaves: list[Cell]
     sensed: list[Cell]
+    fallbacks: int = 0  # leaves from the closest node after OPEN emptied
 
     @property
     def N(self) -> int:
@@ -239,8 +240,11 @@ def hdi(
     robot = start
     c = metric(start, goal)
 
+    fallbacks = 0
+
     def finish(status: str) -> Run:
-        return Run(status, motion, path, targets, expanded, hits, leaves, list(world.sensed))
+        sensed = list(world.sensed)
+        return Run(status, motion, path, targets, expanded, hits, leaves, sensed, fallbacks)
 
     while True:
         # Step 2: straight toward the goal until the next step is blocked.
@@ -276,6 +280,7 @@ def hdi(
                 path.extend(tree.chain(closest)[-2::-1])
                 leaves.append(closest)
                 robot = closest
+                fallbacks += 1
                 break
 
             # Step 5 with 6(d): score every OPEN node from where the robot stands.

@@ -81,11 +81,13 @@ def test_plan_hdi_does_what_the_reference_hdi_does(
 ) -> None:
     seed = 1000 * ndim + 10 * ALPHAS.index(alpha) + corner_cutting
     outcomes = {"success": 0, "no_path": 0}
-    searched = 0
+    searched = fallbacks = 0
     for i, (occ, s, g) in enumerate(problems(ndim, seed, PER_CASE[ndim])):
         want = compare(occ, s, g, alpha, LOOKAHEADS[i % 3], corner_cutting)
         outcomes[want.status] += 1
         searched += bool(want.expanded)
+        fallbacks += want.fallbacks
     # The sample exercises both outcomes and the boundary search itself.
     assert outcomes["success"] >= 2 and outcomes["no_path"] >= 2, outcomes
     assert searched >= PER_CASE[ndim] // 2, searched
+    assert fallbacks >= 1  # OPEN emptied after c fell: the robot left from the closest node
