@@ -10,10 +10,13 @@ import itertools
 import numpy as np
 import pytest
 
-from hdplan.errors import InvalidOption
+import hdplan
+from hdplan.errors import InvalidOption, InvalidProblem
 from hdplan.planners import hdi
 from hdplan.planners.base import Budget, Problem, check_no_options, int_option
 from hdplan.result import Status
+from hdplan.sensing import Sensor
+from hdplan.world import ArrayWorld
 
 
 def problem(**limits: float | int | None) -> Problem:
@@ -73,3 +76,52 @@ def test_touch_table_marks_pairs_of_offsets_that_are_neighbours(m: int) -> None:
          for a in offs]
     )  # fmt: skip
     np.testing.assert_array_equal(hdi._touch_table(m), want)
+
+
+def test_array_world_repr_names_its_shape_and_obstacle_count() -> None:
+    occ = np.zeros((4, 5), dtype=bool)
+    occ[1, 2] = occ[2, 1] = True
+    assert repr(ArrayWorld(occ)) == "ArrayWorld(shape=(4, 5), obs=2)"
+
+
+@pytest.mark.parametrize("planner", ["class1", "hdi"])
+def test_sensor_based_planners_count_no_expansion_without_an_obstacle(planner: str) -> None:
+    r = hdplan.plan(np.zeros((6, 9), dtype=bool), (1, 0), (4, 8), planner=planner)
+    assert r.success and r.hits == 0 and r.expansions == 0
+    assert r.N == len(r.motion) == 9  # eight diagonal-then-straight steps, no search
+
+
+class OccupancyWorld:
+    """A world that can classify its whole grid at once (as MujocoWorld's cache does)
+    and records the cells it is asked about one by one."""
+
+    def __init__(self, occupancy: np.ndarray) -> None:
+        self._occ = occupancy
+        self.asked = 0
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(int(n) for n in self._occ.shape)
+
+    def occupancy(self) -> np.ndarray:
+        return self._occ.copy()
+
+    def is_obs_many(self, cells: np.ndarray) -> np.ndarray:
+        self.asked += len(cells)
+        return self._occ[tuple(np.asarray(cells).T)]
+
+
+def test_eager_sensing_uses_the_worlds_whole_grid_classification() -> None:
+    occ = np.zeros((5, 6), dtype=bool)
+    occ[2, 1:5] = True
+    world = OccupancyWorld(occ)
+    sensor = Sensor(world, eager=True)
+    assert world.asked == 0 and sensor.checks == occ.size
+    assert all(sensor.known(c) == bool(occ[c]) for c in np.ndindex(occ.shape))
+    assert world.asked == 0
+    with pytest.raises(
+        InvalidProblem, match=r"world.occupancy\(\) has shape \(6, 5\), expected \(5, 6\)"
+    ):
+        bad = OccupancyWorld(occ)
+        bad.occupancy = lambda: np.zeros((6, 5), dtype=bool)  # type: ignore[method-assign]
+        Sensor(bad, eager=True)
