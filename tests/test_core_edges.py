@@ -11,6 +11,8 @@ import numpy as np
 import pytest
 
 import hdplan
+import reference as ref
+import reference_hdi as rh
 from hdplan.errors import InvalidOption, InvalidProblem
 from hdplan.planners import hdi
 from hdplan.planners.base import Budget, Problem, check_no_options, int_option
@@ -125,3 +127,26 @@ def test_eager_sensing_uses_the_worlds_whole_grid_classification() -> None:
         bad = OccupancyWorld(occ)
         bad.occupancy = lambda: np.zeros((6, 5), dtype=bool)  # type: ignore[method-assign]
         Sensor(bad, eager=True)
+
+
+@pytest.mark.parametrize("direction", ["cw", "ccw"])
+def test_class1_reports_its_hit_and_leave_nodes(direction: str) -> None:
+    """Each hit node is followed by a leave node closer to the goal than the hit (or
+    the run ends during that trace); hit distances fall strictly."""
+    rng = np.random.default_rng(5)
+    with_leaves = 0
+    for _ in range(30):
+        occ = ref.random_map(rng, (14, 15), 0.3)
+        s, g = ref.pick_free(rng, occ)
+        r = hdplan.plan(occ, s, g, planner="class1", direction=direction)
+        hits, leaves = r.hit_nodes, r.leave_nodes
+        assert r.hits == len(hits) and len(hits) - 1 <= len(leaves) <= len(hits)
+        d = [rh.metric(c, g) for c in hits]
+        assert all(b < a for a, b in itertools.pairwise(d))
+        where = 0
+        for h, le in zip(hits, leaves, strict=False):
+            where = r.motion.index(h, where)
+            where = r.motion.index(le, where)
+            assert rh.metric(le, g) < d[hits.index(h)]
+        with_leaves += bool(leaves)
+    assert with_leaves >= 10
