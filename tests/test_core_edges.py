@@ -68,6 +68,10 @@ def test_unknown_options_are_listed_with_the_valid_ones() -> None:
 def test_default_alpha_is_the_papers() -> None:
     assert hdi.default_alpha(2) == 0.03
     assert hdi.default_alpha(3) == 0.5 and hdi.default_alpha(6) == 0.5
+    # plan() without alpha uses it, by the map's dimension.
+    r2 = hdplan.plan(np.zeros((4, 4), dtype=bool), (0, 0), (3, 3), planner="hdi")
+    r3 = hdplan.plan(np.zeros((4, 4, 4), dtype=bool), (0, 0, 0), (3, 3, 3), planner="hdi")
+    assert r2.options["alpha"] == 0.03 and r3.options["alpha"] == 0.5
 
 
 @pytest.mark.parametrize("m", [2, 3, 4])
