@@ -72,6 +72,7 @@ def test_default_alpha_is_the_papers() -> None:
     r2 = hdplan.plan(np.zeros((4, 4), dtype=bool), (0, 0), (3, 3), planner="hdi")
     r3 = hdplan.plan(np.zeros((4, 4, 4), dtype=bool), (0, 0, 0), (3, 3, 3), planner="hdi")
     assert r2.options["alpha"] == 0.03 and r3.options["alpha"] == 0.5
+    assert r2.options["lookahead"] == r3.options["lookahead"] == 1  # the default look-ahead
 
 
 @pytest.mark.parametrize("m", [2, 3, 4])
