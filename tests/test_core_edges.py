@@ -155,3 +155,16 @@ def test_class1_reports_its_hit_and_leave_nodes(direction: str) -> None:
             assert rh.metric(le, g) < d[hits.index(h)]
         with_leaves += bool(leaves)
     assert with_leaves >= 10
+
+
+class ShortWorld(OccupancyWorld):
+    """A faulty world that answers one cell fewer than it was asked about."""
+
+    def is_obs_many(self, cells: np.ndarray) -> np.ndarray:
+        return super().is_obs_many(cells)[:-1]
+
+
+def test_a_world_that_drops_answers_is_an_error_not_a_silent_gap() -> None:
+    sensor = Sensor(ShortWorld(np.zeros((4, 4), dtype=bool)))
+    with pytest.raises(ValueError):
+        sensor.sense([(0, 0), (1, 1), (2, 2)])
