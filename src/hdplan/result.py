@@ -112,6 +112,19 @@ class PlanResult:
             f"hits={self.hits} time={self.wall_time:.3f}s"
         )
 
+    def metrics(self) -> dict[str, Any]:
+        """The paper's measures as a flat row: status, N, S, S_lb, S_route, P, checks, hits."""
+        return {
+            "status": self.status.value,
+            "N": self.N,
+            "S": self.S,
+            "S_lb": self.S_lb,
+            "S_route": self.S_route,
+            "P": self.P,
+            "checks": self.checks,
+            "hits": self.hits,
+        }
+
     def to_dict(self, *, cells: bool = True) -> dict[str, Any]:
         """A JSON-ready dict. With ``cells=False`` the cell lists are left out."""
         out: dict[str, Any] = {

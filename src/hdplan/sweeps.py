@@ -740,14 +740,7 @@ def _run_planner(task: Task, loaded: Any) -> dict[str, Any]:
         **task.options,
     )
     return {
-        "status": r.status.value,
-        "N": r.N,
-        "S": r.S,
-        "S_lb": r.S_lb,
-        "S_route": r.S_route,
-        "P": r.P,
-        "checks": r.checks,
-        "hits": r.hits,
+        **r.metrics(),
         "expansions": r.expansions,
         "time": r.wall_time,
         "options": dict(r.options),

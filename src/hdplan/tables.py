@@ -133,15 +133,8 @@ def rows(
             continue
         row = {
             "planner": e.label,
-            "status": r.status.value,
-            "N": r.N,
-            "S": r.S,
-            "S_lb": r.S_lb,
-            "S_route": r.S_route,
-            "P": r.P,
+            **r.metrics(),
             **({} if r.P_refined is None else {"P_refined": r.P_refined}),
-            "checks": r.checks,
-            "hits": r.hits,
             "time_s": r.wall_time,
             "options": r.options,
             "sensing": r.sensing,

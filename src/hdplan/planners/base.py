@@ -8,7 +8,7 @@ import math
 import operator
 import time
 from collections.abc import Mapping, Sequence
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -22,6 +22,9 @@ from hdplan.grid import (
 )
 from hdplan.result import PlanResult, Status
 from hdplan.sensing import Sensor
+
+if TYPE_CHECKING:  # the kernels' module loads numba: only its result type is needed here
+    from hdplan.planners._grid_kernels import GridSearch
 
 
 @dataclasses.dataclass(frozen=True)
@@ -167,6 +170,37 @@ def known_grid(problem: Problem, sensor: Sensor) -> np.ndarray | None:
 _KERNEL_FIELDS = {
     "shape", "start", "goal", "corner_cutting", "max_expansions", "time_limit", "periodic"
 }  # fmt: skip
+
+
+def known_grid_result(
+    planner: str,
+    problem: Problem,
+    sensor: Sensor,
+    found: GridSearch,
+    visited: np.ndarray,
+    started: float,
+) -> PlanResult:
+    """The result of a compiled known-grid search (:mod:`hdplan.planners._grid_kernels`).
+
+    Its path is also its motion; S is the paper's S_lb, as for the Python loops.
+    visited: flat ids of the expanded nodes.
+    """
+    path = cells_of(found.path, problem.shape)
+    return make_result(
+        planner=planner,
+        options={},
+        problem=problem,
+        sensor=sensor,
+        status=found.status,
+        path=path,
+        motion=path,
+        visited=cells_of(visited, problem.shape),
+        S=found.S_lb,
+        S_lb=found.S_lb,
+        S_route=found.S_route,
+        expansions=found.expansions,
+        started=started,
+    )
 
 
 def cells_of(flat: np.ndarray, shape: tuple[int, ...]) -> list[Cell]:

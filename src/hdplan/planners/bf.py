@@ -12,9 +12,9 @@ from hdplan.planners import _grid_kernels
 from hdplan.planners.base import (
     Budget,
     Problem,
-    cells_of,
     check_no_options,
     known_grid,
+    known_grid_result,
     make_result,
     straight_lower_bound,
     trace_back,
@@ -36,22 +36,7 @@ def plan_bf(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
     occ = known_grid(problem, sensor)
     if occ is not None and start != goal:  # the whole grid known: the compiled loop
         k = _grid_kernels.bf(occ, start, goal, problem.corner_cutting, problem.max_expansions)
-        path_k = cells_of(k.path, problem.shape)
-        return make_result(
-            planner="bf",
-            options={},
-            problem=problem,
-            sensor=sensor,
-            status=k.status,
-            path=path_k,
-            motion=path_k,
-            visited=cells_of(k.visits[: k.expansions], problem.shape),
-            S=k.S_lb,
-            S_lb=k.S_lb,
-            S_route=k.S_route,
-            expansions=k.expansions,
-            started=started,
-        )
+        return known_grid_result("bf", problem, sensor, k, k.visits[: k.expansions], started)
     per = problem.periods  # () unless an axis is circular (hdplan.grid)
     budget = Budget(problem, wrap_up=0.2)  # S_route: the tree of every visit
     counter = itertools.count()
