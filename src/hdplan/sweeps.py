@@ -571,15 +571,7 @@ def _map_problems(
     if source.scenarios is not None:
         out += scenario_problems(path, source.scenarios, seed=source.seed)
     if source.pairs:
-        out += random_pairs(
-            tuple(occ.shape),
-            _grid_obs(occ),
-            source.pairs,
-            seed=source.seed,
-            min_distance=source.min_distance,
-            min_hits=source.min_hits,
-            component=_components(occ, corner_cutting),
-        )
+        out += _pairs_on(occ, source, corner_cutting)
     if source.keyframes:
         raise InvalidOption(f"--keyframes applies to MJCF scenes; {path.name} is a map file")
     if not out:
@@ -587,6 +579,21 @@ def _map_problems(
             f"{path.name}: no problems; give --scenarios (the .scen beside the map) or --pairs N"
         )
     return out
+
+
+def _pairs_on(
+    occ: npt.NDArray[np.bool_], source: ProblemSource, corner_cutting: bool
+) -> list[SweepProblem]:
+    """The source's seeded random pairs on a known grid, in one connected region."""
+    return random_pairs(
+        tuple(occ.shape),
+        _grid_obs(occ),
+        source.pairs,
+        seed=source.seed,
+        min_distance=source.min_distance,
+        min_hits=source.min_hits,
+        component=_components(occ, corner_cutting),
+    )
 
 
 def _scene_problems(
@@ -604,15 +611,7 @@ def _scene_problems(
         # that both cells lie in one connected region: a lazy A* between two regions
         # would search all of one before it says "no path". Planning stays lazy.
         occ = scene.world(resolution, lazy=True, cache_dir=cache_dir).occupancy()
-        out += random_pairs(
-            tuple(occ.shape),
-            _grid_obs(occ),
-            source.pairs,
-            seed=source.seed,
-            min_distance=source.min_distance,
-            min_hits=source.min_hits,
-            component=_components(occ, corner_cutting),
-        )
+        out += _pairs_on(occ, source, corner_cutting)
     keyframes = source.keyframes or (() if out else ("start:goal",))
     out += keyframe_problems(scene, resolution, keyframes)
     return out
