@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import contextlib
 import ipaddress
+import signal
 import socket
 import threading
 import time
@@ -216,6 +217,17 @@ def run(
         ready.set()
         viewer_protocol.run_viewer_loop(viewer)
 
+    # Ctrl-C also sets a flag: a KeyboardInterrupt that lands inside one of Studio's
+    # plugin callbacks (run by handle.sync()) may be caught there, and the loop below
+    # must end all the same.
+    stop = threading.Event()
+
+    def on_sigint(signum: int, frame: Any) -> None:
+        stop.set()
+        raise KeyboardInterrupt
+
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, on_sigint) if main_thread else None
     handle = launch_thread.launch_thread(
         viewer_thread, sim_plugins=[ReplayControl(playback), sim_history.SimHistory()]
     )
@@ -233,12 +245,14 @@ def run(
             time.sleep(0.05)
         if on_ready is not None:
             on_ready(*viewers[0].address)
-        while handle.is_running():
+        while handle.is_running() and not stop.is_set():
             handle.sync()
     except KeyboardInterrupt:
         pass  # Ctrl-C is how the viewer is stopped
     except RuntimeError as e:  # e.g. the port is taken
         raise ViewerError(f"MuJoCo Studio's web viewer cannot start: {e}") from None
     finally:
+        if main_thread:
+            signal.signal(signal.SIGINT, previous)
         with contextlib.suppress(RuntimeError):
             handle.close()
