@@ -343,6 +343,13 @@ class _DStarLite:
 
     def best_successor(self, s: int) -> int:
         """argmin over the successors s' of s of c(s, s') + g(s')."""
+        best, _ = self.best_move(s)
+        assert best >= 0, "a finite g has a successor of finite g"
+        return best
+
+    def best_move(self, s: int) -> tuple[int, float]:
+        """(argmin, min) over the successors s' of s of c(s, s') + g(s'), s believed
+        Free; (-1, inf) when none has a finite g. Ties go to the first in offset order."""
         g, blocked = self.g, self.blocked
         best, best_v = -1, INF
         for d, wk, box in self.moves:
@@ -353,8 +360,7 @@ class _DStarLite:
             v = wk + gt
             if v < best_v:
                 best, best_v = t, v
-        assert best >= 0, "a finite g has a successor of finite g"
-        return best
+        return best, best_v
 
     def blocks_plan(self, xs: set[int]) -> bool:
         """Whether a cell of xs lies on the plan (or, without corner cutting, in the
@@ -394,17 +400,7 @@ class _DStarLite:
 
     def min_rhs(self, s: int) -> float:
         """min over the successors s' of s of c(s, s') + g(s') (s believed Free)."""
-        g, blocked = self.g, self.blocked
-        best = INF
-        for d, wk, box in self.moves:
-            t = s + d
-            gt = g.get(t, INF)
-            if gt == INF or blocked[t] or (box and any(blocked[s + b] for b in box)):
-                continue
-            v = wk + gt
-            if v < best:
-                best = v
-        return best
+        return self.best_move(s)[1]
 
     def update_edges(self, changed: list[int]) -> bool:
         """Fig. 4, lines 31-38, for the cells in ``changed`` that turned Obs; returns
