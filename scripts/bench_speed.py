@@ -35,7 +35,7 @@ from hdplan.api import plan
 from hdplan.grid import path_length
 from hdplan.planners import hdi
 from hdplan.planners.base import Problem
-from hdplan.reproduce.bench import bare_collision_loop
+from hdplan.reproduce.bench import bare_collision_loop, best_of
 from hdplan.reproduce.maze import load_maze
 from hdplan.result import PlanResult
 from hdplan.sensing import Sensor
@@ -49,15 +49,6 @@ def say(line: str) -> None:
     """Print a line of the report and keep it for ``renders/tables/speed.md``."""
     print(line)
     _LINES.append(line)
-
-
-def best_of(repeat: int, fn: Callable[[], Any]) -> tuple[float, Any]:
-    best, out = math.inf, None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
 
 
 def same(a: PlanResult, b: PlanResult) -> bool:
@@ -189,12 +180,7 @@ def bench_grid(repeat: int, plain: bool) -> None:
 
 def cpu_best_of(repeat: int, fn: Callable[[], Any]) -> tuple[float, Any]:
     """The least CPU time [s] of ``repeat`` calls (CPU time: the machine may be loaded)."""
-    best, out = math.inf, None
-    for _ in range(repeat):
-        t0 = time.process_time()
-        out = fn()
-        best = min(best, time.process_time() - t0)
-    return best, out
+    return best_of(repeat, fn, clock=time.process_time)
 
 
 SCALING_CODE = """

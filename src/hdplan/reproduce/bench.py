@@ -30,15 +30,21 @@ if TYPE_CHECKING:
     from hdplan.scene import Scene
 
 
-def _best_of(repeat: int, fn: Callable[[], Any]) -> tuple[float, Any]:
-    """The shortest wall time [s] of ``repeat`` calls (other processes add noise), and a result."""
+def best_of(
+    repeat: int, fn: Callable[[], Any], *, clock: Callable[[], float] = time.perf_counter
+) -> tuple[float, Any]:
+    """The shortest time [s] of ``repeat`` calls (other processes add noise), and a result.
+
+    clock: ``time.perf_counter`` (wall time, default) or ``time.process_time`` (CPU
+    time, less disturbed when the machine is loaded).
+    """
     if repeat < 1:
         raise ValueError(f"repeat must be >= 1, got {repeat}")
     best, out = math.inf, None
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = clock()
         out = fn()
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, clock() - t0)
     return best, out
 
 
@@ -97,14 +103,14 @@ def bench_classification(
         with tempfile.TemporaryDirectory() as tmp:
             return scene.world(resolution, cache_dir=tmp, progress=False).occupancy()
 
-    t_batch, occ = _best_of(repeat, project)
+    t_batch, occ = best_of(repeat, project)
     n = occ.size
     rng = np.random.default_rng(seed)
     flat = np.sort(rng.choice(n, size=min(loop_samples, n), replace=False))
     cells = np.stack(np.unravel_index(flat, occ.shape), axis=1)
     q = scene.configs(cells, resolution)
     loop = bare_collision_loop(path, scene.joint_names)
-    t_loop, ref = _best_of(repeat, lambda: loop(q))
+    t_loop, ref = best_of(repeat, lambda: loop(q))
     t_loop_all = t_loop * n / len(q)
     return {
         "cells": n,
@@ -147,7 +153,7 @@ def bench_astar_vs_mcp(
     """
     from skimage.graph import MCP_Geometric
 
-    t_astar, r = _best_of(repeat, lambda: plan(occ, start, goal, planner="astar", eager=True))
+    t_astar, r = best_of(repeat, lambda: plan(occ, start, goal, planner="astar", eager=True))
     costs = np.where(occ, np.inf, 1.0)
 
     def mcp() -> tuple[float, list[Cell]]:
@@ -155,7 +161,7 @@ def bench_astar_vs_mcp(
         cum, _ = m.find_costs([start], [goal])
         return float(cum[goal]), [tuple(int(x) for x in c) for c in m.traceback(goal)]
 
-    t_mcp, (cost, route) = _best_of(repeat, mcp)
+    t_mcp, (cost, route) = best_of(repeat, mcp)
     return {
         "shape": list(occ.shape),
         "repeat": repeat,
@@ -182,10 +188,10 @@ def bench_lazy_vs_eager(
             world = scene.world(resolution, lazy=False, cache_dir=tmp, progress=False)
             return plan(world, start, goal, planner="hdi", eager=True)
 
-    t_lazy, lazy = _best_of(
+    t_lazy, lazy = best_of(
         repeat, lambda: plan(scene.world(resolution), start, goal, planner="hdi")
     )
-    t_eager, eager = _best_of(repeat, eager_run)
+    t_eager, eager = best_of(repeat, eager_run)
     return {
         "repeat": repeat,
         "lazy_s": t_lazy,
