@@ -43,7 +43,11 @@ def main() -> None:
     parser.add_argument(
         "--statistics", choices=("reduced", "full"), help="the tables as sweep statistics"
     )
-    parser.add_argument("--tables", default="1,2", help="--statistics: which tables (1,2)")
+    parser.add_argument(
+        "--tables",
+        default="1,2,3",
+        help="--statistics: which parts (1, 2: the tables; 3: HD-I's alpha sweep)",
+    )
     parser.add_argument("--workers", type=int, help="--statistics: local Dask workers")
     parser.add_argument("--scheduler", help="--statistics: a running Dask scheduler")
     args = parser.parse_args()

@@ -22,12 +22,23 @@ from typing import Any
 
 import numpy as np
 
+from hdplan.backtrack import STEP_BACK
 from hdplan.files import atomic_output, write_text
 
 METRICS = ("N", "S", "P", "checks", "time")
 #: Derived per run: S/P, how far the robot moved per unit of the path it selected
 #: (1 for a robot that walks only its path; the paper's HD-I: 2466/1365 = 1.81).
 RATIO_METRICS = ("S/P",)
+#: Derived per run of a sensor-based planner from its motion (:mod:`hdplan.backtrack`):
+#: the shares of S walked back over known cells and walked in front switches, the
+#: number of front switches, and each run's median switch length and h gained.
+BACKTRACK_METRICS = (
+    "S_back/S",
+    "S_switch/S",
+    "switches",
+    "switch_walk_median",
+    "switch_gain_median",
+)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -132,6 +143,26 @@ class Summary:
             cells = [p.metrics[m].text() for m in (*METRICS, *RATIO_METRICS)]
             rate = f"{100 * p.successes / p.runs:.0f} %" if p.runs else "\u2013"
             out.append(f"| {p.family} | {label} | {p.runs} | {rate} | " + " | ".join(cells) + " |")
+        walked = _walked(self)
+        if walked:
+            out += [
+                "",
+                "Where the sensor-based planners' S goes (their motion, `hdplan.backtrack`): "
+                "the shares of S walked back over known cells and in front switches (walks back "
+                f"longer than {STEP_BACK:g} cells), front switches per run, and per run the "
+                "median switch "
+                "length and h gained by it [cells]: median [IQR] over the runs.",
+                "",
+                "| family | planner | S/P | S_back/S | S_switch/S | switches | walk per switch "
+                "| h gained per switch |",
+                "|---|---|--:|--:|--:|--:|--:|--:|",
+            ]
+            for p in walked:
+                label = p.label + (f" ({p.options})" if p.options else "")
+                cells = [p.metrics[m].text() for m in ("S/P", *BACKTRACK_METRICS)]
+                out.append(f"| {p.family} | {label} | " + " | ".join(cells) + " |")
+        if not any(r.problems for r in self.relations):
+            return "\n".join(out) + "\n"
         out += [
             "",
             "The paper's relations on each problem (≫: ratio ≥ 5): held in X % of the problems "
@@ -142,6 +173,8 @@ class Summary:
             "|---|---|--:|--:|--:|",
         ]
         for r in self.relations:
+            if not r.problems:
+                continue  # a relation no problem could decide (e.g. a planner not run)
             fam = r.family + (f" ({r.variant})" if r.variant else "")
             held = f"{100 * r.hold_rate:.0f} % ({r.held}/{r.problems})" if r.problems else "\u2013"
             if r.paper_ratio is None:
@@ -219,6 +252,11 @@ def summarize(rows: Sequence[Mapping[str, Any]]) -> Summary:
         metrics["S/P"] = Quartiles.of(
             r["S"] / r["P"] for r in ok if r.get("S") is not None and (r.get("P") or 0) > 0
         )
+        walked = [r for r in ok if r.get("S_back") is not None and (r.get("S") or 0) > 0]
+        metrics["S_back/S"] = Quartiles.of(r["S_back"] / r["S"] for r in walked)
+        metrics["S_switch/S"] = Quartiles.of(r["S_switch"] / r["S"] for r in walked)
+        for m in BACKTRACK_METRICS[2:]:
+            metrics[m] = Quartiles.of(_number(r.get(m)) for r in walked)
         planners.append(PlannerStats(family, label, opts, len(rs), len(ok), metrics))
 
     # Problems: one target's start/goal under one movement rule and resolution.
@@ -342,8 +380,50 @@ def write_summary(results: str | os.PathLike[str], summary: Summary) -> list[Pat
     write_text(paths["md"], summary.markdown())
     doc = _finite(summary.to_dict())
     write_text(paths["json"], json.dumps(doc, indent=1, allow_nan=False) + "\n")
-    plot_ratios(summary, paths["png"])
+    if any(r.ratios for r in summary.relations) or not _walked(summary):
+        plot_ratios(summary, paths["png"])
+    else:  # a sweep of one sensor-based planner (e.g. HD-I's alpha sweep): where S goes
+        plot_backtracking(summary, paths["png"])
     return list(paths.values())
+
+
+def _walked(summary: Summary) -> list[PlannerStats]:
+    return [p for p in summary.planners if p.metrics.get("switches", Quartiles.of(())).n]
+
+
+def plot_backtracking(summary: Summary, out_path: str | os.PathLike[str]) -> Path:
+    """Per family, S/P and the shares of S walked back and in front switches, median
+    with quartile bars, for each planner variant (e.g. HD-I at each alpha)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    walked = _walked(summary)
+    fams = sorted({p.family for p in walked})
+    fig = Figure(figsize=(7.5, 0.6 + 2.4 * max(1, len(fams))), dpi=110)
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(max(1, len(fams)), 2, squeeze=False)
+    for (ax_sp, ax_share), fam in zip(axes, fams, strict=False):
+        ps = [p for p in walked if p.family == fam]
+        x = np.arange(len(ps))
+        names = [p.options or p.label for p in ps]
+        for ax, keys in ((ax_sp, ("S/P",)), (ax_share, ("S_back/S", "S_switch/S"))):
+            for k, key in enumerate(keys):
+                q = [p.metrics[key] for p in ps]
+                med = np.array([v.median for v in q])
+                err = np.array([[v.median - v.q1 for v in q], [v.q3 - v.median for v in q]])
+                ax.errorbar(x + 0.08 * k, med, yerr=err, marker="o", capsize=3, label=key)
+            ax.set_xticks(x, names, fontsize="small")
+            ax.grid(True, axis="y", alpha=0.3)
+        ax_sp.set_ylabel("S/P")
+        ax_sp.set_title(f"{fam}: S/P (median, quartiles)", fontsize="medium")
+        ax_share.set_ylim(0, 1)
+        ax_share.set_title(f"{fam}: share of S walked back", fontsize="medium")
+        ax_share.legend(fontsize="small")
+    fig.tight_layout()
+    out = Path(out_path)
+    with atomic_output(out) as tmp:
+        fig.savefig(tmp, format="png")
+    return out
 
 
 def _finite(o: Any) -> Any:

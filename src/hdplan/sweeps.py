@@ -51,6 +51,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hdplan import maps
+from hdplan.backtrack import backtracking
 from hdplan.errors import HdplanError, InvalidOption, InvalidProblem
 from hdplan.grid import Cell, distance, segment_step
 
@@ -718,6 +719,7 @@ def run_task(task: Task) -> dict[str, Any]:
 def _run_planner(task: Task, loaded: Any) -> dict[str, Any]:
     """One run of a registry planner on a fresh world of the loaded map or scene."""
     from hdplan.api import plan
+    from hdplan.planners import PLANNERS
     from hdplan.world import ArrayWorld, World
 
     world: World
@@ -738,12 +740,17 @@ def _run_planner(task: Task, loaded: Any) -> dict[str, Any]:
         check_endpoints=False,
         **task.options,
     )
-    return {
+    row = {
         **r.metrics(),
         "expansions": r.expansions,
         "time": r.wall_time,
         "options": dict(r.options),
     }
+    if PLANNERS[task.planner].sensor_based and r.motion:
+        circular = tuple(bool(p) for p in getattr(world, "periodic", ()))
+        periods = tuple(n if c else 0 for n, c in zip(r.shape, circular, strict=False))
+        row.update(backtracking(r.motion, r.goal, periods if any(periods) else ()).row())
+    return row
 
 
 def _run_peer(task: Task, scene: Any) -> dict[str, Any]:

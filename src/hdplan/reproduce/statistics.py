@@ -127,6 +127,29 @@ def table1_tasks(scale: Scale, maps_dir: Path, client: Client | None) -> list[Ta
     return tasks
 
 
+#: HD-I's alpha in the sweep behind "why S(BF) >> S(HD-I) fails" (part 3): the
+#: paper's 2-D value first, then weights on the moving cost up to near 1.
+WHY_ALPHAS = (0.03, 0.1, 0.3, 0.9)
+
+
+def why_tasks(scale: Scale, maps_dir: Path, client: Client | None) -> list[Task]:
+    """Part 3: HD-I alone at each of :data:`WHY_ALPHAS` on Table 1's random maps and
+    paper512 pairs, so its S can be split by alpha (rows carry the walks back)."""
+    from hdplan.sweeps import ProblemSource, SweepProblem, build_tasks, option_grid
+
+    grid = option_grid(["hdi"], {"alpha": list(WHY_ALPHAS)})
+    corners = SweepProblem("corners", PAPER_MAP_START, PAPER_MAP_GOAL, {"rule": "corners"})
+    seeds = [scale.seed + k for k in range(scale.maps)]
+    tasks = build_tasks(
+        random_maps(maps_dir, seeds, client), ProblemSource(problems=(corners,)), grid
+    )
+    return tasks + build_tasks(
+        [paper_map_path()],
+        ProblemSource(pairs=scale.pairs, seed=scale.seed, min_distance=MIN_DISTANCE[1], min_hits=1),
+        grid,
+    )
+
+
 def table2_tasks(scale: Scale) -> list[Task]:
     """Table 2's sweep: random pairs with at least one hit on each shipped scene, 128^3."""
     from hdplan.sweeps import ProblemSource, build_tasks, option_grid
@@ -151,11 +174,14 @@ def run_statistics(
     *,
     workers: int | None = None,
     scheduler: str | None = None,
-    tables: Sequence[int] = (1, 2),
+    tables: Sequence[int] = (1, 2, 3),
     progress: bool | None = None,
     log: Log = _quiet,
 ) -> dict[str, Any]:
-    """Run the tables' sweeps; write ``table<k>-<scale>.jsonl`` and summaries in ``out_dir``.
+    """Run the tables' sweeps; write ``<part>-<scale>.jsonl`` and summaries in ``out_dir``.
+
+    ``tables``: 1 and 2 are the paper's tables, 3 the alpha sweep of HD-I that
+    says where its S goes (:func:`why_tasks`); the files are :data:`PART_FILES`.
 
     A rerun resumes: rows already in the files are not run again.
 
@@ -172,12 +198,14 @@ def run_statistics(
     done: dict[str, Any] = {}
     with dask_client(scheduler=scheduler, workers=workers) as client:
         for k in tables:
-            tasks = (
-                table1_tasks(scale, default_cache_dir() / "paper-maps", client)
-                if k == 1
-                else table2_tasks(scale)
-            )
-            rows = out / f"table{k}-{scale.name}.jsonl"
+            maps_dir = default_cache_dir() / "paper-maps"
+            if k == 1:
+                tasks = table1_tasks(scale, maps_dir, client)
+            elif k == 2:
+                tasks = table2_tasks(scale)
+            else:
+                tasks = why_tasks(scale, maps_dir, client)
+            rows = out / f"{PART_FILES[k]}-{scale.name}.jsonl"
             log(f"Table {k} ({scale.name}): {len(tasks)} runs into {rows}")
             report = run_tasks(tasks, rows, client=client, progress=progress)
             summary = summarize(read_rows(rows).rows)
@@ -188,10 +216,16 @@ def run_statistics(
     return done
 
 
+#: The parts of :func:`run_statistics`: the two tables and the alpha sweep.
+PART_FILES = {1: "table1", 2: "table2", 3: "why"}
+
 _WHAT = {
     1: "Table 1 (2-D, 512 x 512 and Moving AI maps; BF, A*, Class1 CW/CCW, HD-I at "
     "alpha = 0.03; corner cutting)",
     2: "Table 2 (3-DOF arm, 128^3 C-space, planned lazily; BF, A*, HD-I at alpha = 0.5)",
+    3: "Where HD-I's S goes (Table 1's random maps and paper512 pairs; HD-I at alpha = "
+    + ", ".join(f"{a:g}" for a in WHY_ALPHAS)
+    + ")",
 }
 
 
@@ -205,7 +239,7 @@ def statistics_markdown(done: dict[str, Any], scale: Scale) -> str:
         "Each cell: held in X % of the problems (where every row it compares reached the "
         "goal): median ratio [lower\u2013upper quartile]. The paper: held, at its ratio.",
         "",
-        relations_table([d["summary"] for d in done.values()]),
+        relations_table([d["summary"] for k, d in done.items() if k != "3"]),
     ]
     for k, d in done.items():
         rep = d["report"]
@@ -215,7 +249,8 @@ def statistics_markdown(done: dict[str, Any], scale: Scale) -> str:
             f"`{_rel(d['rows'])}`: {rep.total} runs.",
             "",
             d["summary"].markdown(),
-            f"![ratios](./{_rel(d['rows']).with_suffix('')}.summary.png)",
+            f"![{'where S goes' if k == '3' else 'ratios'}]"
+            f"(./{_rel(d['rows']).with_suffix('')}.summary.png)",
             "",
         ]
     return "\n".join(parts)
