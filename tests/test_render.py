@@ -15,6 +15,7 @@ import pytest
 
 import hdplan.render as hr
 from hdplan.errors import RenderError, UnknownName
+from hdplan.render.mapimage import LEGEND_HEIGHT
 
 # MUJOCO_GL must be set before mujoco is first imported: choose it now, at collection.
 try:
@@ -463,3 +464,29 @@ def test_map_picture_512_is_fast(tmp_path: Path) -> None:
     start = time.perf_counter()
     hr.save_map_picture(occ, path, visited, tmp_path / "big.png")
     assert time.perf_counter() - start < 2.0
+
+
+def test_map_picture_heat_counts_the_passes_of_each_cell() -> None:
+    """motion_heat: a cell passed once has heat_low, the most passed heat_high, one in
+    between lies strictly between them on the log scale; a legend strip is added."""
+    occ = np.zeros((10, 12), dtype=bool)
+    occ[0, 11] = True
+    # (2, 2) passed 4 times, (2, 3) twice, (3, 3) and (2, 4) once
+    motion = [(2, 2), (2, 3), (2, 2), (2, 3), (2, 2), (3, 3), (2, 2), (2, 4)]
+    passes = {c: motion.count(c) for c in set(motion)}
+    assert passes[(2, 2)] == 4 and passes[(2, 4)] == 1
+    colors = hr.MapColors()
+    image = hr.map_picture(occ, [], [], motion_cells=motion, motion_heat=True)
+    assert image.shape == (10 + LEGEND_HEIGHT, 12, 3)
+    assert tuple(image[2, 2]) == colors.heat_high
+    assert tuple(image[2, 4]) == colors.heat_low
+    mid = image[2, 3].astype(int)
+    lo, hi = np.asarray(colors.heat_low), np.asarray(colors.heat_high)
+    t = np.log(2) / np.log(4)  # 2 passes of at most 4, log scale: halfway
+    assert np.all(np.abs(mid - (lo + t * (hi - lo))) <= 1)
+    assert tuple(image[5, 5]) == colors.free and tuple(image[0, 11]) == colors.obs
+    # drawn 3 cells wide: Free neighbours take the most passes around them, Obs stays
+    wide = hr.map_picture(occ, [], [], motion_cells=motion, motion_heat=True, heat_width=3)
+    assert tuple(wide[1, 2]) == colors.heat_high and tuple(wide[5, 5]) == colors.free
+    with pytest.raises(ValueError, match="odd"):
+        hr.map_picture(occ, [], [], motion_cells=motion, motion_heat=True, heat_width=2)

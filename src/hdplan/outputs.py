@@ -504,6 +504,8 @@ def render_outputs(
             result.visited,
             picture,
             motion_cells=result.motion if _sensor_based(result.planner) else (),
+            motion_heat=_sensor_based(result.planner),
+            heat_width=hr.heat_width(occ.shape),
             scale=_picture_scale(occ.shape),
         )
         written.append(Path(picture))

@@ -27,7 +27,7 @@ from hdplan.render.backend import (
     select_backend,
 )
 from hdplan.render.cspace import obstacle_surface, render_cspace
-from hdplan.render.mapimage import MapColors, map_picture, save_map_picture
+from hdplan.render.mapimage import MapColors, heat_width, map_picture, save_map_picture
 from hdplan.render.motion import full_qpos, render_frames, render_motion_video
 from hdplan.render.renderer import ArmRenderer, CameraSpec, FreeCamera, default_camera
 from hdplan.render.replay import (
@@ -55,6 +55,7 @@ __all__ = [
     "default_camera",
     "end_effector_positions",
     "full_qpos",
+    "heat_width",
     "map_picture",
     "obstacle_surface",
     "pick_poses",

@@ -1,7 +1,9 @@
 """Pictures of 2-D digital maps and results, like Figs. 2-6 of the paper.
 
 Obs cells black, Free cells white, visited cells light gray, the path coloured,
-start and goal marked with discs. Built with numpy (one pixel block per cell) and
+start and goal marked with discs. With ``motion_heat`` the robot's motion is drawn
+by how often it passed each cell (its S, cell by cell), light to dark on a log
+scale, with a legend strip below the map. Built with numpy (one pixel block per cell) and
 pillow (the markers), so a 512 x 512 map takes milliseconds.
 
 The map is drawn as stored: ``occupancy[row, col]`` is the cell (row, col), row 0
@@ -21,7 +23,7 @@ import numpy.typing as npt
 
 from hdplan.render._files import save_png
 
-__all__ = ["MapColors", "map_picture", "save_map_picture"]
+__all__ = ["MapColors", "heat_width", "map_picture", "save_map_picture"]
 
 RGB = tuple[int, int, int]
 
@@ -37,6 +39,13 @@ class MapColors:
     path: RGB = (215, 35, 35)
     start: RGB = (20, 160, 40)
     goal: RGB = (30, 80, 230)
+    #: ``motion_heat``: the colours of one pass and of the most passes.
+    heat_low: RGB = (175, 215, 240)
+    heat_high: RGB = (10, 25, 100)
+
+
+#: Height of the legend strip of ``motion_heat`` pictures [pixels].
+LEGEND_HEIGHT = 22
 
 
 def _cells(
@@ -58,6 +67,8 @@ def map_picture(
     visited_cells: Sequence[Sequence[int]] | npt.ArrayLike = (),
     *,
     motion_cells: Sequence[Sequence[int]] | npt.ArrayLike = (),
+    motion_heat: bool = False,
+    heat_width: int = 1,
     scale: int = 1,
     marker_radius: int | None = None,
     origin: Literal["upper", "lower"] = "upper",
@@ -71,6 +82,13 @@ def map_picture(
       visited_cells: (n, 2) int, cells the planner visited.
       motion_cells: (n, 2) int, the robot's whole motion, drawn under the path
         (optional).
+      motion_heat: Colour each motion cell by how many times the robot passed it
+        (log scale, :attr:`MapColors.heat_low` to ``heat_high``) and add a legend
+        strip of :data:`LEGEND_HEIGHT` pixels below the map.
+      heat_width: With ``motion_heat``, draw the motion this many cells wide (odd,
+        >= 1): a Free cell the robot did not pass takes the most passes within
+        (heat_width - 1) / 2 cells, so a one-cell-wide motion shows on a large map.
+        The legend says so.
       scale: Pixels per cell side, >= 1.
       marker_radius: Radius of the start and goal discs [pixels]; default
         max(3, 1.5 * scale, 1% of the picture's size).
@@ -78,7 +96,8 @@ def map_picture(
       colors: The colours.
 
     Returns:
-      (rows * scale, cols * scale, 3) uint8 RGB.
+      (rows * scale, cols * scale, 3) uint8 RGB (``motion_heat``: LEGEND_HEIGHT
+      more rows).
     """
     from PIL import Image, ImageDraw
 
@@ -97,13 +116,28 @@ def map_picture(
     cells = np.empty((*shape, 3), dtype=np.uint8)
     cells[:] = colors.free
     cells[occ] = colors.obs
-    for layer, colour in ((visited, colors.visited), (motion, colors.motion), (path, colors.path)):
-        if len(layer):
+    if int(heat_width) != heat_width or heat_width < 1 or heat_width % 2 == 0:
+        raise ValueError(f"heat_width must be an odd integer >= 1, got {heat_width}")
+    passes = np.zeros(shape, dtype=np.int64)
+    if motion_heat and len(motion):
+        np.add.at(passes, (motion[:, 0], motion[:, 1]), 1)
+        wide = _widened(passes, int(heat_width) // 2)
+        passes = np.where((passes == 0) & ~occ, wide, passes)
+    layers = ((visited, colors.visited), (motion, colors.motion), (path, colors.path))
+    for layer, colour in layers:
+        if not len(layer):
+            continue
+        if layer is motion and motion_heat:
+            cells[passes > 0] = _heat(passes[passes > 0], int(passes.max()), colors)
+        else:
             cells[layer[:, 0], layer[:, 1]] = colour
     if origin == "lower":
         cells = cells[::-1]
     s = int(scale)
     image = np.repeat(np.repeat(cells, s, axis=0), s, axis=1)
+    if motion_heat:
+        legend = _legend(image.shape[1], int(passes.max()), int(heat_width), colors)
+        image = np.concatenate([image, legend])
     if not len(path):
         return image
 
@@ -124,6 +158,49 @@ def map_picture(
     return np.asarray(pil, dtype=np.uint8)
 
 
+def heat_width(shape: Sequence[int]) -> int:
+    """A ``heat_width`` that shows a one-cell-wide motion: 5 cells on maps of 256
+    cells a side or more (a cell is then at most 2 pixels of a ~512-pixel picture)."""
+    return 5 if max(shape) >= 256 else 1
+
+
+def _heat(n: npt.NDArray[np.int64], most: int, colors: MapColors) -> npt.NDArray[np.uint8]:
+    """Colours of pass counts n >= 1: heat_low at 1, heat_high at ``most``, log scale."""
+    t = np.log(n) / np.log(most) if most > 1 else np.zeros(n.shape)
+    lo, hi = np.asarray(colors.heat_low, float), np.asarray(colors.heat_high, float)
+    return np.rint(lo + t[:, None] * (hi - lo)).astype(np.uint8)
+
+
+def _widened(passes: npt.NDArray[np.int64], r: int) -> npt.NDArray[np.int64]:
+    """The most passes within Chebyshev distance r of each cell."""
+    if r == 0:
+        return passes
+    rows, cols = passes.shape
+    padded = np.pad(passes, r)
+    out = np.zeros_like(passes)
+    for dr in range(2 * r + 1):
+        for dc in range(2 * r + 1):
+            np.maximum(out, padded[dr : dr + rows, dc : dc + cols], out=out)
+    return out
+
+
+def _legend(width: int, most: int, heat_width: int, colors: MapColors) -> npt.NDArray[np.uint8]:
+    """The strip under a heat picture: the ramp, labelled 1 and ``most`` passes."""
+    from PIL import Image, ImageDraw
+
+    strip = np.full((LEGEND_HEIGHT, width, 3), 255, dtype=np.uint8)
+    x0, x1 = width // 6, width // 2
+    if x1 - x0 >= 2:
+        n = np.rint(np.exp(np.linspace(0.0, np.log(max(most, 1)), x1 - x0))).astype(np.int64)
+        strip[4 : LEGEND_HEIGHT - 8, x0:x1] = _heat(np.maximum(n, 1), most, colors)[None]
+    pil = Image.fromarray(strip)
+    draw = ImageDraw.Draw(pil)
+    draw.text((max(0, x0 - 40), 3), "1 pass", fill=(0, 0, 0))
+    wide = f" (motion drawn {heat_width} cells wide)" if heat_width > 1 else ""
+    draw.text((x1 + 4, 3), f"{most} passes{wide}", fill=(0, 0, 0))
+    return np.asarray(pil, dtype=np.uint8)
+
+
 def save_map_picture(
     occupancy_2d: npt.ArrayLike,
     path_cells: Sequence[Sequence[int]] | npt.ArrayLike,
@@ -131,6 +208,8 @@ def save_map_picture(
     out_path: str | os.PathLike[str],
     *,
     motion_cells: Sequence[Sequence[int]] | npt.ArrayLike = (),
+    motion_heat: bool = False,
+    heat_width: int = 1,
     scale: int = 1,
     marker_radius: int | None = None,
     origin: Literal["upper", "lower"] = "upper",
@@ -146,6 +225,8 @@ def save_map_picture(
         path_cells,
         visited_cells,
         motion_cells=motion_cells,
+        motion_heat=motion_heat,
+        heat_width=heat_width,
         scale=scale,
         marker_radius=marker_radius,
         origin=origin,

@@ -495,6 +495,8 @@ def map_pictures(run: TableRun, occupancy: BoolGrid, out_dir: str | os.PathLike[
             r.visited,
             p,
             motion_cells=r.motion if PLANNERS[r.planner].sensor_based else (),
+            motion_heat=PLANNERS[r.planner].sensor_based,
+            heat_width=hr.heat_width(occupancy.shape),
             scale=max(1, 512 // max(occupancy.shape)),
         )
         written.append(p)
