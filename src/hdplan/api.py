@@ -14,7 +14,7 @@ import numpy.typing as npt
 
 from hdplan.errors import InvalidOption, InvalidProblem, TimeLimitReached, UnknownName
 from hdplan.grid import validate_cell
-from hdplan.planners import PLANNERS, Problem
+from hdplan.planners import PLANNERS, Problem, Trace
 from hdplan.result import PlanResult, Status
 from hdplan.sensing import Sensor
 from hdplan.world import ArrayWorld, World
@@ -64,8 +64,9 @@ def plan(
         path through the cells the robot sensed as Free, with no new check
         (:func:`hdplan.refine.refine_path`); it is the result's ``refined_path``
         and ``P_refined``.
-      **options: Planner options: ``alpha``, ``lookahead`` (hdi); ``direction``,
-        ``lookahead`` (class1); ``lookahead`` (dstar_lite).
+      **options: The planner's options, the fields of its options class
+        (``PLANNERS[planner].options``): ``alpha``, ``lookahead`` (hdi);
+        ``direction``, ``lookahead`` (class1); ``lookahead`` (dstar_lite).
 
     Returns:
       The :class:`PlanResult`; "no path" is its status, not an exception.
@@ -117,6 +118,9 @@ def plan(
             if check_endpoints:
                 raise InvalidProblem(f"the {what} cell {cell} is Obs; choose a Free cell")
             return _invalid(spec.name, problem, sensor, status)
+    # A planner for another dimension: name those of its kind that plan in this one.
+    spec.check_dimension(problem, [n for n, o in PLANNERS.items() if o.applies_to(problem.ndim)
+                                   and o.sensor_based == spec.sensor_based])  # fmt: skip
     if not eager:
         return _refined(spec.run(problem, sensor, **options), problem, sensor, refine)
     # Eager: the planner gets what is left of the time limit, and its wall time
@@ -176,20 +180,11 @@ def _invalid(
     *,
     started: float | None = None,
 ) -> PlanResult:
-    from hdplan.planners.base import make_result
-
-    return make_result(
-        planner=planner,
-        options={},
-        problem=problem,
-        sensor=sensor,
-        status=status,
-        path=(),
-        motion=(),
-        visited=(),
-        S=0.0,
-        S_lb=0.0,
-        S_route=0.0,
-        expansions=0,
+    trace = Trace(status=status, path=(), motion=(), visited=(), expansions=0)
+    return PLANNERS[planner].result(
+        problem,
+        sensor,
+        trace,
         started=time.perf_counter() if started is None else started,
+        options={},
     )

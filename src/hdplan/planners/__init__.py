@@ -1,60 +1,58 @@
-"""The planners of the paper behind one signature, and the name -> planner registry."""
+"""The planners of the paper behind one signature, and the name -> planner registry.
+
+A planner is one module: its search (``search(problem, sensor, options) -> Trace``),
+its options class (:class:`Options`) and its :class:`PlannerSpec`; the registry
+below lists the specs. Everything else (``hdplan.plan``, the CLI's flags and
+refusals, the comparison tables, sweeps) reads the specs.
+"""
 
 from __future__ import annotations
 
 from types import MappingProxyType
 
-from hdplan.planners.astar import plan_astar
-from hdplan.planners.base import PlannerFn, PlannerSpec, Problem
-from hdplan.planners.bf import plan_bf
-from hdplan.planners.class1 import plan_class1
-from hdplan.planners.dstar_lite import plan_dstar_lite
-from hdplan.planners.hdi import plan_hdi
+from hdplan.errors import InvalidOption
+from hdplan.planners.astar import ASTAR
+from hdplan.planners.base import Options, PlannerFn, PlannerSpec, Problem, Trace, option
+from hdplan.planners.bf import BF
+from hdplan.planners.class1 import CLASS1
+from hdplan.planners.dstar_lite import DSTAR_LITE
+from hdplan.planners.hdi import HDI
 
-PLANNERS: MappingProxyType[str, PlannerSpec] = MappingProxyType(
-    {
-        "bf": PlannerSpec(
-            name="bf",
-            run=plan_bf,
-            summary="greedy best-first on the piecewise L2 distance to the goal (model-based)",
-            sensor_based=False,
-            max_dim=None,
-            defaults={},
-        ),
-        "astar": PlannerSpec(
-            name="astar",
-            run=plan_astar,
-            summary="A*: shortest path on the 3^m - 1 grid (model-based)",
-            sensor_based=False,
-            max_dim=None,
-            defaults={},
-        ),
-        "class1": PlannerSpec(
-            name="class1",
-            run=plan_class1,
-            summary="Class1: straight moves and boundary tracing (sensor-based, 2-D only)",
-            sensor_based=True,
-            max_dim=2,
-            defaults={"direction": "cw", "lookahead": 1},
-        ),
-        "hdi": PlannerSpec(
-            name="hdi",
-            run=plan_hdi,
-            summary="HD-I: straight moves and best-first boundary search (sensor-based, any m)",
-            sensor_based=True,
-            max_dim=None,
-            defaults={"alpha": None, "lookahead": 1},  # alpha None: 0.03 in 2-D, else 0.5
-        ),
-        "dstar_lite": PlannerSpec(
-            name="dstar_lite",
-            run=plan_dstar_lite,
-            summary="D* Lite: replans shortest paths as it senses, unknown cells Free "
-            "(sensor-based, any m)",
-            sensor_based=True,
-            max_dim=None,
-            defaults={"lookahead": 1},
-        ),
-    }
-)
+# hdplan's own planners, in the order of the paper's tables (a new one: one line here).
+_OWN = (BF, ASTAR, CLASS1, HDI, DSTAR_LITE)
 
-__all__ = ["PLANNERS", "PlannerFn", "PlannerSpec", "Problem"]
+# The registry; read through PLANNERS.
+_REGISTRY: dict[str, PlannerSpec] = {s.name: s for s in _OWN}
+
+PLANNERS: MappingProxyType[str, PlannerSpec] = MappingProxyType(_REGISTRY)
+
+
+def register(spec: PlannerSpec) -> None:
+    """Add a planner to :data:`PLANNERS` (after the others).
+
+    Raises:
+      InvalidOption: A planner of that name is registered already.
+    """
+    if spec.name in _REGISTRY:
+        raise InvalidOption(f"a planner named {spec.name!r} is registered already")
+    _REGISTRY[spec.name] = spec
+
+
+def unregister(name: str) -> None:
+    """Remove a planner added with :func:`register` (the paper's stay)."""
+    if name in {s.name for s in _OWN}:
+        raise InvalidOption(f"{name!r} is one of hdplan's own planners; it stays registered")
+    _REGISTRY.pop(name, None)
+
+
+__all__ = [
+    "PLANNERS",
+    "Options",
+    "PlannerFn",
+    "PlannerSpec",
+    "Problem",
+    "Trace",
+    "option",
+    "register",
+    "unregister",
+]

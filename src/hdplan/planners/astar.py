@@ -4,18 +4,18 @@ from __future__ import annotations
 
 import heapq
 import itertools
-import time
 from typing import Any
 
 from hdplan.grid import LENGTH_TOL, Cell, distance, neighbour_steps
 from hdplan.planners import _grid_kernels
 from hdplan.planners.base import (
     Budget,
+    Options,
+    PlannerSpec,
     Problem,
-    check_no_options,
+    Trace,
     known_grid,
-    known_grid_result,
-    make_result,
+    known_grid_trace,
     straight_lower_bound,
     trace_back,
     tree_route_total,
@@ -25,6 +25,11 @@ from hdplan.sensing import Sensor
 
 
 def plan_astar(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
+    """A* (:func:`search_astar`); it takes no option."""
+    return ASTAR.run(problem, sensor, **options)
+
+
+def search_astar(problem: Problem, sensor: Sensor, options: Options) -> Trace:
     """A* with f = g + h, h = d(n, goal); goal test when the goal is popped.
 
     A node reached more cheaply gets its pointer redirected, and a CLOSED node that
@@ -32,13 +37,11 @@ def plan_astar(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
     rule is kept). Ties in f prefer the lower h (deeper node), then generation order.
     Cells are sensed when generated (lazily) unless the sensor is eager.
     """
-    check_no_options("astar", options, ())
-    started = time.perf_counter()
     start, goal = problem.start, problem.goal
     occ = known_grid(problem, sensor)
     if occ is not None:  # the whole grid is known: the compiled loop, the same search
         k = _grid_kernels.astar(occ, start, goal, problem.corner_cutting, problem.max_expansions)
-        return known_grid_result("astar", problem, sensor, k, k.visits, started)
+        return known_grid_trace(k, k.visits, problem.shape)
     per = problem.periods  # () unless an axis is circular (hdplan.grid)
     budget = Budget(problem, wrap_up=0.2)  # S_route: the tree of every visit
     counter = itertools.count()
@@ -85,18 +88,21 @@ def plan_astar(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
             hn = distance(n, goal, per)
             heapq.heappush(open_heap, (gn + hn, hn, next(counter), n))
 
-    return make_result(
-        planner="astar",
-        options={},
-        problem=problem,
-        sensor=sensor,
+    return Trace(
         status=status,
         path=path,
         motion=path,
         visited=expanded,
-        S=(s_lb := straight_lower_bound(expanded, per)),
-        S_lb=s_lb,
-        S_route=tree_route_total(expanded, visit_parent),
         expansions=expansions,
-        started=started,
+        S_lb=straight_lower_bound(expanded, per),
+        S_route=tree_route_total(expanded, visit_parent),
     )
+
+
+ASTAR = PlannerSpec(
+    name="astar",
+    search=search_astar,
+    summary="A*: shortest path on the 3^m - 1 grid (model-based)",
+    label="A*",
+    sensor_based=False,
+)

@@ -5,13 +5,15 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
+import numbers
 import operator
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
+from hdplan.errors import InvalidOption
 from hdplan.grid import (
     Cell,
     Periods,
@@ -70,27 +72,199 @@ class PlannerFn(Protocol):
 
 
 @dataclasses.dataclass(frozen=True)
+class Trace:
+    """What a search did, before :meth:`PlannerSpec.run` makes it a :class:`PlanResult`.
+
+    Attributes:
+      status: How it ended.
+      path: The path found, start..goal (kept only on success).
+      motion: The cells the robot stood on, in order (a model-based search: its path).
+      visited: N's cells, in the order of their first visit.
+      expansions: Node expansions (tracing steps for Class1).
+      S_lb, S_route: The two lengths of the search (algorithms.md, 9); None: the
+        length of the motion.
+      hit_nodes, leave_nodes: Where the robot met and left obstacles.
+    """
+
+    status: Status
+    path: Sequence[Cell]
+    motion: Sequence[Cell]
+    visited: Sequence[Cell]
+    expansions: int
+    S_lb: float | None = None
+    S_route: float | None = None
+    hit_nodes: Sequence[Cell] = ()
+    leave_nodes: Sequence[Cell] = ()
+
+
+def option(
+    default: Any,
+    *,
+    help: str,
+    type: Callable[[str], Any] | None = None,
+    choices: Sequence[str] = (),
+    compare: Sequence[Any] = (),
+    hook: bool = False,
+) -> Any:
+    """A field of a planner's options class (:class:`Options`), with what the CLI needs.
+
+    Args:
+      default: Its value when not given (the one place a default is stated).
+      help: One line for ``--help``, after the planners that take it.
+      type: How the CLI parses one value ("int", "float", "str").
+      choices: The values the CLI offers, where they are few.
+      compare: The values a comparison or a sweep runs one row each of by default
+        (Class1's two directions); such an option is no flag of ``hdplan compare``.
+      hook: A callback, not a setting: no CLI flag, no sweep axis, not recorded in
+        the result.
+    """
+    meta = {"help": help, "type": type, "choices": tuple(choices),
+            "compare": tuple(compare), "hook": hook}  # fmt: skip
+    return dataclasses.field(default=default, metadata=meta)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class Options:
+    """The base of every planner's options: a frozen, keyword-only dataclass whose
+    ``__post_init__`` validates each field (:class:`hdplan.errors.InvalidOption`,
+    its message starting with the field's name) and may normalise it (``np.int64(2)``
+    to ``2``) with :meth:`_set`. Fields are made with :func:`option`."""
+
+    def resolve(self, problem: Problem) -> Options:
+        """The options for one problem (a default that depends on it filled in)."""
+        return self
+
+    def record(self) -> dict[str, Any]:
+        """The options as the result records them (hooks left out)."""
+        return {name: getattr(self, name) for name in option_names(type(self))}
+
+    def _set(self, name: str, value: Any) -> None:
+        object.__setattr__(self, name, value)  # the normalised value of a frozen field
+
+
+def option_names(options: type[Options], *, hooks: bool = False) -> tuple[str, ...]:
+    """The fields of an options class, in order (callbacks only with ``hooks``)."""
+    return tuple(f.name for f in dataclasses.fields(options) if hooks or not f.metadata["hook"])
+
+
+def option_fields(options: type[Options]) -> tuple[dataclasses.Field[Any], ...]:
+    """The fields of an options class that are settings (the CLI's flags, sweep axes)."""
+    return tuple(f for f in dataclasses.fields(options) if not f.metadata["hook"])
+
+
+# The dimension a planner plans in as a phrase ("2-D", "2- to 6-D").
+def _dims(max_dim: int) -> str:
+    return "2-D" if max_dim == 2 else f"2- to {max_dim}-D"
+
+
+@dataclasses.dataclass(frozen=True)
 class PlannerSpec:
-    """A registered planner.
+    """A registered planner (:data:`hdplan.PLANNERS`).
 
     Attributes:
       name: Registry key.
-      run: The planner function.
+      search: ``search(problem, sensor, options) -> Trace``: the planner itself.
       summary: One line for listings.
-      sensor_based: True for planners that move a robot in an unknown map.
+      label: Its row label in tables ("HD-I").
+      sensor_based: True for planners that move a robot in an unknown map: their
+        S is S_route, the robot's motion; a model-based planner's S is S_lb.
+      options: Its options class (:class:`Options`): names, defaults, checks.
       max_dim: Highest dimension it plans in (None: any m >= 2).
-      defaults: Its options and their default values.
     """
 
     name: str
-    run: PlannerFn
+    search: Callable[[Problem, Sensor, Any], Trace]
     summary: str
+    label: str
     sensor_based: bool
-    max_dim: int | None
-    defaults: Mapping[str, Any]
+    options: type[Options] = Options
+    max_dim: int | None = None
 
     def applies_to(self, ndim: int) -> bool:
         return ndim >= 2 and (self.max_dim is None or ndim <= self.max_dim)
+
+    @property
+    def option_names(self) -> tuple[str, ...]:
+        """Its options that are settings (not callbacks), in order."""
+        return option_names(self.options)
+
+    def make_options(self, options: Mapping[str, Any]) -> Options:
+        """Its options from keyword arguments, validated.
+
+        Raises:
+          InvalidOption: An option it does not take (the message lists those it
+            does), or a bad value (naming the value and what is allowed).
+        """
+        check_no_options(self.name, options, option_names(self.options, hooks=True))
+        return self.options(**options)
+
+    def check_dimension(self, problem: Problem, alternatives: Sequence[str] = ()) -> None:
+        """Raise InvalidOption unless it plans in the problem's dimension."""
+        if self.applies_to(problem.ndim):
+            return
+        assert self.max_dim is not None  # every m >= 2 applies without one
+        instead = " or ".join(repr(n) for n in alternatives)
+        raise InvalidOption(
+            f"{self.name} plans in {_dims(self.max_dim)} maps only, this map has "
+            f"{problem.ndim} dimensions (shape {problem.shape})"
+            + (f"; use planner {instead} for {problem.ndim}-D" if instead else "")
+        )
+
+    def run(self, problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
+        """Plan: validate the options, search, and assemble the result (a :data:`PlannerFn`)."""
+        opts = self.make_options(options)
+        self.check_dimension(problem)
+        opts = opts.resolve(problem)
+        started = time.perf_counter()
+        trace = self.search(problem, sensor, opts)
+        return self.result(problem, sensor, trace, started=started, options=opts.record())
+
+    def result(
+        self,
+        problem: Problem,
+        sensor: Sensor,
+        trace: Trace,
+        *,
+        started: float,
+        options: Mapping[str, Any],
+    ) -> PlanResult:
+        """The :class:`PlanResult` of a trace: N, S, S_lb, S_route and P computed here.
+
+        S is S_lb for a model-based planner and S_route, the robot's motion, for a
+        sensor-based one (algorithms.md, 9); P is the length of the path, which is
+        kept only on success.
+        """
+        length = None
+        if trace.S_lb is None or trace.S_route is None:
+            length = path_length(trace.motion)
+        s_lb = length if trace.S_lb is None else trace.S_lb
+        s_route = length if trace.S_route is None else trace.S_route
+        assert s_lb is not None and s_route is not None
+        path = tuple(trace.path) if trace.status is Status.SUCCESS else ()
+        return PlanResult(
+            planner=self.name,
+            options=dict(options),
+            status=trace.status,
+            start=problem.start,
+            goal=problem.goal,
+            path=path,
+            motion=tuple(trace.motion),
+            visited=tuple(trace.visited),
+            N=len(trace.visited),
+            S=s_route if self.sensor_based else s_lb,
+            S_lb=s_lb,
+            S_route=s_route,
+            P=path_length(path),
+            checks=sensor.checks,
+            hits=len(trace.hit_nodes),
+            hit_nodes=tuple(trace.hit_nodes),
+            leave_nodes=tuple(trace.leave_nodes),
+            expansions=trace.expansions,
+            wall_time=time.perf_counter() - started,
+            sensing="eager" if sensor.eager else "lazy",
+            corner_cutting=problem.corner_cutting,
+            shape=problem.shape,
+        )
 
 
 class Budget:
@@ -172,34 +346,20 @@ _KERNEL_FIELDS = {
 }  # fmt: skip
 
 
-def known_grid_result(
-    planner: str,
-    problem: Problem,
-    sensor: Sensor,
-    found: GridSearch,
-    visited: np.ndarray,
-    started: float,
-) -> PlanResult:
-    """The result of a compiled known-grid search (:mod:`hdplan.planners._grid_kernels`).
+def known_grid_trace(found: GridSearch, visited: np.ndarray, shape: tuple[int, ...]) -> Trace:
+    """The trace of a compiled known-grid search (:mod:`hdplan.planners._grid_kernels`).
 
-    Its path is also its motion; S is the paper's S_lb, as for the Python loops.
-    visited: flat ids of the expanded nodes.
+    Its path is also its motion. visited: flat ids of the expanded nodes.
     """
-    path = cells_of(found.path, problem.shape)
-    return make_result(
-        planner=planner,
-        options={},
-        problem=problem,
-        sensor=sensor,
+    path = cells_of(found.path, shape)
+    return Trace(
         status=found.status,
         path=path,
         motion=path,
-        visited=cells_of(visited, problem.shape),
-        S=found.S_lb,
+        visited=cells_of(visited, shape),
+        expansions=found.expansions,
         S_lb=found.S_lb,
         S_route=found.S_route,
-        expansions=found.expansions,
-        started=started,
     )
 
 
@@ -251,56 +411,8 @@ def trace_back(parents: Mapping[Cell, Cell | None], end: Cell) -> tuple[Cell, ..
     return tuple(reversed(out))
 
 
-def make_result(
-    *,
-    planner: str,
-    options: Mapping[str, Any],
-    problem: Problem,
-    sensor: Sensor,
-    status: Status,
-    path: Sequence[Cell],
-    motion: Sequence[Cell],
-    visited: Sequence[Cell],
-    S: float,
-    S_lb: float,
-    S_route: float,
-    expansions: int,
-    started: float,
-    hit_nodes: Sequence[Cell] = (),
-    leave_nodes: Sequence[Cell] = (),
-) -> PlanResult:
-    """Assemble a :class:`PlanResult`; P is recomputed from the path."""
-    path_t = tuple(path) if status is Status.SUCCESS else ()
-    return PlanResult(
-        planner=planner,
-        options=dict(options),
-        status=status,
-        start=problem.start,
-        goal=problem.goal,
-        path=path_t,
-        motion=tuple(motion),
-        visited=tuple(visited),
-        N=len(visited),
-        S=S,
-        S_lb=S_lb,
-        S_route=S_route,
-        P=path_length(path_t),
-        checks=sensor.checks,
-        hits=len(hit_nodes),
-        hit_nodes=tuple(hit_nodes),
-        leave_nodes=tuple(leave_nodes),
-        expansions=expansions,
-        wall_time=time.perf_counter() - started,
-        sensing="eager" if sensor.eager else "lazy",
-        corner_cutting=problem.corner_cutting,
-        shape=problem.shape,
-    )
-
-
 def check_no_options(planner: str, options: Mapping[str, Any], allowed: Sequence[str]) -> None:
     """Raise InvalidOption for an option the planner does not take."""
-    from hdplan.errors import InvalidOption
-
     unknown = sorted(set(options) - set(allowed))
     if unknown:
         allowed_s = ", ".join(sorted(allowed)) or "(none)"
@@ -312,8 +424,6 @@ def check_no_options(planner: str, options: Mapping[str, Any], allowed: Sequence
 
 def int_option(name: str, value: Any, *, minimum: int = 0) -> int:
     """An integer option (numpy integers too), or InvalidOption."""
-    from hdplan.errors import InvalidOption
-
     try:
         n = operator.index(value)
     except TypeError:
@@ -325,10 +435,6 @@ def int_option(name: str, value: Any, *, minimum: int = 0) -> int:
 
 def real_option(name: str, value: Any) -> float:
     """A real-number option (numpy floats too, not bools or strings), or InvalidOption."""
-    import numbers
-
-    from hdplan.errors import InvalidOption
-
     if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
         raise InvalidOption(f"{name} must be a number, got {value!r}")
     return float(value)

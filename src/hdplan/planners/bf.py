@@ -4,18 +4,18 @@ from __future__ import annotations
 
 import heapq
 import itertools
-import time
 from typing import Any
 
 from hdplan.grid import Cell, distance, neighbours
 from hdplan.planners import _grid_kernels
 from hdplan.planners.base import (
     Budget,
+    Options,
+    PlannerSpec,
     Problem,
-    check_no_options,
+    Trace,
     known_grid,
-    known_grid_result,
-    make_result,
+    known_grid_trace,
     straight_lower_bound,
     trace_back,
     tree_route_total,
@@ -25,18 +25,21 @@ from hdplan.sensing import Sensor
 
 
 def plan_bf(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
+    """Greedy best-first (:func:`search_bf`); it takes no option."""
+    return BF.run(problem, sensor, **options)
+
+
+def search_bf(problem: Problem, sensor: Sensor, options: Options) -> Trace:
     """Best-first on h = d(n, goal), goal test at generation; nodes are never re-opened.
 
     Cells are sensed when generated (lazily) unless the sensor is eager.
     Ties in h are broken by generation order.
     """
-    check_no_options("bf", options, ())
-    started = time.perf_counter()
     start, goal = problem.start, problem.goal
     occ = known_grid(problem, sensor)
     if occ is not None and start != goal:  # the whole grid known: the compiled loop
         k = _grid_kernels.bf(occ, start, goal, problem.corner_cutting, problem.max_expansions)
-        return known_grid_result("bf", problem, sensor, k, k.visits[: k.expansions], started)
+        return known_grid_trace(k, k.visits[: k.expansions], problem.shape)
     per = problem.periods  # () unless an axis is circular (hdplan.grid)
     budget = Budget(problem, wrap_up=0.2)  # S_route: the tree of every visit
     counter = itertools.count()
@@ -67,18 +70,21 @@ def plan_bf(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
             heapq.heappush(open_heap, (distance(n, goal, per), next(counter), n))
 
     visits = expanded + ([goal] if status is Status.SUCCESS and expanded else [])
-    return make_result(
-        planner="bf",
-        options={},
-        problem=problem,
-        sensor=sensor,
+    return Trace(
         status=status,
         path=path,
         motion=path,
         visited=expanded,
-        S=(s_lb := straight_lower_bound(visits, per)),
-        S_lb=s_lb,
-        S_route=tree_route_total(visits, parents),
         expansions=len(expanded),
-        started=started,
+        S_lb=straight_lower_bound(visits, per),
+        S_route=tree_route_total(visits, parents),
     )
+
+
+BF = PlannerSpec(
+    name="bf",
+    search=search_bf,
+    summary="greedy best-first on the piecewise L2 distance to the goal (model-based)",
+    label="BF",
+    sensor_based=False,
+)

@@ -8,7 +8,7 @@ is drawn (keeping it on the robot's right-hand side), ``"ccw"`` counter-clockwis
 
 from __future__ import annotations
 
-import time
+import dataclasses
 from typing import Any
 
 from hdplan.errors import InvalidOption
@@ -18,22 +18,53 @@ from hdplan.grid import (
     Periods,
     difference,
     distance,
-    path_length,
     segment_step,
     wrap,
 )
-from hdplan.planners.base import Budget, Problem, check_no_options, int_option, make_result
+from hdplan.planners.base import (
+    Budget,
+    Options,
+    PlannerSpec,
+    Problem,
+    Trace,
+    int_option,
+    option,
+)
 from hdplan.planners.straight import go_straight, lookahead_free
 from hdplan.result import PlanResult, Status
 from hdplan.sensing import Sensor
 
+# The orientations of boundary tracing (see the module's docstring).
+DIRECTIONS = ("cw", "ccw")
 
-def plan_class1(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
-    """Class1 in a 2-D unknown map.
 
-    Options:
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class Class1Options(Options):
+    """Class1's options.
+
+    Attributes:
       direction: "cw" or "ccw", the fixed orientation of boundary tracing.
       lookahead: Steps toward the goal that must be free to leave (>= 0).
+    """
+
+    direction: str = option(
+        "cw", help="tracing direction", type=str, choices=DIRECTIONS, compare=DIRECTIONS
+    )
+    lookahead: int = option(1, help="free steps needed to leave", type=int)
+
+    def __post_init__(self) -> None:
+        if self.direction not in DIRECTIONS:
+            raise InvalidOption(f"direction must be 'cw' or 'ccw', got {self.direction!r}")
+        self._set("lookahead", int_option("lookahead", self.lookahead))
+
+
+def plan_class1(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
+    """Class1 (:func:`search_class1`) with :class:`Class1Options`."""
+    return CLASS1.run(problem, sensor, **options)
+
+
+def search_class1(problem: Problem, sensor: Sensor, options: Class1Options) -> Trace:
+    """Class1 in a 2-D unknown map.
 
     A full loop is detected when the tracing state (cell, scan start) repeats
     (Jacob's stopping criterion, which stays correct where the boundary passes
@@ -43,19 +74,9 @@ def plan_class1(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
     (as Bug1 does). Without this, a closest node whose direction is blocked by a
     neighbouring obstacle ends the search with a false "no path" (algorithms.md, 7).
     """
-    check_no_options("class1", options, ("direction", "lookahead"))
-    direction = options.get("direction", "cw")
-    lookahead = int_option("lookahead", options.get("lookahead", 1))
-    if problem.ndim != 2:
-        raise InvalidOption(
-            f"class1 plans in 2-D maps only, this map has {problem.ndim} dimensions "
-            f"(shape {problem.shape}); use planner 'hdi' for three or more"
-        )
-    if direction not in ("cw", "ccw"):
-        raise InvalidOption(f"class1 direction must be 'cw' or 'ccw', got {direction!r}")
-    tracer = _Tracer(sensor, direction, problem.corner_cutting, problem.periods)
+    lookahead = options.lookahead
+    tracer = _Tracer(sensor, options.direction, problem.corner_cutting, problem.periods)
 
-    started = time.perf_counter()
     start, goal, cc = problem.start, problem.goal, problem.corner_cutting
     per = problem.periods  # () unless an axis is circular (hdplan.grid)
     budget = Budget(problem, wrap_up=0.2)  # the motion's metrics
@@ -124,25 +145,27 @@ def plan_class1(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
                     leaves.append(cur)
                     break
 
-    S = path_length(motion)
-    visited = list(dict.fromkeys(motion))
-    return make_result(
-        planner="class1",
-        options={"direction": direction, "lookahead": lookahead},
-        problem=problem,
-        sensor=sensor,
+    assert status is not None
+    return Trace(
         status=status,
         path=motion,
         motion=motion,
-        visited=visited,
-        S=S,
-        S_lb=S,
-        S_route=S,
+        visited=list(dict.fromkeys(motion)),
         expansions=steps,
-        started=started,
         hit_nodes=hits,
         leave_nodes=leaves,
     )
+
+
+CLASS1 = PlannerSpec(
+    name="class1",
+    search=search_class1,
+    summary="Class1: straight moves and boundary tracing (sensor-based, 2-D only)",
+    label="Class1",
+    sensor_based=True,
+    options=Class1Options,
+    max_dim=2,
+)
 
 
 # The 8 neighbours in counter-clockwise order as drawn (rows grow downward):

@@ -24,6 +24,7 @@ other heap item for it is stale and skipped.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import heapq
 import math
@@ -38,15 +39,16 @@ from hdplan.grid import (
     neighbour_offsets,
     neighbours,
     offset_costs,
-    path_length,
     segment_cells,
 )
 from hdplan.planners.base import (
     Budget,
+    Options,
+    PlannerSpec,
     Problem,
-    check_no_options,
+    Trace,
     int_option,
-    make_result,
+    option,
 )
 from hdplan.planners.straight import lookahead_free
 from hdplan.result import PlanResult, Status
@@ -65,15 +67,34 @@ SCALE = 2**32
 StepHook = Callable[[Cell, float], None]
 
 
-def plan_dstar_lite(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
-    """D* Lite with the free-space assumption in an m-dimensional unknown map.
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class DStarLiteOptions(Options):
+    """D* Lite's options.
 
-    Options:
+    Attributes:
       lookahead: Cells of the digital segment toward the goal sensed from every cell
-        the robot stands on, besides its neighbours (>= 0). Default 1.
+        the robot stands on, besides its neighbours (>= 0).
       on_step: Optional ``f(cell, plan_cost)``, called after every (re)plan with the
         robot's cell and the cost of its current plan (for tests and progress; it
         is not recorded in the result).
+    """
+
+    lookahead: int = option(1, help="cells sensed toward the goal", type=int)
+    on_step: StepHook | None = option(None, help="called after every (re)plan", hook=True)
+
+    def __post_init__(self) -> None:
+        self._set("lookahead", int_option("lookahead", self.lookahead))
+        if self.on_step is not None and not callable(self.on_step):
+            raise InvalidOption(f"on_step must be callable or None, got {self.on_step!r}")
+
+
+def plan_dstar_lite(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
+    """D* Lite (:func:`search_dstar_lite`) with :class:`DStarLiteOptions`."""
+    return DSTAR_LITE.run(problem, sensor, **options)
+
+
+def search_dstar_lite(problem: Problem, sensor: Sensor, options: DStarLiteOptions) -> Trace:
+    """D* Lite with the free-space assumption in an m-dimensional unknown map.
 
     Metrics (README, "D* Lite"): N counts the distinct cells the robot stood on
     or the search expanded; ``expansions`` the vertex expansions (over- and
@@ -84,7 +105,6 @@ def plan_dstar_lite(problem: Problem, sensor: Sensor, **options: Any) -> PlanRes
     Ties between successors of equal cost go to the first in
     :func:`hdplan.grid.neighbour_offsets` order; queue ties to the lower cell id.
     """
-    check_no_options("dstar_lite", options, ("lookahead", "on_step"))
     if any(problem.periodic):
         # Its flat-id tables pad the grid with an Obs border; circular axes would need
         # neighbour ids across the seam instead (hdplan.grid.wrap).
@@ -92,32 +112,28 @@ def plan_dstar_lite(problem: Problem, sensor: Sensor, **options: Any) -> PlanRes
             "dstar_lite does not plan on circular axes (continuous joints) yet; "
             "use bf, astar, class1 or hdi, or give the joint a range below 360 degrees"
         )
-    lookahead = int_option("lookahead", options.get("lookahead", 1))
-    on_step = options.get("on_step")
-    if on_step is not None and not callable(on_step):
-        raise InvalidOption(f"dstar_lite on_step must be callable or None, got {on_step!r}")
-    started = time.perf_counter()
-    run = _DStarLite(problem, sensor, lookahead=lookahead, on_step=on_step)
+    run = _DStarLite(problem, sensor, lookahead=options.lookahead, on_step=options.on_step)
     status = run.drive()
     motion = [run.cell(i) for i in run.motion]
-    path = remove_loops(motion)
-    S = path_length(motion)
-    return make_result(
-        planner="dstar_lite",
-        options={"lookahead": lookahead},
-        problem=problem,
-        sensor=sensor,
+    return Trace(
         status=status,
-        path=path,
+        path=remove_loops(motion),
         motion=motion,
         visited=[run.cell(i) for i in run.visited],
-        S=S,
-        S_lb=S,
-        S_route=S,
         expansions=run.expansions,
-        started=started,
         hit_nodes=[run.cell(i) for i in run.hits],
     )
+
+
+DSTAR_LITE = PlannerSpec(
+    name="dstar_lite",
+    search=search_dstar_lite,
+    summary="D* Lite: replans shortest paths as it senses, unknown cells Free "
+    "(sensor-based, any m)",
+    label="D* Lite",
+    sensor_based=True,
+    options=DStarLiteOptions,
+)
 
 
 def remove_loops(motion: Sequence[Cell]) -> list[Cell]:

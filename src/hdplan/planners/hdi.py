@@ -9,9 +9,9 @@ routes come from :class:`hdplan.tree.SearchTree` in a few array operations.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import itertools
-import time
 from typing import Any
 
 import numpy as np
@@ -24,15 +24,16 @@ from hdplan.grid import (
     move_cost,
     neighbour_offsets_array,
     neighbours,
-    path_length,
 )
 from hdplan.planners import _select_kernel
 from hdplan.planners.base import (
     Budget,
+    Options,
+    PlannerSpec,
     Problem,
-    check_no_options,
+    Trace,
     int_option,
-    make_result,
+    option,
     real_option,
 )
 from hdplan.planners.straight import go_straight, lookahead_free
@@ -41,13 +42,8 @@ from hdplan.sensing import Sensor
 from hdplan.tree import SearchTree
 
 
-def plan_hdi(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
-    """HD-I in an m-dimensional unknown map (m >= 2).
-
-    Options:
-      alpha: Weight of the robot's moving cost in q, 0 < alpha < 1. Default: the
-        paper's choice, 0.03 in 2-D and 0.5 in three or more dimensions.
-      lookahead: Steps toward the goal that must be free to leave (>= 0). Default 1.
+def search_hdi(problem: Problem, sensor: Sensor, options: HdiOptions) -> Trace:
+    """HD-I in an m-dimensional unknown map (m >= 2), with :class:`HdiOptions`.
 
     A candidate n_i of an expanded node n_p is a Free neighbour of n_p (that the
     robot may step to) which is itself a neighbour of an Obs neighbour of n_p
@@ -60,14 +56,8 @@ def plan_hdi(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
     the traced one, blocked it (algorithms.md, 8). "No path" is reported only when
     the whole boundary was searched and nothing came closer than the hit node.
     """
-    check_no_options("hdi", options, ("alpha", "lookahead"))
-    alpha_opt = options.get("alpha")
-    alpha = default_alpha(problem.ndim) if alpha_opt is None else real_option("alpha", alpha_opt)
-    lookahead = int_option("lookahead", options.get("lookahead", 1))
-    if not 0.0 < alpha < 1.0:
-        raise InvalidOption(f"hdi alpha must lie in (0, 1), got {alpha}")
-
-    started = time.perf_counter()
+    alpha, lookahead = options.alpha, options.lookahead
+    assert alpha is not None, "HdiOptions.resolve fills in the paper's alpha"
     start, goal, cc = problem.start, problem.goal, problem.corner_cutting
     per = problem.periods  # () unless an axis is circular (hdplan.grid)
     budget = Budget(problem, wrap_up=0.1)  # the motion's metrics
@@ -178,24 +168,57 @@ def plan_hdi(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
                 n_open += 1
 
     assert status is not None
-    S = path_length(motion)
-    return make_result(
-        planner="hdi",
-        options={"alpha": alpha, "lookahead": lookahead},
-        problem=problem,
-        sensor=sensor,
+    return Trace(
         status=status,
         path=path,
         motion=motion,
         visited=list(visited),
-        S=S,
-        S_lb=sum(distance(a, b, per) for a, b in itertools.pairwise(targets)),
-        S_route=S,
         expansions=expansions,
-        started=started,
+        S_lb=sum(distance(a, b, per) for a, b in itertools.pairwise(targets)),
         hit_nodes=hits,
         leave_nodes=leaves,
     )
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class HdiOptions(Options):
+    """HD-I's options.
+
+    Attributes:
+      alpha: Weight of the robot's moving cost in q, 0 < alpha < 1. None: the
+        paper's choice for the problem's dimension (:func:`default_alpha`).
+      lookahead: Steps toward the goal that must be free to leave (>= 0).
+    """
+
+    alpha: float | None = option(None, help="weight of moving cost (0 < alpha < 1)", type=float)
+    lookahead: int = option(1, help="free steps needed to leave", type=int)
+
+    def __post_init__(self) -> None:
+        if self.alpha is not None:
+            self._set("alpha", real_option("alpha", self.alpha))
+            if not 0.0 < self.alpha < 1.0:
+                raise InvalidOption(f"alpha must lie in (0, 1), got {self.alpha}")
+        self._set("lookahead", int_option("lookahead", self.lookahead))
+
+    def resolve(self, problem: Problem) -> HdiOptions:
+        if self.alpha is not None:
+            return self
+        return dataclasses.replace(self, alpha=default_alpha(problem.ndim))
+
+
+def plan_hdi(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
+    """HD-I (:func:`search_hdi`) with :class:`HdiOptions`."""
+    return HDI.run(problem, sensor, **options)
+
+
+HDI = PlannerSpec(
+    name="hdi",
+    search=search_hdi,
+    summary="HD-I: straight moves and best-first boundary search (sensor-based, any m)",
+    label="HD-I",
+    sensor_based=True,
+    options=HdiOptions,
+)
 
 
 def default_alpha(ndim: int) -> float:
