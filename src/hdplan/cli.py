@@ -15,6 +15,8 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from hdplan.errors import HdplanError, InvalidOption
+from hdplan.planners import PLANNERS, PlannerSpec
+from hdplan.planners.base import option_fields
 from hdplan.targets import DEFAULT_RESOLUTION, Target
 
 EXIT_ERROR = 2
@@ -102,12 +104,7 @@ def _parser() -> argparse.ArgumentParser:
 
     plan = sub.add_parser("plan", help="plan with one planner and write its outputs")
     _target_args(plan)
-    plan.add_argument(
-        "--planner", default="hdi", help="bf, astar, class1, hdi, dstar_lite (default hdi)"
-    )
-    plan.add_argument(
-        "--direction", choices=("cw", "ccw"), help="class1 tracing direction (default cw)"
-    )
+    plan.add_argument("--planner", default="hdi", help=f"{', '.join(PLANNERS)} (default hdi)")
     _planner_args(plan)
     _output_args(plan)
     _add_output_flag(plan, "--json", "result JSON")
@@ -123,7 +120,7 @@ def _parser() -> argparse.ArgumentParser:
     cmp_.add_argument(
         "--planners", help="comma-separated subset, e.g. bf,astar,hdi (default: all that apply)"
     )
-    _planner_args(cmp_)
+    _planner_args(cmp_, compare=True)
     cmp_.add_argument("--markdown", metavar="PATH", help="also write the table as Markdown")
     cmp_.add_argument("--json", metavar="PATH", help="also write the table as JSON")
     cmp_.add_argument("--csv", metavar="PATH", help="also write the table as CSV")
@@ -264,13 +261,8 @@ def _target_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--cache-dir", help="scenes: cache of eager grids")
 
 
-def _planner_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--alpha", type=float, help="hdi: weight of moving cost (0 < alpha < 1)")
-    p.add_argument(
-        "--lookahead",
-        type=int,
-        help="hdi/class1: free steps needed to leave; dstar_lite: cells sensed toward the goal",
-    )
+def _planner_args(p: argparse.ArgumentParser, *, compare: bool = False) -> None:
+    _option_args(p, compare=compare)
     p.add_argument(
         "--corner-cutting",
         action=argparse.BooleanOptionalAction,
@@ -278,9 +270,61 @@ def _planner_args(p: argparse.ArgumentParser) -> None:
         help="allow diagonal moves past Obs corners (the paper's map; default on). "
         "--no-corner-cutting is Moving AI's rule",
     )
-    p.add_argument("--eager", action="store_true", help="bf/astar: classify the grid first")
+    p.add_argument(
+        "--eager", action="store_true", help=f"{'/'.join(_model_based())}: classify the grid first"
+    )
     p.add_argument("--max-expansions", type=int, help="stop after this many expansions")
     p.add_argument("--time-limit", type=float, help="stop after this many seconds")
+
+
+def _option_flags(*, compare: bool = False) -> dict[str, list[tuple[PlannerSpec, Any]]]:
+    """Every planner option that is a flag, with the planners that take it and their
+    fields, in registry order (:attr:`hdplan.PlannerSpec.options`). ``compare``: the
+    flags of ``hdplan compare``, which runs every value of an option with ``compare``
+    values (Class1's directions) instead."""
+    out: dict[str, list[tuple[PlannerSpec, Any]]] = {}
+    for spec in PLANNERS.values():
+        for f in option_fields(spec.options):
+            if not (compare and f.metadata["compare"]):
+                out.setdefault(f.name, []).append((spec, f))
+    return out
+
+
+def _option_args(p: argparse.ArgumentParser, *, compare: bool = False, lists: bool = False) -> None:
+    """The planner options' flags, from the planners' options classes; ``lists``: a
+    comma-separated list of values each (sweeps)."""
+    for name, takers in _option_flags(compare=compare).items():
+        helps: dict[str, list[str]] = {}
+        for spec, f in takers:
+            helps.setdefault(f.metadata["help"], []).append(spec.name)
+        text = "; ".join(f"{'/'.join(names)}: {h}" for h, names in helps.items())
+        first = takers[0][1]
+        defaults = {repr(f.default) for _, f in takers}
+        if lists:
+            kind = {int: _ints, float: _floats}.get(first.metadata["type"], _names)
+            runs = first.metadata["compare"]
+            text += f", comma-separated (default {','.join(runs)})" if runs else ", comma-separated"
+            p.add_argument(_flag(name), dest=name, type=kind, metavar="LIST", help=text)
+            continue
+        if first.default is not None and len(defaults) == 1:
+            text += f" (default {first.default})"
+        choices = first.metadata["choices"] or None
+        p.add_argument(
+            _flag(name), dest=name, type=first.metadata["type"], choices=choices, help=text
+        )
+
+
+def _flag(option: str) -> str:
+    return "--" + option.replace("_", "-")
+
+
+def _model_based() -> list[str]:
+    return [n for n, spec in PLANNERS.items() if not spec.sensor_based]
+
+
+def _and(names: Sequence[str]) -> str:
+    """'a', 'a and b', 'a, b and c'."""
+    return " and ".join([", ".join(names[:-1]), names[-1]] if len(names) > 1 else names)
 
 
 def _peer_args(p: argparse.ArgumentParser) -> None:
@@ -440,60 +484,48 @@ def _check_limits(args: argparse.Namespace) -> None:
     n = getattr(args, "max_expansions", None)
     if n is not None and n < 1:
         raise InvalidOption(f"--max-expansions must be an integer >= 1, got {n}")
-    k = getattr(args, "lookahead", None)
-    if k is not None and k < 0:
-        raise InvalidOption(f"--lookahead must be an integer >= 0, got {k}")
-    a = getattr(args, "alpha", None)
-    if a is not None and not (math.isfinite(a) and 0 < a < 1):
-        raise InvalidOption(f"--alpha must lie in (0, 1), got {a}")
+    # A planner option's value, checked before the work by the options class of
+    # every planner that takes it (the message starts with the option's name).
+    for name, takers in _option_flags().items():
+        value = getattr(args, name, None)
+        if value is None:
+            continue
+        for spec, _ in takers:
+            try:
+                spec.options(**{name: value})
+            except InvalidOption as exc:
+                message = str(exc).removeprefix(name)
+                raise InvalidOption(f"{_flag(name)}{message}") from None
 
 
 _MAX_SIDE = 8192  # the largest video side [px] (MuJoCo's off-screen buffer grows with it)
 
 
 def _planner_options(args: argparse.Namespace) -> dict[str, Any]:
-    from hdplan.planners import PLANNERS
-
-    opts: dict[str, Any] = {}
-    if args.planner == "hdi" and args.alpha is not None:
-        opts["alpha"] = args.alpha
-    if args.planner in _takes("lookahead") and args.lookahead is not None:
-        opts["lookahead"] = args.lookahead
-    if args.planner == "class1" and args.direction is not None:
-        opts["direction"] = args.direction
+    spec = PLANNERS[args.planner]
+    opts = {n: getattr(args, n) for n in spec.option_names if getattr(args, n, None) is not None}
     _check_applies(args, [args.planner])
-    if args.direction is not None and args.planner != "class1":
-        raise InvalidOption(f"--direction is an option of class1, not of {args.planner}")
-    if args.eager and PLANNERS[args.planner].sensor_based:
+    if args.eager and spec.sensor_based:
         raise InvalidOption(
-            f"--eager applies to the model-based planners bf and astar; {args.planner} "
-            "senses the map as it moves"
+            f"--eager applies to the model-based planners {_and(_model_based())}; "
+            f"{args.planner} senses the map as it moves"
         )
     return opts
 
 
-def _takes(option: str) -> tuple[str, ...]:
-    """The planners that take an option (from their registered defaults)."""
-    from hdplan.planners import PLANNERS
-
-    return tuple(name for name, spec in PLANNERS.items() if option in spec.defaults)
-
-
 def _check_applies(args: argparse.Namespace, planners: Sequence[str]) -> None:
     """Raise for an option that none of the planners takes."""
-    for flag, value, users in (
-        ("--alpha", args.alpha, ("hdi",)),
-        ("--lookahead", args.lookahead, _takes("lookahead")),
-    ):
-        if value is not None and not any(p in users for p in planners):
-            names = " and ".join([", ".join(users[:-1]), users[-1]] if users[:-1] else users)
-            raise InvalidOption(f"{flag} is an option of {names}, not of {', '.join(planners)}")
+    for name, takers in _option_flags().items():
+        users = [spec.name for spec, _ in takers]
+        if getattr(args, name, None) is not None and not any(p in users for p in planners):
+            raise InvalidOption(
+                f"{_flag(name)} is an option of {_and(users)}, not of {', '.join(planners)}"
+            )
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
     from hdplan.api import plan
     from hdplan.outputs import default_output_dir, result_document, write_json
-    from hdplan.planners import PLANNERS
 
     if args.planner not in PLANNERS:
         from hdplan.errors import UnknownName
@@ -621,11 +653,10 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         entries,
         corner_cutting=args.corner_cutting,
         eager=args.eager,
-        alpha=args.alpha,
-        lookahead=args.lookahead,
         max_expansions=args.max_expansions,
         time_limit=args.time_limit,
         refine=args.refine,
+        options={n: getattr(args, n) for n in _option_flags(compare=True)},
     )
     extra = None
     if peer_names:
@@ -828,11 +859,7 @@ def _sweep_parser(sub: Any) -> argparse.ArgumentParser:
         metavar="START:GOAL,...",
         help="scenes: keyframe pairs (default start:goal without other problems)",
     )
-    sw.add_argument("--alpha", type=_floats, metavar="LIST", help="hdi: alphas, e.g. 0.03,0.1")
-    sw.add_argument("--lookahead", type=_ints, metavar="LIST", help="hdi/class1: lookaheads")
-    sw.add_argument(
-        "--direction", type=_names, metavar="LIST", help="class1: cw, ccw or both (default cw,ccw)"
-    )
+    _option_args(sw, lists=True)  # e.g. --alpha 0.03,0.1; Class1 runs both directions
     sw.add_argument(
         "--peer-seeds", dest="seed_grid", type=_ints, metavar="LIST",
         help="OMPL planners (rrtconnect, bitstar, aorrtc, prmstar; scenes): their random "
@@ -854,7 +881,9 @@ def _sweep_parser(sub: Any) -> argparse.ArgumentParser:
     sw.add_argument("--joints", type=_names, help="scenes: planning joints, comma-separated")
     sw.add_argument("--hold", help="scenes: keyframe that holds the other joints")
     sw.add_argument("--margin", type=float, default=0.0, help="scenes: clearance margin [m]")
-    sw.add_argument("--eager", action="store_true", help="bf/astar: classify the grid first")
+    sw.add_argument(
+        "--eager", action="store_true", help=f"{'/'.join(_model_based())}: classify the grid first"
+    )
     sw.add_argument("--max-expansions", type=int, help="stop a run after this many expansions")
     sw.add_argument("--time-limit", type=float, help="stop a run after this many seconds")
     sw.add_argument("--cache-dir", help="scenes: cache of classified grids")
@@ -889,11 +918,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     if not args.out:
         raise InvalidOption("give --out RESULTS.jsonl: the sweep's results file")
     _check_cluster_args(args)
-    grid = {
-        k: getattr(args, k)
-        for k in ("alpha", "lookahead", "direction")
-        if getattr(args, k) is not None
-    }
+    grid = {k: getattr(args, k) for k in _option_flags() if getattr(args, k) is not None}
     if args.seed_grid is not None:
         grid["seed"] = args.seed_grid
     report = sweep(

@@ -46,6 +46,7 @@ import numpy.typing as npt
 
 from hdplan.errors import HdplanError, InvalidOption, UnknownName
 from hdplan.grid import metric_lengths
+from hdplan.planners.base import Options, option
 from hdplan.result import PlanResult, Status
 
 if TYPE_CHECKING:
@@ -74,6 +75,16 @@ class MissingExtra(HdplanError):
     """An optional dependency is not installed; the message names the extra."""
 
 
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class PeerOptions(Options):
+    """The options of an OMPL planner that a sweep varies (keywords of :func:`plan_peer`)."""
+
+    seed: int = option(DEFAULT_SEED, help="OMPL's random seed (>= 1)", type=int)
+
+    def __post_init__(self) -> None:
+        _check_seed(self.seed)
+
+
 @dataclasses.dataclass(frozen=True)
 class PeerSpec:
     """One OMPL planner as hdplan offers it.
@@ -85,6 +96,7 @@ class PeerSpec:
       anytime: Whether it refines its path until the time limit (asymptotically
         optimal planners) instead of stopping at its first solution.
       summary: One line for humans.
+      options: Its options class (as :attr:`hdplan.PlannerSpec.options`).
     """
 
     name: str
@@ -92,6 +104,7 @@ class PeerSpec:
     ompl_class: str
     anytime: bool
     summary: str
+    options: type[Options] = PeerOptions
 
 
 # Every peer planner, by name: the one list the CLI, the tables and the sweep read.
@@ -619,8 +632,7 @@ def check_options(time_limit: float, seed: int, motion_resolution: float) -> Non
         and time_limit > 0
     ):
         raise InvalidOption(f"time_limit must be a number of seconds > 0, got {time_limit!r}")
-    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 1:
-        raise InvalidOption(f"seed must be an int >= 1 (OMPL ignores a seed of 0), got {seed!r}")
+    _check_seed(seed)
     if not (
         isinstance(motion_resolution, int | float)
         and math.isfinite(motion_resolution)
@@ -630,6 +642,11 @@ def check_options(time_limit: float, seed: int, motion_resolution: float) -> Non
             "motion_resolution is a fraction of the space's maximum extent in (0, 1), "
             f"got {motion_resolution!r}"
         )
+
+
+def _check_seed(seed: Any) -> None:
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 1:
+        raise InvalidOption(f"seed must be an int >= 1 (OMPL ignores a seed of 0), got {seed!r}")
 
 
 def grid_columns(

@@ -70,9 +70,6 @@ RUN_FIELDS = ("time", "worker", "versions")
 #: The paper's row labels of the registry's planners (others are labelled by name).
 PAPER_LABELS = {"bf": "BF", "astar": "A*", "hdi": "HD-I"}
 
-#: Default option grid: Class1 in both tracing directions, as the paper's tables.
-DEFAULT_GRID: Mapping[str, tuple[Any, ...]] = {"direction": ("cw", "ccw")}
-
 
 class SweepFileError(HdplanError):
     """A results file that is not a sweep's JSON Lines rows (or is damaged mid-file)."""
@@ -329,8 +326,9 @@ def option_grid(
     """(planner, options) for every planner and every combination of its options.
 
     An option of the grid goes to each planner whose registry entry
-    (:data:`hdplan.PLANNERS`) has it among its defaults; :data:`DEFAULT_GRID` fills
-    in what the grid does not give.
+    (:data:`hdplan.PLANNERS`) has it among its options; an option's ``compare``
+    values (Class1 in both tracing directions, as the paper's tables) fill in what
+    the grid does not give.
 
     Raises:
       UnknownName: A planner not in the registry.
@@ -353,7 +351,7 @@ def option_grid(
             )
         if not values:
             raise InvalidOption(f"--{k}: give at least one value")
-    full = {**DEFAULT_GRID, **grid}
+    full = {**_default_grid(), **grid}
     out: list[tuple[str, dict[str, Any]]] = []
     for p in dict.fromkeys(planners):
         keys = [k for k in full if k in known[p]]
@@ -366,12 +364,23 @@ def _option_names() -> dict[str, tuple[str, ...]]:
     """Every planner a sweep runs, with the options it takes: the registry's planners
     (:data:`hdplan.PLANNERS`) and OMPL's (:data:`hdplan.peers.PEER_NAMES`, scenes only;
     their option ``seed``, OMPL's random seed)."""
-    from hdplan.peers import PEER_NAMES
+    from hdplan.peers import PEERS
     from hdplan.planners import PLANNERS
+    from hdplan.planners.base import option_names
 
-    names = {n: tuple(spec.defaults) for n, spec in PLANNERS.items()}
-    names.update({n: ("seed",) for n in PEER_NAMES})
+    names = {n: spec.option_names for n, spec in PLANNERS.items()}
+    names.update({n: option_names(p.options) for n, p in PEERS.items()})
     return names
+
+
+def _default_grid() -> dict[str, tuple[Any, ...]]:
+    """The values of an option a sweep runs when the grid does not give it (its
+    ``compare`` values in its planner's options class: Class1's two directions)."""
+    from hdplan.planners import PLANNERS
+    from hdplan.planners.base import compared_fields
+
+    return {f.name: f.metadata["compare"] for spec in PLANNERS.values()
+            for f in compared_fields(spec.options)}  # fmt: skip
 
 
 def is_peer(planner: str) -> bool:
@@ -387,8 +396,11 @@ def label_of(planner: str, options: Mapping[str, Any]) -> str:
         from hdplan.peers import peer
 
         return peer(planner).label
-    if planner == "class1":
-        return f"Class1 {str(options.get('direction', 'cw')).upper()}"
+    from hdplan.planners import PLANNERS
+    from hdplan.planners.base import compared_fields
+
+    if planner in PLANNERS and compared_fields(PLANNERS[planner].options):
+        return PLANNERS[planner].label_for(options)  # "Class1 CW", as the tables
     return PAPER_LABELS.get(planner, planner)
 
 

@@ -5,12 +5,14 @@ from __future__ import annotations
 import csv
 import dataclasses
 import io
+import itertools
 import json
 from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any, TypeAlias
 
 from hdplan.api import plan
-from hdplan.planners import PLANNERS
+from hdplan.planners import PLANNERS, PlannerSpec
+from hdplan.planners.base import compared_fields
 from hdplan.result import PlanResult
 from hdplan.world import World
 
@@ -28,25 +30,29 @@ class Entry:
 
 
 def default_entries(ndim: int) -> list[Entry]:
-    """The paper's line-up: BF, A*, Class1 CW and CCW (2-D only), HD-I; then D* Lite."""
-    rows = [Entry("BF", "bf"), Entry("A*", "astar")]
-    if PLANNERS["class1"].applies_to(ndim):
-        rows += [
-            Entry("Class1 CW", "class1", {"direction": "cw"}),
-            Entry("Class1 CCW", "class1", {"direction": "ccw"}),
-        ]
-    rows.append(Entry("HD-I", "hdi"))
-    rows.append(Entry("D* Lite", "dstar_lite"))
-    return rows
+    """The paper's line-up: BF, A*, Class1 CW and CCW (2-D only), HD-I; then D* Lite.
+
+    Every registered planner that plans in ``ndim``, in registry order, one row per
+    combination of the values its options class compares (:func:`planner_entries`).
+    """
+    return [e for spec in PLANNERS.values() if spec.applies_to(ndim) for e in planner_entries(spec)]
+
+
+def planner_entries(spec: PlannerSpec) -> list[Entry]:
+    """A planner's rows: one per combination of its options' ``compare`` values
+    (Class1's two directions, labelled "Class1 CW" and "Class1 CCW"), else one."""
+    varied = compared_fields(spec.options)
+    out = []
+    for combo in itertools.product(*(f.metadata["compare"] for f in varied)):
+        opts = {f.name: v for f, v in zip(varied, combo, strict=True)}
+        out.append(Entry(spec.label_for(opts), spec.name, opts))
+    return out
 
 
 def entries_from_names(names: Sequence[str], ndim: int) -> list[Entry]:
     """Entries for planner names ("class1" expands to both directions)."""
     from hdplan.errors import InvalidOption, UnknownName
 
-    by_planner: dict[str, list[Entry]] = {}
-    for e in default_entries(ndim):
-        by_planner.setdefault(e.planner, []).append(e)
     if not names:
         raise InvalidOption(f"no planner named; choose from {', '.join(PLANNERS)}")
     out: list[Entry] = []
@@ -55,7 +61,7 @@ def entries_from_names(names: Sequence[str], ndim: int) -> list[Entry]:
             raise UnknownName("planner", name, PLANNERS)
         if not PLANNERS[name].applies_to(ndim):
             raise InvalidOption(f"planner {name!r} does not apply to a {ndim}-D problem")
-        out += by_planner[name]
+        out += planner_entries(PLANNERS[name])
     return out
 
 
@@ -72,32 +78,37 @@ def compare(
     max_expansions: int | None = None,
     time_limit: float | None = None,
     refine: bool = False,
+    options: Mapping[str, Any] | None = None,
 ) -> list[tuple[Entry, PlanResult]]:
     """Run each entry on the same problem (each with a fresh sensor).
 
     Args:
       alpha, lookahead: Override HD-I's (and Class1's and D* Lite's lookahead) defaults.
+      options: More options by name (None values left out); each goes to the
+        entries whose planner takes it (its options class has the field), where
+        the entry does not set it.
       eager: Model-based planners (BF, A*) plan on the fully classified grid.
       refine: Also find each sensor-based planner's learned path (P_refined):
         the shortest path through the cells it sensed as Free.
     """
     out = []
+    given = {"alpha": alpha, "lookahead": lookahead, **(options or {})}
     for e in entries:
+        spec = PLANNERS[e.planner]
         opts = dict(e.options)
-        if e.planner == "hdi" and alpha is not None:
-            opts.setdefault("alpha", alpha)
-        if "lookahead" in PLANNERS[e.planner].defaults and lookahead is not None:
-            opts.setdefault("lookahead", lookahead)
+        for name, value in given.items():
+            if value is not None and name in spec.option_names:
+                opts.setdefault(name, value)
         res = plan(
             world,
             start,
             goal,
             planner=e.planner,
             corner_cutting=corner_cutting,
-            eager=eager and not PLANNERS[e.planner].sensor_based,
+            eager=eager and not spec.sensor_based,
             max_expansions=max_expansions,
             time_limit=time_limit,
-            refine=refine and PLANNERS[e.planner].sensor_based,
+            refine=refine and spec.sensor_based,
             **opts,
         )
         out.append((e, res))

@@ -152,6 +152,11 @@ def option_fields(options: type[Options]) -> tuple[dataclasses.Field[Any], ...]:
     return tuple(f for f in dataclasses.fields(options) if not f.metadata["hook"])
 
 
+def compared_fields(options: type[Options]) -> tuple[dataclasses.Field[Any], ...]:
+    """The fields with ``compare`` values: a comparison runs one row per value."""
+    return tuple(f for f in option_fields(options) if f.metadata["compare"])
+
+
 # The dimension a planner plans in as a phrase ("2-D", "2- to 6-D").
 def _dims(max_dim: int) -> str:
     return "2-D" if max_dim == 2 else f"2- to {max_dim}-D"
@@ -187,6 +192,13 @@ class PlannerSpec:
     def option_names(self) -> tuple[str, ...]:
         """Its options that are settings (not callbacks), in order."""
         return option_names(self.options)
+
+    def label_for(self, options: Mapping[str, Any]) -> str:
+        """Its row label with these options: :attr:`label`, then the value of each
+        compared option in capitals ("Class1 CW")."""
+        values = [str(options.get(f.name, f.default)).upper()
+                  for f in compared_fields(self.options)]  # fmt: skip
+        return " ".join([self.label, *values])
 
     def make_options(self, options: Mapping[str, Any]) -> Options:
         """Its options from keyword arguments, validated.
