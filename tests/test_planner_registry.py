@@ -165,3 +165,12 @@ def test_a_registered_planners_option_is_a_cli_flag(
     assert "--max-steps must be an integer >= 1, got 0" in capsys.readouterr().err
     assert cli.main(["compare", *where, "--planners", "bf", "--max-steps", "5"]) == 2
     assert "--max-steps is an option of toy, not of bf" in capsys.readouterr().err
+
+
+def test_a_spec_refuses_options_not_made_with_option() -> None:
+    @dataclasses.dataclass(frozen=True, kw_only=True)
+    class Plain(Options):
+        k: int = 1
+
+    with pytest.raises(TypeError, match=r"make its option field\(s\) k with"):
+        dataclasses.replace(TOY, options=Plain)

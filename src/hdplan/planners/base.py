@@ -185,6 +185,19 @@ class PlannerSpec:
     options: type[Options] = Options
     max_dim: int | None = None
 
+    def __post_init__(self) -> None:
+        if not (isinstance(self.options, type) and issubclass(self.options, Options)):
+            raise TypeError(
+                f"planner {self.name!r}: options must be a subclass of "
+                f"hdplan.planners.Options, got {self.options!r}"
+            )
+        plain = [f.name for f in dataclasses.fields(self.options) if "hook" not in f.metadata]
+        if plain:
+            raise TypeError(
+                f"planner {self.name!r}: make its option field(s) {', '.join(plain)} "
+                "with hdplan.planners.option(default, help=...)"
+            )
+
     def applies_to(self, ndim: int) -> bool:
         return ndim >= 2 and (self.max_dim is None or ndim <= self.max_dim)
 
