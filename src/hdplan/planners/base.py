@@ -111,7 +111,7 @@ def option(
     Args:
       default: Its value when not given (the one place a default is stated).
       help: One line for ``--help``, after the planners that take it.
-      type: How the CLI parses one value ("int", "float", "str").
+      type: How the CLI parses one value (``int``, ``float``; None: the string).
       choices: The values the CLI offers, where they are few.
       compare: The values a comparison or a sweep runs one row each of by default
         (Class1's two directions); such an option is no flag of ``hdplan compare``.
@@ -144,7 +144,7 @@ class Options:
 
 def option_names(options: type[Options], *, hooks: bool = False) -> tuple[str, ...]:
     """The fields of an options class, in order (callbacks only with ``hooks``)."""
-    return tuple(f.name for f in dataclasses.fields(options) if hooks or not f.metadata["hook"])
+    return tuple(f.name for f in (dataclasses.fields(options) if hooks else option_fields(options)))
 
 
 def option_fields(options: type[Options]) -> tuple[dataclasses.Field[Any], ...]:
@@ -155,11 +155,6 @@ def option_fields(options: type[Options]) -> tuple[dataclasses.Field[Any], ...]:
 def compared_fields(options: type[Options]) -> tuple[dataclasses.Field[Any], ...]:
     """The fields with ``compare`` values: a comparison runs one row per value."""
     return tuple(f for f in option_fields(options) if f.metadata["compare"])
-
-
-# The dimension a planner plans in as a phrase ("2-D", "2- to 6-D").
-def _dims(max_dim: int) -> str:
-    return "2-D" if max_dim == 2 else f"2- to {max_dim}-D"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -228,9 +223,10 @@ class PlannerSpec:
         if self.applies_to(problem.ndim):
             return
         assert self.max_dim is not None  # every m >= 2 applies without one
+        dims = "2-D" if self.max_dim == 2 else f"2- to {self.max_dim}-D"
         instead = " or ".join(repr(n) for n in alternatives)
         raise InvalidOption(
-            f"{self.name} plans in {_dims(self.max_dim)} maps only, this map has "
+            f"{self.name} plans in {dims} maps only, this map has "
             f"{problem.ndim} dimensions (shape {problem.shape})"
             + (f"; use planner {instead} for {problem.ndim}-D" if instead else "")
         )
@@ -259,12 +255,10 @@ class PlannerSpec:
         sensor-based one (algorithms.md, 9); P is the length of the path, which is
         kept only on success.
         """
-        length = None
-        if trace.S_lb is None or trace.S_route is None:
-            length = path_length(trace.motion)
-        s_lb = length if trace.S_lb is None else trace.S_lb
-        s_route = length if trace.S_route is None else trace.S_route
-        assert s_lb is not None and s_route is not None
+        given = trace.S_lb is not None and trace.S_route is not None
+        motion_length = math.nan if given else path_length(trace.motion)
+        s_lb = motion_length if trace.S_lb is None else trace.S_lb
+        s_route = motion_length if trace.S_route is None else trace.S_route
         path = tuple(trace.path) if trace.status is Status.SUCCESS else ()
         return PlanResult(
             planner=self.name,
