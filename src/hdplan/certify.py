@@ -93,6 +93,7 @@ import mujoco.batch
 import numpy as np
 import numpy.typing as npt
 
+from hdplan.batching import usable_cpus
 from hdplan.errors import InvalidOption, SceneError
 
 if TYPE_CHECKING:
@@ -415,12 +416,10 @@ class Certifier:
 
     def _batch(self) -> list[mujoco.batch.Batch]:
         if self._batches is None:
-            from hdplan.scene import _usable_cpus
-
             key = self.scene.hold_key
             self._batches = []
             for m in self.models:
-                b = mujoco.batch.Batch(m, self.batch_size, nthread=_usable_cpus())
+                b = mujoco.batch.Batch(m, self.batch_size, nthread=usable_cpus())
                 b.reset(keyframe=key, stage=mujoco.mjtStage.mjSTAGE_NONE)
                 # Outputs are copied out only once bound: bind before the first call.
                 b.bind("ncon")

@@ -110,7 +110,7 @@ def _scene_for(spec: dict[str, Any]) -> Any:
             spec["path"], joints=spec["joints"], hold=spec["hold"], margin=spec["margin"]
         )
         got = MujocoWorld(
-            scene, spec["resolution"], lazy=True, cells=spec.get("cells", "centre")
+            scene, scene.grid(spec["resolution"]), lazy=True, cells=spec.get("cells", "centre")
         ).cache_key()
         if got != key:
             raise SceneError(
@@ -128,7 +128,9 @@ def classify_chunk(spec: dict[str, Any], lo: int, hi: int) -> npt.NDArray[np.boo
     from hdplan.mujoco_world import MujocoWorld
 
     scene = _scene_for(spec)
-    world = MujocoWorld(scene, spec["resolution"], lazy=True, cells=spec.get("cells", "centre"))
+    world = MujocoWorld(
+        scene, scene.grid(spec["resolution"]), lazy=True, cells=spec.get("cells", "centre")
+    )
     cells = np.stack(np.unravel_index(np.arange(lo, hi), world.shape), axis=1)
     return np.asarray(world.is_obs_many(cells))
 

@@ -27,10 +27,11 @@ import mujoco
 import numpy as np
 import numpy.typing as npt
 
+from hdplan.batching import BATCH_SIZE
 from hdplan.certify import check_cells
 from hdplan.errors import InvalidOption, TimeLimitReached
 from hdplan.files import atomic_output
-from hdplan.scene import BATCH_SIZE, _check_resolution
+from hdplan.jointgrid import JointGrid
 
 if TYPE_CHECKING:
     from hdplan.scene import Scene
@@ -72,13 +73,13 @@ def _format_bytes(n: float) -> str:
 
 
 class MujocoWorld:
-    """The digital map of a :class:`hdplan.Scene` at one resolution.
+    """The digital map of a :class:`hdplan.Scene` on one grid.
 
-    Build it with :meth:`hdplan.Scene.world`.
+    Build it with :meth:`hdplan.Scene.world`, or ``MujocoWorld(scene, scene.grid(l))``.
 
     Args:
-      scene: The scene.
-      resolution: l; each of the m axes has 2**l cells.
+      scene: The scene (its collision checks; this module never imports it).
+      grid: The grid over the scene's planning joints, ``scene.grid(l)``.
       lazy: Check cells when asked (True), or classify the whole grid now (False).
       cache_dir: Directory of cached eager grids; default :func:`default_cache_dir`.
       progress: Progress bar while classifying the grid (tqdm, on stderr); default:
@@ -89,6 +90,7 @@ class MujocoWorld:
 
     Attributes:
       scene: The scene.
+      grid: The grid.
       resolution: l.
       shape: (2**l,) * m.
       periodic: (m,) bool, the scene's continuous joints (circular axes).
@@ -104,28 +106,34 @@ class MujocoWorld:
         :data:`PROGRESS_EVERY` seconds when stderr is not a terminal (logs).
 
     Raises:
-      InvalidOption: An eager grid would not fit in memory (the message says how
-        much it needs).
+      InvalidOption: The grid is not one over the scene's planning joints, or an
+        eager grid would not fit in memory (the message says how much it needs).
     """
 
     def __init__(
         self,
         scene: Scene,
-        resolution: int,
+        grid: JointGrid,
         *,
         lazy: bool = True,
         cache_dir: str | os.PathLike[str] | None = None,
         progress: bool | None = None,
         cells: str = "centre",
     ) -> None:
+        if not isinstance(grid, JointGrid) or grid != scene.grid(grid.resolution):
+            raise InvalidOption(
+                f"grid must be the scene's grid over its planning joints, scene.grid(l), "
+                f"got {grid!r}"
+            )
         self.scene = scene
-        self.resolution = _check_resolution(resolution)
+        self.grid = grid
+        self.resolution = grid.resolution
         self.cells = check_cells(cells)
         if self.cells == "certified":
             scene.certifier()  # refuses, now, a model whose cells cannot be certified
-        self.shape: tuple[int, ...] = (1 << self.resolution,) * scene.ndim
+        self.shape: tuple[int, ...] = grid.shape
         # Continuous joints are circular axes; hdplan.plan reads this (Problem.periodic).
-        self.periodic: tuple[bool, ...] = scene.periodic
+        self.periodic: tuple[bool, ...] = grid.periodic
         self.lazy = lazy
         self.cache_dir = default_cache_dir() if cache_dir is None else Path(cache_dir)
         self.progress = progress
@@ -147,7 +155,7 @@ class MujocoWorld:
 
     def config(self, cell: Cell) -> npt.NDArray[np.float64]:
         """The configuration at a cell's centre, (m,) float [rad]."""
-        return self.scene.config(cell, self.resolution)
+        return self.grid.centre(cell)
 
     def cell(self, q_rad: npt.ArrayLike, *, what: str = "configuration") -> Cell:
         """The cell containing a configuration [rad] (see :meth:`hdplan.Scene.cell`)."""
@@ -170,12 +178,12 @@ class MujocoWorld:
         if self._grid is not None:
             return np.asarray(self._grid[tuple(c.T)], dtype=bool)
         self.classified += len(c)
-        return self._classify(self.scene.configs(c, self.resolution))
+        return self._classify(self.grid.centres(c))
 
     def _classify(self, q: npt.NDArray[np.float64]) -> npt.NDArray[np.bool_]:
         if self.cells == "centre":
             return self.scene.in_collision_many(q)
-        half = self.scene.cell_size(self.resolution) / 2
+        half = self.grid.cell_size / 2
         return self.scene.certifier().classify(q, half)[1]
 
     # -- eager classification ----------------------------------------------------------
@@ -239,7 +247,7 @@ class MujocoWorld:
             f"cells={self.cells}",
         ):
             h.update(part.encode() + b"\0")
-        h.update(np.ascontiguousarray(s.ranges, dtype="<f8").tobytes())
+        h.update(np.ascontiguousarray(self.grid.ranges, dtype="<f8").tobytes())
         h.update(np.ascontiguousarray(s.hold_qpos, dtype="<f8").tobytes())
         h.update(s.collision_model_bytes())
         return h.hexdigest()
@@ -288,7 +296,7 @@ class MujocoWorld:
             for lo in range(0, n, chunk):
                 hi = min(n, lo + chunk)
                 cells = np.stack(np.unravel_index(np.arange(lo, hi), self.shape), axis=1)
-                q = self.scene.configs(cells, self.resolution)
+                q = self.grid.centres(cells)
                 flat[lo:hi] = self._classify(q)
                 self.classified += hi - lo
                 bar.update(hi - lo)

@@ -37,7 +37,9 @@ hinge whose range is exactly one turn (2 pi) can be declared continuous with
 limits, so going round is not a move. Values on a circular axis are taken modulo
 2 pi and shown in (-180, 180] degrees.
 
-Degrees are for people (``parse_config``, the CLI); every array here is radians.
+Degrees are for people (:mod:`hdplan.units`, the CLI); every array here is radians.
+The grid over the planning joints is a :class:`hdplan.jointgrid.JointGrid`
+(:meth:`Scene.grid`).
 A Scene owns MuJoCo state and is not thread-safe.
 """
 
@@ -48,43 +50,28 @@ import math
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import mujoco
 import mujoco.batch
 import numpy as np
 import numpy.typing as npt
 
+from hdplan import units
+from hdplan.batching import BATCH_SIZE, BATCH_THRESHOLD, MIN_BATCH, usable_cpus
+from hdplan.certify import Certifier
 from hdplan.errors import InvalidOption, InvalidProblem, SceneError, UnknownName
+from hdplan.jointgrid import RANGE_TOL, JointGrid, check_resolution, wrap_periodic
+from hdplan.mujoco_world import MujocoWorld
 
-if TYPE_CHECKING:
-    from hdplan.certify import Certifier
-    from hdplan.mujoco_world import MujocoWorld
+__all__ = ["BATCH_SIZE", "BATCH_THRESHOLD", "DEFAULT_NUM_JOINTS", "Scene", "hinge_ids", "wrap_deg"]
 
 Cell = tuple[int, ...]
 
 # Default number of planning joints: the first three hinges (the paper's 3-D arm).
 DEFAULT_NUM_JOINTS = 3
 
-# More configurations than this in one call go through mujoco.batch on all cores;
-# fewer are checked in a plain loop. A batch call costs about 100 us before its
-# first configuration (thread hand-off, copying outputs), the loop about 3.5 us a
-# configuration for the shipped arm: a sensor's 26 neighbours are cheaper in the loop.
-BATCH_THRESHOLD = 64
-
-# Simulations in the batch: the largest chunk classified in one batch call.
-BATCH_SIZE = 1 << 15
-_MIN_BATCH = 1 << 11  # the smallest batch built (see Scene._batch_arrays)
-
-# A joint value this close outside its range [rad] is on the boundary, not outside
-# (an MJCF range written as 3.14159265 must still admit 180 degrees).
-RANGE_TOL = 1e-6
-
 # A range this close to 2 pi [rad] is one full turn (``wrap=`` accepts it).
 TURN_TOL = 1e-3
-
-# The highest resolution a grid may have (2**30 cells per axis fits an index).
-MAX_RESOLUTION = 30
 
 RealArray = npt.NDArray[np.float64]
 
@@ -175,6 +162,7 @@ class Scene:
         self._batch_ncon: npt.NDArray[np.int32] | None = None
         self._batch_ids = np.arange(BATCH_SIZE, dtype=np.int32)
         self._certifier: Certifier | None = None
+        self._grids: dict[int, JointGrid] = {}
 
     # -- construction ----------------------------------------------------------------
 
@@ -451,13 +439,30 @@ class Scene:
 
     # -- the digital map ---------------------------------------------------------------
 
+    def grid(self, resolution: int) -> JointGrid:
+        """The grid over the planning joints' ranges at a resolution (made once per l).
+
+        Args:
+          resolution: l; each axis has 2**l cells.
+
+        Raises:
+          InvalidOption: resolution is not an int in [1, MAX_RESOLUTION].
+        """
+        r = check_resolution(resolution)
+        grid = self._grids.get(r)
+        if grid is None:
+            grid = JointGrid(tuple(map(tuple, self.ranges)), r, self.periodic)
+            self._grids[r] = grid
+        return grid
+
+    # The four methods below are ``self.grid(resolution)``'s, kept for their callers.
+
     def cell_size(self, resolution: int) -> RealArray:
-        """(m,) float, Δ of each axis at a resolution [rad]."""
-        n = 1 << _check_resolution(resolution)
-        return np.asarray((self.ranges[:, 1] - self.ranges[:, 0]) / n, dtype=np.float64)
+        """(m,) float, Δ of each axis at a resolution [rad] (``grid(l).cell_size``)."""
+        return self.grid(resolution).cell_size
 
     def cell(self, q_rad: npt.ArrayLike, resolution: int, *, what: str = "configuration") -> Cell:
-        """The cell that contains a configuration.
+        """The cell that contains a configuration (``grid(l).cell``, range checked here).
 
         A value on the upper range limit belongs to the last cell.
 
@@ -469,11 +474,17 @@ class Scene:
         Raises:
           InvalidProblem: A value is outside its joint's range.
         """
-        q = self.wrap_config(self._as_config(q_rad))
-        self.check_range(q, what=what)
-        n = 1 << _check_resolution(resolution)
-        k = np.floor((q - self.ranges[:, 0]) / self.cell_size(resolution)).astype(np.int64)
-        return tuple(int(x) for x in np.clip(k, 0, n - 1))
+        q = self._as_config(q_rad)
+        self.check_range(self.wrap_config(q), what=what)
+        return self.grid(resolution).cell(q)
+
+    def config(self, cell: Sequence[int], resolution: int) -> RealArray:
+        """The configuration at a cell's centre, (m,) float [rad] (``grid(l).centre``)."""
+        return self.grid(resolution).centre(cell)
+
+    def configs(self, cells: npt.ArrayLike, resolution: int) -> RealArray:
+        """The configurations at cells' centres, (n, m) float [rad] (``grid(l).centres``)."""
+        return self.grid(resolution).centres(cells)
 
     def wrap_config(self, q_rad: npt.ArrayLike) -> RealArray:
         """A configuration with each continuous joint's value brought into its range.
@@ -484,12 +495,7 @@ class Scene:
         Returns:
           (m,) float [rad]: on circular axes lo + ((q - lo) mod 2 pi); others as given.
         """
-        q = np.array(self._as_config(q_rad), dtype=np.float64)
-        per = np.asarray(self.periodic, dtype=bool)
-        if per.any():
-            lo = self.ranges[per, 0]
-            q[per] = lo + np.mod(q[per] - lo, 2 * math.pi)
-        return q
+        return wrap_periodic(self._as_config(q_rad), self.ranges[:, 0], self.periodic)
 
     def display_deg(self, q_rad: npt.ArrayLike) -> RealArray:
         """Joint values in degrees for people: continuous joints in (-180, 180].
@@ -503,39 +509,6 @@ class Scene:
             deg = deg.copy()
             deg[..., per] = wrap_deg(deg[..., per])
         return np.asarray(deg, dtype=np.float64)
-
-    def config(self, cell: Sequence[int], resolution: int) -> RealArray:
-        """The configuration at a cell's centre.
-
-        Args:
-          cell: (m,) int, in-grid indices.
-          resolution: l; each axis has 2**l cells.
-
-        Returns:
-          (m,) float [rad].
-        """
-        return self.configs(np.asarray(cell, dtype=np.intp).reshape(1, -1), resolution)[0]
-
-    def configs(self, cells: npt.ArrayLike, resolution: int) -> RealArray:
-        """Vectorised :meth:`config`.
-
-        Args:
-          cells: (n, m) int, in-grid indices.
-          resolution: l.
-
-        Returns:
-          (n, m) float [rad].
-        """
-        c = np.asarray(cells)
-        if c.ndim != 2 or c.shape[1] != self.ndim:
-            raise ValueError(f"cells must be (n, {self.ndim}) int, got shape {c.shape}")
-        n = 1 << _check_resolution(resolution)
-        if c.size and (c.min() < 0 or c.max() >= n):
-            raise ValueError(
-                f"cells must be in the grid, 0 <= index < {n} at resolution {resolution}"
-            )
-        delta = self.cell_size(resolution)
-        return np.asarray(self.ranges[:, 0] + (c + 0.5) * delta, dtype=np.float64)
 
     def check_range(self, q_rad: npt.ArrayLike, *, what: str = "configuration") -> None:
         """Raise unless every value is within its joint's range.
@@ -561,48 +534,11 @@ class Scene:
             )
 
     def parse_config(self, spec: str | Sequence[float], *, what: str = "start") -> RealArray:
-        """A configuration from a keyframe name or joint values in degrees.
+        """A configuration from a keyframe name or joint values in DEGREES, in range [rad].
 
-        Args:
-          spec: A keyframe name (``"start"``), or m joint values in DEGREES, as a
-            comma-separated string (``"-90, 45, 30"``) or a sequence of numbers.
-          what: What the configuration is, for error messages.
-
-        Returns:
-          (m,) float [rad], checked to be within the joint ranges.
-
-        Raises:
-          UnknownName: spec is neither a keyframe nor numbers.
-          InvalidProblem: Wrong number of values, or values outside the ranges.
+        The user's edge does this: see :func:`hdplan.units.parse_config`.
         """
-        if isinstance(spec, str):
-            text = spec.strip()
-            if text in self.keyframe_names:
-                q = self.keyframe(text)
-                self.check_range(q, what=f"{what} (keyframe {text!r})")
-                return q
-            try:
-                values_deg = [float(v) for v in text.split(",")]
-            except ValueError:
-                err = UnknownName("keyframe", text, self.keyframe_names)
-                err.args = (
-                    f"{err.args[0]}; or give the {what} as {self.ndim} comma-separated "
-                    f"joint values in degrees ({', '.join(self.joint_names)}), "
-                    f'e.g. "{", ".join(["0"] * self.ndim)}"',
-                )
-                raise err from None
-        else:
-            values_deg = [float(v) for v in spec]
-        if len(values_deg) != self.ndim:
-            raise InvalidProblem(
-                f"{what} needs {self.ndim} joint values in degrees, one per planning joint "
-                f"({', '.join(self.joint_names)}), got {len(values_deg)}: {spec!r}"
-            )
-        if not all(math.isfinite(v) for v in values_deg):
-            raise InvalidProblem(f"{what} has a non-finite joint value: {spec!r}")
-        q = np.deg2rad(np.asarray(values_deg, dtype=np.float64))
-        self.check_range(q, what=what)
-        return q
+        return units.parse_config(self, spec, what=what)
 
     def parse_cell(
         self, spec: str | Sequence[float], resolution: int, *, what: str = "start"
@@ -617,19 +553,28 @@ class Scene:
         """
         return self.free_cell(self.parse_config(spec, what=what), resolution, what=what)
 
-    def free_cell(self, q_rad: npt.ArrayLike, resolution: int, *, what: str = "start") -> Cell:
+    def free_cell(
+        self, q_rad: npt.ArrayLike, grid: JointGrid | int, *, what: str = "start"
+    ) -> Cell:
         """The cell of a configuration [rad], both it and the cell's centre checked Free.
+
+        Args:
+          q_rad: (m,) float [rad].
+          grid: The grid (``self.grid(l)``), or its resolution l.
+          what: What the configuration is, for error messages.
 
         Raises:
           InvalidProblem: Either collides (the message names the geoms).
         """
+        if not isinstance(grid, JointGrid):
+            grid = self.grid(grid)
         q = self._as_config(q_rad)
         self.check_free(q, what=what)
-        cell = self.cell(q, resolution, what=what)
-        centre = self.config(cell, resolution)
+        cell = self.cell(q, grid.resolution, what=what)
+        centre = grid.centre(cell)
         self.check_free(
             centre,
-            what=f"the centre of the {what}'s cell {cell} at resolution {resolution}",
+            what=f"the centre of the {what}'s cell {cell} at resolution {grid.resolution}",
             hint="choose another resolution or a configuration further from obstacles",
         )
         return cell
@@ -737,9 +682,9 @@ class Scene:
     ) -> tuple[mujoco.batch.Batch, RealArray, npt.NDArray[np.int32]]:
         """The batch (built on first use, for at least min(n, BATCH_SIZE) configurations:
         a small call, under a time limit, does not pay for allocating a full batch)."""
-        size = min(BATCH_SIZE, max(_MIN_BATCH, 1 << max(0, n - 1).bit_length()))
+        size = min(BATCH_SIZE, max(MIN_BATCH, 1 << max(0, n - 1).bit_length()))
         if self._batch is None or (self._batch_qpos is not None and len(self._batch_qpos) < size):
-            batch = mujoco.batch.Batch(self._check_model, size, nthread=_usable_cpus())
+            batch = mujoco.batch.Batch(self._check_model, size, nthread=usable_cpus())
             self._batch_qpos = batch.bind("qpos")
             self._batch_ncon = batch.bind("ncon")
             # The hold pose: qpos, and mocap bodies, from the keyframe (or defaults).
@@ -807,8 +752,6 @@ class Scene:
     def certifier(self) -> Certifier:
         """This scene's :class:`hdplan.certify.Certifier` (made once, on first use)."""
         if self._certifier is None:
-            from hdplan.certify import Certifier
-
             self._certifier = Certifier(
                 self, batch_size=BATCH_SIZE, batch_threshold=BATCH_THRESHOLD
             )
@@ -841,10 +784,8 @@ class Scene:
         Raises:
           InvalidOption: cells is neither mode.
         """
-        from hdplan.mujoco_world import MujocoWorld
-
         return MujocoWorld(
-            self, resolution, lazy=lazy, cache_dir=cache_dir, progress=progress, cells=cells
+            self, self.grid(resolution), lazy=lazy, cache_dir=cache_dir, progress=progress, cells=cells
         )
 
     def __repr__(self) -> str:
@@ -903,26 +844,5 @@ def _check_keyframe_sizes(path: Path, model: mujoco.MjModel) -> None:
             )
 
 
-def _usable_cpus() -> int:
-    """CPUs this process may run on (its affinity mask), or 0 (MuJoCo: all CPUs)."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        return 0
-
-
 def _joint_name(model: mujoco.MjModel, j: int) -> str:
     return str(model.joint(j).name) or f"joint{j}"
-
-
-def _check_resolution(resolution: int) -> int:
-    if isinstance(resolution, bool) or not isinstance(resolution, int | np.integer):
-        raise InvalidOption(
-            f"resolution must be an int (cells per axis = 2**l), got {resolution!r}"
-        )
-    r = int(resolution)
-    if not 1 <= r <= MAX_RESOLUTION:
-        raise InvalidOption(
-            f"resolution must be in [1, {MAX_RESOLUTION}] (cells per axis = 2**l), got {r}"
-        )
-    return r

@@ -45,7 +45,7 @@ from mujoco.studio import (
 )
 
 from hdplan.errors import ViewerError
-from hdplan.view import Playback
+from hdplan.playback import Playback
 
 __all__ = ["BoundWebViewer", "ReplayControl", "run"]
 

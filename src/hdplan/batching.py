@@ -1,0 +1,31 @@
+"""How collision checks are batched: chunk sizes and threads for ``mujoco.batch``.
+
+:class:`hdplan.Scene`, :class:`hdplan.certify.Certifier` and
+:class:`hdplan.MujocoWorld` share these numbers; they live here so that none of
+them imports another for a constant.
+"""
+
+from __future__ import annotations
+
+import os
+
+# More configurations than this in one call go through mujoco.batch on all cores;
+# fewer are checked in a plain loop. A batch call costs about 100 us before its
+# first configuration (thread hand-off, copying outputs), the loop about 3.5 us a
+# configuration for the shipped arm: a sensor's 26 neighbours are cheaper in the loop.
+BATCH_THRESHOLD = 64
+
+# Simulations in the batch: the largest chunk classified in one batch call.
+BATCH_SIZE = 1 << 15
+
+# The smallest batch built: a small call, under a time limit, does not pay for
+# allocating a full batch, and a batch of 2**11 costs little more than one of 64.
+MIN_BATCH = 1 << 11
+
+
+def usable_cpus() -> int:
+    """CPUs this process may run on (its affinity mask), or 0 (MuJoCo: all CPUs)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return 0
