@@ -172,7 +172,9 @@ def test_reader_finds_cycles_through_relative_and_function_local_imports(
             "pkg/sub/__init__.py": "",
             "pkg/sub/b.py": "def f():\n    from ..c import thing\n",
             "pkg/c.py": "import pkg.a\nfrom typing import TYPE_CHECKING\n",
-            "pkg/d.py": "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from pkg import e\n",
+            "pkg/d.py": (
+                "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from pkg import e\n"
+            ),
             "pkg/e.py": "from pkg.d import x\n",
         },
     )

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from hdplan.errors import HdplanError, InvalidOption
-from hdplan.targets import DEFAULT_RESOLUTION, Target
+from hdplan.targets import DEFAULT_RESOLUTION, MapTarget, SceneTarget, Target
 
 EXIT_ERROR = 2
 EXIT_NO_PATH = 1
@@ -510,7 +510,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     stem = default_output_dir(target.source, RENDERS) / args.planner
     outs = _chosen_outputs(args, stem, ("json", "video", "strip", "cspace", "picture"))
     _check_outputs(args, target, outs, target.inputs)
-    if args.view and target.scene is None:
+    if args.view and isinstance(target, MapTarget):
         raise InvalidOption("--view replays an arm: it needs an MJCF scene, not a map")
     result = plan(
         target.world,
@@ -600,7 +600,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     peer_names = _peer_names(args)
     target = _load(args)
     _warn(args, target)
-    if peer_names and target.scene is None:
+    if peer_names and isinstance(target, MapTarget):
         raise InvalidOption(
             "--peers plans with OMPL in an MJCF scene's joint space; "
             f"{target.source.name} is a map file"
@@ -630,7 +630,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     extra = None
     if peer_names:
         results += _run_peers(args, target, peer_names)
-        assert target.scene is not None and target.resolution is not None
+        assert isinstance(target, SceneTarget)
         extra = peers.grid_columns(
             target.scene, target.resolution, start_rad=target.q_start_rad,
             goal_rad=target.q_goal_rad,
@@ -666,8 +666,7 @@ def _peer_names(args: argparse.Namespace) -> list[str]:
 def _run_peers(args: argparse.Namespace, target: Target, names: Sequence[str]) -> list[Any]:
     from hdplan import peers, tables
 
-    assert target.scene is not None and target.resolution is not None
-    assert target.q_start_rad is not None and target.q_goal_rad is not None
+    assert isinstance(target, SceneTarget)
     out = []
     for n in names:
         r = peers.plan_peer(

@@ -108,8 +108,7 @@ class JointGrid:
         arr = np.asarray(self.ranges_rad, dtype=np.float64)
         if arr.ndim != 2 or arr.shape[1] != 2 or arr.shape[0] < 1:
             raise InvalidOption(
-                f"ranges_rad must be (m, 2) [rad], one (low, high) per axis, got shape "
-                f"{arr.shape}"
+                f"ranges_rad must be (m, 2) [rad], one (low, high) per axis, got shape {arr.shape}"
             )
         if not (np.all(np.isfinite(arr)) and np.all(arr[:, 0] < arr[:, 1])):
             raise InvalidOption(

@@ -19,7 +19,7 @@ from hdplan.files import write_text
 from hdplan.render._files import PICTURE_SUFFIXES
 from hdplan.render.video import VIDEO_SUFFIXES
 from hdplan.result import PlanResult
-from hdplan.targets import Target, models_dir, scene_name
+from hdplan.targets import MapTarget, SceneTarget, Target, models_dir, scene_name
 
 if TYPE_CHECKING:
     from hdplan.render import CameraSpec
@@ -163,13 +163,13 @@ def result_document(
     models = models_dir().resolve()
     if source.is_relative_to(models):
         info["shipped"] = source.relative_to(models).as_posix()
-    if target.scene is not None:
+    if isinstance(target, SceneTarget):
         info["model_sha256"] = hashlib.sha256(target.scene.collision_model_bytes()).hexdigest()
     doc["source"] = {**info, **target.settings}
     doc["path_q_rad"] = target.path_q_rad(result.path)
     if result.refined_path:
         doc["refined_path_q_rad"] = target.path_q_rad(result.refined_path)
-    if target.q_start_rad is not None and target.q_goal_rad is not None:
+    if isinstance(target, SceneTarget):
         doc["q_start_rad"] = target.q_start_rad.tolist()
         doc["q_goal_rad"] = target.q_goal_rad.tolist()
     return doc
@@ -235,9 +235,9 @@ def check_outputs(
     """
     if show not in SHOW:
         raise InvalidOption(f"show must be one of {', '.join(map(repr, SHOW))}, got {show!r}")
-    if (video is not None or strip is not None) and target.scene is None:
+    if (video is not None or strip is not None) and isinstance(target, MapTarget):
         raise InvalidOption("--video and --strip render an arm: they need an MJCF scene")
-    if cspace is not None and (target.scene is None or target.ndim != 3):
+    if cspace is not None and (isinstance(target, MapTarget) or target.ndim != 3):
         raise InvalidOption("--cspace draws a 3-D C-space: it needs a scene with 3 joints")
     if picture is not None and target.ndim != 2:
         raise InvalidOption(
@@ -247,13 +247,9 @@ def check_outputs(
     for name, v in (("fps", fps), ("joint_speed", joint_speed_deg)):
         if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
             raise InvalidOption(f"--{name.replace('_', '-')} must be a number > 0, got {v!r}")
-    if (cspace is not None or picture is not None) and target.occupancy is None:
-        from hdplan.mujoco_world import MujocoWorld
-
-        if isinstance(target.world, MujocoWorld):
-            target.world.check_memory(what="--cspace" if cspace is not None else "--picture")
-    if (video is not None or strip is not None) and target.q_start_rad is not None:
-        assert target.q_goal_rad is not None
+    if (cspace is not None or picture is not None) and isinstance(target, SceneTarget):
+        target.world.check_memory(what="--cspace" if cspace is not None else "--picture")
+    if (video is not None or strip is not None) and isinstance(target, SceneTarget):
         check_render_length(
             [target.q_start_rad, target.q_goal_rad], fps=fps, joint_speed_deg=joint_speed_deg,
             width=width, height=height, video=video is not None, shortest=True,
@@ -385,7 +381,7 @@ def check_result(doc: Mapping[str, Any], result: PlanResult, target: Target) -> 
     src = doc.get("source", {})
     if isinstance(src.get("sha256"), str) and src["sha256"] != file_sha256(target.source):
         warnings.append(f"{target.source} changed since the result was written")
-    if target.scene is not None and isinstance(src.get("model_sha256"), str):
+    if isinstance(target, SceneTarget) and isinstance(src.get("model_sha256"), str):
         now = hashlib.sha256(target.scene.collision_model_bytes()).hexdigest()
         if now != src["model_sha256"]:
             warnings.append(
@@ -448,24 +444,26 @@ def render_outputs(
 
     if wants_arm:
         hr.select_backend(gl)
-        assert target.scene is not None and target.resolution is not None
+        assert isinstance(target, SceneTarget)  # check_outputs refused maps
         check_render_length(
             target.path_q_rad(list(cells)), fps=fps, joint_speed_deg=joint_speed_deg,
             width=width, height=height, video=video is not None,
         )  # fmt: skip
-        traj = hr.scene_trajectory(
-            target.scene,
+        traj = hr.grid_trajectory(
+            target.grid,
             list(cells),
-            resolution=target.resolution,
             joint_speed=math.radians(joint_speed_deg),
             fps=fps,
             q_start_rad=target.q_start_rad,
             q_goal_rad=target.q_goal_rad if result.success else None,
         )
+        # The renderer takes arrays: the model, the hold pose and the joints' addresses.
+        scene = target.scene
+        model, adr, hold = scene.model, scene.qpos_adr, scene.hold_qpos
         if video is not None:
             written.append(
                 hr.render_motion_video(
-                    target.scene,
+                    model,
                     traj,
                     video,
                     fps=fps,
@@ -475,13 +473,17 @@ def render_outputs(
                     quality=quality,
                     backend=gl,
                     progress=progress,
+                    qpos_adr=adr,
+                    hold_qpos=hold,
                 )
             )
         if strip is not None:
-            hr.render_strip(target.scene, traj, strip, camera=camera, backend=gl)
+            hr.render_strip(
+                model, traj, strip, camera=camera, backend=gl, qpos_adr=adr, hold_qpos=hold
+            )
             written.append(Path(strip))
     if cspace is not None:
-        assert target.scene is not None
+        assert isinstance(target, SceneTarget)  # check_outputs refused maps
         occ = target.full_occupancy(progress=progress)
         hr.render_cspace(
             occ,
@@ -489,8 +491,8 @@ def render_outputs(
             path_cells=result.path,
             visited_cells=result.visited,
             refined_cells=result.refined_path,
-            ranges_rad=target.scene.ranges,
-            periodic=target.scene.periodic,
+            ranges_rad=target.grid.ranges,
+            periodic=target.grid.periodic,
             joint_names=target.scene.joint_names,
             title=f"{target.name}: {result.planner} ({result.status.value})",
             closeup=True,

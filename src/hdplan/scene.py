@@ -784,8 +784,9 @@ class Scene:
         Raises:
           InvalidOption: cells is neither mode.
         """
+        grid = self.grid(resolution)
         return MujocoWorld(
-            self, self.grid(resolution), lazy=lazy, cache_dir=cache_dir, progress=progress, cells=cells
+            self, grid, lazy=lazy, cache_dir=cache_dir, progress=progress, cells=cells
         )
 
     def __repr__(self) -> str:

@@ -2,8 +2,8 @@
 
 :func:`load_target` turns a command-line style description (a path or a shipped
 scene's name, a resolution, keyframe names or joint values in degrees, or cells for
-maps) into a :class:`Target`: the world the planners sense, the two cells, and what
-rendering needs. The CLI and the scripts share it.
+maps) into a :class:`SceneTarget` or a :class:`MapTarget`: the world the planners
+sense, the two cells, and what rendering needs. The CLI and the scripts share it.
 """
 
 from __future__ import annotations
@@ -12,17 +12,19 @@ import dataclasses
 import os
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 import numpy.typing as npt
 
-from hdplan import maps
+from hdplan import maps, units
 from hdplan.errors import InvalidProblem, MapFormatError, SceneError
 from hdplan.grid import Cell, validate_cell
 from hdplan.world import ArrayWorld, World
 
 if TYPE_CHECKING:
+    from hdplan.jointgrid import JointGrid
+    from hdplan.mujoco_world import MujocoWorld
     from hdplan.scene import Scene
 
 DEFAULT_RESOLUTION = 7  # the paper's 3-D map: 2**7 = 128 cells per joint
@@ -112,39 +114,18 @@ def resolve(spec: str | os.PathLike[str] | None) -> Path:
     )
 
 
-@dataclasses.dataclass(frozen=True)
-class Target:
-    """A planning problem ready to run.
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _Target:
+    """What every target has (see :class:`SceneTarget` and :class:`MapTarget`)."""
 
-    Attributes:
-      name: Short name (the file's stem), used for output folders.
-      kind: "scene" or "map".
-      source: The scene or map file.
-      world: What the planners sense.
-      start, goal: Cells.
-      scene: The :class:`hdplan.Scene` (scenes only).
-      resolution: l (scenes only).
-      occupancy: The whole map, True = Obs (maps only; scenes classify on demand).
-      q_start_rad, q_goal_rad: (m,) the exact start and goal [rad] (scenes only).
-      settings: What rebuilds this target (for saved results): joints, hold...
-      scenario_file: The Moving AI scenario file the start and goal came from (maps).
-      warnings: Things the user should know before trusting the result (e.g. a
-        goal keyframe whose unplanned joints differ from the hold pose).
-    """
+    kind: ClassVar[str]
 
     name: str
-    kind: str
     source: Path
     world: World
     start: Cell
     goal: Cell
-    scene: Scene | None = None
-    resolution: int | None = None
-    occupancy: npt.NDArray[np.bool_] | None = None
-    q_start_rad: npt.NDArray[np.float64] | None = None
-    q_goal_rad: npt.NDArray[np.float64] | None = None
     settings: dict[str, Any] = dataclasses.field(default_factory=dict)
-    scenario_file: Path | None = None
     warnings: tuple[str, ...] = ()
 
     @property
@@ -154,49 +135,123 @@ class Target:
     @property
     def inputs(self) -> tuple[Path, ...]:
         """The files this target was read from (outputs must never replace them)."""
-        return (self.source,) + ((self.scenario_file,) if self.scenario_file else ())
+        return (self.source,)
 
     def describe(self) -> str:
         """One line for humans: what is planned, on which grid, from where to where."""
-        joints = f" joints {', '.join(self.scene.joint_names)}," if self.scene else ""
         mode = " certified cells," if self.settings.get("cells") == "certified" else ""
         return (
-            f"{self.kind} {self.source.name}:{joints} grid {self.world.shape},{mode} "
+            f"{self.kind} {self.source.name}:{self._joints()} grid {self.world.shape},{mode} "
             f"start {self.start} -> goal {self.goal}"
         )
 
-    def full_occupancy(self, *, progress: bool | None = None) -> npt.NDArray[np.bool_]:
-        """The whole grid, True = Obs: the map, or the scene classified eagerly (cached)."""
-        if self.occupancy is not None:
-            return self.occupancy
-        from hdplan.mujoco_world import MujocoWorld
+    def _joints(self) -> str:
+        return ""
 
-        assert isinstance(self.world, MujocoWorld)
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class SceneTarget(_Target):
+    """A planning problem on an MJCF scene, ready to run.
+
+    Attributes:
+      name: Short name (see :func:`scene_name`), used for output folders.
+      source: The MJCF file.
+      world: What the planners sense: the scene's :class:`hdplan.MujocoWorld`.
+      start, goal: Cells.
+      scene: The :class:`hdplan.Scene`.
+      grid: The grid over its planning joints (``scene.grid(l)``).
+      q_start_rad, q_goal_rad: (m,) the exact start and goal [rad].
+      settings: What rebuilds this target (for saved results): joints, hold...
+      warnings: Things the user should know before trusting the result (e.g. a
+        goal keyframe whose unplanned joints differ from the hold pose).
+    """
+
+    kind: ClassVar[str] = "scene"
+
+    world: MujocoWorld
+    scene: Scene
+    grid: JointGrid
+    q_start_rad: npt.NDArray[np.float64]
+    q_goal_rad: npt.NDArray[np.float64]
+
+    @property
+    def resolution(self) -> int:
+        """l: the grid has 2**l cells per joint."""
+        return self.grid.resolution
+
+    def _joints(self) -> str:
+        return f" joints {', '.join(self.scene.joint_names)},"
+
+    def full_occupancy(self, *, progress: bool | None = None) -> npt.NDArray[np.bool_]:
+        """The whole grid, True = Obs: the scene classified eagerly (cached)."""
         self.world.progress = progress if progress is not None else self.world.progress
         return self.world.occupancy()
 
     def grid_info(self) -> dict[str, Any]:
         """The grid's description for JSON output: shape, joints and ranges [rad]."""
-        info: dict[str, Any] = {"shape": list(self.world.shape), "kind": self.kind}
-        if self.scene is not None:
-            info["joint_names"] = list(self.scene.joint_names)
-            info["ranges_rad"] = np.asarray(self.scene.ranges).tolist()
-            info["resolution"] = self.resolution
-            info["periodic"] = list(self.scene.periodic)
-            info["cells"] = self.settings.get("cells", "centre")
-        return info
+        return {
+            "shape": list(self.world.shape),
+            "kind": self.kind,
+            "joint_names": list(self.scene.joint_names),
+            "ranges_rad": np.asarray(self.grid.ranges).tolist(),
+            "resolution": self.resolution,
+            "periodic": list(self.grid.periodic),
+            "cells": self.settings.get("cells", "centre"),
+        }
 
     def path_q_rad(self, cells: Sequence[Cell]) -> list[list[float]]:
-        """Joint values [rad] of cell centres (scenes only; [] for maps).
+        """Joint values [rad] of cell centres.
 
         Continuous joints read in (-pi, pi], as their pictures do in degrees.
         """
-        if self.scene is None or self.resolution is None or not cells:
+        if not cells:
             return []
-        q = self.scene.configs(np.asarray(cells, dtype=np.intp), self.resolution)
-        if any(self.scene.periodic):
+        q = self.grid.centres(np.asarray(cells, dtype=np.intp))
+        if any(self.grid.periodic):
             q = np.radians(self.scene.display_deg(q))
         return [row.tolist() for row in q]
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class MapTarget(_Target):
+    """A planning problem on a map file, ready to run.
+
+    Attributes:
+      name: The file's stem, used for output folders.
+      source: The map file.
+      world: What the planners sense: an :class:`hdplan.ArrayWorld` of the map.
+      start, goal: Cells.
+      occupancy: The whole map, True = Obs.
+      settings: What rebuilds this target (for saved results): start, goal, scenario.
+      scenario_file: The Moving AI scenario file the start and goal came from, or None.
+    """
+
+    kind: ClassVar[str] = "map"
+
+    world: ArrayWorld
+    occupancy: npt.NDArray[np.bool_]
+    scenario_file: Path | None = None
+
+    @property
+    def inputs(self) -> tuple[Path, ...]:
+        """The files this target was read from (outputs must never replace them)."""
+        return (self.source,) + ((self.scenario_file,) if self.scenario_file else ())
+
+    def full_occupancy(self, *, progress: bool | None = None) -> npt.NDArray[np.bool_]:
+        """The whole map, True = Obs."""
+        return self.occupancy
+
+    def grid_info(self) -> dict[str, Any]:
+        """The grid's description for JSON output: its shape."""
+        return {"shape": list(self.world.shape), "kind": self.kind}
+
+    def path_q_rad(self, cells: Sequence[Cell]) -> list[list[float]]:
+        """[]: a map has no joint values."""
+        return []
+
+
+#: What :func:`load_target` returns: tell the two apart with ``isinstance``.
+Target = SceneTarget | MapTarget
 
 
 def load_target(
@@ -275,8 +330,11 @@ def _load_scene_target(
     progress: bool | None,
     cells: str = "centre",
     wrap: Sequence[str] = (),
-) -> Target:
+) -> SceneTarget:
+    # Imported here, not at the top: they import mujoco, which fixes its OpenGL back
+    # end (MUJOCO_GL) on import; map targets and the CLI choose it first.
     from hdplan.certify import check_cells
+    from hdplan.mujoco_world import MujocoWorld
     from hdplan.scene import Scene
 
     cells = check_cells(cells)
@@ -285,14 +343,15 @@ def _load_scene_target(
     scene = Scene.from_file(path, joints=chosen, hold=hold, margin=margin, wrap=list(wrap))
     start_spec = start if start is not None else "start"
     goal_spec = goal if goal is not None else "goal"
-    q_start = scene.parse_config(start_spec, what="start")
-    q_goal = scene.parse_config(goal_spec, what="goal")
-    s = _free_cell(scene, q_start, start_spec, resolution, "start")
-    g = _free_cell(scene, q_goal, goal_spec, resolution, "goal")
-    world = scene.world(resolution, lazy=lazy, cache_dir=cache_dir, progress=progress, cells=cells)
+    grid = scene.grid(resolution)
+    q_start = units.parse_config(scene, start_spec, what="start")
+    q_goal = units.parse_config(scene, goal_spec, what="goal")
+    s = _free_cell(scene, q_start, start_spec, grid, "start")
+    g = _free_cell(scene, q_goal, goal_spec, grid, "goal")
+    world = MujocoWorld(scene, grid, lazy=lazy, cache_dir=cache_dir, progress=progress, cells=cells)
     if cells == "certified":
-        half = scene.cell_size(resolution) / 2
-        _, obs = scene.certifier().classify(scene.configs([s, g], resolution), half)
+        half = grid.cell_size / 2
+        _, obs = scene.certifier().classify(grid.centres([s, g]), half)
         for what, cell, bad in (("start", s, obs[0]), ("goal", g, obs[1])):
             if bad:
                 raise InvalidProblem(
@@ -301,15 +360,14 @@ def _load_scene_target(
                     "the cell; choose a finer resolution, a configuration further from "
                     "obstacles, or centre cells"
                 )
-    return Target(
+    return SceneTarget(
         name=scene_name(path),
-        kind="scene",
         source=path.resolve(),
         world=world,
         start=s,
         goal=g,
         scene=scene,
-        resolution=resolution,
+        grid=grid,
         q_start_rad=q_start,
         q_goal_rad=q_goal,
         settings={
@@ -347,11 +405,11 @@ def _hold_warnings(scene: Scene, specs: dict[str, str]) -> list[str]:
     return out
 
 
-def _free_cell(scene: Scene, q: npt.NDArray[np.float64], spec: str, resolution: int,
+def _free_cell(scene: Scene, q: npt.NDArray[np.float64], spec: str, grid: JointGrid,
                what: str) -> Cell:  # fmt: skip
     """scene.free_cell, with a collision the hold pose causes said so."""
     try:
-        return scene.free_cell(q, resolution, what=what)
+        return scene.free_cell(q, grid, what=what)
     except InvalidProblem as e:
         held = scene.held_joints()
         if not held or "in collision" not in str(e):
@@ -373,7 +431,7 @@ def _free_cell(scene: Scene, q: npt.NDArray[np.float64], spec: str, resolution: 
 
 def _load_map_target(
     path: Path, start: str | None, goal: str | None, scenario: int | None
-) -> Target:
+) -> MapTarget:
     occ = maps.load(path)
     scen_path: Path | None = None
     if scenario is not None:
@@ -395,9 +453,8 @@ def _load_map_target(
             )
         s = _parse_cell(start, occ.shape, "start")
         g = _parse_cell(goal, occ.shape, "goal")
-    return Target(
+    return MapTarget(
         name=path.stem,
-        kind="map",
         source=path.resolve(),
         world=ArrayWorld(occ),
         start=s,

@@ -32,7 +32,7 @@ import numpy.typing as npt
 from hdplan.errors import InvalidOption, ViewerError
 from hdplan.playback import Playback
 from hdplan.result import PlanResult
-from hdplan.targets import Target
+from hdplan.targets import SceneTarget, Target
 
 if TYPE_CHECKING:
     import mujoco
@@ -77,9 +77,9 @@ def playback_from_result(
     Raises:
       InvalidOption: Not a scene, a bad ``show`` or speed, or nothing to replay.
     """
-    from hdplan.render.replay import scene_trajectory
+    from hdplan.render.replay import grid_trajectory, qpos_from_q
 
-    if target.scene is None or target.resolution is None:
+    if not isinstance(target, SceneTarget):
         raise InvalidOption("view shows an arm: the result must be planned on an MJCF scene")
     if show not in ("path", "motion", "refined"):
         raise InvalidOption(f"show must be 'path', 'motion' or 'refined', got {show!r}")
@@ -95,16 +95,16 @@ def playback_from_result(
         raise InvalidOption(
             f"the result has no {show} to replay (status {result.status.value}){hint}"
         )
-    traj = scene_trajectory(
-        target.scene,
+    traj = grid_trajectory(
+        target.grid,
         list(cells),
-        resolution=target.resolution,
         joint_speed=math.radians(joint_speed_deg),
         fps=30.0,  # only the waypoints and their times are used
         q_start_rad=target.q_start_rad,
         q_goal_rad=target.q_goal_rad if result.success else None,
     )
-    rows = np.stack([target.scene.qpos(q) for q in traj.waypoints_rad])
+    scene = target.scene
+    rows = qpos_from_q(traj.waypoints_rad, hold_qpos=scene.hold_qpos, qpos_adr=scene.qpos_adr)
     return Playback(times=np.asarray(traj.waypoint_times), qpos=rows, dwell=dwell)
 
 

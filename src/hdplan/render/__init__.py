@@ -8,12 +8,15 @@ before anything imports mujoco (``hdplan.Scene`` does) if you want to choose it;
     import hdplan.render as hr
     hr.select_backend()                      # "egl", else "osmesa"; honours MUJOCO_GL
     scene = hdplan.Scene.from_file("models/hd_arm/scene.xml")
-    traj = hr.scene_trajectory(scene, result.path, resolution=7,
-                               joint_speed=1.0, fps=30)
-    hr.render_motion_video(scene, traj, "hdi.mp4")
-    hr.render_strip(scene, traj, "fig11.png")
+    traj = hr.grid_trajectory(scene.grid(7), result.path, joint_speed=1.0, fps=30)
+    arm = dict(qpos_adr=scene.qpos_adr, hold_qpos=scene.hold_qpos)
+    hr.render_motion_video(scene.model, traj, "hdi.mp4", **arm)
+    hr.render_strip(scene.model, traj, "fig11.png", **arm)
     hr.render_cspace(occupancy, "fig10.png", path_cells=result.path,
                      visited_cells=result.visited, ranges_rad=scene.ranges)
+
+The functions take arrays (a model, joint values, qpos rows, occupancy grids) and
+a :class:`hdplan.jointgrid.JointGrid`; they never read a scene or a result.
 """
 
 from __future__ import annotations
@@ -28,11 +31,12 @@ from hdplan.render.backend import (
 )
 from hdplan.render.cspace import obstacle_surface, render_cspace
 from hdplan.render.mapimage import MapColors, map_picture, save_map_picture
-from hdplan.render.motion import full_qpos, render_frames, render_motion_video
+from hdplan.render.motion import PosedModel, full_qpos, render_frames, render_motion_video
 from hdplan.render.renderer import ArmRenderer, CameraSpec, FreeCamera, default_camera
 from hdplan.render.replay import (
     Trajectory,
     cell_centers,
+    grid_trajectory,
     qpos_from_q,
     scene_trajectory,
     trajectory_from_cells,
@@ -48,6 +52,7 @@ __all__ = [
     "CameraSpec",
     "FreeCamera",
     "MapColors",
+    "PosedModel",
     "ProbeResult",
     "Trajectory",
     "active_backend",
@@ -55,6 +60,7 @@ __all__ = [
     "default_camera",
     "end_effector_positions",
     "full_qpos",
+    "grid_trajectory",
     "map_picture",
     "obstacle_surface",
     "pick_poses",

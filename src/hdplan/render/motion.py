@@ -1,8 +1,9 @@
 """Motion videos: a joint trajectory rendered frame by frame and encoded to MP4 or GIF.
 
-The functions here take either a :class:`hdplan.Scene` (anything with ``.model``
-and ``.qpos(q_rad)``), whose planned joints the trajectory drives, or a bare
-``MjModel`` with the planned joints' qpos addresses.
+The functions here take an ``MjModel`` with the planned joints' qpos addresses
+and the hold pose (arrays), or full (T, nq) qpos rows. For their older callers they
+also take a :class:`PosedModel` (a :class:`hdplan.Scene` is one), whose three arrays
+are read once; nothing here calls back into a scene.
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ from __future__ import annotations
 import os
 from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -22,9 +23,26 @@ from hdplan.render.video import write_video
 if TYPE_CHECKING:
     import mujoco
 
-__all__ = ["full_qpos", "render_frames", "render_motion_video"]
+__all__ = ["PosedModel", "full_qpos", "render_frames", "render_motion_video"]
 
 Frame = npt.NDArray[np.uint8]
+
+
+class PosedModel(Protocol):
+    """A model, the pose that holds its other joints, and the planned joints' addresses."""
+
+    @property
+    def model(self) -> mujoco.MjModel: ...
+
+    @property
+    def hold_qpos(self) -> npt.NDArray[np.float64]:
+        """(nq,) float, the full qpos every configuration starts from."""
+        ...
+
+    @property
+    def qpos_adr(self) -> npt.NDArray[np.intp]:
+        """(m,) int, the planned joints' addresses in qpos."""
+        ...
 
 
 def full_qpos(
@@ -37,7 +55,8 @@ def full_qpos(
     """The model and full qpos rows for a planned-joint trajectory.
 
     Args:
-      source: A Scene (``.model`` and ``.qpos(q_rad) -> (nq,)``) or an ``MjModel``.
+      source: An ``MjModel``, or a :class:`PosedModel` (a Scene: its ``model``,
+        ``hold_qpos`` and ``qpos_adr``).
       q_traj_rad: (T, m) float planned joint angles [rad], or a :class:`Trajectory`.
       qpos_adr: (m,) int, with a bare model: the qpos address of each planned
         joint. None: the trajectory must already be (T, nq).
@@ -51,14 +70,14 @@ def full_qpos(
     q = np.atleast_2d(np.asarray(q, dtype=np.float64))
     if q.ndim != 2 or q.shape[0] < 1:
         raise ValueError(f"q_traj_rad must be (T, m) with T >= 1, got shape {q.shape}")
-    scene_qpos = getattr(source, "qpos", None)
-    if hasattr(source, "model") and callable(scene_qpos):
-        model = source.model
-        rows = np.stack([np.asarray(scene_qpos(qk), dtype=np.float64) for qk in q])
-        return model, rows
+    if not hasattr(source, "nq"):
+        if not all(hasattr(source, a) for a in ("model", "hold_qpos", "qpos_adr")):
+            raise TypeError(
+                f"source must be an MjModel or have model, hold_qpos and qpos_adr (a Scene), "
+                f"got {type(source).__name__}"
+            )
+        return source.model, qpos_from_q(q, hold_qpos=source.hold_qpos, qpos_adr=source.qpos_adr)
     model = source
-    if not hasattr(model, "nq"):
-        raise TypeError(f"source must be a Scene or an MjModel, got {type(source).__name__}")
     if qpos_adr is not None:
         hold = model.qpos0 if hold_qpos is None else hold_qpos
         return model, qpos_from_q(q, hold_qpos=hold, qpos_adr=qpos_adr)
@@ -127,7 +146,7 @@ def render_motion_video(
     """Render a joint trajectory to an MP4 or GIF file (by suffix), atomically.
 
     Args:
-      source: A Scene or an ``MjModel`` (then see ``qpos_adr``).
+      source: An ``MjModel`` (then see ``qpos_adr``) or a :class:`PosedModel`.
       q_traj_rad: (T, m) float [rad], or a :class:`Trajectory` (then ``fps``
         defaults to its rate).
       out_path: ``.mp4`` or ``.gif`` file; its folder must exist.

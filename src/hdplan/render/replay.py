@@ -1,29 +1,34 @@
 """Replay: a sequence of cells becomes a timed joint trajectory through the cell centres.
 
 A cell's joint value is its centre, θ = θmin + (k + 0.5)·Δ with Δ = (θmax - θmin)/2^l
-(algorithms.md, 1). The robot moves between consecutive waypoints along a straight
-line in joint space (linear interpolation), each segment taking as long as its
-largest joint displacement needs at the given joint speed (max-joint-displacement
-timing: the slowest joint sets the pace, the others are slowed to arrive together).
+(algorithms.md, 1; :func:`hdplan.jointgrid.cell_centres`). The robot moves between
+consecutive waypoints along a straight line in joint space (linear interpolation),
+each segment taking as long as its largest joint displacement needs at the given
+joint speed (max-joint-displacement timing: the slowest joint sets the pace, the
+others are slowed to arrive together).
 The trajectory is then sampled at a frame rate, first and last samples exactly at
 the start and goal configurations.
 
 Pass a result's ``path`` to replay the selected path, or its ``motion`` to replay
-everything the robot did, back-and-forth included. No MuJoCo needed here.
+everything the robot did, back-and-forth included. No MuJoCo needed here: the
+functions take arrays or a :class:`hdplan.jointgrid.JointGrid`, never a scene.
 """
 
 from __future__ import annotations
 
 import dataclasses
 from collections.abc import Sequence
-from typing import Any
+from typing import Protocol
 
 import numpy as np
 import numpy.typing as npt
 
+from hdplan.jointgrid import JointGrid, cell_centres
+
 __all__ = [
     "Trajectory",
     "cell_centers",
+    "grid_trajectory",
     "qpos_from_q",
     "scene_trajectory",
     "trajectory_from_cells",
@@ -91,8 +96,7 @@ def cell_centers(
     n = np.left_shift(1, levels)
     if idx.size and (np.any(idx < 0) or np.any(idx >= n)):
         raise ValueError(f"cells out of the grid: indices must lie in [0, {n.tolist()})")
-    delta = (ranges[:, 1] - ranges[:, 0]) / n
-    return np.asarray(ranges[:, 0] + (idx + 0.5) * delta, dtype=np.float64)
+    return cell_centres(ranges[:, 0], (ranges[:, 1] - ranges[:, 0]) / n, idx)
 
 
 def trajectory_from_waypoints(
@@ -181,8 +185,45 @@ def trajectory_from_cells(
     return trajectory_from_waypoints(wp, joint_speed=joint_speed, fps=fps)
 
 
+def grid_trajectory(
+    grid: JointGrid,
+    cells: Sequence[Sequence[int]] | npt.ArrayLike,
+    *,
+    joint_speed: float | npt.ArrayLike,
+    fps: float,
+    q_start_rad: npt.ArrayLike | None = None,
+    q_goal_rad: npt.ArrayLike | None = None,
+) -> Trajectory:
+    """:func:`trajectory_from_cells` on a grid, circular axes joined the short way round.
+
+    On the grid's circular axes (``grid.periodic``) consecutive waypoints are
+    joined the short way round: a move across the seam from 179 deg to -179 deg
+    turns 2 deg, not 358 deg (the angles are unwrapped).
+
+    Args:
+      grid: The grid the cells are on (``scene.grid(l)``).
+      cells: (K, m) int, a result's ``path`` or ``motion``.
+      joint_speed, fps, q_start_rad, q_goal_rad: As for :func:`trajectory_from_cells`.
+    """
+    idx = np.asarray(cells)
+    if idx.ndim != 2 or idx.shape[0] < 1:
+        raise ValueError(f"cells must be a non-empty (K, m) sequence of cells, got {idx.shape}")
+    wp = grid.centres(idx.astype(np.intp))
+    wp = _replace_ends(wp, q_start_rad, q_goal_rad)
+    periodic = np.asarray(grid.periodic, dtype=bool)
+    if periodic.any():
+        wp[:, periodic] = np.unwrap(wp[:, periodic], period=2 * np.pi, axis=0)
+    return trajectory_from_waypoints(wp, joint_speed=joint_speed, fps=fps)
+
+
+class HasGrid(Protocol):
+    """What :func:`scene_trajectory` takes: anything that hands out its grid (a Scene)."""
+
+    def grid(self, resolution: int) -> JointGrid: ...
+
+
 def scene_trajectory(
-    scene: Any,
+    scene: HasGrid,
     cells: Sequence[Sequence[int]] | npt.ArrayLike,
     *,
     resolution: int,
@@ -191,30 +232,17 @@ def scene_trajectory(
     q_start_rad: npt.ArrayLike | None = None,
     q_goal_rad: npt.ArrayLike | None = None,
 ) -> Trajectory:
-    """:func:`trajectory_from_cells` with the scene's own cell-to-angle map.
-
-    On the scene's continuous joints (``scene.periodic``) consecutive waypoints are
-    joined the short way round: a move across the seam from 179 deg to -179 deg
-    turns 2 deg, not 358 deg (the angles are unwrapped).
+    """``grid_trajectory(scene.grid(resolution), cells, ...)``, kept for its callers.
 
     Args:
-      scene: Anything with ``config(cell, resolution) -> (m,) q_rad`` (a Scene),
-        and optionally ``periodic``, (m,) bool.
-      cells: (K, m) int, a result's ``path`` or ``motion``.
+      scene: Anything with ``grid(l) -> JointGrid`` (a :class:`hdplan.Scene`).
+      cells, joint_speed, fps, q_start_rad, q_goal_rad: As for :func:`grid_trajectory`.
       resolution: l, 2^l cells per axis.
-      joint_speed, fps, q_start_rad, q_goal_rad: As for :func:`trajectory_from_cells`.
     """
-    idx = np.asarray(cells)
-    if idx.ndim != 2 or idx.shape[0] < 1:
-        raise ValueError(f"cells must be a non-empty (K, m) sequence of cells, got {idx.shape}")
-    wp = np.stack(
-        [np.asarray(scene.config(tuple(int(k) for k in c), resolution), float) for c in idx]
-    )
-    wp = _replace_ends(wp, q_start_rad, q_goal_rad)
-    periodic = np.asarray(getattr(scene, "periodic", ()) or [False] * wp.shape[1], dtype=bool)
-    if periodic.any():
-        wp[:, periodic] = np.unwrap(wp[:, periodic], period=2 * np.pi, axis=0)
-    return trajectory_from_waypoints(wp, joint_speed=joint_speed, fps=fps)
+    return grid_trajectory(
+        scene.grid(resolution), cells, joint_speed=joint_speed, fps=fps,
+        q_start_rad=q_start_rad, q_goal_rad=q_goal_rad,
+    )  # fmt: skip
 
 
 def _replace_ends(

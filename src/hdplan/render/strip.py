@@ -177,7 +177,8 @@ def render_strip(
     """Fig. 11: ghosted poses along a trajectory and the end effector's trace, as a PNG.
 
     Args:
-      source: A Scene or an ``MjModel`` (see :func:`hdplan.render.motion.full_qpos`).
+      source: An ``MjModel`` or a :class:`hdplan.render.motion.PosedModel` (see
+        :func:`hdplan.render.motion.full_qpos`).
       q_traj_rad: (T, m) float [rad] or a :class:`Trajectory`: the motion shown.
       out_path: A ``.png`` file to write (atomically), or None to only return the image.
       n_poses: Poses drawn, the last one opaque.

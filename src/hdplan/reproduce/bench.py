@@ -250,12 +250,12 @@ def run_bench(
     """
     import mujoco
 
-    from hdplan.targets import load_target
+    from hdplan.targets import SceneTarget, load_target
 
     say: Log = log if log is not None else _quiet
     target = load_target(scene_spec, resolution=resolution)
+    assert isinstance(target, SceneTarget)
     scene = target.scene
-    assert scene is not None
     doc: dict[str, Any] = {
         "format": "hdplan-bench/1",
         "scene": target.name,

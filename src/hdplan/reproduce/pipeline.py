@@ -49,6 +49,7 @@ from hdplan.reproduce.table_runs import (
     write_table,
 )
 from hdplan.tables import Entry
+from hdplan.targets import SceneTarget
 from hdplan.world import ArrayWorld
 
 if TYPE_CHECKING:
@@ -166,7 +167,7 @@ def table2_scene(
     target: Target, *, entries: Sequence[Entry] | None = None, log: Log | None = None
 ) -> TableRun:
     """Table 2 on a scene target, planned lazily (call before classifying its grid)."""
-    assert target.scene is not None
+    assert isinstance(target, SceneTarget)
     name = target.name
     if log is not None:
         log(f"Table 2 on {name}: start {target.start} goal {target.goal}, lazy")

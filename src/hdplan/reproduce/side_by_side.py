@@ -28,7 +28,7 @@ from hdplan.api import plan
 from hdplan.errors import InvalidOption
 from hdplan.files import write_text
 from hdplan.reproduce._common import NONE, TIMES, Log, _quiet, default_out_dir
-from hdplan.targets import DEFAULT_RESOLUTION, Target, load_target, shipped_scenes
+from hdplan.targets import DEFAULT_RESOLUTION, SceneTarget, Target, load_target, shipped_scenes
 
 DEFAULT_SEEDS = 10
 DEFAULT_TIME_LIMIT = 0.5  # [s], each OMPL run
@@ -94,8 +94,7 @@ def run_side_by_side(
         for name in planners:
             runs = []
             for seed in range(1, seeds + 1):
-                assert target.scene is not None and target.q_start_rad is not None
-                assert target.q_goal_rad is not None
+                assert isinstance(target, SceneTarget)
                 r = peers.plan_peer(
                     target.scene, target.q_start_rad, target.q_goal_rad, planner=name,
                     time_limit=time_limit, seed=seed, resolution=resolution,
@@ -111,8 +110,8 @@ def run_side_by_side(
 def _hdplan_rows(
     target: Target, time_limit: float, cache_dir: str | os.PathLike[str] | None, log: Log
 ) -> list[dict[str, Any]]:
+    assert isinstance(target, SceneTarget)
     scene, res = target.scene, target.resolution
-    assert scene is not None and res is not None
     columns = peers.grid_columns(
         scene, res, start_rad=target.q_start_rad, goal_rad=target.q_goal_rad
     )

@@ -38,6 +38,7 @@ from hdplan.reproduce.relations import (
 )
 from hdplan.result import PlanResult
 from hdplan.tables import Entry, compare, rows
+from hdplan.targets import SceneTarget
 from hdplan.world import World
 
 if TYPE_CHECKING:
@@ -513,7 +514,7 @@ def cspace_pictures(
     """
     import hdplan.render as hr
 
-    assert target.scene is not None
+    assert isinstance(target, SceneTarget)
     occ = target.full_occupancy(progress=progress)
     d = Path(out_dir)
     written, panels = [], []
