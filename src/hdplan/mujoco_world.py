@@ -234,6 +234,11 @@ class MujocoWorld:
         self._grid = grid
         return grid
 
+    def occupancy_by(self, deadline: float | None) -> npt.NDArray[np.bool_]:
+        """:meth:`occupancy` under a deadline (the :class:`hdplan.world.TimedGridWorld`
+        protocol, which an eager :class:`hdplan.Sensor` uses)."""
+        return self.occupancy(deadline=deadline)
+
     def cache_key(self) -> str:
         """sha256 (hex) of everything that decides the eager grid."""
         s = self.scene

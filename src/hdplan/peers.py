@@ -318,7 +318,7 @@ def path_lengths(scene: Scene, path_rad: npt.ArrayLike, resolution: int) -> tupl
         return 0.0, 0.0
     dq = np.diff(q, axis=0)
     rad = math.fsum(np.linalg.norm(dq, axis=1))
-    cells = math.fsum(metric_lengths(dq / scene.cell_size(resolution)))
+    cells = math.fsum(metric_lengths(dq / scene.grid(resolution).cell_size))
     return rad, cells
 
 
@@ -363,7 +363,7 @@ def dense_check(
     q = _as_path(scene, path_rad)
     if not len(q):
         raise InvalidOption("a path to re-check needs at least one waypoint")
-    samples = dense_samples(q, step_cells * scene.cell_size(resolution))
+    samples = dense_samples(q, step_cells * scene.grid(resolution).cell_size)
     hits = int(np.count_nonzero(scene.in_collision_many(samples)))
     return DenseCheck(samples=len(samples), collisions=hits, step_cells=float(step_cells))
 
@@ -387,7 +387,7 @@ def grid_path_rad(
     Returns:
       (k, m) float [rad].
     """
-    q = scene.configs(np.asarray(cells, dtype=np.intp).reshape(-1, scene.ndim), resolution)
+    q = scene.grid(resolution).centres(np.asarray(cells, dtype=np.intp).reshape(-1, scene.ndim))
     ends = [np.asarray(v, dtype=np.float64).reshape(1, -1) for v in (start_rad, goal_rad)]
     head = [] if start_rad is None else [ends[0]]
     tail = [] if goal_rad is None else [ends[1]]
@@ -540,7 +540,7 @@ def plan_peer(
     q1 = scene._as_config(goal_rad)
     scene.check_range(q0, what="start")
     scene.check_range(q1, what="goal")
-    scene.cell_size(resolution)  # validates the resolution before planning
+    scene.grid(resolution)  # validates the resolution before planning
     ob, _, ou = _ompl()
 
     with _quiet(ou):

@@ -14,7 +14,6 @@ it up, so a cell one step past the seam is the cell on the other side of it.
 
 from __future__ import annotations
 
-import inspect
 import math
 import time
 from collections.abc import Iterable
@@ -23,7 +22,7 @@ import numpy as np
 
 from hdplan.errors import InvalidOption, InvalidProblem, TimeLimitReached
 from hdplan.grid import Cell, Periods, box_cells, in_grid, make_periods, wrap
-from hdplan.world import World
+from hdplan.world import GridWorld, TimedGridWorld, World
 
 
 class Sensor:
@@ -153,19 +152,17 @@ class Sensor:
 
 
 def _classify_all(world: World, shape: tuple[int, ...], deadline: float | None) -> np.ndarray:
-    """The whole grid, True = Obs, from ``world.occupancy()`` or cell by cell.
+    """The whole grid, True = Obs, from the world's ``occupancy`` or cell by cell.
 
     Raises:
       InvalidOption: The grid would take more than a quarter of physical memory.
       TimeLimitReached: The deadline passed first.
     """
-    occupancy = getattr(world, "occupancy", None)
-    if callable(occupancy):
-        takes_deadline = "deadline" in inspect.signature(occupancy).parameters
-        grid = occupancy(deadline=deadline) if takes_deadline else occupancy()
+    if isinstance(world, TimedGridWorld):
+        grid = world.occupancy_by(deadline)
+    elif isinstance(world, GridWorld):
+        grid = world.occupancy()
     else:
-        grid = occupancy
-    if grid is None:
         grid = _classify_cells(world, shape, deadline)
     arr = np.asarray(grid, dtype=bool)
     if arr.shape != shape:

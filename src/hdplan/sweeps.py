@@ -50,7 +50,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
-from hdplan import maps
+from hdplan import maps, units
 from hdplan.errors import HdplanError, InvalidOption, InvalidProblem
 from hdplan.grid import Cell, distance, segment_step
 
@@ -312,8 +312,9 @@ def keyframe_problems(scene: Scene, resolution: int, pairs: Sequence[str]) -> li
         a, sep, b = spec.partition(":")
         if not sep or not a or not b:
             raise InvalidOption(f"--keyframes {spec!r}: give START:GOAL keyframe names")
-        s = scene.free_cell(scene.parse_config(a, what="start"), resolution, what="start")
-        g = scene.free_cell(scene.parse_config(b, what="goal"), resolution, what="goal")
+        grid = scene.grid(resolution)
+        s = scene.free_cell(units.parse_config(scene, a, what="start"), grid, what="start")
+        g = scene.free_cell(units.parse_config(scene, b, what="goal"), grid, what="goal")
         out.append(SweepProblem(f"key:{a}:{b}", s, g, {"keyframes": [a, b]}))
     return out
 
@@ -756,7 +757,7 @@ def _run_peer(task: Task, scene: Any) -> dict[str, Any]:
     from hdplan import peers
 
     assert task.resolution is not None
-    q = scene.configs([task.problem.start, task.problem.goal], task.resolution)
+    q = scene.grid(task.resolution).centres([task.problem.start, task.problem.goal])
     r = peers.plan_peer(
         scene,
         q[0],

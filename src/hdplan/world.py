@@ -3,6 +3,15 @@
 A world knows the true map; planners never read it directly. They ask a
 :class:`hdplan.sensing.Sensor`, which caches every answer and counts each distinct
 cell it asked about as one collision check.
+
+Three protocols, each a capability a sensor asks for by ``isinstance``:
+
+- :class:`World`: the shape and "which of these cells are Obs?" (all a planner needs);
+- :class:`GridWorld`: also the whole grid at once, ``occupancy()`` (every world of
+  this package: :class:`ArrayWorld`, :class:`hdplan.MujocoWorld`), which an eager
+  sensor takes instead of asking cell by cell;
+- :class:`TimedGridWorld`: a grid that takes time to classify and can stop at a
+  deadline, ``occupancy_by(deadline)`` (:class:`hdplan.MujocoWorld`).
 """
 
 from __future__ import annotations
@@ -40,6 +49,28 @@ class World(Protocol):
         ...
 
 
+@runtime_checkable
+class GridWorld(World, Protocol):
+    """A world that can give its whole grid at once."""
+
+    def occupancy(self) -> npt.NDArray[np.bool_]:
+        """The whole grid, True = Obs, of shape ``self.shape``; read-only."""
+        ...
+
+
+@runtime_checkable
+class TimedGridWorld(GridWorld, Protocol):
+    """A grid world whose whole grid takes time to classify."""
+
+    def occupancy_by(self, deadline: float | None) -> npt.NDArray[np.bool_]:
+        """:meth:`occupancy`, stopping when ``time.perf_counter()`` passes ``deadline``.
+
+        Raises:
+          hdplan.errors.TimeLimitReached: The deadline passed first.
+        """
+        ...
+
+
 class ArrayWorld:
     """A world backed by a boolean occupancy array (True = Obs).
 
@@ -61,15 +92,21 @@ class ArrayWorld:
             )
         if min(occ.shape) < 1:
             raise InvalidProblem(f"occupancy has an empty axis: shape {occ.shape}")
-        self.occupancy: npt.NDArray[np.bool_] = occ
+        self._occ: npt.NDArray[np.bool_] = occ
 
     @property
     def shape(self) -> tuple[int, ...]:
-        return tuple(int(n) for n in self.occupancy.shape)
+        return tuple(int(n) for n in self._occ.shape)
+
+    def occupancy(self) -> npt.NDArray[np.bool_]:
+        """The map, True = Obs (a read-only view of the array given)."""
+        view = self._occ.view()
+        view.flags.writeable = False
+        return view
 
     def is_obs_many(self, cells: npt.NDArray[np.intp]) -> npt.NDArray[np.bool_]:
-        cells = np.asarray(cells, dtype=np.intp).reshape(-1, self.occupancy.ndim)
-        return np.asarray(self.occupancy[tuple(cells.T)], dtype=bool)
+        cells = np.asarray(cells, dtype=np.intp).reshape(-1, self._occ.ndim)
+        return np.asarray(self._occ[tuple(cells.T)], dtype=bool)
 
     def __repr__(self) -> str:
-        return f"ArrayWorld(shape={self.shape}, obs={int(self.occupancy.sum())})"
+        return f"ArrayWorld(shape={self.shape}, obs={int(self._occ.sum())})"

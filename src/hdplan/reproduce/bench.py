@@ -108,7 +108,7 @@ def bench_classification(
     rng = np.random.default_rng(seed)
     flat = np.sort(rng.choice(n, size=min(loop_samples, n), replace=False))
     cells = np.stack(np.unravel_index(flat, occ.shape), axis=1)
-    q = scene.configs(cells, resolution)
+    q = scene.grid(resolution).centres(cells)
     loop = bare_collision_loop(path, scene.joint_names)
     t_loop, ref = best_of(repeat, lambda: loop(q))
     t_loop_all = t_loop * n / len(q)
