@@ -938,7 +938,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
-    from hdplan.outputs import check_result, read_result, result_target
+    from hdplan.outputs import load_result
 
     _check_positive(args)
     _check_render_options(args)
@@ -948,16 +948,16 @@ def _cmd_render(args: argparse.Namespace) -> int:
     )
     if not outs:
         raise InvalidOption("nothing to render: give --video, --strip, --cspace or --picture")
-    doc, result = read_result(args.result)
     if _renders_arm(args):
         import hdplan.render as hr
 
-        hr.select_backend(args.gl)
-    target = result_target(doc)
+        hr.select_backend(args.gl)  # before loading the scene imports mujoco
+    saved = load_result(args.result)
+    target = saved.target
     _check_outputs(args, target, outs, (Path(args.result), *target.inputs))
-    for warning in check_result(doc, result, target):
+    for warning in saved.warnings:
         print(f"hdplan render: warning: {warning}", file=sys.stderr)
-    for p in _render(args, target, result, outs, camera):
+    for p in _render(args, target, saved.result, outs, camera):
         print(f"wrote {p}")
     return 0
 
@@ -972,17 +972,14 @@ def _check_view_args(args: argparse.Namespace) -> None:
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
-    from hdplan.outputs import check_result, read_result, result_target
+    from hdplan.outputs import load_result
 
     _check_positive(args)
     _check_view_args(args)
-    doc, result = read_result(args.result)
-    if doc.get("source", {}).get("kind") != "scene":
-        raise InvalidOption(f"{args.result} was planned on a map: view replays an arm in a scene")
-    target = result_target(doc)
-    for warning in check_result(doc, result, target):
+    saved = load_result(args.result, scene_only="view replays an arm in a scene")
+    for warning in saved.warnings:
         print(f"hdplan view: warning: {warning}", file=sys.stderr)
-    _view(args, target, result)
+    _view(args, saved.target, saved.result)
     return 0
 
 

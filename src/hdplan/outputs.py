@@ -6,6 +6,7 @@ place when complete, so a re-run never half-overwrites a good file.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -148,7 +149,7 @@ def result_document(
     Args:
       relative_to: The folder the document will be written to: the source file's
         path is stored relative to it, so that a folder of results and models can
-        move (:func:`read_result` resolves it back).
+        move (:func:`load_result` resolves it back).
     """
     doc = result.to_dict()
     doc["format"] = FORMAT
@@ -179,8 +180,47 @@ def write_json(path: str | os.PathLike[str], doc: dict[str, Any]) -> Path:
     return write_text(path, json.dumps(doc, indent=1) + "\n")
 
 
-def read_result(path: str | os.PathLike[str]) -> tuple[dict[str, Any], PlanResult]:
-    """Read a result JSON written by ``hdplan plan --json``."""
+@dataclasses.dataclass(frozen=True)
+class SavedResult:
+    """A result read back from the JSON file ``hdplan plan --json`` wrote.
+
+    Attributes:
+      path: The file.
+      result: The result.
+      target: The target it was planned on, rebuilt from its source file.
+      warnings: What changed since it was written (the source file, its compiled
+        model): the replay may then show collisions.
+    """
+
+    path: Path
+    result: PlanResult
+    target: Target
+    warnings: tuple[str, ...] = ()
+
+
+def load_result(path: str | os.PathLike[str], *, scene_only: str | None = None) -> SavedResult:
+    """Read a result file: the one reader of the format :func:`result_document` writes.
+
+    Args:
+      path: A JSON written by ``hdplan plan --json``.
+      scene_only: Why the caller needs a result planned on a scene (e.g. "view
+        replays an arm in a scene"): a result planned on a map is then refused with
+        this reason, before its map is read. None: either kind.
+
+    Raises:
+      InvalidOption: The file is missing, not a result, incomplete or edited (its
+        grid or cells do not fit its source), or a map result with ``scene_only``.
+    """
+    doc, result = _read_document(path)
+    if scene_only is not None and doc.get("source", {}).get("kind") != "scene":
+        raise InvalidOption(f"{path} was planned on a map: {scene_only}")
+    target = _result_target(doc)
+    warnings = _check_result(doc, result, target)
+    return SavedResult(Path(path), result, target, tuple(warnings))
+
+
+def _read_document(path: str | os.PathLike[str]) -> tuple[dict[str, Any], PlanResult]:
+    """The JSON document and its result, the source path resolved beside the file."""
     p = Path(path)
     try:
         doc = json.loads(p.read_text())
@@ -297,8 +337,8 @@ def check_render_length(
     return frames
 
 
-def result_target(doc: Mapping[str, Any]) -> Target:
-    """Rebuild the target a result document was planned on (see :func:`read_result`)."""
+def _result_target(doc: Mapping[str, Any]) -> Target:
+    """Rebuild the target a result document was planned on."""
     from hdplan.targets import load_target
 
     src = doc["source"]
@@ -343,7 +383,7 @@ def result_target(doc: Mapping[str, Any]) -> Target:
     return load_target(src["path"], start=start, goal=goal)
 
 
-def check_result(doc: Mapping[str, Any], result: PlanResult, target: Target) -> list[str]:
+def _check_result(doc: Mapping[str, Any], result: PlanResult, target: Target) -> list[str]:
     """Check a result read from a file against the target it names.
 
     Raises:
