@@ -14,6 +14,7 @@ from typing import Any
 
 from hdplan import maps
 from hdplan.api import plan
+from hdplan.jointgrid import JointGrid
 from hdplan.planners import PLANNERS
 from hdplan.result import PlanResult, Status
 from hdplan.sensing import Sensor
@@ -22,6 +23,7 @@ from hdplan.world import ArrayWorld, World
 __all__ = [
     "PLANNERS",
     "ArrayWorld",
+    "JointGrid",
     "MujocoWorld",
     "PlanResult",
     "Scene",

@@ -1,9 +1,10 @@
 """MuJoCo scenes as configuration spaces: planning joints, ranges, and collision checks.
 
 A :class:`Scene` is an MJCF model plus a choice of m planning joints (hinges), their
-ranges [rad], and a pose that holds every other joint. It maps joint values to
-cells of the digital map and back (cell centre θ = θmin + (k + 0.5)·Δ,
-algorithms.md section 1), and it answers "does the arm collide here?".
+ranges [rad], and a pose that holds every other joint. It hands out the grid over
+those ranges (:meth:`Scene.grid`, a :class:`hdplan.jointgrid.JointGrid`: cells of
+the digital map <-> joint values, algorithms.md section 1), and it answers "does
+the arm collide here?".
 
 What counts as a collision
 --------------------------
@@ -38,8 +39,6 @@ limits, so going round is not a move. Values on a circular axis are taken modulo
 2 pi and shown in (-180, 180] degrees.
 
 Degrees are for people (:mod:`hdplan.units`, the CLI); every array here is radians.
-The grid over the planning joints is a :class:`hdplan.jointgrid.JointGrid`
-(:meth:`Scene.grid`).
 A Scene owns MuJoCo state and is not thread-safe.
 """
 
