@@ -17,7 +17,7 @@ from typing import Any, NoReturn
 from hdplan.errors import HdplanError, InvalidOption
 from hdplan.planners import PLANNERS, PlannerSpec
 from hdplan.planners.base import option_fields
-from hdplan.targets import DEFAULT_RESOLUTION, Target
+from hdplan.targets import DEFAULT_RESOLUTION, MapTarget, SceneTarget, Target
 
 EXIT_ERROR = 2
 EXIT_NO_PATH = 1
@@ -542,7 +542,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     stem = default_output_dir(target.source, RENDERS) / args.planner
     outs = _chosen_outputs(args, stem, ("json", "video", "strip", "cspace", "picture"))
     _check_outputs(args, target, outs, target.inputs)
-    if args.view and target.scene is None:
+    if args.view and isinstance(target, MapTarget):
         raise InvalidOption("--view replays an arm: it needs an MJCF scene, not a map")
     result = plan(
         target.world,
@@ -632,7 +632,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     peer_names = _peer_names(args)
     target = _load(args)
     _warn(args, target)
-    if peer_names and target.scene is None:
+    if peer_names and isinstance(target, MapTarget):
         raise InvalidOption(
             "--peers plans with OMPL in an MJCF scene's joint space; "
             f"{target.source.name} is a map file"
@@ -661,7 +661,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     extra = None
     if peer_names:
         results += _run_peers(args, target, peer_names)
-        assert target.scene is not None and target.resolution is not None
+        assert isinstance(target, SceneTarget)
         extra = peers.grid_columns(
             target.scene, target.resolution, start_rad=target.q_start_rad,
             goal_rad=target.q_goal_rad,
@@ -697,8 +697,7 @@ def _peer_names(args: argparse.Namespace) -> list[str]:
 def _run_peers(args: argparse.Namespace, target: Target, names: Sequence[str]) -> list[Any]:
     from hdplan import peers, tables
 
-    assert target.scene is not None and target.resolution is not None
-    assert target.q_start_rad is not None and target.q_goal_rad is not None
+    assert isinstance(target, SceneTarget)
     out = []
     for n in names:
         r = peers.plan_peer(
@@ -964,7 +963,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
-    from hdplan.outputs import check_result, read_result, result_target
+    from hdplan.outputs import load_result
 
     _check_positive(args)
     _check_render_options(args)
@@ -974,16 +973,16 @@ def _cmd_render(args: argparse.Namespace) -> int:
     )
     if not outs:
         raise InvalidOption("nothing to render: give --video, --strip, --cspace or --picture")
-    doc, result = read_result(args.result)
     if _renders_arm(args):
         import hdplan.render as hr
 
-        hr.select_backend(args.gl)
-    target = result_target(doc)
+        hr.select_backend(args.gl)  # before loading the scene imports mujoco
+    saved = load_result(args.result)
+    target = saved.target
     _check_outputs(args, target, outs, (Path(args.result), *target.inputs))
-    for warning in check_result(doc, result, target):
+    for warning in saved.warnings:
         print(f"hdplan render: warning: {warning}", file=sys.stderr)
-    for p in _render(args, target, result, outs, camera):
+    for p in _render(args, target, saved.result, outs, camera):
         print(f"wrote {p}")
     return 0
 
@@ -998,17 +997,14 @@ def _check_view_args(args: argparse.Namespace) -> None:
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
-    from hdplan.outputs import check_result, read_result, result_target
+    from hdplan.outputs import load_result
 
     _check_positive(args)
     _check_view_args(args)
-    doc, result = read_result(args.result)
-    if doc.get("source", {}).get("kind") != "scene":
-        raise InvalidOption(f"{args.result} was planned on a map: view replays an arm in a scene")
-    target = result_target(doc)
-    for warning in check_result(doc, result, target):
+    saved = load_result(args.result, scene_only="view replays an arm in a scene")
+    for warning in saved.warnings:
         print(f"hdplan view: warning: {warning}", file=sys.stderr)
-    _view(args, target, result)
+    _view(args, saved.target, saved.result)
     return 0
 
 

@@ -6,6 +6,7 @@ place when complete, so a re-run never half-overwrites a good file.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -19,7 +20,7 @@ from hdplan.files import write_text
 from hdplan.render._files import PICTURE_SUFFIXES
 from hdplan.render.video import VIDEO_SUFFIXES
 from hdplan.result import PlanResult
-from hdplan.targets import Target, models_dir, scene_name
+from hdplan.targets import MapTarget, SceneTarget, Target, models_dir, scene_name
 
 if TYPE_CHECKING:
     from hdplan.render import CameraSpec
@@ -148,7 +149,7 @@ def result_document(
     Args:
       relative_to: The folder the document will be written to: the source file's
         path is stored relative to it, so that a folder of results and models can
-        move (:func:`read_result` resolves it back).
+        move (:func:`load_result` resolves it back).
     """
     doc = result.to_dict()
     doc["format"] = FORMAT
@@ -163,13 +164,13 @@ def result_document(
     models = models_dir().resolve()
     if source.is_relative_to(models):
         info["shipped"] = source.relative_to(models).as_posix()
-    if target.scene is not None:
+    if isinstance(target, SceneTarget):
         info["model_sha256"] = hashlib.sha256(target.scene.collision_model_bytes()).hexdigest()
     doc["source"] = {**info, **target.settings}
     doc["path_q_rad"] = target.path_q_rad(result.path)
     if result.refined_path:
         doc["refined_path_q_rad"] = target.path_q_rad(result.refined_path)
-    if target.q_start_rad is not None and target.q_goal_rad is not None:
+    if isinstance(target, SceneTarget):
         doc["q_start_rad"] = target.q_start_rad.tolist()
         doc["q_goal_rad"] = target.q_goal_rad.tolist()
     return doc
@@ -179,8 +180,47 @@ def write_json(path: str | os.PathLike[str], doc: dict[str, Any]) -> Path:
     return write_text(path, json.dumps(doc, indent=1) + "\n")
 
 
-def read_result(path: str | os.PathLike[str]) -> tuple[dict[str, Any], PlanResult]:
-    """Read a result JSON written by ``hdplan plan --json``."""
+@dataclasses.dataclass(frozen=True)
+class SavedResult:
+    """A result read back from the JSON file ``hdplan plan --json`` wrote.
+
+    Attributes:
+      path: The file.
+      result: The result.
+      target: The target it was planned on, rebuilt from its source file.
+      warnings: What changed since it was written (the source file, its compiled
+        model): the replay may then show collisions.
+    """
+
+    path: Path
+    result: PlanResult
+    target: Target
+    warnings: tuple[str, ...] = ()
+
+
+def load_result(path: str | os.PathLike[str], *, scene_only: str | None = None) -> SavedResult:
+    """Read a result file: the one reader of the format :func:`result_document` writes.
+
+    Args:
+      path: A JSON written by ``hdplan plan --json``.
+      scene_only: Why the caller needs a result planned on a scene (e.g. "view
+        replays an arm in a scene"): a result planned on a map is then refused with
+        this reason, before its map is read. None: either kind.
+
+    Raises:
+      InvalidOption: The file is missing, not a result, incomplete or edited (its
+        grid or cells do not fit its source), or a map result with ``scene_only``.
+    """
+    doc, result = _read_document(path)
+    if scene_only is not None and doc.get("source", {}).get("kind") != "scene":
+        raise InvalidOption(f"{path} was planned on a map: {scene_only}")
+    target = _result_target(doc)
+    warnings = _check_result(doc, result, target)
+    return SavedResult(Path(path), result, target, tuple(warnings))
+
+
+def _read_document(path: str | os.PathLike[str]) -> tuple[dict[str, Any], PlanResult]:
+    """The JSON document and its result, the source path resolved beside the file."""
     p = Path(path)
     try:
         doc = json.loads(p.read_text())
@@ -235,9 +275,9 @@ def check_outputs(
     """
     if show not in SHOW:
         raise InvalidOption(f"show must be one of {', '.join(map(repr, SHOW))}, got {show!r}")
-    if (video is not None or strip is not None) and target.scene is None:
+    if (video is not None or strip is not None) and isinstance(target, MapTarget):
         raise InvalidOption("--video and --strip render an arm: they need an MJCF scene")
-    if cspace is not None and (target.scene is None or target.ndim != 3):
+    if cspace is not None and (isinstance(target, MapTarget) or target.ndim != 3):
         raise InvalidOption("--cspace draws a 3-D C-space: it needs a scene with 3 joints")
     if picture is not None and target.ndim != 2:
         raise InvalidOption(
@@ -247,13 +287,9 @@ def check_outputs(
     for name, v in (("fps", fps), ("joint_speed", joint_speed_deg)):
         if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
             raise InvalidOption(f"--{name.replace('_', '-')} must be a number > 0, got {v!r}")
-    if (cspace is not None or picture is not None) and target.occupancy is None:
-        from hdplan.mujoco_world import MujocoWorld
-
-        if isinstance(target.world, MujocoWorld):
-            target.world.check_memory(what="--cspace" if cspace is not None else "--picture")
-    if (video is not None or strip is not None) and target.q_start_rad is not None:
-        assert target.q_goal_rad is not None
+    if (cspace is not None or picture is not None) and isinstance(target, SceneTarget):
+        target.world.check_memory(what="--cspace" if cspace is not None else "--picture")
+    if (video is not None or strip is not None) and isinstance(target, SceneTarget):
         check_render_length(
             [target.q_start_rad, target.q_goal_rad], fps=fps, joint_speed_deg=joint_speed_deg,
             width=width, height=height, video=video is not None, shortest=True,
@@ -301,8 +337,8 @@ def check_render_length(
     return frames
 
 
-def result_target(doc: Mapping[str, Any]) -> Target:
-    """Rebuild the target a result document was planned on (see :func:`read_result`)."""
+def _result_target(doc: Mapping[str, Any]) -> Target:
+    """Rebuild the target a result document was planned on."""
     from hdplan.targets import load_target
 
     src = doc["source"]
@@ -347,7 +383,7 @@ def result_target(doc: Mapping[str, Any]) -> Target:
     return load_target(src["path"], start=start, goal=goal)
 
 
-def check_result(doc: Mapping[str, Any], result: PlanResult, target: Target) -> list[str]:
+def _check_result(doc: Mapping[str, Any], result: PlanResult, target: Target) -> list[str]:
     """Check a result read from a file against the target it names.
 
     Raises:
@@ -385,7 +421,7 @@ def check_result(doc: Mapping[str, Any], result: PlanResult, target: Target) -> 
     src = doc.get("source", {})
     if isinstance(src.get("sha256"), str) and src["sha256"] != file_sha256(target.source):
         warnings.append(f"{target.source} changed since the result was written")
-    if target.scene is not None and isinstance(src.get("model_sha256"), str):
+    if isinstance(target, SceneTarget) and isinstance(src.get("model_sha256"), str):
         now = hashlib.sha256(target.scene.collision_model_bytes()).hexdigest()
         if now != src["model_sha256"]:
             warnings.append(
@@ -448,24 +484,26 @@ def render_outputs(
 
     if wants_arm:
         hr.select_backend(gl)
-        assert target.scene is not None and target.resolution is not None
+        assert isinstance(target, SceneTarget)  # check_outputs refused maps
         check_render_length(
             target.path_q_rad(list(cells)), fps=fps, joint_speed_deg=joint_speed_deg,
             width=width, height=height, video=video is not None,
         )  # fmt: skip
-        traj = hr.scene_trajectory(
-            target.scene,
+        traj = hr.grid_trajectory(
+            target.grid,
             list(cells),
-            resolution=target.resolution,
             joint_speed=math.radians(joint_speed_deg),
             fps=fps,
             q_start_rad=target.q_start_rad,
             q_goal_rad=target.q_goal_rad if result.success else None,
         )
+        # The renderer takes arrays: the model, the hold pose and the joints' addresses.
+        scene = target.scene
+        model, adr, hold = scene.model, scene.qpos_adr, scene.hold_qpos
         if video is not None:
             written.append(
                 hr.render_motion_video(
-                    target.scene,
+                    model,
                     traj,
                     video,
                     fps=fps,
@@ -475,13 +513,17 @@ def render_outputs(
                     quality=quality,
                     backend=gl,
                     progress=progress,
+                    qpos_adr=adr,
+                    hold_qpos=hold,
                 )
             )
         if strip is not None:
-            hr.render_strip(target.scene, traj, strip, camera=camera, backend=gl)
+            hr.render_strip(
+                model, traj, strip, camera=camera, backend=gl, qpos_adr=adr, hold_qpos=hold
+            )
             written.append(Path(strip))
     if cspace is not None:
-        assert target.scene is not None
+        assert isinstance(target, SceneTarget)  # check_outputs refused maps
         occ = target.full_occupancy(progress=progress)
         hr.render_cspace(
             occ,
@@ -489,8 +531,8 @@ def render_outputs(
             path_cells=result.path,
             visited_cells=result.visited,
             refined_cells=result.refined_path,
-            ranges_rad=target.scene.ranges,
-            periodic=target.scene.periodic,
+            ranges_rad=target.grid.ranges,
+            periodic=target.grid.periodic,
             joint_names=target.scene.joint_names,
             title=f"{target.name}: {result.planner} ({result.status.value})",
             closeup=True,

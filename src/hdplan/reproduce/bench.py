@@ -108,7 +108,7 @@ def bench_classification(
     rng = np.random.default_rng(seed)
     flat = np.sort(rng.choice(n, size=min(loop_samples, n), replace=False))
     cells = np.stack(np.unravel_index(flat, occ.shape), axis=1)
-    q = scene.configs(cells, resolution)
+    q = scene.grid(resolution).centres(cells)
     loop = bare_collision_loop(path, scene.joint_names)
     t_loop, ref = best_of(repeat, lambda: loop(q))
     t_loop_all = t_loop * n / len(q)
@@ -250,12 +250,12 @@ def run_bench(
     """
     import mujoco
 
-    from hdplan.targets import load_target
+    from hdplan.targets import SceneTarget, load_target
 
     say: Log = log if log is not None else _quiet
     target = load_target(scene_spec, resolution=resolution)
+    assert isinstance(target, SceneTarget)
     scene = target.scene
-    assert scene is not None
     doc: dict[str, Any] = {
         "format": "hdplan-bench/1",
         "scene": target.name,
