@@ -52,9 +52,9 @@ def main() -> None:
     # MuJoCo reads MUJOCO_GL once, at its first import: choose the back end first.
     with contextlib.suppress(RenderError):
         hdplan.render.select_backend()
-    from hdplan import reproduce
+    from hdplan.reproduce import bench
 
-    doc = reproduce.run_bench(
+    doc = bench.run_bench(
         scene_spec=args.scene,
         resolution=args.resolution,
         loop_samples=args.loop_samples,
@@ -64,8 +64,8 @@ def main() -> None:
         log=print,
     )
     print()
-    print("\n".join(reproduce.bench_lines(doc)))
-    for p in reproduce.write_bench(doc, args.out):
+    print("\n".join(bench.bench_lines(doc)))
+    for p in bench.write_bench(doc, args.out):
         print(f"wrote {p}")
     if not args.no_peers:
         from hdplan import peers

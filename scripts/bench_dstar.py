@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 import hdplan
-from hdplan.reproduce import PAPER_MAP_GOAL, PAPER_MAP_START, load_paper_map
+from hdplan.reproduce.paper_map import PAPER_MAP_GOAL, PAPER_MAP_START, load_paper_map
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_planners import boxes_map_3d, far_apart

@@ -34,9 +34,10 @@ import numpy.typing as npt
 
 import hdplan
 from hdplan import maps
+from hdplan.benchmarks import benchmarks_dir
 from hdplan.errors import HdplanError
 from hdplan.planners import PLANNERS
-from hdplan.targets import load_target, models_dir
+from hdplan.targets import load_target
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -61,7 +62,7 @@ Case = tuple[str, Callable[[bool], tuple[object, tuple[int, ...], tuple[int, ...
 
 
 def _maze(_eager: bool) -> tuple[object, tuple[int, ...], tuple[int, ...]]:
-    d = models_dir() / "maps" / "movingai"
+    d = benchmarks_dir()
     occ = maps.load(d / "maze512-1-1.map")
     sc = maps.load_scenarios(d / "maze512-1-1.map.scen")[-1]
     return occ, sc.start, sc.goal

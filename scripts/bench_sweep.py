@@ -33,8 +33,8 @@ from typing import Any
 
 import numpy as np
 
+from hdplan.benchmarks import benchmarks_dir
 from hdplan.cluster import classify_on_cluster, dask_client
-from hdplan.reproduce.maze import benchmarks_dir
 from hdplan.sweeps import (
     RUN_FIELDS,
     ProblemSource,

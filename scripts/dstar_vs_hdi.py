@@ -15,9 +15,11 @@ import argparse
 import time
 from pathlib import Path
 
-from hdplan import reproduce
 from hdplan.files import write_text
-from hdplan.reproduce.table_runs import DSTAR
+from hdplan.reproduce.maze import load_maze
+from hdplan.reproduce.pipeline import table1_maze, table1_paper, table2_scene
+from hdplan.reproduce.relations import PAPER_ALPHA
+from hdplan.reproduce.table_runs import DSTAR, table_markdown
 from hdplan.tables import Entry
 from hdplan.targets import load_target
 
@@ -29,17 +31,17 @@ def main() -> None:
     args = parser.parse_args()
     t0 = time.perf_counter()
     rows = {
-        p: [Entry("HD-I", "hdi", {"alpha": reproduce.PAPER_ALPHA[p]}), Entry(DSTAR, "dstar_lite")]
+        p: [Entry("HD-I", "hdi", {"alpha": PAPER_ALPHA[p]}), Entry(DSTAR, "dstar_lite")]
         for p in (1, 2)
     }
-    runs = [reproduce.table1_paper(entries=rows[1], log=print)]
-    maze = None if args.no_maze else reproduce.load_maze()
+    runs = [table1_paper(entries=rows[1], log=print)]
+    maze = None if args.no_maze else load_maze()
     if maze is not None:
-        runs.append(reproduce.table1_maze(maze, entries=rows[1], log=print))
+        runs.append(table1_maze(maze, entries=rows[1], log=print))
     for name in ("scene", "scene_mesh"):
         target = load_target(name, resolution=7)
-        runs.append(reproduce.table2_scene(target, entries=rows[2], log=print))
-    text = "\n".join(reproduce.table_markdown(run) for run in runs)
+        runs.append(table2_scene(target, entries=rows[2], log=print))
+    text = "\n".join(table_markdown(run) for run in runs)
     print()
     print(text)
     if args.markdown is not None:

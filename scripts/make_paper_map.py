@@ -6,7 +6,7 @@ A 512x512 digital map (dark = Obs) that resembles the paper's Fig. 2-6: a few la
 obstacles between a start in the lower left (row 472, col 40) and a goal in the
 upper right (row 40, col 472), some concave so that they trap a greedy robot. It
 is drawn deterministically with numpy on the cell centres
-(``hdplan.reproduce.draw_paper_map``):
+(``hdplan.paper_map.draw_paper_map``):
 
 1. three designed concave obstacles across the straight line from start to goal:
    a cup (U) with its mouth toward the start, a long wall with a pocket (two teeth)
@@ -27,8 +27,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from hdplan import reproduce
 from hdplan.files import write_text
+from hdplan.reproduce import paper_map
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -36,12 +36,12 @@ ROOT = Path(__file__).resolve().parents[1]
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "models" / "maps", help="folder")
-    parser.add_argument("--seed", type=int, default=reproduce.PAPER_MAP_SEED, help="RNG seed")
+    parser.add_argument("--seed", type=int, default=paper_map.PAPER_MAP_SEED, help="RNG seed")
     args = parser.parse_args()
 
-    occ = reproduce.draw_paper_map(args.seed)
-    png = reproduce.save_map_png(occ, args.out / reproduce.PAPER_MAP_NAME)
-    readme = write_text(args.out / "README.md", reproduce.paper_map_readme(occ))
+    occ = paper_map.draw_paper_map(args.seed)
+    png = paper_map.save_map_png(occ, args.out / paper_map.PAPER_MAP_NAME)
+    readme = write_text(args.out / "README.md", paper_map.paper_map_readme(occ))
     obs = int(occ.sum())
     print(f"wrote {png} ({obs} Obs of {occ.size}, {100 * obs / occ.size:.2f} %) and {readme}")
 

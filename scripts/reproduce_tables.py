@@ -33,6 +33,10 @@ import time
 from pathlib import Path
 
 from hdplan import reproduce
+from hdplan.files import write_text
+from hdplan.reproduce import statistics
+from hdplan.reproduce.sweep import sweep_markdown
+from hdplan.reproduce.table_runs import table_text
 
 
 def main() -> None:
@@ -57,20 +61,17 @@ def main() -> None:
     )
     for run in out.tables:
         print()
-        print(reproduce.table_text(run))
+        print(table_text(run))
     for msg in out.skipped:
         print(f"\n{msg}")
     print("\nHD-I alpha sweep:")
-    print(reproduce.sweep_markdown(out.sweeps))
+    print(sweep_markdown(out.sweeps))
     stages = ", ".join(f"{k} {v:.1f} s" for k, v in out.times.items() if k != "total")
     print(f"wrote {len(out.files)} files to {args.out}")
     print(f"total {time.perf_counter() - t0:.1f} s ({stages})")
 
 
 def _statistics(args: argparse.Namespace) -> None:
-    from hdplan.files import write_text
-    from hdplan.reproduce import statistics
-
     scale = statistics.SCALES[args.statistics]
     out = args.out / "statistics"
     t0 = time.perf_counter()

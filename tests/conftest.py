@@ -8,10 +8,10 @@ any test module imports mujoco, so that in-process rendering tests can run.
 from __future__ import annotations
 
 import contextlib
-import os
 from pathlib import Path
 
 import hdplan.render
+from hdplan.benchmarks import benchmarks_dir
 from hdplan.errors import RenderError
 
 with contextlib.suppress(RenderError):
@@ -20,4 +20,4 @@ with contextlib.suppress(RenderError):
 REPO = Path(__file__).resolve().parents[1]
 MODELS = REPO / "models"
 # The Moving AI maps: shipped under models/maps/movingai/, or $HDPLAN_BENCHMARKS.
-BENCHMARKS = Path(os.environ.get("HDPLAN_BENCHMARKS", MODELS / "maps" / "movingai"))
+BENCHMARKS = benchmarks_dir()

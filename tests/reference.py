@@ -10,9 +10,7 @@ from __future__ import annotations
 
 import itertools
 import math
-import os
 from collections.abc import Iterable, Sequence
-from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
@@ -25,14 +23,6 @@ BoolArray = npt.NDArray[np.bool_]
 
 # Path lengths are sums of 1, sqrt(2), sqrt(3)...: two computations agree to this.
 TOL = 1e-6
-
-
-def benchmarks_dir() -> Path:
-    """The Moving AI benchmark folder: $HDPLAN_BENCHMARKS, else the shipped models/maps/movingai."""
-    env = os.environ.get("HDPLAN_BENCHMARKS")
-    if env:
-        return Path(env)
-    return Path(__file__).resolve().parents[1] / "models" / "maps" / "movingai"
 
 
 # -- the 3^m - 1 neighbourhood, rebuilt ------------------------------------------------

@@ -17,9 +17,10 @@ import scipy.ndimage as ndi
 
 import hdplan
 import reference as ref
+from conftest import BENCHMARKS
 from hdplan import Status, maps
 
-BENCH = ref.benchmarks_dir()
+BENCH = BENCHMARKS
 GUARD = {"max_expansions": 500_000, "time_limit": 60.0}
 
 HDI_OPTIONS = [

@@ -15,6 +15,7 @@ import pytest
 
 import hdplan
 import reference as ref
+from conftest import BENCHMARKS
 from hdplan import Status, maps
 from hdplan.planners.base import Problem
 from hdplan.planners.dstar_lite import plan_dstar_lite, remove_loops
@@ -22,7 +23,7 @@ from hdplan.result import PlanResult
 from hdplan.sensing import Sensor
 from hdplan.world import ArrayWorld
 
-BENCH = ref.benchmarks_dir()
+BENCH = BENCHMARKS
 needs_benchmarks = pytest.mark.skipif(
     not BENCH.is_dir(),
     reason=f"Moving AI benchmark folder not found at {BENCH} (set HDPLAN_BENCHMARKS)",

@@ -7,11 +7,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import reference as ref
+from conftest import BENCHMARKS
 from hdplan import maps
 from hdplan.errors import MapFormatError
 
-BENCH = ref.benchmarks_dir()
+BENCH = BENCHMARKS
 needs_benchmarks = pytest.mark.skipif(
     not BENCH.is_dir(),
     reason=f"Moving AI benchmark folder not found at {BENCH} (set HDPLAN_BENCHMARKS)",

@@ -14,10 +14,11 @@ import pytest
 
 import hdplan
 import reference as ref
+from conftest import BENCHMARKS
 from hdplan import Status, maps
 from hdplan.errors import HdplanError, InvalidOption, InvalidProblem, UnknownName
 
-BENCH = ref.benchmarks_dir()
+BENCH = BENCHMARKS
 needs_benchmarks = pytest.mark.skipif(
     not BENCH.is_dir(),
     reason=f"Moving AI benchmark folder not found at {BENCH} (set HDPLAN_BENCHMARKS)",

@@ -8,13 +8,15 @@ from pathlib import Path
 
 import pytest
 
-from conftest import REPO
+from conftest import BENCHMARKS, REPO
 
 README = (REPO / "README.md").read_text()
 
 
-# The example reads the shipped maze, relative to the repository.
-MAZE = REPO / "models" / "maps" / "movingai" / "maze512-1-1.map"
+# The example reads the shipped maze, relative to the repository; it runs on the
+# benchmark folder's copy (``$HDPLAN_BENCHMARKS``, else the shipped one).
+README_MAZE = "models/maps/movingai/maze512-1-1.map"
+MAZE = BENCHMARKS / "maze512-1-1.map"
 
 
 @pytest.mark.skipif(not MAZE.is_file(), reason=f"benchmark maps absent ({MAZE.parent})")
@@ -24,7 +26,7 @@ def test_python_example_runs(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) ->
     monkeypatch.chdir(REPO)
     monkeypatch.setenv("HDPLAN_CACHE", str(tmp_path))
     namespace: dict = {}
-    exec(code.group(1), namespace)
+    exec(code.group(1).replace(README_MAZE, str(MAZE)), namespace)
     assert namespace["result"].success
 
 

@@ -11,19 +11,49 @@ import pytest
 from scipy import ndimage
 
 from conftest import BENCHMARKS
-from hdplan import maps, reproduce
-from hdplan.reproduce import Numbers, RelationSpec, check_relations
+from hdplan import maps
+from hdplan.reproduce._common import ALPHA, NONE
+from hdplan.reproduce.bench import bench_astar_vs_mcp, bench_lines, bench_markdown
+from hdplan.reproduce.maze import load_maze
+from hdplan.reproduce.paper_map import (
+    PAPER_MAP_GOAL,
+    PAPER_MAP_OBS,
+    PAPER_MAP_START,
+    draw_paper_map,
+    load_paper_map,
+    save_map_png,
+)
+from hdplan.reproduce.relations import (
+    MUCH,
+    PAPER_TABLE1,
+    RELATIONS,
+    Numbers,
+    Relation,
+    RelationSpec,
+    check_relations,
+)
+from hdplan.reproduce.results import write_results
+from hdplan.reproduce.sweep import alpha_sweep, plot_alpha_sweep, sweep_markdown
+from hdplan.reproduce.table_runs import (
+    TableRun,
+    map_pictures,
+    run_table,
+    table1_entries,
+    table_markdown,
+    table_text,
+    write_table,
+)
 from hdplan.world import ArrayWorld
 
 # -- the relation checker -------------------------------------------------------------
 
 
-def by_text(relations: tuple[reproduce.Relation, ...]) -> dict[str, reproduce.Relation]:
+def by_text(relations: tuple[Relation, ...]) -> dict[str, Relation]:
     return {r.spec.text: r for r in relations}
 
 
 def test_relations_held_with_ratios_on_the_papers_numbers() -> None:
-    rel = by_text(check_relations(reproduce.PAPER_TABLE1, paper=reproduce.PAPER_TABLE1))
+    rel = by_text(check_relations(PAPER_TABLE1, paper=PAPER_TABLE1))
     assert all(r.held for r in rel.values()), [r.line() for r in rel.values()]
     r = rel["N(A*) ≫ N(BF)"]
     assert r.ratio == pytest.approx(186384 / 30633)
@@ -31,14 +61,14 @@ def test_relations_held_with_ratios_on_the_papers_numbers() -> None:
     assert rel["S(BF) ≫ S(HD-I)"].ratio == pytest.approx(2359953 / 2466)
     short = rel["P(A*) shortest"]
     assert short.right_label == "BF" and short.ratio == pytest.approx(1308 / 922)
-    assert len(rel) == len(reproduce.RELATIONS)
+    assert len(rel) == len(RELATIONS)
 
 
 def test_much_greater_needs_the_ratio_five() -> None:
     spec = [RelationSpec("N", "A*", ">>", "BF")]
     held = check_relations({"A*": Numbers(500, 1, 1), "BF": Numbers(100, 1, 1)}, specs=spec)
     failed = check_relations({"A*": Numbers(499, 1, 1), "BF": Numbers(100, 1, 1)}, specs=spec)
-    assert reproduce.MUCH == 5.0
+    assert MUCH == 5.0
     assert held[0].held is True and held[0].ratio == pytest.approx(5.0)
     assert failed[0].held is False and failed[0].ratio == pytest.approx(4.99)
     assert "FAILED" in failed[0].line() and "4.99" in failed[0].line()
@@ -82,18 +112,18 @@ def test_rows_that_failed_are_not_evaluated_and_absent_rows_are_skipped() -> Non
 
 @pytest.fixture(scope="module")
 def paper_map() -> np.ndarray:
-    return reproduce.load_paper_map()
+    return load_paper_map()
 
 
 def test_paper_map_has_about_the_papers_obstacle_share(paper_map: np.ndarray) -> None:
     assert paper_map.shape == (512, 512) and paper_map.dtype == np.bool_
     share = paper_map.mean()
     assert abs(share - 0.12) <= 0.03, share
-    assert share >= reproduce.PAPER_MAP_OBS / paper_map.size  # filled up to the paper's count
+    assert share >= PAPER_MAP_OBS / paper_map.size  # filled up to the paper's count
 
 
 def test_paper_map_start_and_goal_are_free_and_connected(paper_map: np.ndarray) -> None:
-    s, g = reproduce.PAPER_MAP_START, reproduce.PAPER_MAP_GOAL
+    s, g = PAPER_MAP_START, PAPER_MAP_GOAL
     assert not paper_map[s] and not paper_map[g]
     assert s[0] > 256 > s[1] and g[0] < 256 < g[1]  # lower left, upper right
     labels, _ = ndimage.label(~paper_map, structure=np.ones((3, 3), dtype=bool))
@@ -101,7 +131,7 @@ def test_paper_map_start_and_goal_are_free_and_connected(paper_map: np.ndarray) 
 
 
 def test_the_generator_draws_the_shipped_map(paper_map: np.ndarray) -> None:
-    drawn = reproduce.draw_paper_map()
+    drawn = draw_paper_map()
     # Pure numpy geometry: identical here; allow a few boundary cells elsewhere.
     assert int((drawn != paper_map).sum()) <= 20
 
@@ -109,17 +139,17 @@ def test_the_generator_draws_the_shipped_map(paper_map: np.ndarray) -> None:
 def test_map_png_round_trip(tmp_path) -> None:
     occ = np.zeros((8, 10), dtype=bool)
     occ[2:5, 3] = True
-    p = reproduce.save_map_png(occ, tmp_path / "m.png")
+    p = save_map_png(occ, tmp_path / "m.png")
     np.testing.assert_array_equal(maps.load(p), occ)
 
 
 def test_load_maze_is_none_without_the_files(tmp_path) -> None:
-    assert reproduce.load_maze(tmp_path) is None
+    assert load_maze(tmp_path) is None
 
 
 @pytest.mark.skipif(not (BENCHMARKS / "maze512-1-1.map.scen").is_file(), reason="no benchmarks")
 def test_load_maze_picks_the_last_problem() -> None:
-    m = reproduce.load_maze(BENCHMARKS)
+    m = load_maze(BENCHMARKS)
     assert m is not None
     assert m.index == m.count - 1
     problems = maps.load_scenarios(BENCHMARKS / "maze512-1-1.map.scen")
@@ -140,15 +170,15 @@ def small_map() -> tuple[np.ndarray, tuple[int, int], tuple[int, int]]:
 
 
 @pytest.fixture(scope="module")
-def small_run() -> reproduce.TableRun:
+def small_run() -> TableRun:
     occ, s, g = small_map()
-    return reproduce.run_table(
+    return run_table(
         "table1_small",
         "Table 1 on a small map",
         ArrayWorld(occ),
         s,
         g,
-        reproduce.table1_entries(),
+        table1_entries(),
         paper_table=1,
         problem="A 48x48 test map.",
         info={"obs": int(occ.sum()), "free": int((~occ).sum())},
@@ -159,11 +189,11 @@ def small_run() -> reproduce.TableRun:
 LABELS = ("BF", "A*", "Class1 CW", "Class1 CCW", "HD-I", "D* Lite")
 
 
-def test_run_table_runs_every_row_and_checks_relations(small_run: reproduce.TableRun) -> None:
+def test_run_table_runs_every_row_and_checks_relations(small_run: TableRun) -> None:
     assert [e.label for e, _ in small_run.results] == list(LABELS)
     assert all(r.success for _, r in small_run.results)
     assert small_run.result("HD-I").options["alpha"] == 0.03  # type: ignore[union-attr]
-    assert len(small_run.relations) == len(reproduce.RELATIONS)
+    assert len(small_run.relations) == len(RELATIONS)
     astar = small_run.result("A*")
     assert astar is not None
     assert all(astar.P <= r.P + 1e-9 for _, r in small_run.results)
@@ -174,18 +204,18 @@ def test_run_table_runs_every_row_and_checks_relations(small_run: reproduce.Tabl
 
 
 def test_markdown_has_every_row_the_papers_numbers_and_the_relations(
-    small_run: reproduce.TableRun,
+    small_run: TableRun,
 ) -> None:
-    md = reproduce.table_markdown(small_run)
+    md = table_markdown(small_run)
     table = [ln for ln in md.splitlines() if ln.startswith("| ")]
     assert table[0].startswith("| planner | status | N | S | S_lb | S_route | P | checks")
     assert "paper N" in table[0]
     for label in LABELS:
         row = next(ln for ln in table if ln.startswith(f"| {label} |"))
-        if label not in reproduce.PAPER_TABLE1:  # D* Lite is not in the paper
-            assert row.rstrip(" |").endswith(" | ".join([reproduce.NONE] * 3))
+        if label not in PAPER_TABLE1:  # D* Lite is not in the paper
+            assert row.rstrip(" |").endswith(" | ".join([NONE] * 3))
             continue
-        paper = reproduce.PAPER_TABLE1[label]
+        paper = PAPER_TABLE1[label]
         assert row.rstrip(" |").endswith(str(int(paper.P)))
         assert str(int(paper.N)) in row
     hdi, dsl = small_run.result("HD-I"), small_run.result("D* Lite")
@@ -194,29 +224,29 @@ def test_markdown_has_every_row_the_papers_numbers_and_the_relations(
     for r in small_run.relations:
         assert r.line() in md
     assert "a note" in md and "ratio ≥ 5" in md
-    text = reproduce.table_text(small_run)
+    text = table_text(small_run)
     assert all(label in text for label in LABELS)
 
 
-def test_json_document_and_files(small_run: reproduce.TableRun, tmp_path) -> None:
-    files = reproduce.write_table(small_run, tmp_path)
+def test_json_document_and_files(small_run: TableRun, tmp_path) -> None:
+    files = write_table(small_run, tmp_path)
     assert [p.name for p in files] == ["table1_small.md", "table1_small.json"]
     doc = json.loads((tmp_path / "table1_small.json").read_text())
     assert [row["planner"] for row in doc["rows"]] == list(LABELS)
     for row, (_, r) in zip(doc["rows"], small_run.results, strict=True):
         assert (row["N"], row["P"], row["checks"]) == (r.N, r.P, r.checks)
-        paper = reproduce.PAPER_TABLE1.get(row["planner"])
+        paper = PAPER_TABLE1.get(row["planner"])
         assert row["paper"] == (None if paper is None else dataclasses.asdict(paper))
     assert [v["metric"] for v in doc["versus"]] == ["N", "S", "P", "checks"]
     assert all(v["left"] == "HD-I" and v["right"] == "D* Lite" for v in doc["versus"])
     assert len(doc["relations"]) == len(small_run.relations)
     assert {"held", "ratio", "paper_ratio", "line"} <= set(doc["relations"][0])
-    assert doc["much"] == 5.0 and doc["markdown"] == reproduce.table_markdown(small_run)
+    assert doc["much"] == 5.0 and doc["markdown"] == table_markdown(small_run)
 
 
-def test_pictures_and_results_page(small_run: reproduce.TableRun, tmp_path) -> None:
+def test_pictures_and_results_page(small_run: TableRun, tmp_path) -> None:
     occ, _, _ = small_map()
-    files = reproduce.map_pictures(small_run, occ, tmp_path)
+    files = map_pictures(small_run, occ, tmp_path)
     names = sorted(p.name for p in files)
     assert "table1_small.png" in names and "table1_small_hdi.png" in names
     assert len(files) == len(LABELS) + 1
@@ -224,11 +254,11 @@ def test_pictures_and_results_page(small_run: reproduce.TableRun, tmp_path) -> N
 
     with Image.open(tmp_path / "table1_small_astar.png") as im:
         assert im.size == (480, 480)  # 10 pixels a cell: at least 512 // 48
-    reproduce.write_table(small_run, tmp_path)
+    write_table(small_run, tmp_path)
     # write_results reads the known table keys: save the small table under one.
     doc = json.loads((tmp_path / "table1_small.json").read_text())
     (tmp_path / "table1_paper.json").write_text(json.dumps(doc))
-    page = reproduce.write_results(tmp_path).read_text()
+    page = write_results(tmp_path).read_text()
     assert page.startswith("## Results")
     assert "Table 1 on a small map" in page
     assert "python scripts/reproduce_tables.py" in page
@@ -241,13 +271,13 @@ def test_pictures_and_results_page(small_run: reproduce.TableRun, tmp_path) -> N
 
 def test_alpha_sweep_table_and_plot(tmp_path) -> None:
     occ, s, g = small_map()
-    pts = reproduce.alpha_sweep(occ, s, g, (0.03, 0.5))
+    pts = alpha_sweep(occ, s, g, (0.03, 0.5))
     assert [p.alpha for p in pts] == [0.03, 0.5]
     assert all(p.status == "success" and p.P > 0 and p.N > 0 for p in pts)
-    md = reproduce.sweep_markdown({"small": pts})
-    assert md.splitlines()[0].startswith(f"| {reproduce.ALPHA} | small: N | small: S | small: P |")
+    md = sweep_markdown({"small": pts})
+    assert md.splitlines()[0].startswith(f"| {ALPHA} | small: N | small: S | small: P |")
     assert len(md.splitlines()) == 2 + len(pts)
-    out = reproduce.plot_alpha_sweep(
+    out = plot_alpha_sweep(
         {"small": pts}, tmp_path / "sweep.png", marks={"small": 0.03}, shortest={"small": 40.0}
     )
     assert out.is_file() and out.stat().st_size > 1000
@@ -263,7 +293,7 @@ def test_astar_and_mcp_find_the_same_length() -> None:
     occ[s] = occ[g] = False
     labels, _ = ndimage.label(~occ, structure=np.ones((3, 3, 3), dtype=bool))
     assert labels[s] == labels[g]
-    out = reproduce.bench_astar_vs_mcp(occ, s, g)
+    out = bench_astar_vs_mcp(occ, s, g)
     assert out["astar_P"] == pytest.approx(out["mcp_cost"], rel=1e-9)
     assert out["mcp_path_length"] == pytest.approx(out["mcp_cost"], rel=1e-9)
     assert math.isfinite(out["ratio"]) and out["ratio"] > 0
@@ -309,9 +339,9 @@ def test_bench_lines_format_a_document() -> None:
         "rendering": {"error": "no GL"},
         "total_s": 3.0,
     }
-    text = "\n".join(reproduce.bench_lines(doc))
+    text = "\n".join(bench_lines(doc))
     assert "ratio (loop / project): 2.00x" in text
     assert "same length: True" in text
     assert "20x time, 10x checks" in text
     assert "unavailable (no GL)" in text
-    assert reproduce.bench_markdown(doc).startswith("# Benchmarks")
+    assert bench_markdown(doc).startswith("# Benchmarks")

@@ -15,6 +15,8 @@ import numpy.typing as npt
 from hdplan.errors import InvalidOption, InvalidProblem, TimeLimitReached, UnknownName
 from hdplan.grid import validate_cell
 from hdplan.planners import PLANNERS, Problem
+from hdplan.planners.base import make_result
+from hdplan.refine import with_refined_path
 from hdplan.result import PlanResult, Status
 from hdplan.sensing import Sensor
 from hdplan.world import ArrayWorld, World
@@ -136,7 +138,6 @@ def _refined(result: PlanResult, problem: Problem, sensor: Sensor, refine: bool)
     """The result with its learned path when asked for and successful."""
     if not (refine and result.success):
         return result
-    from hdplan.refine import with_refined_path
 
     return with_refined_path(result, problem, sensor)
 
@@ -176,8 +177,6 @@ def _invalid(
     *,
     started: float | None = None,
 ) -> PlanResult:
-    from hdplan.planners.base import make_result
-
     return make_result(
         planner=planner,
         options={},

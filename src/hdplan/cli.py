@@ -14,8 +14,39 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
-from hdplan.errors import HdplanError, InvalidOption
-from hdplan.targets import DEFAULT_RESOLUTION, Target
+import hdplan.render as hr
+from hdplan import maps, peers, tables, view
+from hdplan.api import plan
+from hdplan.cluster import classify_on_cluster, dask_client
+from hdplan.errors import HdplanError, InvalidOption, UnknownName
+from hdplan.files import write_text
+from hdplan.outputs import (
+    check_output_paths,
+    check_outputs,
+    check_result,
+    default_output_dir,
+    default_output_names,
+    read_result,
+    render_outputs,
+    result_document,
+    result_target,
+    write_json,
+)
+from hdplan.peers import DEFAULT_SEED, DEFAULT_TIME_LIMIT, PEER_NAMES
+from hdplan.planners import PLANNERS
+from hdplan.render import FreeCamera
+from hdplan.sweep_summary import summarize, summary_paths, write_summary
+from hdplan.sweeps import read_rows, sweep
+from hdplan.targets import (
+    DEFAULT_RESOLUTION,
+    Target,
+    load_target,
+    models_dir,
+    resolve,
+    scene_name,
+    shipped_scenes,
+)
+from hdplan.view import LOOPBACK, check_address
 
 EXIT_ERROR = 2
 EXIT_NO_PATH = 1
@@ -198,7 +229,6 @@ def _camera(args: argparse.Namespace) -> Any:
         return args.camera
     if args.camera is not None:
         raise InvalidOption("give either --camera or free-camera options, not both")
-    from hdplan.render import FreeCamera
 
     return FreeCamera(**free)
 
@@ -284,8 +314,6 @@ def _planner_args(p: argparse.ArgumentParser) -> None:
 
 
 def _peer_args(p: argparse.ArgumentParser) -> None:
-    from hdplan.peers import DEFAULT_SEED, DEFAULT_TIME_LIMIT, PEER_NAMES
-
     p.add_argument(
         "--peers", action="store_true",
         help="scenes: add OMPL's planners (the extra hdplan[peers]) with the same collision "
@@ -366,9 +394,6 @@ def _output_args(p: argparse.ArgumentParser) -> None:
 
 
 def _load(args: argparse.Namespace, *, lazy: bool = True) -> Target:
-    from hdplan import maps
-    from hdplan.targets import load_target, resolve
-
     _check_positive(args)
     if maps.is_map_file(resolve(args.target)):
         given = [f"--{k.replace('_', '-')}"
@@ -378,8 +403,6 @@ def _load(args: argparse.Namespace, *, lazy: bool = True) -> Target:
             verb = "applies" if len(given) == 1 else "apply"
             raise InvalidOption(f"{', '.join(given)} {verb} to MJCF scenes, not to map files")
     if _renders_arm(args):
-        import hdplan.render as hr
-
         hr.select_backend(args.gl)  # before anything imports mujoco
     return load_target(
         args.target,
@@ -452,8 +475,6 @@ _MAX_SIDE = 8192  # the largest video side [px] (MuJoCo's off-screen buffer grow
 
 
 def _planner_options(args: argparse.Namespace) -> dict[str, Any]:
-    from hdplan.planners import PLANNERS
-
     opts: dict[str, Any] = {}
     if args.planner == "hdi" and args.alpha is not None:
         opts["alpha"] = args.alpha
@@ -474,8 +495,6 @@ def _planner_options(args: argparse.Namespace) -> dict[str, Any]:
 
 def _takes(option: str) -> tuple[str, ...]:
     """The planners that take an option (from their registered defaults)."""
-    from hdplan.planners import PLANNERS
-
     return tuple(name for name, spec in PLANNERS.items() if option in spec.defaults)
 
 
@@ -491,13 +510,7 @@ def _check_applies(args: argparse.Namespace, planners: Sequence[str]) -> None:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
-    from hdplan.api import plan
-    from hdplan.outputs import default_output_dir, result_document, write_json
-    from hdplan.planners import PLANNERS
-
     if args.planner not in PLANNERS:
-        from hdplan.errors import UnknownName
-
         raise UnknownName("planner", args.planner, PLANNERS)
     opts = _planner_options(args)
     _check_render_options(args)
@@ -541,8 +554,6 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 def _chosen_outputs(args: argparse.Namespace, stem: Path, kinds: Sequence[str]) -> dict[str, Path]:
     """The file of each output option given: its own PATH, or its default from stem."""
-    from hdplan.outputs import default_output_names
-
     defaults = default_output_names(stem, show=_render_option(args, "show"))
     chosen = {}
     for kind in kinds:
@@ -556,8 +567,6 @@ def _check_outputs(
     args: argparse.Namespace, target: Target, outs: dict[str, Path], inputs: Sequence[Path]
 ) -> None:
     """Everything about the outputs that can be checked before planning."""
-    from hdplan.outputs import check_output_paths, check_outputs
-
     check_outputs(
         target, video=outs.get("video"), strip=outs.get("strip"), cspace=outs.get("cspace"),
         picture=outs.get("picture"), show=_render_option(args, "show"),
@@ -570,8 +579,6 @@ def _check_outputs(
 def _render(
     args: argparse.Namespace, target: Target, result: Any, outs: dict[str, Path], camera: Any
 ) -> list[Path]:
-    from hdplan.outputs import render_outputs
-
     if not outs:
         return []
     return render_outputs(
@@ -593,10 +600,6 @@ def _render(
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from hdplan import peers, tables
-    from hdplan.files import write_text
-    from hdplan.outputs import check_output_paths
-
     peer_names = _peer_names(args)
     target = _load(args)
     _warn(args, target)
@@ -646,8 +649,6 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 def _peer_names(args: argparse.Namespace) -> list[str]:
     """The OMPL planners asked for (none without --peers), checked before planning."""
-    from hdplan import peers
-
     if not args.peers:
         given = [f for f, v in (("--peer-planners", args.peer_planners),) if v is not None]
         if given:
@@ -664,8 +665,6 @@ def _peer_names(args: argparse.Namespace) -> list[str]:
 
 
 def _run_peers(args: argparse.Namespace, target: Target, names: Sequence[str]) -> list[Any]:
-    from hdplan import peers, tables
-
     assert target.scene is not None and target.resolution is not None
     assert target.q_start_rad is not None and target.q_goal_rad is not None
     out = []
@@ -680,9 +679,8 @@ def _run_peers(args: argparse.Namespace, target: Target, names: Sequence[str]) -
 
 
 def _cmd_sample(args: argparse.Namespace) -> int:
-    from hdplan import maps
+    # Local: hdplan.scene imports mujoco, which reads MUJOCO_GL once.
     from hdplan.scene import Scene
-    from hdplan.targets import resolve
 
     path = resolve(args.scene)
     if maps.is_map_file(path):
@@ -704,8 +702,6 @@ def _cmd_sample(args: argparse.Namespace) -> int:
         if not on_cluster:
             occ = world.occupancy()
         else:
-            from hdplan.cluster import classify_on_cluster, dask_client
-
             with dask_client(scheduler=args.scheduler, workers=args.workers) as client:
                 occ = world.occupancy(classify=lambda w: classify_on_cluster(w, client))
         dt = time.perf_counter() - t0
@@ -868,9 +864,6 @@ def _sweep_parser(sub: Any) -> argparse.ArgumentParser:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from hdplan.sweep_summary import summarize, write_summary
-    from hdplan.sweeps import read_rows, sweep
-
     if args.summary is not None:
         if args.targets or args.out:
             raise InvalidOption("--summary RESULTS only summarises; give no targets or --out")
@@ -931,7 +924,6 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     rows = read_rows(report.out).rows
     summary = summarize(rows)
     print(summary.markdown())
-    from hdplan.sweep_summary import summary_paths
 
     print("wrote " + ", ".join(str(p) for p in summary_paths(Path(report.out)).values()))
     bad = sum(1 for r in rows if r.get("status") == "error")
@@ -939,8 +931,6 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
-    from hdplan.outputs import check_result, read_result, result_target
-
     _check_positive(args)
     _check_render_options(args)
     camera = _camera(args)
@@ -951,8 +941,6 @@ def _cmd_render(args: argparse.Namespace) -> int:
         raise InvalidOption("nothing to render: give --video, --strip, --cspace or --picture")
     doc, result = read_result(args.result)
     if _renders_arm(args):
-        import hdplan.render as hr
-
         hr.select_backend(args.gl)
     target = result_target(doc)
     _check_outputs(args, target, outs, (Path(args.result), *target.inputs))
@@ -967,14 +955,11 @@ def _check_view_args(args: argparse.Namespace) -> None:
     given = [f"--{k}" for k in ("host", "port") if getattr(args, k) is not None]
     if given and not getattr(args, "view", True):
         raise InvalidOption(f"{' and '.join(given)} apply to the viewer: add --view")
-    from hdplan.view import LOOPBACK, check_address
 
     check_address(args.host or LOOPBACK, args.port or 0)
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
-    from hdplan.outputs import check_result, read_result, result_target
-
     _check_positive(args)
     _check_view_args(args)
     doc, result = read_result(args.result)
@@ -989,8 +974,6 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
 def _view(args: argparse.Namespace, target: Target, result: Any) -> None:
     """Replay in the web viewer until Ctrl-C."""
-    from hdplan import view
-
     show, joint_speed = _render_option(args, "show"), _render_option(args, "joint_speed")
     playback = view.playback_from_result(target, result, show=show, joint_speed_deg=joint_speed)
     model = view.viewer_model(target, playback, reached_goal=result.success)
@@ -1025,9 +1008,8 @@ def _view(args: argparse.Namespace, target: Target, result: Any) -> None:
 def _cmd_scenes(args: argparse.Namespace) -> int:
     import mujoco
 
-    from hdplan.targets import models_dir, resolve, scene_name, shipped_scenes
-
     if args.file is not None:
+        # Local: hdplan.scene_info imports mujoco, which reads MUJOCO_GL once.
         from hdplan.scene_info import describe_scene
 
         print(describe_scene(resolve(args.file), joints=args.joints, hold=args.hold,

@@ -101,7 +101,10 @@ _SCENES: dict[str, Any] = {}
 
 
 def _scene_for(spec: dict[str, Any]) -> Any:
+    # Local: hdplan.mujoco_world imports mujoco, which reads MUJOCO_GL once.
     from hdplan.mujoco_world import MujocoWorld
+
+    # Local: hdplan.scene imports mujoco, which reads MUJOCO_GL once.
     from hdplan.scene import Scene
 
     key = spec["key"]
@@ -125,6 +128,7 @@ def _scene_for(spec: dict[str, Any]) -> Any:
 
 def classify_chunk(spec: dict[str, Any], lo: int, hi: int) -> npt.NDArray[np.bool_]:
     """Cells lo..hi-1 (flat, C order) of a scene's grid, True = Obs (runs on a worker)."""
+    # Local: hdplan.mujoco_world imports mujoco, which reads MUJOCO_GL once.
     from hdplan.mujoco_world import MujocoWorld
 
     scene = _scene_for(spec)

@@ -14,12 +14,15 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import hdplan.render as hr
 from hdplan.errors import InvalidOption
 from hdplan.files import write_text
+from hdplan.grid import in_grid
+from hdplan.planners import PLANNERS
 from hdplan.render._files import PICTURE_SUFFIXES
 from hdplan.render.video import VIDEO_SUFFIXES
 from hdplan.result import PlanResult
-from hdplan.targets import Target, models_dir, scene_name
+from hdplan.targets import Target, load_target, models_dir, scene_name
 
 if TYPE_CHECKING:
     from hdplan.render import CameraSpec
@@ -248,6 +251,7 @@ def check_outputs(
         if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
             raise InvalidOption(f"--{name.replace('_', '-')} must be a number > 0, got {v!r}")
     if (cspace is not None or picture is not None) and target.occupancy is None:
+        # Local: hdplan.mujoco_world imports mujoco, which reads MUJOCO_GL once.
         from hdplan.mujoco_world import MujocoWorld
 
         if isinstance(target.world, MujocoWorld):
@@ -303,8 +307,6 @@ def check_render_length(
 
 def result_target(doc: Mapping[str, Any]) -> Target:
     """Rebuild the target a result document was planned on (see :func:`read_result`)."""
-    from hdplan.targets import load_target
-
     src = doc["source"]
     if src.get("kind") == "scene":
         res = src.get("resolution")
@@ -359,8 +361,6 @@ def check_result(doc: Mapping[str, Any], result: PlanResult, target: Target) -> 
       Warnings: the source file or its compiled model changed since the result
       was written (the replay may then show collisions).
     """
-    from hdplan.grid import in_grid
-
     shape = tuple(int(n) for n in target.world.shape)
     if tuple(result.shape) != shape:
         raise InvalidOption(
@@ -444,8 +444,6 @@ def render_outputs(
             f"the result has no {show} to replay (status {result.status.value}){hint}"
         )
 
-    import hdplan.render as hr
-
     if wants_arm:
         hr.select_backend(gl)
         assert target.scene is not None and target.resolution is not None
@@ -512,8 +510,6 @@ def render_outputs(
 
 def _sensor_based(planner: str) -> bool:
     """Whether a result's motion is a robot's real motion (not an executed path)."""
-    from hdplan.planners import PLANNERS
-
     spec = PLANNERS.get(planner)
     return spec is not None and spec.sensor_based
 

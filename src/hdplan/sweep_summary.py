@@ -23,6 +23,13 @@ from typing import Any
 import numpy as np
 
 from hdplan.files import atomic_output, write_text
+from hdplan.reproduce.relations import (
+    PAPER_TABLE1,
+    PAPER_TABLE2,
+    RELATIONS,
+    Numbers,
+    check_relations,
+)
 
 METRICS = ("N", "S", "P", "checks", "time")
 #: Derived per run: S/P, how far the robot moved per unit of the path it selected
@@ -193,14 +200,6 @@ def _options_text(options: Mapping[str, Any]) -> str:
 
 def summarize(rows: Sequence[Mapping[str, Any]]) -> Summary:
     """The statistics of a sweep's rows (one row per key: a repeated key counts once)."""
-    from hdplan.reproduce.relations import (
-        PAPER_TABLE1,
-        PAPER_TABLE2,
-        RELATIONS,
-        Numbers,
-        check_relations,
-    )
-
     unique: dict[str, Mapping[str, Any]] = {}
     for r in rows:
         unique.setdefault(str(r["key"]), r)

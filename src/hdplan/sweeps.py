@@ -50,9 +50,16 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
-from hdplan import maps
-from hdplan.errors import HdplanError, InvalidOption, InvalidProblem
+from hdplan import maps, peers
+from hdplan.api import plan
+from hdplan.cluster import dask_client
+from hdplan.errors import HdplanError, InvalidOption, InvalidProblem, UnknownName
 from hdplan.grid import Cell, distance, segment_step
+from hdplan.peers import PEER_NAMES, peer
+from hdplan.planners import PLANNERS
+from hdplan.sweep_summary import summarize, write_summary
+from hdplan.targets import _scenario_file, resolve
+from hdplan.world import ArrayWorld, World
 
 if TYPE_CHECKING:
     from distributed import Client
@@ -90,8 +97,6 @@ def expand_targets(specs: Sequence[str]) -> list[Path]:
       InvalidProblem: No target given, or a glob that matches nothing.
       SceneError: A name that is neither a file nor a shipped scene.
     """
-    from hdplan.targets import resolve
-
     if not specs:
         raise InvalidProblem("no target given: name maps, scenes or globs (e.g. maps/*.png)")
     out: list[Path] = []
@@ -165,8 +170,6 @@ class SweepProblem:
 
 def scenario_file(map_path: Path) -> Path:
     """The Moving AI scenario file beside a map (``<map>.scen`` or ``<map>.3dscen``)."""
-    from hdplan.targets import _scenario_file
-
     return _scenario_file(map_path)
 
 
@@ -336,8 +339,6 @@ def option_grid(
       UnknownName: A planner not in the registry.
       InvalidOption: An empty planner list, or an option no chosen planner takes.
     """
-    from hdplan.errors import UnknownName
-
     known = _option_names()
     if not planners:
         raise InvalidOption(f"no planner named; choose from {', '.join(known)}")
@@ -366,9 +367,6 @@ def _option_names() -> dict[str, tuple[str, ...]]:
     """Every planner a sweep runs, with the options it takes: the registry's planners
     (:data:`hdplan.PLANNERS`) and OMPL's (:data:`hdplan.peers.PEER_NAMES`, scenes only;
     their option ``seed``, OMPL's random seed)."""
-    from hdplan.peers import PEER_NAMES
-    from hdplan.planners import PLANNERS
-
     names = {n: tuple(spec.defaults) for n, spec in PLANNERS.items()}
     names.update({n: ("seed",) for n in PEER_NAMES})
     return names
@@ -376,16 +374,12 @@ def _option_names() -> dict[str, tuple[str, ...]]:
 
 def is_peer(planner: str) -> bool:
     """Whether a sweep's planner is one of OMPL's (:mod:`hdplan.peers`)."""
-    from hdplan.peers import PEER_NAMES
-
     return planner in PEER_NAMES
 
 
 def label_of(planner: str, options: Mapping[str, Any]) -> str:
     """The paper's row label ("BF", "A*", "Class1 CW", "HD-I"), or the planner's name."""
     if is_peer(planner):
-        from hdplan.peers import peer
-
         return peer(planner).label
     if planner == "class1":
         return f"Class1 {str(options.get('direction', 'cw')).upper()}"
@@ -504,8 +498,6 @@ def build_tasks(
     Planners that do not apply to a target's dimension (Class1 in 3-D) are left out
     for that target (and said so through ``log``).
     """
-    from hdplan.planners import PLANNERS
-
     tasks: list[Task] = []
     for t in targets:
         path = Path(t).resolve()
@@ -516,6 +508,7 @@ def build_tasks(
             h = file_hash(path)
             problems = _map_problems(path, occ, source, corner_cutting)
         else:
+            # Local: hdplan.scene imports mujoco, which reads MUJOCO_GL once.
             from hdplan.scene import Scene
 
             kind, settings, res = "scene", scene or SceneSettings(), resolution
@@ -659,6 +652,7 @@ def _loaded(task: Task) -> Any:
         if task.kind == "map":
             got = maps.load(task.target)
         else:
+            # Local: hdplan.scene imports mujoco, which reads MUJOCO_GL once.
             from hdplan.scene import Scene
 
             s = task.scene or SceneSettings()
@@ -717,9 +711,6 @@ def run_task(task: Task) -> dict[str, Any]:
 
 def _run_planner(task: Task, loaded: Any) -> dict[str, Any]:
     """One run of a registry planner on a fresh world of the loaded map or scene."""
-    from hdplan.api import plan
-    from hdplan.world import ArrayWorld, World
-
     world: World
     if task.kind == "map":
         world = ArrayWorld(loaded)
@@ -753,8 +744,6 @@ def _run_peer(task: Task, scene: Any) -> dict[str, Any]:
     P is the path's length in the grid's cell metric; ``checks`` counts planning
     and simplifying; ``dense_ok`` is the dense re-check of :func:`hdplan.peers.dense_check`.
     """
-    from hdplan import peers
-
     assert task.resolution is not None
     q = scene.configs([task.problem.start, task.problem.goal], task.resolution)
     r = peers.plan_peer(
@@ -1027,8 +1016,6 @@ def _run_todo(
     """Run the tasks, appending each row to f; the number of Dask workers (0: here)."""
     from tqdm.auto import tqdm
 
-    from hdplan.cluster import dask_client
-
     n_workers = 0
     with tqdm(unit="run", desc="sweep", file=sys.stderr, smoothing=0.1, **bar_args) as bar:
 
@@ -1227,7 +1214,5 @@ def sweep(
         progress=progress,
     )
     if summary:
-        from hdplan.sweep_summary import summarize, write_summary
-
         write_summary(out, summarize(read_rows(out).rows))
     return report

@@ -10,6 +10,7 @@ from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any, TypeAlias
 
 from hdplan.api import plan
+from hdplan.errors import InvalidOption, UnknownName
 from hdplan.planners import PLANNERS
 from hdplan.result import PlanResult
 from hdplan.world import World
@@ -42,8 +43,6 @@ def default_entries(ndim: int) -> list[Entry]:
 
 def entries_from_names(names: Sequence[str], ndim: int) -> list[Entry]:
     """Entries for planner names ("class1" expands to both directions)."""
-    from hdplan.errors import InvalidOption, UnknownName
-
     by_planner: dict[str, list[Entry]] = {}
     for e in default_entries(ndim):
         by_planner.setdefault(e.planner, []).append(e)

@@ -31,6 +31,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hdplan.errors import InvalidOption, ViewerError
+from hdplan.render.replay import scene_trajectory
 from hdplan.result import PlanResult
 from hdplan.targets import Target
 
@@ -133,8 +134,6 @@ def playback_from_result(
     Raises:
       InvalidOption: Not a scene, a bad ``show`` or speed, or nothing to replay.
     """
-    from hdplan.render.replay import scene_trajectory
-
     if target.scene is None or target.resolution is None:
         raise InvalidOption("view shows an arm: the result must be planned on an MJCF scene")
     if show not in ("path", "motion", "refined"):
@@ -247,6 +246,7 @@ def serve(
     """
     host = check_address(host, port)
     try:
+        # Local: hdplan.studio imports mujoco, which reads MUJOCO_GL once.
         from hdplan import studio
     except (ImportError, AttributeError) as e:
         raise ViewerError(

@@ -18,13 +18,16 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
+import hdplan.render as hr
 from hdplan.api import plan
 from hdplan.errors import RenderError
 from hdplan.files import write_text
 from hdplan.grid import LENGTH_TOL, Cell, path_length
+from hdplan.render.renderer import gl_renderer_name
 from hdplan.reproduce._common import BoolGrid, Log, _quiet, default_out_dir
 from hdplan.reproduce.results import write_results
 from hdplan.result import PlanResult
+from hdplan.targets import load_target
 
 if TYPE_CHECKING:
     from hdplan.scene import Scene
@@ -214,9 +217,6 @@ def bench_rendering(
     The arm moves on the straight joint-space line from keyframe ``start`` to
     ``goal``; one warm-up frame is not timed.
     """
-    import hdplan.render as hr
-    from hdplan.render.renderer import gl_renderer_name
-
     names = scene.keyframe_names
     q0 = scene.keyframe("start") if "start" in names else scene.ranges.mean(axis=1)
     q1 = scene.keyframe("goal") if "goal" in names else scene.ranges[:, 1]
@@ -249,8 +249,6 @@ def run_bench(
     Timings are the best of ``repeat`` runs (rendering: one run of ``frames`` frames).
     """
     import mujoco
-
-    from hdplan.targets import load_target
 
     say: Log = log if log is not None else _quiet
     target = load_target(scene_spec, resolution=resolution)

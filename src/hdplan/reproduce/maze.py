@@ -3,22 +3,13 @@
 from __future__ import annotations
 
 import dataclasses
-import os
 from pathlib import Path
 
 from hdplan import maps
+from hdplan.benchmarks import benchmarks_dir
 from hdplan.reproduce._common import BoolGrid
-from hdplan.targets import models_dir
 
 MAZE_NAME = "maze512-1-1.map"
-
-
-def benchmarks_dir() -> Path:
-    """``$HDPLAN_BENCHMARKS``, else the shipped Moving AI maps, ``models/maps/movingai``."""
-    env = os.environ.get("HDPLAN_BENCHMARKS")
-    if env:
-        return Path(env).expanduser()
-    return models_dir() / "maps" / "movingai"
 
 
 @dataclasses.dataclass(frozen=True)

@@ -18,6 +18,7 @@ from hdplan import maps
 from hdplan.files import atomic_output
 from hdplan.grid import Cell
 from hdplan.reproduce._common import TIMES, BoolGrid
+from hdplan.targets import models_dir
 
 PAPER_MAP_NAME = "paper512.png"
 PAPER_MAP_SHAPE = (512, 512)
@@ -171,8 +172,6 @@ def draw_paper_map(seed: int = PAPER_MAP_SEED, *, designed: bool = True) -> Bool
 
 def paper_map_path() -> Path:
     """The shipped Table-1 map, ``models/maps/paper512.png``."""
-    from hdplan.targets import models_dir
-
     return models_dir() / "maps" / PAPER_MAP_NAME
 
 

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from hdplan.api import plan
+from hdplan.benchmarks import benchmarks_dir
 from hdplan.files import write_text
 from hdplan.reproduce._common import (
     ALPHA,
@@ -27,7 +28,7 @@ from hdplan.reproduce._common import (
     _repo_relative,
     default_out_dir,
 )
-from hdplan.reproduce.maze import MAZE_NAME, MazeProblem, benchmarks_dir, load_maze
+from hdplan.reproduce.maze import MAZE_NAME, MazeProblem, load_maze
 from hdplan.reproduce.paper_map import (
     PAPER_MAP_GOAL,
     PAPER_MAP_START,
@@ -49,6 +50,7 @@ from hdplan.reproduce.table_runs import (
     write_table,
 )
 from hdplan.tables import Entry
+from hdplan.targets import load_target
 from hdplan.world import ArrayWorld
 
 if TYPE_CHECKING:
@@ -210,8 +212,6 @@ def reproduce(
       cache_dir: Where classified grids are cached (default ``$HDPLAN_CACHE``).
       log: Called with each progress line.
     """
-    from hdplan.targets import load_target
-
     say: Log = log if log is not None else _quiet
     d = Path(out_dir) if out_dir is not None else default_out_dir()
     d.mkdir(parents=True, exist_ok=True)

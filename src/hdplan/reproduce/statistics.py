@@ -29,7 +29,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from hdplan.reproduce._common import Log, _quiet
+from hdplan.benchmarks import benchmarks_dir
+from hdplan.cluster import dask_client
+from hdplan.reproduce._common import Log, _quiet, _repo_relative
 from hdplan.reproduce.paper_map import (
     PAPER_MAP_GOAL,
     PAPER_MAP_START,
@@ -37,11 +39,28 @@ from hdplan.reproduce.paper_map import (
     paper_map_path,
     save_map_png,
 )
+from hdplan.reproduce.relations import RELATIONS
+from hdplan.sweep_summary import summarize, write_summary
+from hdplan.sweeps import (
+    ProblemSource,
+    SweepProblem,
+    Task,
+    build_tasks,
+    option_grid,
+    read_rows,
+    run_tasks,
+)
+from hdplan.targets import shipped_scenes
 
 if TYPE_CHECKING:
     from distributed import Client
 
-    from hdplan.sweeps import Task
+
+def _default_cache_dir() -> Path:
+    # Local: hdplan.mujoco_world imports mujoco, which reads MUJOCO_GL once.
+    from hdplan.mujoco_world import default_cache_dir
+
+    return default_cache_dir()
 
 
 @dataclasses.dataclass(frozen=True)
@@ -104,9 +123,6 @@ def random_maps(folder: Path, seeds: Sequence[int], client: Client | None) -> li
 
 def table1_tasks(scale: Scale, maps_dir: Path, client: Client | None) -> list[Task]:
     """Table 1's sweep: random maps corner to corner, paper512 pairs, Moving AI samples."""
-    from hdplan.reproduce.maze import benchmarks_dir
-    from hdplan.sweeps import ProblemSource, SweepProblem, build_tasks, option_grid
-
     grid = option_grid(list(TABLE1_PLANNERS), {})
     corners = SweepProblem("corners", PAPER_MAP_START, PAPER_MAP_GOAL, {"rule": "corners"})
     seeds = [scale.seed + k for k in range(scale.maps)]
@@ -129,9 +145,6 @@ def table1_tasks(scale: Scale, maps_dir: Path, client: Client | None) -> list[Ta
 
 def table2_tasks(scale: Scale) -> list[Task]:
     """Table 2's sweep: random pairs with at least one hit on each shipped scene, 128^3."""
-    from hdplan.sweeps import ProblemSource, build_tasks, option_grid
-    from hdplan.targets import shipped_scenes
-
     return build_tasks(
         shipped_scenes(),
         ProblemSource(
@@ -162,18 +175,13 @@ def run_statistics(
     Returns:
       Table number -> {"rows": path, "summary": the Summary, "report": SweepReport}.
     """
-    from hdplan.cluster import dask_client
-    from hdplan.mujoco_world import default_cache_dir
-    from hdplan.sweep_summary import summarize, write_summary
-    from hdplan.sweeps import read_rows, run_tasks
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     done: dict[str, Any] = {}
     with dask_client(scheduler=scheduler, workers=workers) as client:
         for k in tables:
             tasks = (
-                table1_tasks(scale, default_cache_dir() / "paper-maps", client)
+                table1_tasks(scale, _default_cache_dir() / "paper-maps", client)
                 if k == 1
                 else table2_tasks(scale)
             )
@@ -222,16 +230,12 @@ def statistics_markdown(done: dict[str, Any], scale: Scale) -> str:
 
 
 def _rel(p: Path) -> Path:
-    from hdplan.reproduce._common import _repo_relative
-
     return _repo_relative(p)
 
 
 def relations_table(summaries: Sequence[Any]) -> str:
     """One Markdown table: a row per relation, a column per family (held %, median
     ratio [IQR]), and the paper's ratio for each table."""
-    from hdplan.reproduce.relations import RELATIONS
-
     cols: list[tuple[str, Any]] = []
     for s in summaries:
         for fam in dict.fromkeys(r.family for r in s.relations):

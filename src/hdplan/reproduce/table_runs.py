@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
+import hdplan.render as hr
 from hdplan.files import atomic_output, write_text
 from hdplan.grid import Cell, distance
 from hdplan.planners import PLANNERS
@@ -483,8 +484,6 @@ def map_pictures(run: TableRun, occupancy: BoolGrid, out_dir: str | os.PathLike[
 
     Files: ``<key>_<planner>.png`` and ``<key>.png`` (all side by side).
     """
-    import hdplan.render as hr
-
     d = Path(out_dir)
     written, panels = [], []
     for e, r in run.results:
@@ -511,8 +510,6 @@ def cspace_pictures(
     Classifies the whole grid (cached) if it is not yet: call it after planning, so
     that planning stays lazy.
     """
-    import hdplan.render as hr
-
     assert target.scene is not None
     occ = target.full_occupancy(progress=progress)
     d = Path(out_dir)
