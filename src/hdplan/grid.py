@@ -45,6 +45,7 @@ from functools import cache
 import numpy as np
 import numpy.typing as npt
 
+# A cell of the grid: one index per axis (the one definition; others import it).
 Cell = tuple[int, ...]
 
 # Per axis: the number of cells of a circular axis, 0 for a line; () for none circular.
@@ -52,6 +53,10 @@ Periods = tuple[int, ...]
 
 # Two path lengths closer than this are equal (sums of 1, sqrt(2), sqrt(3)).
 LENGTH_TOL = 1e-6
+
+# A new route length improves on a node's old one only by more than this, so that
+# round-off between two equally long routes never re-opens the node.
+IMPROVEMENT_TOL = LENGTH_TOL * 1e-3
 
 
 @cache

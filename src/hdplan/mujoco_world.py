@@ -30,6 +30,7 @@ import numpy.typing as npt
 from hdplan.certify import check_cells
 from hdplan.errors import InvalidOption, TimeLimitReached
 from hdplan.files import atomic_output
+from hdplan.grid import Cell
 from hdplan.scene import BATCH_SIZE, _check_resolution
 
 if TYPE_CHECKING:
@@ -45,8 +46,6 @@ MEMORY_SHARE = 0.25
 
 # Seconds between progress lines when stderr is not a terminal (progress_lines).
 PROGRESS_EVERY = 10.0
-
-Cell = tuple[int, ...]
 
 
 def default_cache_dir() -> Path:

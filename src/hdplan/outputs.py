@@ -14,6 +14,9 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+import numpy.typing as npt
+
 import hdplan.render as hr
 from hdplan.errors import InvalidOption
 from hdplan.files import write_text
@@ -31,6 +34,9 @@ FORMAT = "hdplan-result/1"
 
 # What a video or strip can replay: the selected path, the whole motion, the learned path.
 SHOW = ("path", "motion", "refined")
+
+# A map picture is at least this wide [px]: a small map gets several pixels a cell.
+PICTURE_MIN_PX = 512
 
 #: The suffixes each kind of output may be written as (the format follows the suffix).
 OUTPUT_SUFFIXES: dict[str, tuple[str, ...]] = {
@@ -495,17 +501,24 @@ def render_outputs(
         )
         written.append(Path(cspace))
     if picture is not None:
-        occ = target.full_occupancy(progress=progress)
-        hr.save_map_picture(
-            occ,
-            result.path,
-            result.visited,
-            picture,
-            motion_cells=result.motion if _sensor_based(result.planner) else (),
-            scale=_picture_scale(occ.shape),
-        )
+        save_result_picture(target.full_occupancy(progress=progress), result, picture)
         written.append(Path(picture))
     return written
+
+
+def save_result_picture(
+    occupancy: npt.NDArray[np.bool_], result: PlanResult, path: str | os.PathLike[str]
+) -> npt.NDArray[np.uint8]:
+    """A Fig. 2-6 style picture of one result on its 2-D map: Obs, the visited cells,
+    the robot's motion (sensor-based planners only) and the path; returns the image."""
+    return hr.save_map_picture(
+        occupancy,
+        result.path,
+        result.visited,
+        path,
+        motion_cells=result.motion if _sensor_based(result.planner) else (),
+        scale=_picture_scale(occupancy.shape),
+    )
 
 
 def _sensor_based(planner: str) -> bool:
@@ -515,5 +528,5 @@ def _sensor_based(planner: str) -> bool:
 
 
 def _picture_scale(shape: Sequence[int]) -> int:
-    """Pixels per cell so that a map picture is at least ~512 pixels wide."""
-    return max(1, 512 // max(shape))
+    """Pixels per cell so that a map picture is at least ~PICTURE_MIN_PX wide."""
+    return max(1, PICTURE_MIN_PX // max(shape))

@@ -26,6 +26,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hdplan.grid import (
+    IMPROVEMENT_TOL,
     LENGTH_TOL,
     Cell,
     distances,
@@ -96,7 +97,7 @@ def refine_path(problem: Problem, sensor: Sensor) -> tuple[Cell, ...]:
             free &= ~(box & ~free[None, :]).any(axis=1)
         j, step = pos[free], costs[free]
         gn = g[i] + step
-        better = (gn < g[j] - LENGTH_TOL * 1e-3) & ~closed[j]
+        better = (gn < g[j] - IMPROVEMENT_TOL) & ~closed[j]
         if not better.any():
             continue
         j, gn = j[better], gn[better]

@@ -56,12 +56,11 @@ import numpy as np
 import numpy.typing as npt
 
 from hdplan.errors import InvalidOption, InvalidProblem, SceneError, UnknownName
+from hdplan.grid import Cell
 
 if TYPE_CHECKING:
     from hdplan.certify import Certifier
     from hdplan.mujoco_world import MujocoWorld
-
-Cell = tuple[int, ...]
 
 # Default number of planning joints: the first three hinges (the paper's 3-D arm).
 DEFAULT_NUM_JOINTS = 3

@@ -71,6 +71,7 @@ def compare(
     max_expansions: int | None = None,
     time_limit: float | None = None,
     refine: bool = False,
+    on_result: Callable[[Entry, PlanResult], None] | None = None,
 ) -> list[tuple[Entry, PlanResult]]:
     """Run each entry on the same problem (each with a fresh sensor).
 
@@ -79,6 +80,8 @@ def compare(
       eager: Model-based planners (BF, A*) plan on the fully classified grid.
       refine: Also find each sensor-based planner's learned path (P_refined):
         the shortest path through the cells it sensed as Free.
+      on_result: Called with each entry and its result as soon as it is planned
+        (progress lines).
     """
     out = []
     for e in entries:
@@ -100,6 +103,8 @@ def compare(
             **opts,
         )
         out.append((e, res))
+        if on_result is not None:
+            on_result(e, res)
     return out
 
 

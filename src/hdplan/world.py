@@ -14,8 +14,6 @@ import numpy.typing as npt
 
 from hdplan.errors import InvalidProblem
 
-Cell = tuple[int, ...]
-
 
 @runtime_checkable
 class World(Protocol):

@@ -23,7 +23,7 @@ import numpy.typing as npt
 import hdplan.render as hr
 from hdplan.files import atomic_output, write_text
 from hdplan.grid import Cell, distance
-from hdplan.planners import PLANNERS
+from hdplan.outputs import save_result_picture
 from hdplan.reproduce._common import ALPHA, NONE, TIMES, BoolGrid, Log, _num
 from hdplan.reproduce.relations import (
     MUCH,
@@ -38,33 +38,29 @@ from hdplan.reproduce.relations import (
     numbers_of,
 )
 from hdplan.result import PlanResult
-from hdplan.tables import Entry, compare, rows
+from hdplan.tables import Entry, compare, default_entries, rows
 from hdplan.world import World
 
 if TYPE_CHECKING:
     from hdplan.targets import Target
 
 
+def _paper_entries(ndim: int, alpha: float) -> list[Entry]:
+    """The comparison's line-up (:func:`hdplan.tables.default_entries`), HD-I at alpha."""
+    return [
+        dataclasses.replace(e, options={**e.options, "alpha": alpha}) if e.planner == "hdi" else e
+        for e in default_entries(ndim)
+    ]
+
+
 def table1_entries(alpha: float = PAPER_ALPHA[1]) -> list[Entry]:
     """BF, A*, Class1 CW and CCW, HD-I at alpha (Table 1's rows), and D* Lite."""
-    return [
-        Entry("BF", "bf"),
-        Entry("A*", "astar"),
-        Entry("Class1 CW", "class1", {"direction": "cw"}),
-        Entry("Class1 CCW", "class1", {"direction": "ccw"}),
-        Entry("HD-I", "hdi", {"alpha": alpha}),
-        Entry(DSTAR, "dstar_lite"),
-    ]
+    return _paper_entries(2, alpha)
 
 
 def table2_entries(alpha: float = PAPER_ALPHA[2]) -> list[Entry]:
     """BF, A*, HD-I at alpha (Table 2's rows), and D* Lite."""
-    return [
-        Entry("BF", "bf"),
-        Entry("A*", "astar"),
-        Entry("HD-I", "hdi", {"alpha": alpha}),
-        Entry(DSTAR, "dstar_lite"),
-    ]
+    return _paper_entries(3, alpha)
 
 
 #: The row label of D* Lite, the sensor-based planner HD-I is compared with beside
@@ -170,13 +166,13 @@ def run_table(
     if paper_table not in (1, 2):
         raise ValueError(f"paper_table must be 1 or 2, got {paper_table}")
     paper = PAPER_TABLE1 if paper_table == 1 else PAPER_TABLE2
-    t0 = time.perf_counter()
-    results = []
-    for e in entries:
-        (pair,) = compare(world, start, goal, [e], corner_cutting=corner_cutting)
-        results.append(pair)
+
+    def report(e: Entry, r: PlanResult) -> None:
         if log is not None:
-            log(f"  {e.label:11} {pair[1].summary()}")
+            log(f"  {e.label:11} {r.summary()}")
+
+    t0 = time.perf_counter()
+    results = compare(world, start, goal, entries, corner_cutting=corner_cutting, on_result=report)
     wall = time.perf_counter() - t0
     measured = {e.label: numbers_of(r) for e, r in results}
     relations = check_relations(measured, paper={k: v for k, v in paper.items()})
@@ -488,14 +484,7 @@ def map_pictures(run: TableRun, occupancy: BoolGrid, out_dir: str | os.PathLike[
     written, panels = [], []
     for e, r in run.results:
         p = d / f"{run.key}_{_slug(e.label)}.png"
-        image = hr.save_map_picture(
-            occupancy,
-            r.path,
-            r.visited,
-            p,
-            motion_cells=r.motion if PLANNERS[r.planner].sensor_based else (),
-            scale=max(1, 512 // max(occupancy.shape)),
-        )
+        image = save_result_picture(occupancy, r, p)
         written.append(p)
         panels.append((f"{e.label}: N={r.N} S={r.S:.0f} P={r.P:.0f}", image))
     written.append(montage(panels, d / f"{run.key}.png"))
