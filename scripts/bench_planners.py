@@ -5,11 +5,14 @@
 2. A 128^3 map of random axis-aligned boxes made here from a fixed seed (the size
    of the paper's 3-D C-space), start and goal far apart in one free component.
 
-Each applicable planner runs on each map (paper's rule: corner cutting on) and the
-table gives N, S, S_lb, S_route, P, checks, hits and wall time. Then A*'s time is
-compared with ``skimage.graph.MCP_Geometric`` (cost 1 on Free cells, inf on Obs,
-fully connected) on the same grid and problem, and the path lengths are checked
-equal: with unit costs MCP's diagonal costs are the Euclidean lengths, like ours.
+Each applicable planner runs on each map (the paper's rows, ``table1_entries`` and
+``table2_entries`` of ``hdplan.reproduce.table_runs``; corner cutting on) and the
+table (``hdplan.tables.format_text``) gives N, S, S_lb, S_route, P, checks, hits and
+wall time. Then A*'s time, known grid and sensing as it goes, is compared with
+``skimage.graph.MCP_Geometric`` (cost 1 on Free cells, inf on Obs, fully connected)
+on the same grid and problem, and the path lengths are checked equal: with unit
+costs MCP's diagonal costs are the Euclidean lengths, like ours
+(``hdplan.reproduce.bench.bench_astar_vs_mcp``, the comparison of ``scripts/bench.py``).
 
 Usage: python scripts/bench_planners.py [--benchmarks DIR] [--seed N] [--skip-class1]
 """
@@ -17,24 +20,19 @@ Usage: python scripts/bench_planners.py [--benchmarks DIR] [--seed N] [--skip-cl
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import scipy.ndimage as ndi
-from skimage.graph import MCP_Geometric
 
 import hdplan
-from hdplan import maps
-
-REPO = Path(__file__).resolve().parents[1]
-
-
-def default_benchmarks() -> Path:
-    env = os.environ.get("HDPLAN_BENCHMARKS")
-    return Path(env) if env else REPO / "models" / "maps" / "movingai"
+from hdplan import maps, tables
+from hdplan.benchmarks import benchmarks_dir
+from hdplan.reproduce.bench import astar_vs_mcp_lines, bench_astar_vs_mcp
+from hdplan.reproduce.table_runs import table1_entries, table2_entries
+from hdplan.world import ArrayWorld
 
 
 def boxes_map_3d(seed: int, side: int, n_boxes: int, max_box: int) -> tuple[np.ndarray, str]:
@@ -65,63 +63,6 @@ def far_apart(occ: np.ndarray) -> tuple[tuple[int, ...], tuple[int, ...], int]:
     return start, goal, int(sizes.max())
 
 
-def planner_runs(ndim: int, skip_class1: bool) -> list[tuple[str, str, dict]]:
-    runs: list[tuple[str, str, dict]] = [("BF", "bf", {}), ("A*", "astar", {})]
-    if ndim == 2:
-        if not skip_class1:
-            runs += [
-                ("Class1 CW", "class1", {"direction": "cw"}),
-                ("Class1 CCW", "class1", {"direction": "ccw"}),
-            ]
-        runs.append(("HD-I a=0.03", "hdi", {"alpha": 0.03}))
-    else:
-        runs.append(("HD-I a=0.5", "hdi", {"alpha": 0.5}))
-    return runs
-
-
-def table(results: list[tuple[str, hdplan.PlanResult]]) -> str:
-    head = (
-        f"{'planner':<12} {'status':<8} {'N':>8} {'S':>13} {'S_lb':>13} {'S_route':>13} "
-        f"{'P':>9} {'checks':>8} {'hits':>5} {'time[s]':>8}"
-    )
-    lines = [head, "-" * len(head)]
-    for name, r in results:
-        lines.append(
-            f"{name:<12} {r.status.value:<8} {r.N:>8d} {r.S:>13.1f} {r.S_lb:>13.1f} "
-            f"{r.S_route:>13.1f} {r.P:>9.1f} {r.checks:>8d} {r.hits:>5d} {r.wall_time:>8.2f}"
-        )
-    return "\n".join(lines)
-
-
-def compare_mcp(occ: np.ndarray, start: tuple[int, ...], goal: tuple[int, ...]) -> str:
-    """A* (corner cutting on, lazy and eager) against MCP_Geometric on one problem."""
-    t = time.perf_counter()
-    lazy = hdplan.plan(occ, start, goal, planner="astar", corner_cutting=True)
-    t_lazy = time.perf_counter() - t
-    t = time.perf_counter()
-    eager = hdplan.plan(occ, start, goal, planner="astar", corner_cutting=True, eager=True)
-    t_eager = time.perf_counter() - t
-    t = time.perf_counter()
-    costs = np.where(occ, np.inf, 1.0)
-    mcp = MCP_Geometric(costs, fully_connected=True)
-    cumulative, _ = mcp.find_costs([start], [goal])
-    t_mcp = time.perf_counter() - t
-    mcp_len = float(cumulative[goal])
-    mcp_path = mcp.traceback(goal)
-    same = abs(lazy.P - mcp_len) < 1e-6 and abs(eager.P - mcp_len) < 1e-6
-    return "\n".join(
-        [
-            f"  A* lazy : P = {lazy.P:.6f}  time {t_lazy:7.3f} s  "
-            f"({t_lazy / t_mcp:.1f} x MCP_Geometric)",
-            f"  A* eager: P = {eager.P:.6f}  time {t_eager:7.3f} s  "
-            f"({t_eager / t_mcp:.1f} x MCP_Geometric)",
-            f"  MCP_Geometric: cost = {mcp_len:.6f}  time {t_mcp:7.3f} s  "
-            f"(path of {len(mcp_path)} cells)",
-            f"  path lengths equal (|diff| < 1e-6): {same}",
-        ]
-    )
-
-
 def run_map(
     title: str, occ: np.ndarray, start: tuple, goal: tuple, notes: list[str], skip_class1: bool
 ) -> None:
@@ -133,19 +74,17 @@ def run_map(
         f"({occ.mean():.1%}); start {start}, goal {goal}, d(start, goal) = "
         f"{hdplan.grid.distance(start, goal):.1f}; corner cutting on"
     )
-    results = []
-    for name, planner, options in planner_runs(occ.ndim, skip_class1):
-        r = hdplan.plan(occ, start, goal, planner=planner, corner_cutting=True, **options)
-        results.append((name, r))
-    print(table(results))
+    entries = table1_entries() if occ.ndim == 2 else table2_entries()
+    entries = [e for e in entries if not (skip_class1 and e.planner == "class1")]
+    print(tables.format_text(tables.compare(ArrayWorld(occ), start, goal, entries)))
     print("  A* against skimage.graph.MCP_Geometric (same grid and problem):")
-    print(compare_mcp(occ, start, goal))
+    print("\n".join(astar_vs_mcp_lines(bench_astar_vs_mcp(occ, start, goal, repeat=1, lazy=True))))
     print()
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--benchmarks", type=Path, default=default_benchmarks())
+    ap.add_argument("--benchmarks", type=Path, default=benchmarks_dir())
     ap.add_argument("--seed", type=int, default=7, help="seed of the 128^3 box map")
     ap.add_argument("--boxes", type=int, default=300, help="boxes in the 128^3 map")
     ap.add_argument("--max-box", type=int, default=24, help="largest box side [cells]")

@@ -15,12 +15,12 @@ import mujoco
 import numpy as np
 import pytest
 
+from conftest import MODELS, fresh_contacts, write_mjcf
 from hdplan.certify import CellBound, Certifier, check_cells
 from hdplan.errors import InvalidOption, InvalidProblem
 from hdplan.scene import BATCH_THRESHOLD, Scene
 from hdplan.targets import load_target
 
-MODELS = Path(__file__).resolve().parents[1] / "models"
 # The 3-joint arm's scenes. arm6's +-360 deg joints make cells of 22.5 and 11.25 deg at
 # l = 5 and 6: the arm sweeps too far within a cell for any to be certified Free.
 SCENES = sorted(MODELS.glob("hd_arm/scene*.xml"))
@@ -51,21 +51,6 @@ FOLDING = """
 """
 
 
-def reference_collides(path: Path, joints: list[str], q_rad: np.ndarray) -> np.ndarray:
-    """Plain MuJoCo, independent of hdplan: contacts at each configuration [rad]."""
-    m = mujoco.MjModel.from_xml_path(str(path))
-    d = mujoco.MjData(m)
-    mujoco.mj_resetDataKeyframe(m, d, m.key("start").id)
-    adr = [m.jnt_qposadr[m.joint(j).id] for j in joints]
-    out = np.empty(len(q_rad), dtype=bool)
-    for i, q in enumerate(q_rad):
-        d.qpos[adr] = q
-        mujoco.mj_kinematics(m, d)
-        mujoco.mj_collision(m, d)
-        out[i] = d.ncon > 0
-    return out
-
-
 def inside(rng: np.random.Generator, centres: np.ndarray, half: np.ndarray, n: int) -> np.ndarray:
     """n configurations in the closed cells around centres: uniform, and corners."""
     pick = centres[rng.integers(0, len(centres), size=n)]
@@ -80,8 +65,7 @@ def all_cells(shape: tuple[int, ...]) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def folding(tmp_path_factory: pytest.TempPathFactory) -> Scene:
-    path = tmp_path_factory.mktemp("folding") / "folding.xml"
-    path.write_text(FOLDING)
+    path = write_mjcf(tmp_path_factory.mktemp("folding"), FOLDING, "folding.xml")
     return Scene.from_file(path, joints=["a", "b", "c"])
 
 
@@ -99,7 +83,7 @@ def test_certified_free_cells_are_free_everywhere_inside(path: Path) -> None:
         free = scene.configs(cells[~obs], resolution)
         assert len(free) > 500
         q = inside(rng, free, scene.cell_size(resolution) / 2, 8_000)
-        assert not reference_collides(path, list(scene.joint_names), q).any(), resolution
+        assert not fresh_contacts(path, list(scene.joint_names), q).any(), resolution
 
 
 def test_self_collision_and_thin_plate_cells_are_free_inside(folding: Scene) -> None:
@@ -114,11 +98,11 @@ def test_self_collision_and_thin_plate_cells_are_free_inside(folding: Scene) -> 
         assert centre_obs.any() and (~cert_obs).sum() > 100
         free = folding.configs(cells[~cert_obs], resolution)
         q = inside(rng, free, folding.cell_size(resolution) / 2, 10_000)
-        assert not reference_collides(folding.path, ["a", "b", "c"], q).any(), resolution
+        assert not fresh_contacts(folding.path, ["a", "b", "c"], q).any(), resolution
         # and centre cells are not whole-cell free: sampling finds collisions in them
         loose = folding.configs(cells[~centre_obs & cert_obs], resolution)
         q = inside(rng, loose, folding.cell_size(resolution) / 2, 5_000)
-        assert reference_collides(folding.path, ["a", "b", "c"], q).any()
+        assert fresh_contacts(folding.path, ["a", "b", "c"], q).any()
 
 
 def test_bound_covers_every_point_of_every_geom() -> None:
@@ -175,7 +159,7 @@ def test_segments_between_certified_path_cells_are_free() -> None:
         q = np.array(target.path_q_rad(result.path))
         t = np.linspace(0.0, 1.0, 65)[:-1, None, None]
         seg = (q[:-1] * (1 - t) + q[1:] * t).reshape(-1, 3)
-        penetrating[cells] = int(reference_collides(PLATE, list(target.scene.joint_names),
+        penetrating[cells] = int(fresh_contacts(PLATE, list(target.scene.joint_names),
                                                     seg).sum())  # fmt: skip
     assert penetrating["centre"] > 0  # the problem certified cells solve
     assert penetrating["certified"] == 0

@@ -8,14 +8,12 @@ import subprocess
 import sys
 from pathlib import Path
 
-import mujoco
 import numpy as np
 import pytest
 
-from conftest import BENCHMARKS, MODELS
+from conftest import BENCHMARKS, DEFAULT_SCENE, fresh_contacts
 from hdplan.grid import path_length
 
-DEFAULT_SCENE = MODELS / "hd_arm" / "scene.xml"
 ARENA = BENCHMARKS / "arena.map"
 RES = 5  # 32^3: fast, still a real problem
 
@@ -35,18 +33,8 @@ def hdplan_cmd(*args: str, cwd: Path | None = None) -> subprocess.CompletedProce
 
 def recheck_collision_free(scene_path: Path, joint_names: list[str], q_rows: list) -> list:
     """Rows of joint values [rad] at which a fresh MuJoCo model reports a contact."""
-    m = mujoco.MjModel.from_xml_path(str(scene_path))
-    d = mujoco.MjData(m)
-    mujoco.mj_resetDataKeyframe(m, d, m.key("start").id)
-    adr = [m.joint(n).qposadr[0] for n in joint_names]
-    bad = []
-    for q in q_rows:
-        d.qpos[adr] = q
-        mujoco.mj_kinematics(m, d)
-        mujoco.mj_collision(m, d)
-        if d.ncon:
-            bad.append(q)
-    return bad
+    hits = fresh_contacts(scene_path, joint_names, q_rows)
+    return [q for q, hit in zip(q_rows, hits, strict=True) if hit]
 
 
 @pytest.mark.parametrize("planner", ["hdi", "astar", "dstar_lite"])

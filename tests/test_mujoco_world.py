@@ -7,18 +7,14 @@ import math
 import shutil
 from pathlib import Path
 
-import mujoco
 import numpy as np
 import pytest
 from scipy import ndimage
 
+from conftest import MODELS, NO_PATH_SCENE, SCENES, fresh_contacts, write_mjcf
 from hdplan.errors import InvalidOption
 from hdplan.mujoco_world import CACHE_FORMAT, MujocoWorld, default_cache_dir
 from hdplan.scene import BATCH_THRESHOLD, Scene
-
-MODELS = Path(__file__).resolve().parents[1] / "models"
-SCENES = sorted(MODELS.glob("**/scene*.xml"))
-NO_PATH_SCENE = MODELS / "hd_arm" / "scene_ring.xml"
 
 TINY = """
 <mujoco>
@@ -40,28 +36,11 @@ TINY = """
 
 
 def tiny(tmp_path: Path, x: float = 0.5, name: str = "tiny.xml") -> Scene:
-    path = tmp_path / name
-    path.write_text(TINY.format(x=x))
-    return Scene.from_file(path, joints=["a", "b"])
+    return Scene.from_file(write_mjcf(tmp_path, TINY.format(x=x), name), joints=["a", "b"])
 
 
 def all_cells(shape: tuple[int, ...]) -> np.ndarray:
     return np.indices(shape).reshape(len(shape), -1).T
-
-
-def reference_collides(path: Path, q_rad: np.ndarray) -> np.ndarray:
-    """A plain MuJoCo loop, independent of hdplan: the first 3 joints, the rest at 'start'."""
-    m = mujoco.MjModel.from_xml_path(str(path))
-    d = mujoco.MjData(m)
-    mujoco.mj_resetDataKeyframe(m, d, m.key("start").id)
-    adr = [m.jnt_qposadr[j] for j in range(3)]
-    out = np.empty(len(q_rad), dtype=bool)
-    for i, q in enumerate(q_rad):
-        d.qpos[adr] = q
-        mujoco.mj_kinematics(m, d)
-        mujoco.mj_collision(m, d)
-        out[i] = d.ncon > 0
-    return out
 
 
 # -- lazy against eager, batch against a loop ------------------------------------------
@@ -91,7 +70,7 @@ def test_batch_equals_plain_loop(path: Path) -> None:
     rng = np.random.default_rng(7)
     n = 3000
     q = scene.ranges[:, 0] + rng.random((n, 3)) * (scene.ranges[:, 1] - scene.ranges[:, 0])
-    expected = reference_collides(path, q)
+    expected = fresh_contacts(path, range(3), q)  # the first 3 joints, the rest at start
     assert 0.05 < expected.mean() < 0.95
     np.testing.assert_array_equal(scene.in_collision_many(q), expected)
     # fewer than the batch threshold go through the loop: the same answers
@@ -184,8 +163,7 @@ def test_cache_rebuilt_when_model_changes(tmp_path: Path) -> None:
 
 
 def test_cache_key_covers_every_input(tmp_path: Path) -> None:
-    path = tmp_path / "tiny.xml"
-    path.write_text(TINY.format(x=0.5))
+    path = write_mjcf(tmp_path, TINY.format(x=0.5), "tiny.xml")
     keys = {
         Scene.from_file(path, joints=["a", "b"]).world(3).cache_key(),
         Scene.from_file(path, joints=["b", "a"]).world(3).cache_key(),

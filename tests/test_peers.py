@@ -16,15 +16,13 @@ import mujoco
 import numpy as np
 import pytest
 
+from conftest import DEFAULT_SCENE, NO_PATH_SCENE
 from hdplan import peers
 from hdplan.cli import main
 from hdplan.grid import distance
 from hdplan.result import Status
 from hdplan.scene import Scene
 
-MODELS = Path(__file__).resolve().parents[1] / "models"
-DEFAULT_SCENE = MODELS / "hd_arm" / "scene.xml"
-NO_PATH_SCENE = MODELS / "hd_arm" / "scene_ring.xml"
 RESOLUTION = 7
 SKIP_REASON = f"OMPL is not installed (the extra hdplan[peers]): {peers.INSTALL_HINT}"
 

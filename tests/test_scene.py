@@ -11,12 +11,9 @@ import mujoco
 import numpy as np
 import pytest
 
+from conftest import DEFAULT_SCENE, MODELS, SCENES, write_mjcf
 from hdplan.errors import InvalidOption, InvalidProblem, SceneError, UnknownName
 from hdplan.scene import Scene
-
-MODELS = Path(__file__).resolve().parents[1] / "models"
-SCENES = sorted(MODELS.glob("**/scene*.xml"))
-DEFAULT_SCENE = MODELS / "hd_arm" / "scene.xml"
 
 # A 6-hinge arm on a post, with a wall it reaches when its first joint turns.
 SIX_HINGES = """
@@ -71,14 +68,8 @@ SPHERE_NEAR_BOX = """
 """
 
 
-def write(tmp_path: Path, xml: str, name: str = "model.xml") -> Path:
-    path = tmp_path / name
-    path.write_text(xml)
-    return path
-
-
 def near_box(tmp_path: Path, gap: float, box_attrs: str = "") -> Scene:
-    path = write(tmp_path, SPHERE_NEAR_BOX.format(x=0.2 - gap, box_attrs=box_attrs))
+    path = write_mjcf(tmp_path, SPHERE_NEAR_BOX.format(x=0.2 - gap, box_attrs=box_attrs))
     return Scene.from_file(path, joints=["a", "b"])
 
 
@@ -196,7 +187,7 @@ def test_mesh_scene_uses_shipped_stl() -> None:
 
 
 def test_plans_first_three_of_six_hinges(tmp_path: Path) -> None:
-    scene = Scene.from_file(write(tmp_path, SIX_HINGES))
+    scene = Scene.from_file(write_mjcf(tmp_path, SIX_HINGES))
     assert scene.joint_names == ("j1", "j2", "j3")
     np.testing.assert_allclose(scene.ranges, [[-3.0, 3.0], [-1.5, 1.5], [-1.5, 1.5]])
     assert scene.hold == "start"
@@ -209,7 +200,7 @@ def test_plans_first_three_of_six_hinges(tmp_path: Path) -> None:
 
 
 def test_hold_keyframe_holds_unplanned_joints(tmp_path: Path) -> None:
-    path = write(tmp_path, SIX_HINGES)
+    path = write_mjcf(tmp_path, SIX_HINGES)
     straight = Scene.from_file(path, hold="straight")
     bent = Scene.from_file(path, hold="bent")
     np.testing.assert_allclose(bent.qpos([0, 0, 0]), [0, 0, 0, 0, 1, 0])
@@ -222,19 +213,19 @@ def test_hold_keyframe_holds_unplanned_joints(tmp_path: Path) -> None:
 
 def test_no_start_keyframe_holds_qpos0(tmp_path: Path) -> None:
     xml = SIX_HINGES.replace('<key name="start" qpos="1.5 0 0 0 0 0"/>', "")
-    scene = Scene.from_file(write(tmp_path, xml))
+    scene = Scene.from_file(write_mjcf(tmp_path, xml))
     assert scene.hold is None
     np.testing.assert_allclose(scene.hold_qpos, np.zeros(6))
 
 
 def test_joints_by_number_and_order(tmp_path: Path) -> None:
-    path = write(tmp_path, SIX_HINGES)
+    path = write_mjcf(tmp_path, SIX_HINGES)
     assert Scene.from_file(path, joints=4).joint_names == ("j1", "j2", "j3", "j4")
     assert Scene.from_file(path, joints=["j3", "j1"]).joint_names == ("j3", "j1")
 
 
 def test_ranges_override(tmp_path: Path) -> None:
-    path = write(tmp_path, SIX_HINGES)
+    path = write_mjcf(tmp_path, SIX_HINGES)
     a = Scene.from_file(path, ranges_rad={"j2": (-1.0, 0.5)})
     np.testing.assert_allclose(a.ranges, [[-3.0, 3.0], [-1.0, 0.5], [-1.5, 1.5]])
     b = Scene.from_file(path, ranges_rad=[[-1, 1], [-1, 1], [-1, 1]])
@@ -248,7 +239,7 @@ def test_ranges_override(tmp_path: Path) -> None:
 
 
 def test_keyframe_values(tmp_path: Path) -> None:
-    scene = Scene.from_file(write(tmp_path, SIX_HINGES))
+    scene = Scene.from_file(write_mjcf(tmp_path, SIX_HINGES))
     np.testing.assert_allclose(scene.keyframe("start"), [1.5, 0, 0])
     assert scene.keyframe("start").shape == (3,)
 
@@ -346,11 +337,11 @@ def test_touching_counts(tmp_path: Path) -> None:
 def test_constraint_flag_is_ignored_contact_flag_refused(tmp_path: Path) -> None:
     xml = SPHERE_NEAR_BOX.format(x=0.21, box_attrs="")
     off = xml.replace("<worldbody>", '<option><flag constraint="disable"/></option><worldbody>')
-    scene = Scene.from_file(write(tmp_path, off), joints=["a", "b"])
+    scene = Scene.from_file(write_mjcf(tmp_path, off), joints=["a", "b"])
     assert scene.in_collision([0.0, 0.0])
     no_contact = xml.replace("<worldbody>", '<option><flag contact="disable"/></option><worldbody>')
     with pytest.raises(SceneError, match="disables contacts"):
-        Scene.from_file(write(tmp_path, no_contact), joints=["a", "b"])
+        Scene.from_file(write_mjcf(tmp_path, no_contact), joints=["a", "b"])
 
 
 def test_excluded_and_parent_child_contacts_do_not_count() -> None:
@@ -371,10 +362,12 @@ def test_missing_file(tmp_path: Path) -> None:
 
 
 def test_invalid_mjcf(tmp_path: Path) -> None:
-    path = write(tmp_path, "<mujoco><worldbody><geom type='sphere'/></worldbody>", "broken.xml")
+    path = write_mjcf(
+        tmp_path, "<mujoco><worldbody><geom type='sphere'/></worldbody>", "broken.xml"
+    )
     with pytest.raises(SceneError, match=r"MuJoCo cannot load the MJCF file .*broken\.xml.*XML"):
         Scene.from_file(path)
-    path = write(tmp_path, "<mujoco><bogus/></mujoco>", "bogus.xml")
+    path = write_mjcf(tmp_path, "<mujoco><bogus/></mujoco>", "bogus.xml")
     with pytest.raises(SceneError, match=r"(?s)bogus.*Fix the XML"):
         Scene.from_file(path)
 
@@ -386,15 +379,15 @@ def test_missing_include(tmp_path: Path) -> None:
 
 
 def test_too_few_hinges(tmp_path: Path) -> None:
-    path = write(tmp_path, SPHERE_NEAR_BOX.format(x=0.1, box_attrs=""))
+    path = write_mjcf(tmp_path, SPHERE_NEAR_BOX.format(x=0.1, box_attrs=""))
     with pytest.raises(SceneError, match=r"has 2 hinge joint\(s\) \('a', 'b'\) but 3 are asked"):
         Scene.from_file(path)
     with pytest.raises(SceneError, match="but 7 are asked"):
-        Scene.from_file(write(tmp_path, SIX_HINGES, "six.xml"), joints=7)
+        Scene.from_file(write_mjcf(tmp_path, SIX_HINGES, "six.xml"), joints=7)
 
 
 def test_unknown_joint(tmp_path: Path) -> None:
-    path = write(tmp_path, SIX_HINGES)
+    path = write_mjcf(tmp_path, SIX_HINGES)
     with pytest.raises(UnknownName, match=r"unknown joint 'elbow'; known joints: 'j1', 'j2', 'j3'"):
         Scene.from_file(path, joints=["j1", "elbow"])
     with pytest.raises(SceneError, match="lists a joint twice"):
@@ -408,7 +401,7 @@ def test_slide_joint_refused(tmp_path: Path) -> None:
         '<joint name="j4" axis="1 0 0"', '<joint name="j4" type="slide" axis="1 0 0"'
     )
     with pytest.raises(SceneError, match=r"'j4' .* is a slide joint; only hinge joints"):
-        Scene.from_file(write(tmp_path, xml), joints=["j1", "j4"])
+        Scene.from_file(write_mjcf(tmp_path, xml), joints=["j1", "j4"])
 
 
 def test_unlimited_joint_is_a_circle_unless_given_a_range(tmp_path: Path) -> None:
@@ -416,7 +409,7 @@ def test_unlimited_joint_is_a_circle_unless_given_a_range(tmp_path: Path) -> Non
     xml = SIX_HINGES.replace(
         '<joint name="j2" axis="0 1 0" range="-1.5 1.5"/>', '<joint name="j2" axis="0 1 0"/>'
     )
-    path = write(tmp_path, xml)
+    path = write_mjcf(tmp_path, xml)
     scene = Scene.from_file(path)
     np.testing.assert_allclose(scene.ranges[1], [-math.pi, math.pi])
     assert scene.periodic == (False, True, False)
@@ -427,7 +420,7 @@ def test_unlimited_joint_is_a_circle_unless_given_a_range(tmp_path: Path) -> Non
 
 
 def test_unknown_keyframe(tmp_path: Path) -> None:
-    path = write(tmp_path, SIX_HINGES)
+    path = write_mjcf(tmp_path, SIX_HINGES)
     with pytest.raises(
         UnknownName, match=r"unknown keyframe 'home'; known keyframes: 'bent', 'start', 'straight'"
     ):
@@ -437,7 +430,7 @@ def test_unknown_keyframe(tmp_path: Path) -> None:
 
 
 def test_start_in_collision_names_geoms(tmp_path: Path) -> None:
-    scene = Scene.from_file(write(tmp_path, SIX_HINGES))
+    scene = Scene.from_file(write_mjcf(tmp_path, SIX_HINGES))
     with pytest.raises(InvalidProblem, match=r"goal .* is in collision in scene 'model'.*wall"):
         scene.check_free([0.0, 0.0, 0.0], what="goal")
     with pytest.raises(InvalidProblem, match="outside the joint range"):

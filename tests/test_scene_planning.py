@@ -4,32 +4,18 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import mujoco
 import numpy as np
 import pytest
 
 import hdplan
+from conftest import DEFAULT_SCENE, MODELS, NO_PATH_SCENE, fresh_contacts
 from hdplan.scene import Scene
-
-MODELS = Path(__file__).resolve().parents[1] / "models"
-DEFAULT_SCENE = MODELS / "hd_arm" / "scene.xml"
-NO_PATH_SCENE = MODELS / "hd_arm" / "scene_ring.xml"
 
 
 def recheck(path: Path, scene: Scene, cells: tuple[tuple[int, ...], ...], resolution: int) -> list:
     """Cells of a path whose centre collides, by a plain MuJoCo loop on a fresh model."""
-    m = mujoco.MjModel.from_xml_path(str(path))
-    d = mujoco.MjData(m)
-    mujoco.mj_resetDataKeyframe(m, d, m.key("start").id)
-    adr = [m.joint(n).qposadr[0] for n in scene.joint_names]
-    bad = []
-    for cell in cells:
-        d.qpos[adr] = scene.config(cell, resolution)
-        mujoco.mj_kinematics(m, d)
-        mujoco.mj_collision(m, d)
-        if d.ncon:
-            bad.append(cell)
-    return bad
+    hits = fresh_contacts(path, scene.joint_names, [scene.config(c, resolution) for c in cells])
+    return [c for c, hit in zip(cells, hits, strict=True) if hit]
 
 
 @pytest.mark.parametrize("planner", ["hdi", "astar", "bf"])

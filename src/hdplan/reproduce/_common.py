@@ -1,9 +1,13 @@
-"""Shared by the reproduce modules: types, the outputs' symbols and numbers, the out folder."""
+"""Shared by the reproduce modules: types, the outputs' symbols and numbers, the out
+folder, and the report's prose (Markdown templates in ``templates/``)."""
 
 from __future__ import annotations
 
+import functools
+import importlib.resources
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -31,6 +35,32 @@ def _num(v: float | int | None) -> str:
     if isinstance(v, int | np.integer):
         return str(int(v))
     return f"{v:.0f}" if abs(v) >= 1000 else f"{v:.1f}"
+
+
+def template(name: str) -> str:
+    """The text of ``templates/<name>`` (a Markdown file shipped with the package)."""
+    return importlib.resources.files(__package__).joinpath("templates", name).read_text("utf-8")
+
+
+@functools.cache
+def _prose() -> dict[str, str]:
+    """``templates/prose.md`` by section: each ``## key`` heading starts one template,
+    a paragraph whose wrapped lines are joined by spaces."""
+    out: dict[str, str] = {}
+    key = None
+    for line in template("prose.md").splitlines():
+        if line.startswith("## "):
+            key = line[3:].strip()
+            out[key] = ""
+        elif key is not None and line.strip():
+            out[key] = f"{out[key]} {line.strip()}" if out[key] else line.strip()
+    return out
+
+
+def prose(key: str, **fields: Any) -> str:
+    """The sentence(s) of ``templates/prose.md`` section ``key``, filled in with
+    :meth:`str.format` (fields by name, with format specs)."""
+    return _prose()[key].format(**fields)
 
 
 def default_out_dir() -> Path:

@@ -147,12 +147,14 @@ def _cpus() -> int:
 
 
 def bench_astar_vs_mcp(
-    occ: BoolGrid, start: Cell, goal: Cell, *, repeat: int = 3
+    occ: BoolGrid, start: Cell, goal: Cell, *, repeat: int = 3, lazy: bool = False
 ) -> dict[str, Any]:
     """A* on a known grid vs ``skimage.graph.MCP_Geometric`` (Dijkstra, 1 free / inf obs).
 
     Both move to any of the 3^m - 1 neighbours (corner cutting), so both lengths
     are the shortest path's. Times: the best of ``repeat`` runs each.
+
+    lazy: Also time A* sensing the grid as it goes (``astar_lazy_s``, ``astar_lazy_P``).
     """
     from skimage.graph import MCP_Geometric
 
@@ -165,7 +167,7 @@ def bench_astar_vs_mcp(
         return float(cum[goal]), [tuple(int(x) for x in c) for c in m.traceback(goal)]
 
     t_mcp, (cost, route) = best_of(repeat, mcp)
-    return {
+    out = {
         "shape": list(occ.shape),
         "repeat": repeat,
         "astar_s": t_astar,
@@ -176,6 +178,31 @@ def bench_astar_vs_mcp(
         "mcp_path_length": path_length(route),
         "ratio": t_mcp / t_astar,
     }
+    if lazy:
+        t_lazy, r_lazy = best_of(repeat, lambda: plan(occ, start, goal, planner="astar"))
+        out |= {"astar_lazy_s": t_lazy, "astar_lazy_P": r_lazy.P}
+    return out
+
+
+def astar_vs_mcp_lines(a: Mapping[str, Any]) -> list[str]:
+    """:func:`bench_astar_vs_mcp`'s measurements as lines (indented, as in ``bench.md``)."""
+    out = [
+        f"    hdplan A* (known grid): {a['astar_s']:.2f} s, P = {a['astar_P']:.4f} "
+        f"(N = {a['astar_N']})",
+    ]
+    if "astar_lazy_s" in a:
+        out.append(
+            f"    hdplan A* (sensing as it goes): {a['astar_lazy_s']:.2f} s, "
+            f"P = {a['astar_lazy_P']:.4f}"
+        )
+    return [
+        *out,
+        f"    skimage MCP_Geometric (1 free / inf obs, fully connected): {a['mcp_s']:.2f} s, "
+        f"cost = {a['mcp_cost']:.4f}, traceback length = {a['mcp_path_length']:.4f}",
+        f"    ratio (A* / MCP): {1 / a['ratio']:.2f}x "
+        f"({'MCP' if a['ratio'] < 1 else 'A*'} faster); same length: "
+        f"{abs(a['astar_P'] - a['mcp_cost']) <= LENGTH_TOL * max(1.0, a['mcp_cost'])}",
+    ]
 
 
 def bench_lazy_vs_eager(
@@ -308,13 +335,7 @@ def bench_lines(doc: Mapping[str, Any]) -> list[str]:
         f"{c['agree']}/{c['loop_samples']} sampled cells",
         "",
         "[2] Shortest path on the classified grid (26 neighbours, corner cutting)",
-        f"    hdplan A* (known grid): {a['astar_s']:.2f} s, P = {a['astar_P']:.4f} "
-        f"(N = {a['astar_N']})",
-        f"    skimage MCP_Geometric (1 free / inf obs, fully connected): {a['mcp_s']:.2f} s, "
-        f"cost = {a['mcp_cost']:.4f}, traceback length = {a['mcp_path_length']:.4f}",
-        f"    ratio (A* / MCP): {1 / a['ratio']:.2f}x "
-        f"({'MCP' if a['ratio'] < 1 else 'A*'} faster); same length: "
-        f"{abs(a['astar_P'] - a['mcp_cost']) <= LENGTH_TOL * max(1.0, a['mcp_cost'])}",
+        *astar_vs_mcp_lines(a),
         "",
         "[3] HD-I on the default scene: lazy sensing vs classifying the grid first",
         f"    lazy: {z['lazy_s']:.3f} s, {z['lazy_checks']} collision checks",

@@ -17,7 +17,7 @@ import numpy.typing as npt
 from hdplan import maps
 from hdplan.files import atomic_output
 from hdplan.grid import Cell
-from hdplan.reproduce._common import TIMES, BoolGrid
+from hdplan.reproduce._common import TIMES, BoolGrid, template
 from hdplan.targets import models_dir
 
 PAPER_MAP_NAME = "paper512.png"
@@ -204,44 +204,21 @@ def paper_map_readme(occ: BoolGrid) -> str:
         f"   - {name}: " + "; ".join(f"bar u,v {a} to {b}, half width {hw}" for a, b, hw in bars)
         for name, bars in PAPER_MAP_SHAPES.items()
     )
-    return f"""# 2-D maps
-
-## `{PAPER_MAP_NAME}`: the map of Table 1
-
-A {occ.shape[0]}{TIMES}{occ.shape[1]} digital map (dark pixel = Obs; `hdplan.maps.load`
-gives a bool array indexed [row, col], row 0 at the top) drawn to resemble the
-paper's Fig. 2-6: a few large obstacles between a start in the lower left and a
-goal in the upper right, some of them concave so that they trap a greedy robot.
-{obs} of {n} cells are Obs ({100 * obs / n:.2f} %; the paper's map: 32368 of
-262144, 12.35 %), {n - obs} Free; all Free cells form one 8-connected region.
-
-| | cell (row, col) |
-|---|---|
-| start | {PAPER_MAP_START} |
-| goal | {PAPER_MAP_GOAL} |
-
-```bash
-hdplan compare models/maps/{PAPER_MAP_NAME} --start {",".join(map(str, PAPER_MAP_START))} \\
-    --goal {",".join(map(str, PAPER_MAP_GOAL))}
-```
-
-### How it was made
-
-`python scripts/make_paper_map.py` (`hdplan.reproduce.draw_paper_map`, seed
-{PAPER_MAP_SEED}) draws it with numpy on the cell centres, deterministically:
-
-1. Three concave obstacles, in a frame whose u axis runs from the start to the goal
-   and whose v axis runs across it, toward the lower right (cells); a bar is the
-   rectangle around a segment, widened by its half width on every side:
-{shapes}
-2. Random convex obstacles from `numpy.random.default_rng({PAPER_MAP_SEED})`: ellipses
-   with semi-axes of 16-48 cells or rectangles with half sides of 12-40 cells, in
-   any orientation, centres uniform over the map. A candidate is skipped when it
-   comes within {PAPER_MAP_CLEARANCE:g} cells of another obstacle or within
-   {PAPER_MAP_KEEP_OUT:g} cells of the start or goal, or when it would split the
-   Free cells in two; they are added until the map has at least the paper's
-   32368 Obs cells.
-
-The layout was fixed before any planner ran on it, and not changed after: the map
-is not tuned to make any relation of the paper hold.
-"""
+    return template("paper_map_readme.md").format(
+        name=PAPER_MAP_NAME,
+        rows=occ.shape[0],
+        cols=occ.shape[1],
+        times=TIMES,
+        obs=obs,
+        n=n,
+        share=100 * obs / n,
+        free=n - obs,
+        start=PAPER_MAP_START,
+        goal=PAPER_MAP_GOAL,
+        start_arg=",".join(map(str, PAPER_MAP_START)),
+        goal_arg=",".join(map(str, PAPER_MAP_GOAL)),
+        seed=PAPER_MAP_SEED,
+        shapes=shapes,
+        clearance=PAPER_MAP_CLEARANCE,
+        keep_out=PAPER_MAP_KEEP_OUT,
+    )
