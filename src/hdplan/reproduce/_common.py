@@ -57,7 +57,7 @@ def _prose() -> dict[str, str]:
     return out
 
 
-def prose(key: str, **fields: Any) -> str:
+def prose(key: str, /, **fields: Any) -> str:
     """The sentence(s) of ``templates/prose.md`` section ``key``, filled in with
     :meth:`str.format` (fields by name, with format specs)."""
     return _prose()[key].format(**fields)

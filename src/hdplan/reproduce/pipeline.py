@@ -21,12 +21,12 @@ from hdplan.benchmarks import benchmarks_dir
 from hdplan.files import write_text
 from hdplan.reproduce._common import (
     ALPHA,
-    TIMES,
     BoolGrid,
     Log,
     _quiet,
     _repo_relative,
     default_out_dir,
+    prose,
 )
 from hdplan.reproduce.maze import MAZE_NAME, MazeProblem, load_maze
 from hdplan.reproduce.paper_map import (
@@ -84,27 +84,24 @@ def table1_paper(
         log(f"Table 1 on {rel} ({obs} Obs, {100 * obs / occ.size:.1f} %)")
     return run_table(
         "table1_paper",
-        f"Table 1 on `{rel}`: 512{TIMES}512, {ALPHA} = {PAPER_ALPHA[1]}",
+        prose("title_table1_paper", rel=rel, alpha=PAPER_ALPHA[1]),
         ArrayWorld(occ),
         PAPER_MAP_START,
         PAPER_MAP_GOAL,
         table1_entries() if entries is None else entries,
         paper_table=1,
-        problem=(
-            f"Map `{rel}` ({occ.size} cells, {obs} Obs = {100 * obs / occ.size:.1f} %, "
-            f"{occ.size - obs} Free; paper: 262144, 32368 Obs, 229776 Free), start "
-            f"{PAPER_MAP_START} → goal {PAPER_MAP_GOAL} (row, col), corner cutting "
-            "(the paper's digital map), cells sensed as the planners go."
+        problem=prose(
+            "problem_table1_paper",
+            rel=rel,
+            cells=occ.size,
+            obs=obs,
+            share=100 * obs / occ.size,
+            free=occ.size - obs,
+            start=PAPER_MAP_START,
+            goal=PAPER_MAP_GOAL,
         ),
         info={"source": str(rel), "sensing": "lazy", **map_facts(occ)},
-        notes=[
-            "The map: `scripts/make_paper_map.py` draws it deterministically (see "
-            "`models/maps/README.md`): three designed concave obstacles across the line "
-            "from start to goal (a cup with its mouth toward the start, a long wall with a "
-            "pocket facing the start, a chevron pointing at the goal), then seeded random "
-            "convex obstacles until the paper's 32368 Obs cells are reached. It was fixed "
-            "before any planner ran on it and is not tuned to any result."
-        ],
+        notes=[prose("note_table1_paper")],
         log=log,
     )
 
@@ -128,26 +125,29 @@ def table1_maze(
         log(f"Table 1 on {MAZE_NAME}, scenario {problem.index} (bucket {sc.bucket})")
     ref = plan(m, sc.start, sc.goal, planner="astar", corner_cutting=False)
     same = abs(ref.P - sc.optimal) <= 1e-3 * max(1.0, sc.optimal)
-    note = (
-        f"Check: A* without corner cutting (Moving AI's rule) finds P = {ref.P:.2f}; "
-        f"the .scen's optimal length is {sc.optimal:g} ({'equal' if same else 'DIFFERENT'})."
-    )
+    verdict = "equal" if same else "DIFFERENT"
+    note = prose("maze_check", p=ref.P, optimal=sc.optimal, verdict=verdict)
     if log is not None:
         log(f"  {note}")
     return run_table(
         "table1_maze",
-        f"Table 1 on the Moving AI maze `{MAZE_NAME}`: {ALPHA} = {PAPER_ALPHA[1]}",
+        prose("title_table1_maze", name=MAZE_NAME, alpha=PAPER_ALPHA[1]),
         ArrayWorld(m),
         sc.start,
         sc.goal,
         table1_entries() if entries is None else entries,
         paper_table=1,
-        problem=(
-            f"`{MAZE_NAME}` ({m.size} cells, {mobs} Obs = {100 * mobs / m.size:.1f} %, "
-            f"corridors one cell wide), the last problem of its .scen (index "
-            f"{problem.index} of {problem.count}, bucket {sc.bucket}, the longest "
-            f"bucket): start {sc.start} → goal {sc.goal} (row, col); corner cutting "
-            "as in the paper, so paths are shorter than the .scen's optimal length."
+        problem=prose(
+            "problem_table1_maze",
+            name=MAZE_NAME,
+            cells=m.size,
+            obs=mobs,
+            share=100 * mobs / m.size,
+            index=problem.index,
+            count=problem.count,
+            bucket=sc.bucket,
+            start=sc.start,
+            goal=sc.goal,
         ),
         info={
             # The shipped copy: repository-relative; another folder: the file's name only
@@ -174,18 +174,20 @@ def table2_scene(
         log(f"Table 2 on {name}: start {target.start} goal {target.goal}, lazy")
     return run_table(
         f"table2_{name}",
-        f"Table 2 on `{name}`: 3-DOF arm, 128³ C-space (resolution 7), planned lazily",
+        prose("title_table2", name=name),
         target.world,
         target.start,
         target.goal,
         table2_entries() if entries is None else entries,
         paper_table=2,
-        problem=(
-            f"Scene `{_repo_relative(target.source)}`, joints "
-            f"{', '.join(target.scene.joint_names)}, 2^{target.resolution} cells per joint "
-            f"({math.prod(target.world.shape)} cells), keyframe `start` {target.start} → "
-            f"`goal` {target.goal}. Lazy: a cell is checked with MuJoCo (mj_kinematics + "
-            "mj_collision) when first sensed; `checks` counts them."
+        problem=prose(
+            "problem_table2",
+            source=_repo_relative(target.source),
+            joints=", ".join(target.scene.joint_names),
+            resolution=target.resolution,
+            cells=math.prod(target.world.shape),
+            start=target.start,
+            goal=target.goal,
         ),
         info={"source": str(_repo_relative(target.source)), "sensing": "lazy", "scene": name},
         log=log,
@@ -235,10 +237,7 @@ def reproduce(
 
     problem = load_maze() if maze else None
     if maze and problem is None:
-        msg = (
-            f"Table 1 on the maze skipped: {MAZE_NAME} and its .scen not found in "
-            f"{benchmarks_dir()} (set HDPLAN_BENCHMARKS)"
-        )
+        msg = prose("maze_skipped", name=MAZE_NAME, folder=benchmarks_dir())
         say(msg)
         skipped.append(msg)
     if problem is not None:

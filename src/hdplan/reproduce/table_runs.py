@@ -24,7 +24,7 @@ import hdplan.render as hr
 from hdplan.files import atomic_output, write_text
 from hdplan.grid import Cell, distance
 from hdplan.outputs import save_result_picture
-from hdplan.reproduce._common import ALPHA, NONE, TIMES, BoolGrid, Log, _num
+from hdplan.reproduce._common import NONE, BoolGrid, Log, _num, prose
 from hdplan.reproduce.relations import (
     MUCH,
     PAPER_ALPHA,
@@ -216,10 +216,10 @@ def with_free_cells(run: TableRun, occupancy: BoolGrid) -> TableRun:
     """The run with its map's Free and Obs counts (once the grid is classified)."""
     info = {**run.info, **map_facts(occupancy)}
     p = run.paper_table
-    problem = (
-        f"{run.problem} Classified after planning (for the pictures): {info['free']} Free, "
-        f"{info['obs']} Obs (paper: {PAPER_FREE[p]} Free, {PAPER_CELLS[p] - PAPER_FREE[p]} Obs)."
-    )
+    problem = prose(
+        "free_cells", problem=run.problem, free=info["free"], obs=info["obs"],
+        paper_free=PAPER_FREE[p], paper_obs=PAPER_CELLS[p] - PAPER_FREE[p],
+    )  # fmt: skip
     run = dataclasses.replace(run, info=info, problem=problem)
     return dataclasses.replace(run, explanations=tuple(explain(run)))
 
@@ -243,7 +243,7 @@ def explain(run: TableRun) -> list[str]:
         s = rel.spec
         text = _EXPLAIN.get((s.metric, s.left, s.op, s.right))
         if text is None:
-            out.append(f"{s.text} failed: {rel.line()}")
+            out.append(prose("explain_failed", text=s.text, line=rel.line()))
             continue
         out.append(text(run, rel, free, pfree, d0))
     return out
@@ -260,45 +260,29 @@ def _explain_n_astar_bf(
 ) -> str:
     a, b = _r(run, "A*"), _r(run, "BF")
     pa, pb = run.paper["A*"], run.paper["BF"]
-    parts = [
-        f"{rel.spec.text} failed ({rel.ratio:.2f} < {MUCH:g}): A* expanded "
-        f"{_share(a.N, free)} of the Free cells (paper: {_share(pa.N, pfree)}), BF "
-        f"{_share(b.N, free)} (paper: {_share(pb.N, pfree)})."
-    ]
+    first = prose(
+        "explain_n_astar_bf", text=rel.spec.text, ratio=rel.ratio, much=MUCH,
+        a_share=_share(a.N, free), pa_share=_share(pa.N, pfree),
+        b_share=_share(b.N, free), pb_share=_share(pb.N, pfree),
+    )  # fmt: skip
+    parts = [first]
     if free and a.N / free < pa.N / pfree:
-        parts.append(
-            f"A* expands every cell with g + h below P(A*) = {a.P:.1f}, so its share grows "
-            f"with the detour the obstacles force; here P(A*)/d(start, goal) = "
-            f"{a.P / d0:.2f}, a detour too small to make A* search most of the map."
-        )
+        parts.append(prose("explain_n_astar_bf_detour", p=a.P, detour=a.P / d0))
     if free and b.N / free > pb.N / pfree:
-        parts.append(
-            "BF searched more of its map than the paper's BF: a greedy search floods every "
-            "pocket that leads toward the goal before it finds the way out, and this map "
-            "has more of them."
-        )
+        parts.append(prose("explain_n_astar_bf_pockets"))
     return " ".join(parts)
 
 
 def _explain_n_bf_hdi(run: TableRun, rel: Relation, free: int | None, pfree: int, d0: float) -> str:
     b, h = _r(run, "BF"), _r(run, "HD-I")
-    text = (
-        f"{rel.spec.text} failed ({rel.ratio:.2f}): HD-I hit obstacles {h.hits} times "
-        f"and visited {h.N} cells ({_share(h.N, free)} of the Free cells), BF {b.N}."
-    )
+    text = prose(
+        "explain_n_bf_hdi", text=rel.spec.text, ratio=rel.ratio, hits=h.hits, n=h.N,
+        share=_share(h.N, free), bf_n=b.N,
+    )  # fmt: skip
     edge = run.info.get("boundary_free")
     if edge is not None and free:
-        text += (
-            f" HD-I's search admits only cells next to an Obs cell; here "
-            f"{_share(edge, free)} of the Free cells are"
-        )
-        if edge / free >= 0.5:
-            text += (
-                ", so that is hardly a filter: the boundary search becomes a best-first "
-                "search of the whole free space, and explores the same dead ends as BF."
-            )
-        else:
-            text += "."
+        text += " " + prose("explain_n_bf_hdi_edge", edge_share=_share(edge, free))
+        text += prose("explain_n_bf_hdi_wide_edge") if edge / free >= 0.5 else "."
     return text
 
 
@@ -308,36 +292,30 @@ def _explain_n_class1_hdi(
     c, h, a = _r(run, rel.spec.left), _r(run, "HD-I"), _r(run, "A*")
     pc, ph, pa = run.paper[rel.spec.left], run.paper["HD-I"], run.paper["A*"]
     alpha = h.options.get("alpha")
-    return (
-        f"{rel.spec.text} failed ({rel.ratio:.2f}): {rel.spec.left} follows one fixed "
-        f"direction at each hit and visits only the cells it walks on; here that walk is "
-        f"{c.P / a.P:.2f}{TIMES} P(A*) (paper: {pc.P / pa.P:.2f}{TIMES}, where Class1 "
-        f"'loses its way'). HD-I ({ALPHA} = {alpha}) searches each obstacle's boundary "
-        f"best-first and walks to every node it expands: S = {h.S:.0f} for P = {h.P:.0f}, "
-        f"S/P = {h.S / h.P:.1f} (paper: {ph.S / ph.P:.1f}), visiting N = {h.N} cells at "
-        f"{h.hits} hits (paper: {ph.N:.0f})."
-    )
+    return prose(
+        "explain_n_class1_hdi", text=rel.spec.text, ratio=rel.ratio, left=rel.spec.left,
+        walk=c.P / a.P, paper_walk=pc.P / pa.P, alpha=alpha, s=h.S, p=h.P, sp=h.S / h.P,
+        paper_sp=ph.S / ph.P, n=h.N, hits=h.hits, paper_n=ph.N,
+    )  # fmt: skip
 
 
 def _explain_s_bf_hdi(run: TableRun, rel: Relation, free: int | None, pfree: int, d0: float) -> str:
     b, h = _r(run, "BF"), _r(run, "HD-I")
-    return (
-        f"{rel.spec.text} failed ({rel.ratio:.2f}): BF's S is the paper's lower bound "
-        f"(straight segments between successive expansions, S_lb = {b.S_lb:.0f}); HD-I's "
-        f"is its real motion along the tree (S_route = {h.S_route:.0f}). On one rule, "
-        f"S_route: BF {b.S_route:.0f}, HD-I {h.S_route:.0f}, ratio "
-        f"{b.S_route / h.S_route:.2f}; HD-I visited {h.N} cells at {h.hits} hits."
-    )
+    return prose(
+        "explain_s_bf_hdi", text=rel.spec.text, ratio=rel.ratio, b_slb=b.S_lb,
+        h_sroute=h.S_route, b_sroute=b.S_route, route_ratio=b.S_route / h.S_route, n=h.N,
+        hits=h.hits,
+    )  # fmt: skip
 
 
 def _explain_s_astar_bf(
     run: TableRun, rel: Relation, free: int | None, pfree: int, d0: float
 ) -> str:
     a, b = _r(run, "A*"), _r(run, "BF")
-    return (
-        f"{rel.spec.text} failed ({rel.ratio:.2f}): A* expanded {a.N} cells, BF {b.N}; "
-        f"S_route: A* {a.S_route:.0f}, BF {b.S_route:.0f}."
-    )
+    return prose(
+        "explain_s_astar_bf", text=rel.spec.text, ratio=rel.ratio, a_n=a.N, b_n=b.N,
+        a_sroute=a.S_route, b_sroute=b.S_route,
+    )  # fmt: skip
 
 
 _EXPLAIN: Mapping[
@@ -400,16 +378,16 @@ def table_markdown(run: TableRun, *, heading: str = "###") -> str:
     lines.append("| " + " | ".join(TABLE_COLUMNS) + " |")
     lines.append("|" + "|".join(["---"] * 2 + ["--:"] * (len(TABLE_COLUMNS) - 2)) + "|")
     lines += ["| " + " | ".join(row) + " |" for row in _cells(run)]
-    lines += ["", f"Relations of the paper (≫: ratio ≥ {MUCH:g}):", ""]
+    lines += ["", prose("relations_heading", much=MUCH), ""]
     lines += [f"- {rel.line()}" for rel in run.relations]
     vs = versus_lines(run)
     if vs:
-        lines += ["", f"HD-I vs {DSTAR} (same sensing; not in the paper):", ""]
+        lines += ["", prose("versus_heading", dstar=DSTAR), ""]
         lines += [f"- {x}" for x in vs]
     if run.notes:
         lines += [""] + [f"- {n}" for n in run.notes]
     if run.explanations:
-        lines += ["", "Why the failed relations failed:", ""]
+        lines += ["", prose("why_heading"), ""]
         lines += [f"- {x}" for x in run.explanations]
     return "\n".join(lines) + "\n"
 
