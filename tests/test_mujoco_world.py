@@ -13,6 +13,7 @@ from scipy import ndimage
 
 from conftest import MODELS, NO_PATH_SCENE, SCENES, fresh_contacts, write_mjcf
 from hdplan.errors import InvalidOption
+from hdplan.grid import Cell
 from hdplan.mujoco_world import CACHE_FORMAT, MujocoWorld, default_cache_dir
 from hdplan.scene import BATCH_THRESHOLD, Scene
 
@@ -252,29 +253,31 @@ def test_resolution_too_big_for_memory(tmp_path: Path) -> None:
 # -- the shipped no-path scene ------------------------------------------------------------
 
 
-def test_no_path_scene_is_disconnected(tmp_path: Path) -> None:
-    scene = Scene.from_file(NO_PATH_SCENE)
+def free_components(path: Path, cache_dir: Path) -> tuple[np.ndarray, Cell, Cell]:
+    """The 26-connected Free components of a scene's eagerly classified 32^3 grid (the
+    reference: scipy's labelling), and its start and goal keyframes' cells."""
+    scene = Scene.from_file(path)
     resolution = 5
-    occ = scene.world(resolution, lazy=False, cache_dir=tmp_path).occupancy()
+    occ = scene.world(resolution, lazy=False, cache_dir=cache_dir).occupancy()
     labels, _ = ndimage.label(~occ, structure=np.ones((3, 3, 3)))
     start = scene.cell(scene.keyframe("start"), resolution)
     goal = scene.cell(scene.keyframe("goal"), resolution)
+    return labels, start, goal
+
+
+def test_no_path_scene_is_disconnected(tmp_path: Path) -> None:
+    labels, start, goal = free_components(NO_PATH_SCENE, tmp_path)
     assert labels[start] > 0 and labels[goal] > 0
     assert labels[start] != labels[goal]
     # the goal's component is a small pocket: the upper arm threaded through the ring
-    assert (labels == labels[goal]).sum() < 0.05 * occ.size < (labels == labels[start]).sum()
+    assert (labels == labels[goal]).sum() < 0.05 * labels.size < (labels == labels[start]).sum()
 
 
 def test_other_scenes_connect_start_and_goal(tmp_path: Path) -> None:
     for path in SCENES:
         if path == NO_PATH_SCENE:
             continue
-        scene = Scene.from_file(path)
-        resolution = 5
-        occ = scene.world(resolution, lazy=False, cache_dir=tmp_path).occupancy()
-        labels, _ = ndimage.label(~occ, structure=np.ones((3, 3, 3)))
-        start = scene.cell(scene.keyframe("start"), resolution)
-        goal = scene.cell(scene.keyframe("goal"), resolution)
+        labels, start, goal = free_components(path, tmp_path)
         assert labels[start] == labels[goal] > 0, path.name
 
 

@@ -46,7 +46,7 @@ import numpy.typing as npt
 
 from hdplan.errors import HdplanError, InvalidOption, UnknownName
 from hdplan.grid import metric_lengths
-from hdplan.result import PlanResult, Status
+from hdplan.result import HasStatus, PlanResult, Status
 
 if TYPE_CHECKING:
     from hdplan.scene import Scene
@@ -186,7 +186,7 @@ class DenseCheck:
 
 
 @dataclasses.dataclass(frozen=True)
-class PeerResult:
+class PeerResult(HasStatus):
     """What one OMPL run returns, measured like a :class:`hdplan.PlanResult`.
 
     Attributes:
@@ -223,14 +223,6 @@ class PeerResult:
     simplify_time: float
     dense: DenseCheck | None
     resolution: int
-
-    @property
-    def success(self) -> bool:
-        return self.status is Status.SUCCESS
-
-    @property
-    def message(self) -> str:
-        return self.status.message
 
     @property
     def wall_time(self) -> float:

@@ -34,8 +34,23 @@ _MESSAGES = {
 }
 
 
+class HasStatus:
+    """``success`` and ``message`` of a result that has a :class:`Status` (hdplan's
+    planners and OMPL's peers alike)."""
+
+    status: Status
+
+    @property
+    def success(self) -> bool:
+        return self.status is Status.SUCCESS
+
+    @property
+    def message(self) -> str:
+        return self.status.message
+
+
 @dataclasses.dataclass(frozen=True)
-class PlanResult:
+class PlanResult(HasStatus):
     """What a planner returns, measured as the paper measures it (algorithms.md, 4).
 
     Attributes:
@@ -93,14 +108,6 @@ class PlanResult:
     shape: tuple[int, ...]
     refined_path: tuple[Cell, ...] = ()
     P_refined: float | None = None
-
-    @property
-    def success(self) -> bool:
-        return self.status is Status.SUCCESS
-
-    @property
-    def message(self) -> str:
-        return self.status.message
 
     def summary(self) -> str:
         """One line for humans."""

@@ -14,7 +14,7 @@ import os
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from hdplan.api import plan
 from hdplan.benchmarks import benchmarks_dir
@@ -44,8 +44,6 @@ from hdplan.reproduce.table_runs import (
     map_facts,
     map_pictures,
     run_table,
-    table1_entries,
-    table2_entries,
     with_free_cells,
     write_table,
 )
@@ -68,6 +66,12 @@ class Reproduction:
     skipped: tuple[str, ...]
 
 
+def _counts(occ: BoolGrid) -> dict[str, Any]:
+    """A map's cells, Obs and Free cells, and its Obs share [%], for the prose."""
+    obs = int(occ.sum())
+    return {"cells": occ.size, "obs": obs, "free": occ.size - obs, "share": 100 * obs / occ.size}
+
+
 def table1_paper(
     occ: BoolGrid | None = None,
     *,
@@ -78,27 +82,20 @@ def table1_paper(
 
     ``entries``: the rows (default :func:`table1_entries`); likewise below."""
     occ = load_paper_map() if occ is None else occ
-    obs = int(occ.sum())
+    counts = _counts(occ)
     rel = _repo_relative(paper_map_path())
     if log is not None:
-        log(f"Table 1 on {rel} ({obs} Obs, {100 * obs / occ.size:.1f} %)")
+        log(f"Table 1 on {rel} ({counts['obs']} Obs, {counts['share']:.1f} %)")
     return run_table(
         "table1_paper",
         prose("title_table1_paper", rel=rel, alpha=PAPER_ALPHA[1]),
         ArrayWorld(occ),
         PAPER_MAP_START,
         PAPER_MAP_GOAL,
-        table1_entries() if entries is None else entries,
+        entries,
         paper_table=1,
         problem=prose(
-            "problem_table1_paper",
-            rel=rel,
-            cells=occ.size,
-            obs=obs,
-            share=100 * obs / occ.size,
-            free=occ.size - obs,
-            start=PAPER_MAP_START,
-            goal=PAPER_MAP_GOAL,
+            "problem_table1_paper", rel=rel, start=PAPER_MAP_START, goal=PAPER_MAP_GOAL, **counts
         ),
         info={"source": str(rel), "sensing": "lazy", **map_facts(occ)},
         notes=[prose("note_table1_paper")],
@@ -120,7 +117,6 @@ def table1_maze(
     without it (Moving AI's rule), whose length must equal the file's optimum.
     """
     m, sc = problem.occupancy, problem.scenario
-    mobs = int(m.sum())
     if log is not None:
         log(f"Table 1 on {MAZE_NAME}, scenario {problem.index} (bucket {sc.bucket})")
     ref = plan(m, sc.start, sc.goal, planner="astar", corner_cutting=False)
@@ -135,19 +131,17 @@ def table1_maze(
         ArrayWorld(m),
         sc.start,
         sc.goal,
-        table1_entries() if entries is None else entries,
+        entries,
         paper_table=1,
         problem=prose(
             "problem_table1_maze",
             name=MAZE_NAME,
-            cells=m.size,
-            obs=mobs,
-            share=100 * mobs / m.size,
             index=problem.index,
             count=problem.count,
             bucket=sc.bucket,
             start=sc.start,
             goal=sc.goal,
+            **_counts(m),
         ),
         info={
             # The shipped copy: repository-relative; another folder: the file's name only
@@ -178,7 +172,7 @@ def table2_scene(
         target.world,
         target.start,
         target.goal,
-        table2_entries() if entries is None else entries,
+        entries,
         paper_table=2,
         problem=prose(
             "problem_table2",

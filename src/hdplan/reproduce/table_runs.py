@@ -147,7 +147,7 @@ def run_table(
     world: World,
     start: Cell,
     goal: Cell,
-    entries: Sequence[Entry],
+    entries: Sequence[Entry] | None,
     *,
     paper_table: int,
     problem: str,
@@ -160,12 +160,16 @@ def run_table(
 
     Args:
       world: What the planners sense; each entry gets a fresh sensor.
+      entries: The rows; None: the paper table's (:func:`table1_entries`,
+        :func:`table2_entries`).
       paper_table: 1 or 2, whose numbers go beside and set the relations' paper ratios.
       info: Map facts for the outputs (shape, free, obs, source...).
     """
     if paper_table not in (1, 2):
         raise ValueError(f"paper_table must be 1 or 2, got {paper_table}")
     paper = PAPER_TABLE1 if paper_table == 1 else PAPER_TABLE2
+    if entries is None:
+        entries = table1_entries() if paper_table == 1 else table2_entries()
 
     def report(e: Entry, r: PlanResult) -> None:
         if log is not None:
