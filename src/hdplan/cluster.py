@@ -101,10 +101,8 @@ _SCENES: dict[str, Any] = {}
 
 
 def _scene_for(spec: dict[str, Any]) -> Any:
-    # Local: hdplan.mujoco_world imports mujoco, which reads MUJOCO_GL once.
+    # Local: hdplan.mujoco_world and hdplan.scene import mujoco, which reads MUJOCO_GL once.
     from hdplan.mujoco_world import MujocoWorld
-
-    # Local: hdplan.scene imports mujoco, which reads MUJOCO_GL once.
     from hdplan.scene import Scene
 
     key = spec["key"]

@@ -9,6 +9,7 @@ import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+import hdplan.render as hr
 from hdplan import tables
 from hdplan.api import plan
 from hdplan.files import write_text
@@ -45,8 +46,6 @@ def run_scene(
     Returns:
       The files written.
     """
-    import hdplan.render as hr
-
     hr.select_backend(gl)  # before the scene imports mujoco
     target = load_target(scene, resolution=resolution, joints=joints, hold=hold)
     out = Path(out_dir) if out_dir is not None else Path("renders") / target.name

@@ -36,6 +36,9 @@ METRICS = ("N", "S", "P", "checks", "time")
 #: (1 for a robot that walks only its path; the paper's HD-I: 2466/1365 = 1.81).
 RATIO_METRICS = ("S/P",)
 
+# The ratio plot is logarithmic: smaller ratios are drawn at this one (a 0 would vanish).
+MIN_PLOTTED_RATIO = 1e-3
+
 
 @dataclasses.dataclass(frozen=True)
 class Quartiles:
@@ -295,7 +298,7 @@ def plot_ratios(summary: Summary, out_path: str | os.PathLike[str]) -> Path:
         if not rels:
             ax.set_axis_off()
             continue
-        data = [np.clip(r.ratios, 1e-3, None) for r in rels]
+        data = [np.clip(r.ratios, MIN_PLOTTED_RATIO, None) for r in rels]
         ax.boxplot(
             data, orientation="horizontal", whis=(5, 95), showfliers=True, flierprops={"ms": 2}
         )

@@ -253,6 +253,11 @@ def segment_hits(
     return int(np.count_nonzero(obs[1:] & ~obs[:-1]))
 
 
+# random_pairs draws and checks this many candidate pairs at a time (one batched
+# collision check each); the seed fixes the order, so results do not depend on it.
+PAIR_BATCH = 256
+
+
 def random_pairs(
     shape: tuple[int, ...],
     is_obs: Callable[[npt.NDArray[np.intp]], npt.NDArray[np.bool_]],
@@ -283,7 +288,7 @@ def random_pairs(
     out: list[SweepProblem] = []
     tries = 0
     while len(out) < n and tries < max_tries:
-        batch = 256
+        batch = PAIR_BATCH
         tries += batch
         cand = rng.integers(0, hi, size=(batch, 2, len(shape)))
         obs = is_obs(cand.reshape(-1, len(shape)).astype(np.intp)).reshape(batch, 2)
@@ -1042,6 +1047,8 @@ def _run_todo(
 #: Batches are sized to take about this long on a worker [s] (at most 16 runs).
 BATCH_SECONDS = 0.5
 MAX_BATCH = 16
+# A run faster than this [s] is batched as if it took this long (no division by ~0).
+MIN_RUN_SECONDS = 1e-4
 
 
 def batch_size(recent: Sequence[float]) -> int:
@@ -1056,7 +1063,7 @@ def batch_size(recent: Sequence[float]) -> int:
     if not ts:
         return 1
     med = float(np.median(ts))
-    return max(1, min(MAX_BATCH, int(BATCH_SECONDS / max(med, 1e-4))))
+    return max(1, min(MAX_BATCH, int(BATCH_SECONDS / max(med, MIN_RUN_SECONDS))))
 
 
 def run_batch(tasks: Sequence[Task]) -> list[dict[str, Any]]:

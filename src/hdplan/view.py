@@ -53,6 +53,11 @@ FloatArray = npt.NDArray[np.float64]
 #: The address the viewer listens on unless asked otherwise.
 LOOPBACK = "127.0.0.1"
 
+# The shortest replay loop [s] (a one-pose trajectory still loops, without a zero period).
+MIN_PERIOD = 1e-3
+# Replay times this close [s] are the same instant (a waypoint "after t" is later by more).
+TIME_TOL = 1e-9
+
 #: The package that ships ``mujoco.studio`` (a dependency of ``mujoco`` >= 4.0).
 STUDIO_PACKAGE = "mujoco-studio"
 
@@ -89,7 +94,7 @@ class Playback:
     @property
     def period(self) -> float:
         """One loop: the trajectory and the dwell at its end [s] (at least 1 ms)."""
-        return max(self.duration + self.dwell, 1e-3)
+        return max(self.duration + self.dwell, MIN_PERIOD)
 
     def wrap(self, t: float) -> float:
         """Replay time ``t`` [s] brought into one loop, [0, period)."""
@@ -109,7 +114,7 @@ class Playback:
 
     def next_waypoint(self, t: float) -> float:
         """The time of the first waypoint after ``t`` [s]; after the last one, 0 (loop)."""
-        later = np.flatnonzero(self.times > float(t) + 1e-9)
+        later = np.flatnonzero(self.times > float(t) + TIME_TOL)
         return float(self.times[later[0]]) if later.size else 0.0
 
 

@@ -66,6 +66,11 @@ class Reproduction:
     skipped: tuple[str, ...]
 
 
+# A .scen's optimal length and ours are equal within this share: the file prints its
+# lengths rounded, and computed them with its own sqrt(2).
+SCEN_LENGTH_TOL = 1e-3
+
+
 def _counts(occ: BoolGrid) -> dict[str, Any]:
     """A map's cells, Obs and Free cells, and its Obs share [%], for the prose."""
     obs = int(occ.sum())
@@ -120,7 +125,7 @@ def table1_maze(
     if log is not None:
         log(f"Table 1 on {MAZE_NAME}, scenario {problem.index} (bucket {sc.bucket})")
     ref = plan(m, sc.start, sc.goal, planner="astar", corner_cutting=False)
-    same = abs(ref.P - sc.optimal) <= 1e-3 * max(1.0, sc.optimal)
+    same = abs(ref.P - sc.optimal) <= SCEN_LENGTH_TOL * max(1.0, sc.optimal)
     verdict = "equal" if same else "DIFFERENT"
     note = prose("maze_check", p=ref.P, optimal=sc.optimal, verdict=verdict)
     if log is not None:
