@@ -6,7 +6,7 @@
    of the paper's 3-D C-space), start and goal far apart in one free component.
 
 Each applicable planner runs on each map (the paper's rows, ``table1_entries`` and
-``table2_entries`` of ``hdplan.reproduce.table_runs``; corner cutting on) and the
+``table2_entries`` of ``hdplan.reproduce.table_runs`` without D* Lite; corner cutting on) and the
 table (``hdplan.tables.format_text``) gives N, S, S_lb, S_route, P, checks, hits and
 wall time. Then A*'s time, known grid and sensing as it goes, is compared with
 ``skimage.graph.MCP_Geometric`` (cost 1 on Free cells, inf on Obs, fully connected)
@@ -74,8 +74,10 @@ def run_map(
         f"({occ.mean():.1%}); start {start}, goal {goal}, d(start, goal) = "
         f"{hdplan.grid.distance(start, goal):.1f}; corner cutting on"
     )
+    # The paper's rows; D* Lite has its own benchmark (scripts/bench_dstar.py).
     entries = table1_entries() if occ.ndim == 2 else table2_entries()
-    entries = [e for e in entries if not (skip_class1 and e.planner == "class1")]
+    skip = {"dstar_lite", "class1"} if skip_class1 else {"dstar_lite"}
+    entries = [e for e in entries if e.planner not in skip]
     print(tables.format_text(tables.compare(ArrayWorld(occ), start, goal, entries)))
     print("  A* against skimage.graph.MCP_Geometric (same grid and problem):")
     print("\n".join(astar_vs_mcp_lines(bench_astar_vs_mcp(occ, start, goal, repeat=1, lazy=True))))

@@ -30,11 +30,17 @@ from hdplan.reproduce.relations import (
     Numbers,
     check_relations,
 )
+from hdplan.tables import markdown_head, markdown_row
 
 METRICS = ("N", "S", "P", "checks", "time")
 #: Derived per run: S/P, how far the robot moved per unit of the path it selected
 #: (1 for a robot that walks only its path; the paper's HD-I: 2466/1365 = 1.81).
 RATIO_METRICS = ("S/P",)
+
+# The columns of the two Markdown tables of Summary.markdown.
+PLANNER_COLUMNS = ("family", "planner", "runs", "success", "N", "S", "P", "checks",
+                   "time [s]", "S/P")  # fmt: skip
+RELATION_COLUMNS = ("family", "relation", "held", "ratio: median [IQR]", "paper")
 
 # The ratio plot is logarithmic: smaller ratios are drawn at this one (a 0 would vanish).
 MIN_PLOTTED_RATIO = 1e-3
@@ -134,22 +140,20 @@ class Summary:
             "",
             "Per family and planner, over the successful runs: median [lower\u2013upper quartile].",
             "",
-            "| family | planner | runs | success | N | S | P | checks | time [s] | S/P |",
-            "|---|---|--:|--:|--:|--:|--:|--:|--:|--:|",
+            *markdown_head(PLANNER_COLUMNS, left=2),
         ]
         for p in self.planners:
             label = p.label + (f" ({p.options})" if p.options else "")
             cells = [p.metrics[m].text() for m in (*METRICS, *RATIO_METRICS)]
             rate = f"{100 * p.successes / p.runs:.0f} %" if p.runs else "\u2013"
-            out.append(f"| {p.family} | {label} | {p.runs} | {rate} | " + " | ".join(cells) + " |")
+            out.append(markdown_row([p.family, label, p.runs, rate, *cells]))
         out += [
             "",
             "The paper's relations on each problem (≫: ratio ≥ 5): held in X % of the problems "
             "where every row it compares reached the goal; the ratio (left/right; for "
             '"P(A*) shortest": the next shortest P over P(A*)) as median [IQR].',
             "",
-            "| family | relation | held | ratio: median [IQR] | paper |",
-            "|---|---|--:|--:|--:|",
+            *markdown_head(RELATION_COLUMNS, left=2),
         ]
         for r in self.relations:
             fam = r.family + (f" ({r.variant})" if r.variant else "")
@@ -158,7 +162,7 @@ class Summary:
                 paper = "\u2013"
             else:
                 paper = f"{r.paper_ratio:.2f}, {'held' if r.paper_held else 'failed'}"
-            out.append(f"| {fam} | {r.relation} | {held} | {r.quartiles.text()} | {paper} |")
+            out.append(markdown_row([fam, r.relation, held, r.quartiles.text(), paper]))
         return "\n".join(out) + "\n"
 
     def to_dict(self) -> dict[str, Any]:

@@ -6,7 +6,7 @@ import csv
 import dataclasses
 import io
 import json
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any, TypeAlias
 
 from hdplan.api import plan
@@ -187,13 +187,24 @@ def format_text(results: Sequence[tuple[Entry, Result]], *, extra: Extra | None 
     return "\n".join(out)
 
 
+def markdown_row(cells: Iterable[object]) -> str:
+    """One row of a GitHub Markdown table."""
+    return "| " + " | ".join(str(c) for c in cells) + " |"
+
+
+def markdown_head(columns: Sequence[str], *, left: int) -> list[str]:
+    """A GitHub Markdown table's header row and rule: the first ``left`` columns
+    aligned left, the others right."""
+    return [markdown_row(columns), "|" + "---|" * left + "--:|" * (len(columns) - left)]
+
+
 def format_markdown(results: Sequence[tuple[Entry, Result]], *, extra: Extra | None = None) -> str:
     """A GitHub Markdown table."""
     table_rows = rows(results, extra=extra)
     cols = _columns(table_rows)
-    out = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    out = markdown_head(cols, left=len(cols))
     for r in table_rows:
-        out.append("| " + " | ".join(_fmt(r.get(c)) for c in cols) + " |")
+        out.append(markdown_row(_fmt(r.get(c)) for c in cols))
     return "\n".join(out) + "\n"
 
 

@@ -15,6 +15,7 @@ from typing import Any
 from hdplan.files import write_text
 from hdplan.reproduce._common import ALPHA, NONE, _repo_relative, default_out_dir, prose
 from hdplan.reproduce.relations import MUCH
+from hdplan.tables import markdown_head, markdown_row
 
 TABLE_ORDER = ("table1_paper", "table1_maze", "table2_scene", "table2_scene_mesh")
 
@@ -74,8 +75,7 @@ def _relation_summary(docs: Mapping[str, Any]) -> list[str]:
     out = [
         prose("relations_summary", much=MUCH),
         "",
-        "| " + " | ".join(head) + " |",
-        "|---|" + "---|" * (len(head) - 1),
+        *markdown_head(head, left=len(head)),
     ]
     for rel_text in order:
         paper: dict[int, str] = {}
@@ -90,7 +90,7 @@ def _relation_summary(docs: Mapping[str, Any]) -> list[str]:
             *(cells.get((rel_text, k), NONE) for k in docs),
             ", ".join(paper[t] for t in sorted(paper)),
         ]
-        out.append("| " + " | ".join(row) + " |")
+        out.append(markdown_row(row))
     return [*out, ""]
 
 

@@ -50,6 +50,7 @@ from hdplan.sweeps import (
     read_rows,
     run_tasks,
 )
+from hdplan.tables import markdown_head, markdown_row
 from hdplan.targets import shipped_scenes
 
 if TYPE_CHECKING:
@@ -241,7 +242,7 @@ def relations_table(summaries: Sequence[Any]) -> str:
         for fam in dict.fromkeys(r.family for r in s.relations):
             cols.append((fam, s))
     head = ["relation", *[f"{fam}" for fam, _ in cols], "paper (T1; T2)"]
-    lines = ["| " + " | ".join(head) + " |", "|---|" + "--:|" * (len(head) - 1)]
+    lines = markdown_head(head, left=1)
     for spec in RELATIONS:
         cells = [spec.text]
         papers: dict[str, str] = {}
@@ -259,5 +260,5 @@ def relations_table(summaries: Sequence[Any]) -> str:
             if r.paper_ratio is not None:
                 papers.setdefault(str(id(s)), f"{r.paper_ratio:.2f}")
         cells.append("; ".join(papers.values()) or "\u2013")
-        lines.append("| " + " | ".join(cells) + " |")
+        lines.append(markdown_row(cells))
     return "\n".join(lines) + "\n"

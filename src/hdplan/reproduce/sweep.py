@@ -11,6 +11,7 @@ from hdplan.api import plan
 from hdplan.files import atomic_output
 from hdplan.grid import Cell
 from hdplan.reproduce._common import ALPHA, BoolGrid, Log, _num
+from hdplan.tables import markdown_head, markdown_row
 from hdplan.world import ArrayWorld
 
 #: The alpha sweep.
@@ -56,14 +57,14 @@ def sweep_markdown(sweeps: Mapping[str, Sequence[SweepPoint]]) -> str:
     names = list(sweeps)
     alphas = [p.alpha for p in sweeps[names[0]]]
     head = [ALPHA] + [f"{n}: {m}" for n in names for m in ("N", "S", "P")]
-    lines = ["| " + " | ".join(head) + " |", "|" + "--:|" * len(head)]
+    lines = markdown_head(head, left=0)
     for i, a in enumerate(alphas):
         cells = [f"{a:g}"]
         for n in names:
             p = sweeps[n][i]
             ok = p.status == "success"
             cells += [str(p.N), _num(p.S), _num(p.P) if ok else p.status]
-        lines.append("| " + " | ".join(cells) + " |")
+        lines.append(markdown_row(cells))
     return "\n".join(lines) + "\n"
 
 

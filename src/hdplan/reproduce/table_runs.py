@@ -38,7 +38,7 @@ from hdplan.reproduce.relations import (
     numbers_of,
 )
 from hdplan.result import PlanResult
-from hdplan.tables import Entry, compare, default_entries, rows
+from hdplan.tables import Entry, compare, default_entries, markdown_head, markdown_row, rows
 from hdplan.world import World
 
 if TYPE_CHECKING:
@@ -379,9 +379,8 @@ def _cells(run: TableRun) -> list[list[str]]:
 def table_markdown(run: TableRun, *, heading: str = "###") -> str:
     """The table (with the paper's numbers beside), its relations and notes, as Markdown."""
     lines = [f"{heading} {run.title}", "", run.problem, ""]
-    lines.append("| " + " | ".join(TABLE_COLUMNS) + " |")
-    lines.append("|" + "|".join(["---"] * 2 + ["--:"] * (len(TABLE_COLUMNS) - 2)) + "|")
-    lines += ["| " + " | ".join(row) + " |" for row in _cells(run)]
+    lines += markdown_head(TABLE_COLUMNS, left=2)
+    lines += [markdown_row(row) for row in _cells(run)]
     lines += ["", prose("relations_heading", much=MUCH), ""]
     lines += [f"- {rel.line()}" for rel in run.relations]
     vs = versus_lines(run)
