@@ -5,13 +5,18 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy import ndimage
 
+import hdplan.reproduce as rp
 from conftest import BENCHMARKS
 from hdplan import maps
+from hdplan.benchmarks import benchmarks_dir
+from hdplan.reproduce import _common
 from hdplan.reproduce._common import ALPHA, NONE
 from hdplan.reproduce.bench import bench_astar_vs_mcp, bench_lines, bench_markdown
 from hdplan.reproduce.maze import load_maze
@@ -43,6 +48,7 @@ from hdplan.reproduce.table_runs import (
     table_text,
     write_table,
 )
+from hdplan.targets import models_dir
 from hdplan.world import ArrayWorld
 
 # -- the relation checker -------------------------------------------------------------
@@ -345,3 +351,33 @@ def test_bench_lines_format_a_document() -> None:
     assert "20x time, 10x checks" in text
     assert "unavailable (no GL)" in text
     assert bench_markdown(doc).startswith("# Benchmarks")
+
+
+# -- the package's surface, its templates, the benchmark folder ----------------------------
+
+
+def test_reproduce_exports_its_entry_points_only() -> None:
+    """reproduce/ is a library with three entry points; the rest lives in its modules."""
+    assert {"reproduce", "run_bench", "draw_paper_map"} <= set(rp.__all__)
+    assert len(rp.__all__) <= 10
+    assert all(callable(getattr(rp, name)) for name in rp.__all__)
+
+
+def test_every_prose_key_used_is_a_template() -> None:
+    """Each prose("key", ...) of the reproduce modules names a section of prose.md (shipped
+    as package data), and every section is used."""
+    sections = set(_common._prose())
+    src = Path(_common.__file__).parent
+    code = "\n".join(p.read_text() for p in src.glob("*.py"))
+    used = set(re.findall(r'prose\(\s*"(\w+)"', code)) | set(re.findall(r'"(took_\w+)"', code))
+    assert used == sections
+    assert all(_common._prose()[k] for k in sections)  # none empty
+
+
+def test_benchmarks_dir_is_the_environment_or_the_shipped_maps(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    monkeypatch.setenv("HDPLAN_BENCHMARKS", str(tmp_path))
+    assert benchmarks_dir() == tmp_path
+    monkeypatch.delenv("HDPLAN_BENCHMARKS")
+    assert benchmarks_dir() == models_dir() / "maps" / "movingai"
