@@ -27,7 +27,7 @@ from hdplan import peers
 from hdplan.api import plan
 from hdplan.errors import InvalidOption
 from hdplan.files import write_text
-from hdplan.reproduce._common import NONE, TIMES, Log, _quiet, default_out_dir
+from hdplan.reproduce._common import NONE, TIMES, Log, _quiet, default_out_dir, prose
 from hdplan.targets import DEFAULT_RESOLUTION, Target, load_target, shipped_scenes
 
 DEFAULT_SEEDS = 10
@@ -200,15 +200,7 @@ def _n(v: float | None, digits: int = 1) -> str:
 def side_by_side_markdown(doc: Mapping[str, Any]) -> str:
     """The table of every scene, Markdown, with the settings it was measured under."""
     s = doc["settings"]
-    out = [
-        f"OMPL: median of {s['seeds']} seeds (1..{s['seeds']}), {s['time_limit']:g} s budget "
-        f"each, simplified, motions checked every {s['motion_resolution']:g} of the space's "
-        f"extent; hdplan: one run each (deterministic), {s['hdplan_time_limit']:g} s budget. "
-        f"Resolution {s['resolution']} (P in cells of that grid); dense re-check every "
-        f"{s['dense_step_cells']:g} cell. {s['cpus']} CPUs, MuJoCo {s['mujoco']}, load "
-        f"average {s['load_average']:.1f} at the start; total {doc['total_s']:.0f} s.",
-        "",
-    ]
+    out = [prose("peers_settings", **s, total_s=doc["total_s"]), ""]
     head = (
         "| planner | whole map? | solved | time [s] | checks: planning | checks: simplifying "
         "| P [cells] | path [rad] | dense re-check free |"

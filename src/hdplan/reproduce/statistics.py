@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING, Any
 
 from hdplan.benchmarks import benchmarks_dir
 from hdplan.cluster import dask_client
-from hdplan.reproduce._common import Log, _quiet, _repo_relative
+from hdplan.reproduce._common import Log, _quiet, _repo_relative, prose
 from hdplan.reproduce.paper_map import (
     PAPER_MAP_GOAL,
     PAPER_MAP_START,
@@ -197,31 +197,21 @@ def run_statistics(
     return done
 
 
-_WHAT = {
-    1: "Table 1 (2-D, 512 x 512 and Moving AI maps; BF, A*, Class1 CW/CCW, HD-I at "
-    "alpha = 0.03; corner cutting)",
-    2: "Table 2 (3-DOF arm, 128^3 C-space, planned lazily; BF, A*, HD-I at alpha = 0.5)",
-}
-
-
 def statistics_markdown(done: dict[str, Any], scale: Scale) -> str:
     """The tables' summaries as one Markdown document (the README's statistics section)."""
     parts = [
-        f"Sweep size: {scale.name} ({scale.maps} random maps, {scale.pairs} pairs on "
-        f"paper512, {scale.maze} maze and {scale.arena} arena scenarios, "
-        f"{scale.scene_pairs} pairs per scene; seed {scale.seed}).",
+        prose("statistics_size", **dataclasses.asdict(scale)),
         "",
-        "Each cell: held in X % of the problems (where every row it compares reached the "
-        "goal): median ratio [lower\u2013upper quartile]. The paper: held, at its ratio.",
+        prose("statistics_cells"),
         "",
         relations_table([d["summary"] for d in done.values()]),
     ]
     for k, d in done.items():
         rep = d["report"]
         parts += [
-            f"#### {_WHAT[int(k)]}",
+            "#### " + (prose("statistics_table1") if int(k) == 1 else prose("statistics_table2")),
             "",
-            f"`{_rel(d['rows'])}`: {rep.total} runs.",
+            prose("statistics_runs", rows=_rel(d["rows"]), total=rep.total),
             "",
             d["summary"].markdown(),
             f"![ratios](./{_rel(d['rows']).with_suffix('')}.summary.png)",
