@@ -7,18 +7,15 @@ import math
 import shutil
 from pathlib import Path
 
-import mujoco
 import numpy as np
 import pytest
 from scipy import ndimage
 
+from conftest import MODELS, NO_PATH_SCENE, SCENES, fresh_contacts, write_mjcf
 from hdplan.errors import InvalidOption
+from hdplan.grid import Cell
 from hdplan.mujoco_world import CACHE_FORMAT, MujocoWorld, default_cache_dir
 from hdplan.scene import BATCH_THRESHOLD, Scene
-
-MODELS = Path(__file__).resolve().parents[1] / "models"
-SCENES = sorted(MODELS.glob("**/scene*.xml"))
-NO_PATH_SCENE = MODELS / "hd_arm" / "scene_ring.xml"
 
 TINY = """
 <mujoco>
@@ -40,28 +37,11 @@ TINY = """
 
 
 def tiny(tmp_path: Path, x: float = 0.5, name: str = "tiny.xml") -> Scene:
-    path = tmp_path / name
-    path.write_text(TINY.format(x=x))
-    return Scene.from_file(path, joints=["a", "b"])
+    return Scene.from_file(write_mjcf(tmp_path, TINY.format(x=x), name), joints=["a", "b"])
 
 
 def all_cells(shape: tuple[int, ...]) -> np.ndarray:
     return np.indices(shape).reshape(len(shape), -1).T
-
-
-def reference_collides(path: Path, q_rad: np.ndarray) -> np.ndarray:
-    """A plain MuJoCo loop, independent of hdplan: the first 3 joints, the rest at 'start'."""
-    m = mujoco.MjModel.from_xml_path(str(path))
-    d = mujoco.MjData(m)
-    mujoco.mj_resetDataKeyframe(m, d, m.key("start").id)
-    adr = [m.jnt_qposadr[j] for j in range(3)]
-    out = np.empty(len(q_rad), dtype=bool)
-    for i, q in enumerate(q_rad):
-        d.qpos[adr] = q
-        mujoco.mj_kinematics(m, d)
-        mujoco.mj_collision(m, d)
-        out[i] = d.ncon > 0
-    return out
 
 
 # -- lazy against eager, batch against a loop ------------------------------------------
@@ -91,7 +71,7 @@ def test_batch_equals_plain_loop(path: Path) -> None:
     rng = np.random.default_rng(7)
     n = 3000
     q = scene.ranges[:, 0] + rng.random((n, 3)) * (scene.ranges[:, 1] - scene.ranges[:, 0])
-    expected = reference_collides(path, q)
+    expected = fresh_contacts(path, range(3), q)  # the first 3 joints, the rest at start
     assert 0.05 < expected.mean() < 0.95
     np.testing.assert_array_equal(scene.in_collision_many(q), expected)
     # fewer than the batch threshold go through the loop: the same answers
@@ -184,8 +164,7 @@ def test_cache_rebuilt_when_model_changes(tmp_path: Path) -> None:
 
 
 def test_cache_key_covers_every_input(tmp_path: Path) -> None:
-    path = tmp_path / "tiny.xml"
-    path.write_text(TINY.format(x=0.5))
+    path = write_mjcf(tmp_path, TINY.format(x=0.5), "tiny.xml")
     keys = {
         Scene.from_file(path, joints=["a", "b"]).world(3).cache_key(),
         Scene.from_file(path, joints=["b", "a"]).world(3).cache_key(),
@@ -274,29 +253,31 @@ def test_resolution_too_big_for_memory(tmp_path: Path) -> None:
 # -- the shipped no-path scene ------------------------------------------------------------
 
 
-def test_no_path_scene_is_disconnected(tmp_path: Path) -> None:
-    scene = Scene.from_file(NO_PATH_SCENE)
+def free_components(path: Path, cache_dir: Path) -> tuple[np.ndarray, Cell, Cell]:
+    """The 26-connected Free components of a scene's eagerly classified 32^3 grid (the
+    reference: scipy's labelling), and its start and goal keyframes' cells."""
+    scene = Scene.from_file(path)
     resolution = 5
-    occ = scene.world(resolution, lazy=False, cache_dir=tmp_path).occupancy()
+    occ = scene.world(resolution, lazy=False, cache_dir=cache_dir).occupancy()
     labels, _ = ndimage.label(~occ, structure=np.ones((3, 3, 3)))
     start = scene.cell(scene.keyframe("start"), resolution)
     goal = scene.cell(scene.keyframe("goal"), resolution)
+    return labels, start, goal
+
+
+def test_no_path_scene_is_disconnected(tmp_path: Path) -> None:
+    labels, start, goal = free_components(NO_PATH_SCENE, tmp_path)
     assert labels[start] > 0 and labels[goal] > 0
     assert labels[start] != labels[goal]
     # the goal's component is a small pocket: the upper arm threaded through the ring
-    assert (labels == labels[goal]).sum() < 0.05 * occ.size < (labels == labels[start]).sum()
+    assert (labels == labels[goal]).sum() < 0.05 * labels.size < (labels == labels[start]).sum()
 
 
 def test_other_scenes_connect_start_and_goal(tmp_path: Path) -> None:
     for path in SCENES:
         if path == NO_PATH_SCENE:
             continue
-        scene = Scene.from_file(path)
-        resolution = 5
-        occ = scene.world(resolution, lazy=False, cache_dir=tmp_path).occupancy()
-        labels, _ = ndimage.label(~occ, structure=np.ones((3, 3, 3)))
-        start = scene.cell(scene.keyframe("start"), resolution)
-        goal = scene.cell(scene.keyframe("goal"), resolution)
+        labels, start, goal = free_components(path, tmp_path)
         assert labels[start] == labels[goal] > 0, path.name
 
 

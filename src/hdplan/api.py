@@ -15,6 +15,7 @@ import numpy.typing as npt
 from hdplan.errors import InvalidOption, InvalidProblem, TimeLimitReached, UnknownName
 from hdplan.grid import validate_cell
 from hdplan.planners import PLANNERS, Problem, Trace
+from hdplan.refine import with_refined_path
 from hdplan.result import PlanResult, Status
 from hdplan.sensing import Sensor
 from hdplan.world import ArrayWorld, World
@@ -140,7 +141,6 @@ def _refined(result: PlanResult, problem: Problem, sensor: Sensor, refine: bool)
     """The result with its learned path when asked for and successful."""
     if not (refine and result.success):
         return result
-    from hdplan.refine import with_refined_path
 
     return with_refined_path(result, problem, sensor)
 

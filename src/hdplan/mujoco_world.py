@@ -31,6 +31,7 @@ from hdplan.batching import BATCH_SIZE
 from hdplan.certify import check_cells
 from hdplan.errors import InvalidOption, TimeLimitReached
 from hdplan.files import atomic_output
+from hdplan.grid import Cell
 from hdplan.jointgrid import JointGrid
 
 if TYPE_CHECKING:
@@ -46,8 +47,6 @@ MEMORY_SHARE = 0.25
 
 # Seconds between progress lines when stderr is not a terminal (progress_lines).
 PROGRESS_EVERY = 10.0
-
-Cell = tuple[int, ...]
 
 
 def default_cache_dir() -> Path:

@@ -15,12 +15,18 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+import numpy.typing as npt
+
+import hdplan.render as hr
 from hdplan.errors import InvalidOption
 from hdplan.files import write_text
+from hdplan.grid import in_grid
+from hdplan.planners import PLANNERS
 from hdplan.render._files import PICTURE_SUFFIXES
 from hdplan.render.video import VIDEO_SUFFIXES
 from hdplan.result import PlanResult
-from hdplan.targets import MapTarget, SceneTarget, Target, models_dir, scene_name
+from hdplan.targets import MapTarget, SceneTarget, Target, load_target, models_dir, scene_name
 
 if TYPE_CHECKING:
     from hdplan.render import CameraSpec
@@ -29,6 +35,9 @@ FORMAT = "hdplan-result/1"
 
 # What a video or strip can replay: the selected path, the whole motion, the learned path.
 SHOW = ("path", "motion", "refined")
+
+# A map picture is at least this wide [px]: a small map gets several pixels a cell.
+PICTURE_MIN_PX = 512
 
 #: The suffixes each kind of output may be written as (the format follows the suffix).
 OUTPUT_SUFFIXES: dict[str, tuple[str, ...]] = {
@@ -339,8 +348,6 @@ def check_render_length(
 
 def _result_target(doc: Mapping[str, Any]) -> Target:
     """Rebuild the target a result document was planned on."""
-    from hdplan.targets import load_target
-
     src = doc["source"]
     if src.get("kind") == "scene":
         res = src.get("resolution")
@@ -395,8 +402,6 @@ def _check_result(doc: Mapping[str, Any], result: PlanResult, target: Target) ->
       Warnings: the source file or its compiled model changed since the result
       was written (the replay may then show collisions).
     """
-    from hdplan.grid import in_grid
-
     shape = tuple(int(n) for n in target.world.shape)
     if tuple(result.shape) != shape:
         raise InvalidOption(
@@ -480,8 +485,6 @@ def render_outputs(
             f"the result has no {show} to replay (status {result.status.value}){hint}"
         )
 
-    import hdplan.render as hr
-
     if wants_arm:
         hr.select_backend(gl)
         assert isinstance(target, SceneTarget)  # check_outputs refused maps
@@ -539,29 +542,35 @@ def render_outputs(
         )
         written.append(Path(cspace))
     if picture is not None:
-        occ = target.full_occupancy(progress=progress)
-        hr.save_map_picture(
-            occ,
-            result.path,
-            result.visited,
-            picture,
-            motion_cells=result.motion if _sensor_based(result.planner) else (),
-            motion_heat=_sensor_based(result.planner),
-            heat_width=hr.heat_width(occ.shape),
-            scale=_picture_scale(occ.shape),
-        )
+        save_result_picture(target.full_occupancy(progress=progress), result, picture)
         written.append(Path(picture))
     return written
 
 
+def save_result_picture(
+    occupancy: npt.NDArray[np.bool_], result: PlanResult, path: str | os.PathLike[str]
+) -> npt.NDArray[np.uint8]:
+    """A Fig. 2-6 style picture of one result on its 2-D map: Obs, the visited cells,
+    the robot's motion (sensor-based planners only, coloured by how often it passed
+    each cell) and the path; returns the image."""
+    return hr.save_map_picture(
+        occupancy,
+        result.path,
+        result.visited,
+        path,
+        motion_cells=result.motion if _sensor_based(result.planner) else (),
+        motion_heat=_sensor_based(result.planner),
+        heat_width=hr.heat_width(occupancy.shape),
+        scale=_picture_scale(occupancy.shape),
+    )
+
+
 def _sensor_based(planner: str) -> bool:
     """Whether a result's motion is a robot's real motion (not an executed path)."""
-    from hdplan.planners import PLANNERS
-
     spec = PLANNERS.get(planner)
     return spec is not None and spec.sensor_based
 
 
 def _picture_scale(shape: Sequence[int]) -> int:
-    """Pixels per cell so that a map picture is at least ~512 pixels wide."""
-    return max(1, 512 // max(shape))
+    """Pixels per cell so that a map picture is at least ~PICTURE_MIN_PX wide."""
+    return max(1, PICTURE_MIN_PX // max(shape))

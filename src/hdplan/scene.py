@@ -59,12 +59,11 @@ from hdplan import units
 from hdplan.batching import BATCH_SIZE, BATCH_THRESHOLD, MIN_BATCH, usable_cpus
 from hdplan.certify import Certifier
 from hdplan.errors import InvalidOption, InvalidProblem, SceneError, UnknownName
+from hdplan.grid import Cell
 from hdplan.jointgrid import RANGE_TOL, JointGrid, check_resolution, wrap_periodic
 from hdplan.mujoco_world import MujocoWorld
 
 __all__ = ["BATCH_SIZE", "BATCH_THRESHOLD", "DEFAULT_NUM_JOINTS", "Scene", "hinge_ids", "wrap_deg"]
-
-Cell = tuple[int, ...]
 
 # Default number of planning joints: the first three hinges (the paper's 3-D arm).
 DEFAULT_NUM_JOINTS = 3

@@ -24,6 +24,14 @@ import numpy as np
 
 from hdplan.backtrack import STEP_BACK
 from hdplan.files import atomic_output, write_text
+from hdplan.reproduce.relations import (
+    PAPER_TABLE1,
+    PAPER_TABLE2,
+    RELATIONS,
+    Numbers,
+    check_relations,
+)
+from hdplan.tables import markdown_head, markdown_row
 
 METRICS = ("N", "S", "P", "checks", "time")
 #: Derived per run: S/P, how far the robot moved per unit of the path it selected
@@ -39,6 +47,14 @@ BACKTRACK_METRICS = (
     "switch_walk_median",
     "switch_gain_median",
 )
+
+# The columns of the two Markdown tables of Summary.markdown.
+PLANNER_COLUMNS = ("family", "planner", "runs", "success", "N", "S", "P", "checks",
+                   "time [s]", "S/P")  # fmt: skip
+RELATION_COLUMNS = ("family", "relation", "held", "ratio: median [IQR]", "paper")
+
+# The ratio plot is logarithmic: smaller ratios are drawn at this one (a 0 would vanish).
+MIN_PLOTTED_RATIO = 1e-3
 
 
 @dataclasses.dataclass(frozen=True)
@@ -135,14 +151,13 @@ class Summary:
             "",
             "Per family and planner, over the successful runs: median [lower\u2013upper quartile].",
             "",
-            "| family | planner | runs | success | N | S | P | checks | time [s] | S/P |",
-            "|---|---|--:|--:|--:|--:|--:|--:|--:|--:|",
+            *markdown_head(PLANNER_COLUMNS, left=2),
         ]
         for p in self.planners:
             label = p.label + (f" ({p.options})" if p.options else "")
             cells = [p.metrics[m].text() for m in (*METRICS, *RATIO_METRICS)]
             rate = f"{100 * p.successes / p.runs:.0f} %" if p.runs else "\u2013"
-            out.append(f"| {p.family} | {label} | {p.runs} | {rate} | " + " | ".join(cells) + " |")
+            out.append(markdown_row([p.family, label, p.runs, rate, *cells]))
         walked = _walked(self)
         if walked:
             out += [
@@ -150,17 +165,26 @@ class Summary:
                 "Where the sensor-based planners' S goes (their motion, `hdplan.backtrack`): "
                 "the shares of S walked back over known cells and in front switches (walks back "
                 f"longer than {STEP_BACK:g} cells), front switches per run, and per run the "
-                "median switch "
-                "length and h gained by it [cells]: median [IQR] over the runs.",
+                "median switch length and h gained by it [cells]: median [IQR] over the runs.",
                 "",
-                "| family | planner | S/P | S_back/S | S_switch/S | switches | walk per switch "
-                "| h gained per switch |",
-                "|---|---|--:|--:|--:|--:|--:|--:|",
+                *markdown_head(
+                    [
+                        "family",
+                        "planner",
+                        "S/P",
+                        "S_back/S",
+                        "S_switch/S",
+                        "switches",
+                        "walk per switch",
+                        "h gained per switch",
+                    ],
+                    left=2,
+                ),
             ]
             for p in walked:
                 label = p.label + (f" ({p.options})" if p.options else "")
                 cells = [p.metrics[m].text() for m in ("S/P", *BACKTRACK_METRICS)]
-                out.append(f"| {p.family} | {label} | " + " | ".join(cells) + " |")
+                out.append(markdown_row([p.family, label, *cells]))
         if not any(r.problems for r in self.relations):
             return "\n".join(out) + "\n"
         out += [
@@ -169,8 +193,7 @@ class Summary:
             "where every row it compares reached the goal; the ratio (left/right; for "
             '"P(A*) shortest": the next shortest P over P(A*)) as median [IQR].',
             "",
-            "| family | relation | held | ratio: median [IQR] | paper |",
-            "|---|---|--:|--:|--:|",
+            *markdown_head(RELATION_COLUMNS, left=2),
         ]
         for r in self.relations:
             if not r.problems:
@@ -181,7 +204,7 @@ class Summary:
                 paper = "\u2013"
             else:
                 paper = f"{r.paper_ratio:.2f}, {'held' if r.paper_held else 'failed'}"
-            out.append(f"| {fam} | {r.relation} | {held} | {r.quartiles.text()} | {paper} |")
+            out.append(markdown_row([fam, r.relation, held, r.quartiles.text(), paper]))
         return "\n".join(out) + "\n"
 
     def to_dict(self) -> dict[str, Any]:
@@ -226,14 +249,6 @@ def _options_text(options: Mapping[str, Any]) -> str:
 
 def summarize(rows: Sequence[Mapping[str, Any]]) -> Summary:
     """The statistics of a sweep's rows (one row per key: a repeated key counts once)."""
-    from hdplan.reproduce.relations import (
-        PAPER_TABLE1,
-        PAPER_TABLE2,
-        RELATIONS,
-        Numbers,
-        check_relations,
-    )
-
     unique: dict[str, Mapping[str, Any]] = {}
     for r in rows:
         unique.setdefault(str(r["key"]), r)
@@ -334,7 +349,7 @@ def plot_ratios(summary: Summary, out_path: str | os.PathLike[str]) -> Path:
         if not rels:
             ax.set_axis_off()
             continue
-        data = [np.clip(r.ratios, 1e-3, None) for r in rels]
+        data = [np.clip(r.ratios, MIN_PLOTTED_RATIO, None) for r in rels]
         ax.boxplot(
             data, orientation="horizontal", whis=(5, 95), showfliers=True, flierprops={"ms": 2}
         )

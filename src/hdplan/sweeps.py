@@ -50,10 +50,18 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
-from hdplan import maps, units
+from hdplan import maps, peers, units
+from hdplan.api import plan
 from hdplan.backtrack import backtracking
-from hdplan.errors import HdplanError, InvalidOption, InvalidProblem
+from hdplan.cluster import dask_client
+from hdplan.errors import HdplanError, InvalidOption, InvalidProblem, UnknownName
 from hdplan.grid import Cell, distance, segment_step
+from hdplan.peers import PEER_NAMES, peer
+from hdplan.planners import PLANNERS
+from hdplan.planners.base import option_names
+from hdplan.sweep_summary import summarize, write_summary
+from hdplan.targets import _scenario_file, resolve
+from hdplan.world import ArrayWorld, World
 
 if TYPE_CHECKING:
     from distributed import Client
@@ -88,8 +96,6 @@ def expand_targets(specs: Sequence[str]) -> list[Path]:
       InvalidProblem: No target given, or a glob that matches nothing.
       SceneError: A name that is neither a file nor a shipped scene.
     """
-    from hdplan.targets import resolve
-
     if not specs:
         raise InvalidProblem("no target given: name maps, scenes or globs (e.g. maps/*.png)")
     out: list[Path] = []
@@ -163,8 +169,6 @@ class SweepProblem:
 
 def scenario_file(map_path: Path) -> Path:
     """The Moving AI scenario file beside a map (``<map>.scen`` or ``<map>.3dscen``)."""
-    from hdplan.targets import _scenario_file
-
     return _scenario_file(map_path)
 
 
@@ -248,6 +252,11 @@ def segment_hits(
     return int(np.count_nonzero(obs[1:] & ~obs[:-1]))
 
 
+# random_pairs draws and checks this many candidate pairs at a time (one batched
+# collision check each); the seed fixes the order, so results do not depend on it.
+PAIR_BATCH = 256
+
+
 def random_pairs(
     shape: tuple[int, ...],
     is_obs: Callable[[npt.NDArray[np.intp]], npt.NDArray[np.bool_]],
@@ -278,7 +287,7 @@ def random_pairs(
     out: list[SweepProblem] = []
     tries = 0
     while len(out) < n and tries < max_tries:
-        batch = 256
+        batch = PAIR_BATCH
         tries += batch
         cand = rng.integers(0, hi, size=(batch, 2, len(shape)))
         obs = is_obs(cand.reshape(-1, len(shape)).astype(np.intp)).reshape(batch, 2)
@@ -336,8 +345,6 @@ def option_grid(
       UnknownName: A planner not in the registry.
       InvalidOption: An empty planner list, or an option no chosen planner takes.
     """
-    from hdplan.errors import UnknownName
-
     known = _option_names()
     if not planners:
         raise InvalidOption(f"no planner named; choose from {', '.join(known)}")
@@ -366,12 +373,8 @@ def _option_names() -> dict[str, tuple[str, ...]]:
     """Every planner a sweep runs, with the options it takes: the registry's planners
     (:data:`hdplan.PLANNERS`) and OMPL's (:data:`hdplan.peers.PEER_NAMES`, scenes only;
     their option ``seed``, OMPL's random seed)."""
-    from hdplan.peers import PEERS
-    from hdplan.planners import PLANNERS
-    from hdplan.planners.base import option_names
-
     names = {n: spec.option_names for n, spec in PLANNERS.items()}
-    names.update({n: option_names(p.options) for n, p in PEERS.items()})
+    names.update({n: option_names(p.options) for n, p in peers.PEERS.items()})
     return names
 
 
@@ -387,16 +390,12 @@ def _default_grid() -> dict[str, tuple[Any, ...]]:
 
 def is_peer(planner: str) -> bool:
     """Whether a sweep's planner is one of OMPL's (:mod:`hdplan.peers`)."""
-    from hdplan.peers import PEER_NAMES
-
     return planner in PEER_NAMES
 
 
 def label_of(planner: str, options: Mapping[str, Any]) -> str:
     """The paper's row label ("BF", "A*", "Class1 CW", "HD-I"), or the planner's name."""
     if is_peer(planner):
-        from hdplan.peers import peer
-
         return peer(planner).label
     from hdplan.planners import PLANNERS
     from hdplan.planners.base import compared_fields
@@ -518,8 +517,6 @@ def build_tasks(
     Planners that do not apply to a target's dimension (Class1 in 3-D) are left out
     for that target (and said so through ``log``).
     """
-    from hdplan.planners import PLANNERS
-
     tasks: list[Task] = []
     for t in targets:
         path = Path(t).resolve()
@@ -530,6 +527,7 @@ def build_tasks(
             h = file_hash(path)
             problems = _map_problems(path, occ, source, corner_cutting)
         else:
+            # Local: hdplan.scene imports mujoco, which reads MUJOCO_GL once.
             from hdplan.scene import Scene
 
             kind, settings, res = "scene", scene or SceneSettings(), resolution
@@ -673,6 +671,7 @@ def _loaded(task: Task) -> Any:
         if task.kind == "map":
             got = maps.load(task.target)
         else:
+            # Local: hdplan.scene imports mujoco, which reads MUJOCO_GL once.
             from hdplan.scene import Scene
 
             s = task.scene or SceneSettings()
@@ -731,10 +730,6 @@ def run_task(task: Task) -> dict[str, Any]:
 
 def _run_planner(task: Task, loaded: Any) -> dict[str, Any]:
     """One run of a registry planner on a fresh world of the loaded map or scene."""
-    from hdplan.api import plan
-    from hdplan.planners import PLANNERS
-    from hdplan.world import ArrayWorld, World
-
     world: World
     if task.kind == "map":
         world = ArrayWorld(loaded)
@@ -773,8 +768,6 @@ def _run_peer(task: Task, scene: Any) -> dict[str, Any]:
     P is the path's length in the grid's cell metric; ``checks`` counts planning
     and simplifying; ``dense_ok`` is the dense re-check of :func:`hdplan.peers.dense_check`.
     """
-    from hdplan import peers
-
     assert task.resolution is not None
     q = scene.grid(task.resolution).centres([task.problem.start, task.problem.goal])
     r = peers.plan_peer(
@@ -1047,8 +1040,6 @@ def _run_todo(
     """Run the tasks, appending each row to f; the number of Dask workers (0: here)."""
     from tqdm.auto import tqdm
 
-    from hdplan.cluster import dask_client
-
     n_workers = 0
     with tqdm(unit="run", desc="sweep", file=sys.stderr, smoothing=0.1, **bar_args) as bar:
 
@@ -1075,6 +1066,8 @@ def _run_todo(
 #: Batches are sized to take about this long on a worker [s] (at most 16 runs).
 BATCH_SECONDS = 0.5
 MAX_BATCH = 16
+# A run faster than this [s] is batched as if it took this long (no division by ~0).
+MIN_RUN_SECONDS = 1e-4
 
 
 def batch_size(recent: Sequence[float]) -> int:
@@ -1089,7 +1082,7 @@ def batch_size(recent: Sequence[float]) -> int:
     if not ts:
         return 1
     med = float(np.median(ts))
-    return max(1, min(MAX_BATCH, int(BATCH_SECONDS / max(med, 1e-4))))
+    return max(1, min(MAX_BATCH, int(BATCH_SECONDS / max(med, MIN_RUN_SECONDS))))
 
 
 def run_batch(tasks: Sequence[Task]) -> list[dict[str, Any]]:
@@ -1247,7 +1240,5 @@ def sweep(
         progress=progress,
     )
     if summary:
-        from hdplan.sweep_summary import summarize, write_summary
-
         write_summary(out, summarize(read_rows(out).rows))
     return report

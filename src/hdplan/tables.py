@@ -7,10 +7,11 @@ import dataclasses
 import io
 import itertools
 import json
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any, TypeAlias
 
 from hdplan.api import plan
+from hdplan.errors import InvalidOption, UnknownName
 from hdplan.planners import PLANNERS, PlannerSpec
 from hdplan.planners.base import compared_fields
 from hdplan.result import PlanResult
@@ -51,8 +52,6 @@ def planner_entries(spec: PlannerSpec) -> list[Entry]:
 
 def entries_from_names(names: Sequence[str], ndim: int) -> list[Entry]:
     """Entries for planner names ("class1" expands to both directions)."""
-    from hdplan.errors import InvalidOption, UnknownName
-
     if not names:
         raise InvalidOption(f"no planner named; choose from {', '.join(PLANNERS)}")
     out: list[Entry] = []
@@ -79,6 +78,7 @@ def compare(
     time_limit: float | None = None,
     refine: bool = False,
     options: Mapping[str, Any] | None = None,
+    on_result: Callable[[Entry, PlanResult], None] | None = None,
 ) -> list[tuple[Entry, PlanResult]]:
     """Run each entry on the same problem (each with a fresh sensor).
 
@@ -90,6 +90,8 @@ def compare(
       eager: Model-based planners (BF, A*) plan on the fully classified grid.
       refine: Also find each sensor-based planner's learned path (P_refined):
         the shortest path through the cells it sensed as Free.
+      on_result: Called with each entry and its result as soon as it is planned
+        (progress lines).
     """
     out = []
     given = {"alpha": alpha, "lookahead": lookahead, **(options or {})}
@@ -112,6 +114,8 @@ def compare(
             **opts,
         )
         out.append((e, res))
+        if on_result is not None:
+            on_result(e, res)
     return out
 
 
@@ -194,13 +198,24 @@ def format_text(results: Sequence[tuple[Entry, Result]], *, extra: Extra | None 
     return "\n".join(out)
 
 
+def markdown_row(cells: Iterable[object]) -> str:
+    """One row of a GitHub Markdown table."""
+    return "| " + " | ".join(str(c) for c in cells) + " |"
+
+
+def markdown_head(columns: Sequence[str], *, left: int) -> list[str]:
+    """A GitHub Markdown table's header row and rule: the first ``left`` columns
+    aligned left, the others right."""
+    return [markdown_row(columns), "|" + "---|" * left + "--:|" * (len(columns) - left)]
+
+
 def format_markdown(results: Sequence[tuple[Entry, Result]], *, extra: Extra | None = None) -> str:
     """A GitHub Markdown table."""
     table_rows = rows(results, extra=extra)
     cols = _columns(table_rows)
-    out = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    out = markdown_head(cols, left=len(cols))
     for r in table_rows:
-        out.append("| " + " | ".join(_fmt(r.get(c)) for c in cols) + " |")
+        out.append(markdown_row(_fmt(r.get(c)) for c in cols))
     return "\n".join(out) + "\n"
 
 

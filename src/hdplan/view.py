@@ -31,6 +31,7 @@ import numpy.typing as npt
 
 from hdplan.errors import InvalidOption, ViewerError
 from hdplan.playback import Playback
+from hdplan.render.replay import grid_trajectory, qpos_from_q
 from hdplan.result import PlanResult
 from hdplan.targets import SceneTarget, Target
 
@@ -77,8 +78,6 @@ def playback_from_result(
     Raises:
       InvalidOption: Not a scene, a bad ``show`` or speed, or nothing to replay.
     """
-    from hdplan.render.replay import grid_trajectory, qpos_from_q
-
     if not isinstance(target, SceneTarget):
         raise InvalidOption("view shows an arm: the result must be planned on an MJCF scene")
     if show not in ("path", "motion", "refined"):
@@ -191,6 +190,7 @@ def serve(
     """
     host = check_address(host, port)
     try:
+        # Local: hdplan.studio imports mujoco, which reads MUJOCO_GL once.
         from hdplan import studio
     except (ImportError, AttributeError) as e:
         raise ViewerError(

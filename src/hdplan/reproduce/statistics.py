@@ -29,7 +29,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from hdplan.reproduce._common import Log, _quiet
+from hdplan.benchmarks import benchmarks_dir
+from hdplan.cluster import dask_client
+from hdplan.reproduce._common import Log, _quiet, _repo_relative, prose
 from hdplan.reproduce.paper_map import (
     PAPER_MAP_GOAL,
     PAPER_MAP_START,
@@ -37,11 +39,29 @@ from hdplan.reproduce.paper_map import (
     paper_map_path,
     save_map_png,
 )
+from hdplan.reproduce.relations import RELATIONS
+from hdplan.sweep_summary import summarize, write_summary
+from hdplan.sweeps import (
+    ProblemSource,
+    SweepProblem,
+    Task,
+    build_tasks,
+    option_grid,
+    read_rows,
+    run_tasks,
+)
+from hdplan.tables import markdown_head, markdown_row
+from hdplan.targets import shipped_scenes
 
 if TYPE_CHECKING:
     from distributed import Client
 
-    from hdplan.sweeps import Task
+
+def _default_cache_dir() -> Path:
+    # Local: hdplan.mujoco_world imports mujoco, which reads MUJOCO_GL once.
+    from hdplan.mujoco_world import default_cache_dir
+
+    return default_cache_dir()
 
 
 @dataclasses.dataclass(frozen=True)
@@ -104,9 +124,6 @@ def random_maps(folder: Path, seeds: Sequence[int], client: Client | None) -> li
 
 def table1_tasks(scale: Scale, maps_dir: Path, client: Client | None) -> list[Task]:
     """Table 1's sweep: random maps corner to corner, paper512 pairs, Moving AI samples."""
-    from hdplan.reproduce.maze import benchmarks_dir
-    from hdplan.sweeps import ProblemSource, SweepProblem, build_tasks, option_grid
-
     grid = option_grid(list(TABLE1_PLANNERS), {})
     corners = SweepProblem("corners", PAPER_MAP_START, PAPER_MAP_GOAL, {"rule": "corners"})
     seeds = [scale.seed + k for k in range(scale.maps)]
@@ -152,9 +169,6 @@ def why_tasks(scale: Scale, maps_dir: Path, client: Client | None) -> list[Task]
 
 def table2_tasks(scale: Scale) -> list[Task]:
     """Table 2's sweep: random pairs with at least one hit on each shipped scene, 128^3."""
-    from hdplan.sweeps import ProblemSource, build_tasks, option_grid
-    from hdplan.targets import shipped_scenes
-
     return build_tasks(
         shipped_scenes(),
         ProblemSource(
@@ -188,17 +202,12 @@ def run_statistics(
     Returns:
       Table number -> {"rows": path, "summary": the Summary, "report": SweepReport}.
     """
-    from hdplan.cluster import dask_client
-    from hdplan.mujoco_world import default_cache_dir
-    from hdplan.sweep_summary import summarize, write_summary
-    from hdplan.sweeps import read_rows, run_tasks
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     done: dict[str, Any] = {}
     with dask_client(scheduler=scheduler, workers=workers) as client:
         for k in tables:
-            maps_dir = default_cache_dir() / "paper-maps"
+            maps_dir = _default_cache_dir() / "paper-maps"
             if k == 1:
                 tasks = table1_tasks(scale, maps_dir, client)
             elif k == 2:
@@ -219,34 +228,22 @@ def run_statistics(
 #: The parts of :func:`run_statistics`: the two tables and the alpha sweep.
 PART_FILES = {1: "table1", 2: "table2", 3: "why"}
 
-_WHAT = {
-    1: "Table 1 (2-D, 512 x 512 and Moving AI maps; BF, A*, Class1 CW/CCW, HD-I at "
-    "alpha = 0.03; corner cutting)",
-    2: "Table 2 (3-DOF arm, 128^3 C-space, planned lazily; BF, A*, HD-I at alpha = 0.5)",
-    3: "Where HD-I's S goes (Table 1's random maps and paper512 pairs; HD-I at alpha = "
-    + ", ".join(f"{a:g}" for a in WHY_ALPHAS)
-    + ")",
-}
-
 
 def statistics_markdown(done: dict[str, Any], scale: Scale) -> str:
     """The tables' summaries as one Markdown document (the README's statistics section)."""
     parts = [
-        f"Sweep size: {scale.name} ({scale.maps} random maps, {scale.pairs} pairs on "
-        f"paper512, {scale.maze} maze and {scale.arena} arena scenarios, "
-        f"{scale.scene_pairs} pairs per scene; seed {scale.seed}).",
+        prose("statistics_size", **dataclasses.asdict(scale)),
         "",
-        "Each cell: held in X % of the problems (where every row it compares reached the "
-        "goal): median ratio [lower\u2013upper quartile]. The paper: held, at its ratio.",
+        prose("statistics_cells"),
         "",
         relations_table([d["summary"] for k, d in done.items() if k != "3"]),
     ]
     for k, d in done.items():
         rep = d["report"]
         parts += [
-            f"#### {_WHAT[int(k)]}",
+            "#### " + _what(int(k)),
             "",
-            f"`{_rel(d['rows'])}`: {rep.total} runs.",
+            prose("statistics_runs", rows=_rel(d["rows"]), total=rep.total),
             "",
             d["summary"].markdown(),
             f"![{'where S goes' if k == '3' else 'ratios'}]"
@@ -256,23 +253,26 @@ def statistics_markdown(done: dict[str, Any], scale: Scale) -> str:
     return "\n".join(parts)
 
 
-def _rel(p: Path) -> Path:
-    from hdplan.reproduce._common import _repo_relative
+def _what(part: int) -> str:
+    """The heading of a part of :func:`run_statistics` (:data:`PART_FILES`)."""
+    if part == 3:
+        return prose("statistics_why", alphas=", ".join(f"{a:g}" for a in WHY_ALPHAS))
+    return prose(f"statistics_table{part}")
 
+
+def _rel(p: Path) -> Path:
     return _repo_relative(p)
 
 
 def relations_table(summaries: Sequence[Any]) -> str:
     """One Markdown table: a row per relation, a column per family (held %, median
     ratio [IQR]), and the paper's ratio for each table."""
-    from hdplan.reproduce.relations import RELATIONS
-
     cols: list[tuple[str, Any]] = []
     for s in summaries:
         for fam in dict.fromkeys(r.family for r in s.relations):
             cols.append((fam, s))
     head = ["relation", *[f"{fam}" for fam, _ in cols], "paper (T1; T2)"]
-    lines = ["| " + " | ".join(head) + " |", "|---|" + "--:|" * (len(head) - 1)]
+    lines = markdown_head(head, left=1)
     for spec in RELATIONS:
         cells = [spec.text]
         papers: dict[str, str] = {}
@@ -290,5 +290,5 @@ def relations_table(summaries: Sequence[Any]) -> str:
             if r.paper_ratio is not None:
                 papers.setdefault(str(id(s)), f"{r.paper_ratio:.2f}")
         cells.append("; ".join(papers.values()) or "\u2013")
-        lines.append("| " + " | ".join(cells) + " |")
+        lines.append(markdown_row(cells))
     return "\n".join(lines) + "\n"
