@@ -257,7 +257,7 @@ def _what(part: int) -> str:
     """The heading of a part of :func:`run_statistics` (:data:`PART_FILES`)."""
     if part == 3:
         return prose("statistics_why", alphas=", ".join(f"{a:g}" for a in WHY_ALPHAS))
-    return prose(f"statistics_table{part}")
+    return prose("statistics_table1") if part == 1 else prose("statistics_table2")
 
 
 def _rel(p: Path) -> Path:
