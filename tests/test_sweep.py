@@ -416,3 +416,13 @@ def test_ompl_planners_join_a_scene_sweep_and_are_left_out_on_maps(tmp_path: Pat
         assert r["dense_ok"] in (True, False)
     assert any("rrtconnect left out" in s for s in said)
     assert report is not None
+
+
+def test_scene_families_keep_two_scene_xml_files_apart() -> None:
+    """models/arm6/scene.xml is family "arm6", not the default scene's "scene"."""
+    from hdplan.sweeps import family_of
+
+    assert family_of(MODELS / "hd_arm" / "scene.xml") == "scene"
+    assert family_of(MODELS / "arm6" / "scene.xml") == "arm6"
+    assert family_of(MODELS / "hd_arm" / "scene_mesh.xml") == "scene_mesh"
+    assert family_of(Path("maps/random-0042.png")) == "random"

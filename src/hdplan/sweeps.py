@@ -60,7 +60,7 @@ from hdplan.peers import PEER_NAMES, peer
 from hdplan.planners import PLANNERS
 from hdplan.planners.base import option_names
 from hdplan.sweep_summary import summarize, write_summary
-from hdplan.targets import _scenario_file, resolve
+from hdplan.targets import _scenario_file, resolve, scene_name
 from hdplan.world import ArrayWorld, World
 
 if TYPE_CHECKING:
@@ -122,8 +122,12 @@ def family_of(path: Path) -> str:
     """A target's family: its file stem less trailing digits and separators.
 
     ``random-0042.png`` and ``random-0043.png`` are family ``random``; a stem that is
-    only digits keeps its folder's name.
+    only digits keeps its folder's name. A scene's family is its short name
+    (:func:`hdplan.targets.scene_name`: ``models/arm6/scene.xml`` is ``arm6``, not
+    the default scene's ``scene``).
     """
+    if path.suffix.lower() == ".xml":
+        return scene_name(path)
     stem = re.sub(r"([-_.]*\d+)+$", "", path.stem)
     return stem or path.parent.name or path.stem
 
@@ -448,7 +452,8 @@ class Task:
 
     @property
     def name(self) -> str:
-        return Path(self.target).stem
+        p = Path(self.target)
+        return scene_name(p) if self.kind == "scene" else p.stem
 
     def identity(self) -> dict[str, Any]:
         """What decides the run's outcome (the key hashes it)."""
