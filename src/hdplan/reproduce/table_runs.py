@@ -21,10 +21,11 @@ import numpy as np
 import numpy.typing as npt
 
 import hdplan.render as hr
+from hdplan.backtrack import STEP_BACK, backtracking
 from hdplan.files import atomic_output, write_text
 from hdplan.grid import Cell, distance
 from hdplan.outputs import save_result_picture
-from hdplan.reproduce._common import NONE, BoolGrid, Log, _num, prose
+from hdplan.reproduce._common import NONE, BoolGrid, Log, _num, default_out_dir, prose
 from hdplan.reproduce.relations import (
     MUCH,
     PAPER_ALPHA,
@@ -236,9 +237,56 @@ def _share(n: float, free: int | None) -> str:
     return f"{100 * n / free:.1f} %" if free else "?"
 
 
-def explain(run: TableRun) -> list[str]:
-    """For each failed relation, the measured numbers that say why it failed."""
-    out = []
+@dataclasses.dataclass(frozen=True)
+class SweepStats:
+    """What the statistics sweeps measured (their ``*.summary.json``), to set one
+    problem's failed relation beside its family's hold-rate and HD-I's S split.
+
+    Attributes:
+      relations: (family, relation text) -> the summary's relation entry.
+      planners: (family, planner label, options text) -> metric quartiles, from the
+        alpha sweep (part 3) and the tables.
+      size: The sweep size read ("full" or "reduced").
+    """
+
+    relations: Mapping[tuple[str, str], Mapping[str, Any]]
+    planners: Mapping[tuple[str, str, str], Mapping[str, Any]]
+    size: str
+
+    @classmethod
+    def load(cls, folder: Path) -> SweepStats | None:
+        """The summaries in ``folder`` (full size if there, else reduced), or None."""
+        for size in ("full", "reduced"):
+            files = sorted(folder.glob(f"*-{size}.summary.json"))
+            if not files:
+                continue
+            rels: dict[tuple[str, str], Mapping[str, Any]] = {}
+            plans: dict[tuple[str, str, str], Mapping[str, Any]] = {}
+            for f in files:
+                doc = json.loads(f.read_text())
+                for r in doc["relations"]:
+                    if r["problems"] and not r["variant"]:
+                        rels[(r["family"], r["relation"])] = r
+                for p in doc["planners"]:
+                    plans[(p["family"], p["label"], p["options"])] = p["metrics"]
+            return cls(rels, plans, size)
+        return None
+
+
+def _family(run: TableRun) -> str:
+    """The sweep family of a worked example: ``table1_paper`` -> ``paper``."""
+    return run.key.split("_", 1)[1]
+
+
+def explain(run: TableRun, sweep: SweepStats | None = None) -> list[str]:
+    """For each failed relation, the measured numbers that say why it failed: this
+    problem's and its family's hold-rate in the statistics sweep; the last failed
+    relation that involves HD-I also says where HD-I's S went (``sweep``: default,
+    the summaries under ``renders/tables/statistics``)."""
+    if sweep is None:
+        sweep = _sweep_stats()
+    out: list[str] = []
+    last_hdi: int | None = None  # the last failed relation with HD-I gets its S split
     free = run.info.get("free")
     pfree = PAPER_FREE[run.paper_table]
     d0 = float(run.info["d_start_goal"])
@@ -248,10 +296,71 @@ def explain(run: TableRun) -> list[str]:
         s = rel.spec
         text = _EXPLAIN.get((s.metric, s.left, s.op, s.right))
         if text is None:
-            out.append(prose("explain_failed", text=s.text, line=rel.line()))
-            continue
-        out.append(text(run, rel, free, pfree, d0))
+            parts = [prose("explain_failed", text=s.text, line=rel.line())]
+        else:
+            parts = [text(run, rel, free, pfree, d0)]
+        got = sweep.relations.get((_family(run), s.text)) if sweep else None
+        if got is not None and sweep is not None:
+            q = got["ratio"]
+            parts.append(prose(
+                "explain_sweep", held=100 * got["hold_rate"], n=got["problems"],
+                family=_family(run), median=q["median"], q1=q["q1"], q3=q["q3"],
+                size=sweep.size,
+            ))  # fmt: skip
+        out.append(" ".join(parts))
+        if "HD-I" in (s.left, s.right):
+            last_hdi = len(out) - 1
+    if last_hdi is not None and run.result("HD-I") is not None:
+        out[last_hdi] += " " + _hdi_split(run, sweep)
     return out
+
+
+def _sweep_stats() -> SweepStats | None:
+    return SweepStats.load(default_out_dir() / "statistics")
+
+
+def _hdi_split(run: TableRun, sweep: SweepStats | None) -> str:
+    """Where this run's HD-I S went, and at the sweep's alphas on the Table-1 maps."""
+    h = _r(run, "HD-I")
+    b = backtracking(h.motion, h.goal)
+    far = b.walks > STEP_BACK
+    alpha = h.options.get("alpha")
+    text = prose(
+        "explain_hdi_split", s=b.S, p=h.P, new=100 * b.S_new / b.S,
+        steps=int((~far).sum()), step_share=100 * float(b.walks[~far].sum()) / b.S,
+        switches=int(far.sum()), switch_share=100 * float(b.walks[far].sum()) / b.S,
+        walk=float(np.median(b.walks[far])) if far.any() else 0.0,
+        gain=float(np.median(b.gains[far])) if far.any() else 0.0, alpha=alpha,
+    )  # fmt: skip
+    if sweep is None:
+        return text
+    by_alpha = [
+        (a, m)
+        for (fam, label, opts), m in sweep.planners.items()
+        if fam == _family(run) and label == "HD-I" and (a := _alpha_of(opts)) is not None
+    ]
+    if len(by_alpha) >= 2:
+        by_alpha.sort(key=lambda am: am[0])
+        shares = ", ".join(
+            prose(
+                "explain_hdi_alpha",
+                alpha=a,
+                share=100 * m["S_switch/S"]["median"],
+                sp=m["S/P"]["median"],
+            )
+            for a, m in by_alpha
+            if m.get("S_switch/S", {}).get("n")
+        )
+        text += " " + prose("explain_hdi_sweep", family=_family(run), shares=shares)
+    return text
+
+
+def _alpha_of(options: str) -> float | None:
+    """alpha from a summary's options text ("alpha=0.03"), or None."""
+    for part in options.split(", "):
+        if part.startswith("alpha="):
+            return float(part.removeprefix("alpha="))
+    return None
 
 
 def _r(run: TableRun, label: str) -> PlanResult:
