@@ -1,7 +1,9 @@
 """The compiled fast paths give the same PlanResult as the plain Python/NumPy paths.
 
-Both paths stay in the code: HD-I's selection as a numba loop
-(:func:`hdplan.planners.hdi._select`) and as NumPy (:func:`~hdplan.planners.hdi._select_numpy`);
+Both paths stay in the code: HD-I's expansion on flat cell ids with the selection as a
+numba loop (:func:`hdplan.planners.hdi._search_flat`, :func:`~hdplan.planners.hdi._select`)
+and the plain loop on tuples with the selection in NumPy
+(:func:`~hdplan.planners.hdi._select_numpy`);
 A* and BF on a known grid as numba kernels and as the Python heap loop (the lazy
 path). Each test runs both on seeded random maps (2-D to 4-D, both corner rules,
 several alphas and look-aheads, maps without a path) and compares every field of
@@ -53,7 +55,8 @@ def _problem(
 def test_hdi_compiled_selection_matches_numpy(
     shape: tuple[int, ...], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """HD-I with the numba selection: same status, motion, path, N, S, P, checks."""
+    """HD-I on flat ids with the numba selection against the plain tuple loop with the
+    NumPy selection: same status, motion, path, N, S, P, checks."""
     statuses = set()
     for seed in range(SEEDS):
         occ, start, goal = _problem(seed, shape)
@@ -64,6 +67,7 @@ def test_hdi_compiled_selection_matches_numpy(
         fast = hdplan.plan(occ, start, goal, **kw)
         with monkeypatch.context() as m:
             m.setattr(hdi, "_select", hdi._select_numpy)
+            m.setattr(hdi, "_flat_ok", lambda sensor, periods: False)
             plain = hdplan.plan(occ, start, goal, **kw)
         assert _fields(fast) == _fields(plain), (seed, kw)
         statuses.add(fast.status)

@@ -21,6 +21,8 @@ from collections.abc import Iterable
 
 import numpy as np
 
+from hdplan import cellstore
+from hdplan.cellstore import FREE, OBS, OUTSIDE, UNKNOWN, CellStore, flat_ids_fit
 from hdplan.errors import InvalidOption, InvalidProblem, TimeLimitReached
 from hdplan.grid import Cell, Periods, box_cells, in_grid, make_periods, wrap
 from hdplan.world import World
@@ -53,7 +55,20 @@ class Sensor:
         self.shape: tuple[int, ...] = tuple(int(n) for n in world.shape)
         self.ndim = len(self.shape)
         self.periods: Periods = make_periods(self.shape, periodic)
+        # What is known: flat ids in a compact table (hdplan.cellstore); a dict of
+        # tuples only for grids too large for int64 ids; nothing for an eager sensor.
+        self.store: CellStore | None = (
+            CellStore() if not eager and flat_ids_fit(self.shape) else None
+        )
         self._obs: dict[Cell, bool] = {}
+        # The cells of the last sense() call and their states: the next can_move()
+        # calls of a planner's expansion ask about these.
+        self._recent: dict[Cell, bool] = {}
+        self._shape_ids = np.asarray(self.shape, dtype=np.int64)
+        self._strides = np.asarray(
+            [math.prod(self.shape[k + 1 :]) for k in range(self.ndim)], dtype=np.int64
+        )
+        self._checks = 0
         self._dense: np.ndarray | None = None
         self.eager = eager
         if eager:
@@ -66,6 +81,8 @@ class Sensor:
         """Number of distinct in-grid cells classified (one collision check each)."""
         if self._dense is not None:
             return int(self._dense.size)
+        if self.store is not None:
+            return self._checks
         return len(self._obs)
 
     @property
@@ -79,13 +96,20 @@ class Sensor:
 
     @property
     def sensed(self) -> tuple[Cell, ...]:
-        """Every classified cell, in the order it was first sensed."""
-        return tuple(self._obs)
+        """Every classified cell, in the order it was first sensed (lazy sensing; an
+        eager sensor classified the whole grid at once and keeps no order: ())."""
+        if self.store is None:
+            return tuple(self._obs)
+        keys = self.store.keys[: len(self.store)][self.store.known_mask()]
+        return tuple(map(tuple, self.cells_of(keys).tolist()))
 
     def known_free_cells(self) -> np.ndarray:
         """(n, m) int: every cell known to be Free (sensed, or the whole map if eager)."""
         if self._dense is not None:
             return np.argwhere(~self._dense).astype(np.int64)
+        if self.store is not None:
+            n = len(self.store)
+            return self.cells_of(self.store.keys[:n][self.store.states[:n] == FREE])
         free = [c for c, v in self._obs.items() if not v]
         return np.asarray(free, dtype=np.int64).reshape(len(free), self.ndim)
 
@@ -97,7 +121,54 @@ class Sensor:
             return True
         if self._dense is not None:
             return bool(self._dense[cell])
-        return self._obs.get(cell)
+        if self.store is None:
+            return self._obs.get(cell)
+        state = self.store.state(self.flat_id(cell))
+        return None if state == UNKNOWN else state == OBS
+
+    # -- flat ids (hdplan.cellstore) -----------------------------------------------
+
+    def flat_id(self, cell: Cell) -> int:
+        """The cell's id (C order), or -1 (OUTSIDE) for a cell outside the grid."""
+        key = 0
+        for x, n in zip(cell, self.shape, strict=True):
+            if not 0 <= x < n:
+                return OUTSIDE
+            key = key * n + x
+        return key
+
+    def flat_ids(self, cells: np.ndarray) -> np.ndarray:
+        """(n,) int64 ids of (n, m) int cells, -1 (OUTSIDE) for those outside the grid."""
+        c = np.asarray(cells, dtype=np.int64).reshape(-1, self.ndim)
+        ids = c @ self._strides
+        ids[((c < 0) | (c >= self._shape_ids)).any(axis=1)] = OUTSIDE
+        return ids
+
+    def cells_of(self, ids: np.ndarray) -> np.ndarray:
+        """(n, m) int64 cells of (n,) ids >= 0."""
+        out = np.empty((len(ids), self.ndim), dtype=np.int64)
+        cellstore.unravel(np.asarray(ids, dtype=np.int64), self._shape_ids, out)
+        return out
+
+    def classify_reserved(self, records: np.ndarray) -> None:
+        """Ask the world about records of :attr:`store` reserved (PENDING), in one call."""
+        assert self.store is not None
+        cells = self.cells_of(self.store.keys[records])
+        self.store.fill(records, self.answers_for(records, cells))
+
+    def answers_for(self, records: np.ndarray, cells: np.ndarray) -> np.ndarray:
+        """The world's answers (True = Obs) for reserved records of :attr:`store`, their
+        cells given, in one call; each counts as a check. The caller stores them
+        (:meth:`hdplan.cellstore.CellStore.fill`, or compiled code); if the world
+        raises, the records are given up (they stay unknown)."""
+        assert self.store is not None
+        try:
+            answers = self.world.is_obs_many(np.asarray(cells, dtype=np.intp))
+        except BaseException:
+            self.store.abandon(records)
+            raise
+        self._checks += len(records)
+        return np.asarray(answers, dtype=bool)
 
     # -- sensing -------------------------------------------------------------------
 
@@ -105,15 +176,27 @@ class Sensor:
         """Whether a cell is Obs, sensing it if it is not known yet."""
         if self.periods:
             cell = wrap(cell, self.periods)
+        v = self._recent.get(cell)
+        if v is not None:
+            return v
+        if self._dense is not None:
+            return not in_grid(cell, self.shape) or bool(self._dense[cell])
+        if self.store is None:
+            return self._is_obs_dict(cell)
+        key = self.flat_id(cell)
+        state = self.store.state(key)
+        if state != UNKNOWN:
+            return state == OBS
+        records = self.store.reserve(np.array([key], dtype=np.int64))
+        self.classify_reserved(records)
+        return bool(self.store.states[records[0]] == OBS)
+
+    def _is_obs_dict(self, cell: Cell) -> bool:
         v = self._obs.get(cell)
         if v is not None:
             return v
         if not in_grid(cell, self.shape):
             return True
-        if self._dense is not None:
-            v = bool(self._dense[cell])
-            self._obs[cell] = v
-            return v
         v = bool(self.world.is_obs_many(np.asarray([cell], dtype=np.intp))[0])
         self._obs[cell] = v
         return v
@@ -131,6 +214,19 @@ class Sensor:
             return
         if self.periods:
             cells = (wrap(c, self.periods) for c in cells)
+        if self.store is None:
+            self._sense_dict(cells)
+            return
+        todo = list(cells)
+        if not todo:
+            return
+        ids = self.flat_ids(np.asarray(todo, dtype=np.int64))
+        records = self.store.reserve(ids)
+        if len(records):
+            self.classify_reserved(records)
+        self._recent = dict(zip(todo, (self.store.states_of(ids) == OBS).tolist(), strict=True))
+
+    def _sense_dict(self, cells: Iterable[Cell]) -> None:
         todo = [c for c in dict.fromkeys(cells) if c not in self._obs and in_grid(c, self.shape)]
         if not todo:
             return

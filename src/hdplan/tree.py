@@ -95,6 +95,18 @@ class SearchTree:
         _fill_lifting(self.up, i, parent)
         return i
 
+    def reserve(self, size: int, depth: int) -> None:
+        """Room for ``size`` nodes and lifting rows for a node at ``depth``.
+
+        For compiled code that adds nodes to the arrays itself (HD-I's expansion on
+        flat ids, :mod:`hdplan.planners._hdi_kernel`): it keeps the cells elsewhere,
+        so :attr:`cells`, :attr:`index` and ``len()`` then know only the root.
+        """
+        while size > self._cap:
+            self._grow()
+        while depth >= (1 << self.up.shape[0]):
+            self._add_level()
+
     def lca(self, a: IntArray, b: IntArray) -> IntArray:
         """Lowest common ancestors of node pairs (a[i], b[i])."""
         a = np.asarray(a, dtype=np.intp).copy()

@@ -20,13 +20,21 @@ import numpy as np
 
 # Far above the rounding of route bounds (costs < 1e6 cells: rounding < 1e-9).
 _MARGIN = 1e-6
+# Parent steps tried before binary lifting in _route.
+_WALK = 4
 
 
 @numba.njit(cache=True, nogil=True)
 def _route(
     x: int, anchor: int, on_path: np.ndarray, up: np.ndarray, cost: np.ndarray
 ) -> float:  # pragma: no cover - compiled
+    # The lca is the deepest ancestor of x on the anchor's root path: a few parent
+    # steps find it for the nodes near the path (most seeds), lifting for the rest.
     y = x
+    for _ in range(_WALK):
+        if on_path[y]:
+            return cost[anchor] + cost[x] - 2.0 * cost[y]
+        y = up[0, y]
     if not on_path[y]:
         for k in range(up.shape[0] - 1, -1, -1):
             z = up[k, y]

@@ -12,10 +12,12 @@ from __future__ import annotations
 import functools
 import itertools
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
+from hdplan.cellstore import CellStore
 from hdplan.errors import InvalidOption
 from hdplan.grid import (
     LENGTH_TOL,
@@ -26,7 +28,7 @@ from hdplan.grid import (
     neighbours,
     path_length,
 )
-from hdplan.planners import _select_kernel
+from hdplan.planners import _hdi_kernel, _select_kernel
 from hdplan.planners.base import (
     Budget,
     Problem,
@@ -107,6 +109,12 @@ def plan_hdi(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
         c = min(c, distance(cur, goal, per))
 
         # Steps 3-6: modified best-first around the obstacle, rooted at the hit node.
+        if _flat_ok(sensor, per):  # cells as flat ids, compiled expansion
+            status, cur, c, expansions = _search_flat(
+                sensor, cur, goal, c, cc, alpha, lookahead, budget, expansions,
+                walk, path, targets, visited, leaves,
+            )  # fmt: skip
+            continue
         tree = SearchTree(cur)
         open_ids = np.zeros(1024, dtype=np.intp)
         open_h = np.zeros(1024, dtype=np.float64)
@@ -196,6 +204,145 @@ def plan_hdi(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
         hit_nodes=hits,
         leave_nodes=leaves,
     )
+
+
+def _flat_ok(sensor: Sensor, periods: tuple[int, ...]) -> bool:
+    """Whether :func:`_search_flat` applies: a lazy sensor on int64 ids, no circular axis."""
+    return sensor.store is not None and not periods
+
+
+def _search_flat(
+    sensor: Sensor,
+    hit: Cell,
+    goal: Cell,
+    c: float,
+    cc: bool,
+    alpha: float,
+    lookahead: int,
+    budget: Budget,
+    expansions: int,
+    walk: Callable[[list[Cell]], None],
+    path: list[Cell],
+    targets: list[Cell],
+    visited: dict[Cell, None],
+    leaves: list[Cell],
+) -> tuple[Status | None, Cell, float, int]:
+    """Steps 3-6 from the hit node, the cells as flat ids (lazy sensor, no circular axis).
+
+    The same search as the plain loop of :func:`plan_hdi` (the tests compare the two):
+    each expansion's neighbourhood is sensed in one batch and its candidates found
+    by :func:`hdplan.planners._hdi_kernel.candidates`; only the goal, a candidate
+    that lowers c (the look-ahead), and the robot's moves come back to tuples.
+    Extends path, targets, visited and leaves (and the motion, through walk).
+
+    Returns:
+      (status or None when the robot left, the robot's cell, c, expansions).
+    """
+    store = sensor.store
+    assert store is not None
+    K = _hdi_kernel
+    shape = tuple(sensor.shape)
+    ws = K.Workspace(
+        shape, sensor.flat_id(goal), goal, c,
+        alpha=alpha, seeds=_SEEDS, tie=_TIE, tol=LENGTH_TOL, corner_cutting=cc,
+    )  # fmt: skip
+    st, k_all = ws.st, ws.k
+    tree = SearchTree(hit)
+    nodes = CellStore()  # node i's cell id is nodes.keys[i]
+    nodes.reserve(np.array([sensor.flat_id(hit)], dtype=np.int64))
+    open_ids = np.zeros(1024, dtype=np.intp)
+    open_h = np.zeros(1024, dtype=np.float64)
+    open_ids[0], open_h[0], st[K.OPEN] = 0, distance(hit, goal), 1
+    motion = np.zeros(4096, dtype=np.int64)  # node ids the robot walks, in order
+    target_ids = np.zeros(1024, dtype=np.int64)  # the expanded nodes, in order
+
+    def cells_of(ids: np.ndarray) -> list[Cell]:
+        return list(map(tuple, sensor.cells_of(nodes.keys[ids]).tolist()))
+
+    def flush() -> None:
+        """The robot's walk and targets so far, as cells (in order: the plain loop's)."""
+        walk(cells_of(motion[: st[K.MOTION]]))
+        new = cells_of(target_ids[: st[K.TARGETS]])
+        targets.extend(new)
+        visited.update(dict.fromkeys(new))
+        st[K.MOTION] = st[K.TARGETS] = 0
+
+    def route_to(node: int) -> list[Cell]:
+        return cells_of(np.asarray(tree.path_to_root(node)[-2::-1], dtype=np.int64))
+
+    status: Status | None = None
+    while True:
+        st[K.STOP] = (limit := budget.exceeded(expansions)) is not None
+        K.advance(
+            ws.wi, ws.wc, ws.wb, ws.fl, ws.tab, ws.shape,
+            store.slots, store.keys, store.states, store.count,
+            nodes.slots, nodes.keys, nodes.count,
+            tree.parent, tree.depth, tree.cost, tree.up, tree.on_path,
+            open_ids, open_h, motion, target_ids,
+        )  # fmt: skip
+        code = st[K.CODE]
+        if code == K.SENSE:
+            expansions += 1
+            r = int(st[K.RESERVED])
+            if r:
+                ws.answers[:r] = sensor.answers_for(ws.records[:r], ws.cells[:r])
+                st[K.FILL] = r
+            continue
+        if code == K.ROOM:
+            store.reserve_room(k_all)
+            nodes.reserve_room(k_all)
+            depth = int(st[K.MAX_DEPTH]) + 1
+            tree.reserve(len(nodes) + k_all, depth)
+            n_open = int(st[K.OPEN])
+            if n_open + k_all > len(open_ids):
+                open_ids = np.resize(open_ids, 2 * (n_open + k_all))
+                open_h = np.resize(open_h, 2 * (n_open + k_all))
+            if st[K.MOTION] + 2 * depth + 2 > len(motion) or st[K.TARGETS] + 1 > len(target_ids):
+                flush()
+                if 2 * depth + 2 > len(motion):
+                    motion = np.zeros(4 * depth + 4, dtype=np.int64)
+            continue
+        tree.anchor = int(st[K.ANCHOR])
+        flush()
+        c = float(ws.fl[0])
+        if code == K.EMPTY:
+            closest = int(st[K.CLOSEST])
+            if closest < 0:
+                return Status.NO_PATH, hit, c, expansions
+            # Every node closer than the hit had its way to the goal blocked:
+            # leave from the closest one all the same (see plan_hdi).
+            walk(cells_of(np.asarray(tree.move_anchor(closest)[1:], dtype=np.int64)))
+            cur = _cell(int(nodes.keys[closest]), shape)
+            targets.append(cur)
+            path += route_to(closest)
+            leaves.append(cur)
+            return None, cur, c, expansions
+        if code == K.STOPPED:
+            assert limit is not None
+            return limit, hit, c, expansions
+        node = int(st[K.NODE])
+        n = tuple(ws.nb_cells[int(st[K.J])].tolist())
+        if code == K.GOAL:
+            status = Status.SUCCESS
+        else:  # LOWERED
+            c = ws.fl[0] = float(ws.fl[1])
+            if not lookahead_free(sensor, n, goal, lookahead, cc):
+                st[K.MARK] = st[K.J]  # keep it as a node (the closest so far) and go on
+                continue
+        walk([n])
+        targets.append(n)
+        path += [*route_to(node), n]
+        if status is None:
+            leaves.append(n)
+        return status, n, c, expansions
+
+
+def _cell(key: int, shape: tuple[int, ...]) -> Cell:
+    """The cell of a flat id (C order)."""
+    out = [0] * len(shape)
+    for a in range(len(shape) - 1, -1, -1):
+        key, out[a] = divmod(key, shape[a])
+    return tuple(out)
 
 
 def default_alpha(ndim: int) -> float:
