@@ -5,14 +5,21 @@
 Every ratio is measured baseline and candidate in the same run (the machine may be
 loaded: compare the ratios, not the seconds, with other runs):
 
-1. HD-I lazy on the default scene at each level l: planning time with the compiled
-   selection and with the NumPy selection, and a bare single-thread MuJoCo loop
+1. HD-I lazy on the default scene at each level l: planning time of the compiled
+   path (flat cell ids, :mod:`hdplan.planners._hdi_kernel`) and of the plain tuple
+   loop with the NumPy selection, and a bare single-thread MuJoCo loop
    (``mj_kinematics`` + ``mj_collision``) over exactly the cells the planner sensed;
-   the same on the Moving AI maze (no MuJoCo: selection only). Results of the two
-   selections are compared field by field.
+   the same on the Moving AI maze (no MuJoCo) and on the shipped 6-joint arm
+   (models/arm6, all six joints) at l = 6, 7. Results of the two paths are compared
+   field by field.
 2. A* and BF on a known grid (the default scene's 2^7 grid classified, and
    ``maze512-1-1.map``): the numba kernel, the Python heap loop, and
-   ``skimage.graph.MCP_Geometric``, with their path lengths.
+   ``skimage.graph.MCP_Geometric``, with their path lengths; and A* / BF lazy on the
+   default scene against the bare loop over their checks.
+3. Scaling (one fresh process per row, peak RSS above the loaded scene): HD-I
+   against l = 5..9 on the default scene (3 joints) and against joints 3..7 at
+   l = 6 on capsule arms built here (the same arm cut into n links), plus the
+   memory per sensed cell on a run that senses 1 M+ cells (``--memory``).
 
 Times are the best of ``--repeat`` runs. Numba compiles once and caches on disk; the
 first call of a fresh process pays only the cache load, printed separately.
@@ -33,13 +40,14 @@ import numpy as np
 
 from hdplan.api import plan
 from hdplan.grid import path_length
-from hdplan.planners import hdi
+from hdplan.planners import astar, bf, hdi
 from hdplan.planners.base import Problem
 from hdplan.reproduce.bench import bare_collision_loop, best_of
 from hdplan.reproduce.maze import load_maze
 from hdplan.result import PlanResult
 from hdplan.sensing import Sensor
 from hdplan.targets import load_target
+from hdplan.world import ArrayWorld
 
 REPO = Path(__file__).resolve().parents[1]
 _LINES: list[str] = []
@@ -58,49 +66,68 @@ def same(a: PlanResult, b: PlanResult) -> bool:
     return da == db
 
 
-def hdi_run(world: Any, start: Any, goal: Any, *, numpy_select: bool) -> tuple[PlanResult, Sensor]:
+def hdi_run(
+    world: Any, start: Any, goal: Any, *, plain: bool, corner_cutting: bool = True
+) -> tuple[PlanResult, Sensor]:
+    """HD-I lazy; ``plain``: the tuple loop with the NumPy selection (the baseline)."""
     shape = tuple(int(n) for n in world.shape)
-    problem = Problem(shape=shape, start=start, goal=goal)
+    problem = Problem(shape=shape, start=start, goal=goal, corner_cutting=corner_cutting)
     sensor = Sensor(world)
-    saved = hdi._select
-    if numpy_select:
-        hdi._select = hdi._select_numpy
+    saved = hdi._select, hdi._flat_ok
+    if plain:
+        hdi._select, hdi._flat_ok = hdi._select_numpy, lambda sensor, periods: False
     try:
         return hdi.plan_hdi(problem, sensor), sensor
     finally:
-        hdi._select = saved
+        hdi._select, hdi._flat_ok = saved
+
+
+HDI_HEADER = (
+    "    l  checks  compiled[s]  plain[s]  bare loop[s]  compiled/loop  plain/loop  same"
+    "   CPU[s]  loop CPU  CPU ratio"
+)
 
 
 def bench_hdi_scene(levels: list[int], repeat: int) -> None:
     say("[1] HD-I lazy, default scene: planning vs a bare MuJoCo loop over the same cells")
     say("    wall: best of --repeat; CPU: this process's CPU time (all its threads)")
-    say(
-        "    l  checks  compiled[s]  numpy[s]  bare loop[s]  compiled/loop  numpy/loop  same"
-        "   CPU[s]  loop CPU  CPU ratio"
-    )
+    say("    plain: the tuple loop with the NumPy selection (the code before the kernels)")
+    say(HDI_HEADER)
     for lev in levels:
-        hdi_scene_row(lev, repeat)
+        hdi_scene_row(None, lev, repeat)
 
 
-def hdi_scene_row(lev: int, repeat: int) -> None:
-    target = load_target(None, resolution=lev)
+def bench_hdi_arm6(levels: list[int], repeat: int, plain_levels: list[int]) -> None:
+    say("[1c] HD-I lazy, shipped 6-joint arm (models/arm6, all six joints planned)")
+    say("    MuJoCo checks batches of more than 64 cells on all cores (mujoco.batch): the")
+    say("    CPU ratio counts every thread, the wall ratio compares with one thread")
+    say(HDI_HEADER)
+    for lev in levels:
+        hdi_scene_row("arm6", lev, repeat, plain=lev in plain_levels)
+
+
+def hdi_scene_row(spec: str | None, lev: int, repeat: int, *, plain: bool = True) -> None:
+    target = load_target(spec, resolution=lev, joints="all" if spec else None)
     scene = target.scene
     assert scene is not None and scene.path is not None
 
-    def run(numpy_select: bool) -> tuple[PlanResult, Sensor]:
-        return hdi_run(scene.world(lev), target.start, target.goal, numpy_select=numpy_select)
+    def run(plain: bool) -> tuple[PlanResult, Sensor]:
+        return hdi_run(scene.world(lev), target.start, target.goal, plain=plain)
 
     t_fast, (r_fast, sensor) = best_of(repeat, lambda: run(False))
     c_fast, _ = cpu_best_of(repeat, lambda: run(False))
-    t_np, (r_np, _) = best_of(repeat, lambda: run(True))
+    t_np, same_plain = math.nan, "-"
+    if plain:
+        t_np, (r_np, _) = best_of(1, lambda: run(True))
+        same_plain = str(same(r_fast, r_np))
     q = scene.configs(np.asarray(sensor.sensed), lev)
     loop = bare_collision_loop(scene.path, scene.joint_names)
     t_loop, _ = best_of(repeat, lambda: loop(q))
     c_loop, _ = cpu_best_of(repeat, lambda: loop(q))
     say(
         f"    {lev}  {r_fast.checks:6d}  {t_fast:11.3f}  {t_np:8.3f}  {t_loop:12.3f}"
-        f"  {t_fast / t_loop:13.1f}  {t_np / t_loop:10.1f}  {same(r_fast, r_np)!s:5s}"
-        f"  {c_fast:8.3f}  {c_loop:8.3f}  {c_fast / c_loop:7.1f}"
+        f"  {t_fast / t_loop:13.2f}  {t_np / t_loop:10.1f}  {same_plain:5s}"
+        f"  {c_fast:8.3f}  {c_loop:8.3f}  {c_fast / c_loop:7.2f}"
     )
 
 
@@ -110,28 +137,53 @@ def bench_hdi_maze(repeat: int) -> None:
         say("[1b] maze512-1-1 not found (set HDPLAN_BENCHMARKS): skipped")
         return
     s, g = maze.scenario.start, maze.scenario.goal
-    t_fast, r_fast = best_of(
-        repeat, lambda: plan(maze.occupancy, s, g, planner="hdi", corner_cutting=False)
-    )
-    saved = hdi._select
-    hdi._select = hdi._select_numpy
-    try:
-        t_np, r_np = best_of(
-            repeat, lambda: plan(maze.occupancy, s, g, planner="hdi", corner_cutting=False)
-        )
-    finally:
-        hdi._select = saved
+    world = ArrayWorld(maze.occupancy)
+
+    def run(plain: bool) -> tuple[PlanResult, Sensor]:
+        return hdi_run(world, s, g, plain=plain, corner_cutting=False)
+
+    c_fast, (r_fast, _) = cpu_best_of(repeat, lambda: run(False))
+    c_np, (r_np, _) = cpu_best_of(1, lambda: run(True))
     say(
-        f"[1b] HD-I on maze512-1-1 (no corner cutting): compiled selection {t_fast:.2f} s, "
-        f"NumPy selection {t_np:.2f} s ({t_np / t_fast:.1f}x), N {r_fast.N}, "
+        f"[1b] HD-I on maze512-1-1 (no corner cutting), CPU: compiled {c_fast:.2f} s, "
+        f"plain {c_np:.2f} s ({c_np / c_fast:.1f}x), N {r_fast.N}, checks {r_fast.checks}, "
         f"same result {same(r_fast, r_np)}"
+    )
+
+
+def bench_lazy_grid(levels: list[int], repeat: int) -> None:
+    """A* and BF lazy (Python heap loops) on the default scene against the bare loop."""
+    say("[2b] A*/BF lazy, default scene: planning vs the bare loop over their checks, CPU")
+    say("    l  planner  checks  plan CPU[s]  loop CPU[s]  ratio  overhead/checks")
+    for lev in levels:
+        for planner in ("astar", "bf"):
+            lazy_grid_row(lev, planner, repeat)
+
+
+def lazy_grid_row(lev: int, planner: str, repeat: int) -> None:
+    target = load_target(None, resolution=lev)
+    scene = target.scene
+    assert scene is not None and scene.path is not None
+    loop = bare_collision_loop(scene.path, scene.joint_names)
+    fn = {"astar": astar.plan_astar, "bf": bf.plan_bf}[planner]
+
+    def run() -> tuple[PlanResult, Sensor]:
+        world = scene.world(lev)
+        sensor = Sensor(world)
+        problem = Problem(shape=tuple(world.shape), start=target.start, goal=target.goal)
+        return fn(problem, sensor), sensor
+
+    c_plan, (r, sensor) = cpu_best_of(repeat, run)
+    q = scene.configs(np.asarray(sensor.sensed), lev)
+    c_loop, _ = cpu_best_of(repeat, lambda: loop(q))
+    say(
+        f"    {lev}  {planner:7s}  {r.checks:6d}  {c_plan:11.3f}  {c_loop:11.3f}"
+        f"  {c_plan / c_loop:5.1f}  {(c_plan - c_loop) / c_loop:15.1f}"
     )
 
 
 def bench_grid(repeat: int, plain: bool) -> None:
     from skimage.graph import MCP_Geometric
-
-    from hdplan.planners import astar, bf
 
     say("[2] A*/BF on a known grid (corner cutting) vs skimage MCP_Geometric, CPU seconds")
     say("    grid            planner  kernel[s]  python loop[s]  MCP[s]  kernel/MCP  P      MCP P")
@@ -184,58 +236,140 @@ def cpu_best_of(repeat: int, fn: Callable[[], Any]) -> tuple[float, Any]:
 
 
 SCALING_CODE = """
-import json, resource, sys, time
-from hdplan.api import plan
-from hdplan.targets import load_target
+import json, sys, time
 import numpy as np
-lev = int(sys.argv[1])
+from hdplan.api import plan
+from hdplan.planners._hdi_kernel import packed_table
+from hdplan.targets import load_target
+args = json.loads(sys.argv[1])
 wall = np.zeros((8, 8), dtype=bool)
 wall[1:7, 4] = True
-plan(wall, (4, 0), (4, 7), planner="hdi")  # load the compiled selection first
-t = load_target(None, resolution=lev)
-w = t.scene.world(lev)
-def rss_now():
-    with open("/proc/self/statm") as f:
-        return int(f.read().split()[1]) * resource.getpagesize() / 2**20
-rss0 = rss_now()
+plan(wall, (4, 0), (4, 7), planner="hdi")  # load the compiled kernels first
+t = load_target(args["spec"], resolution=args["l"], joints=args["joints"])
+w = t.scene.world(args["l"])
+# MuJoCo's batch (built on the first call of more than 64 cells, for up to the 3^m - 1
+# neighbours of an expansion) belongs to the loaded scene, not to what the planner
+# knows: build it first; and the neighbour tables of this dimension.
+m = len(t.world.shape)
+t.scene.in_collision_many(np.tile(t.scene.configs(np.asarray([t.start]), args["l"]), (3**m - 1, 1)))
+packed_table(m)
+def vm(field):
+    with open("/proc/self/status") as f:
+        return next(int(x.split()[1]) for x in f if x.startswith(field)) / 1024
+with open("/proc/self/clear_refs", "w") as f:
+    f.write("5")  # the peak (VmHWM) starts again from the current RSS
+rss0 = vm("VmRSS")
 t0 = time.perf_counter(); c0 = time.process_time()
-r = plan(w, t.start, t.goal, planner="hdi")
-wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-rss1 = rss_now()
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-print(json.dumps(dict(l=lev, wall=wall, cpu=cpu, checks=r.checks, N=r.N,
-      rss_mb=peak, rss_above_mb=rss1 - rss0, status=r.status.value)))
+r = plan(w, t.start, t.goal, planner="hdi", time_limit=args["time_limit"])
+wall_s, cpu = time.perf_counter() - t0, time.process_time() - c0
+peak = vm("VmHWM")
+print(json.dumps(dict(l=args["l"], joints=len(t.world.shape), wall=wall_s, cpu=cpu,
+      checks=r.checks, N=r.N, rss_mb=peak, above_mb=peak - rss0,
+      status=r.status.value)))
 """
 
 
-def bench_scaling(levels: list[int], out: Path) -> None:
-    """HD-I lazy on the default scene against resolution, one fresh process per level."""
+def capsule_arm_xml(n: int) -> str:
+    """An n-joint capsule arm (0.6 m reach in n equal links) before a wall.
+
+    Joint 0 turns about z, the others about y (each link lifts or bends the rest); the
+    start and goal keyframes swing joint 0 from -90 to +90 degrees with the arm
+    stretched, so the straight motion sweeps it through the wall.
+    """
+    link = 0.6 / n
+    bodies, ends = "", ""
+    for k in range(n):
+        pos = "0 0 0.05" if k == 0 else f"{link:.4f} 0 0"
+        axis = "0 0 1" if k == 0 else "0 1 0"
+        bodies += (
+            f'<body name="link{k}" pos="{pos}"><joint name="j{k}" axis="{axis}" range="-150 150"/>'
+            f'<geom type="capsule" fromto="0 0 0 {link:.4f} 0 0" size="0.02"/>'
+        )
+        ends += "</body>"
+    rest = " 0" * (n - 1)
+    return f"""<mujoco model="capsule-arm-{n}">
+  <compiler angle="degree"/>
+  <option gravity="0 0 0"/>
+  <worldbody>
+    <geom name="wall" type="box" pos="0.38 0 0.3" size="0.04 0.3 0.3"/>
+    {bodies}{ends}
+  </worldbody>
+  <keyframe>
+    <key name="start" qpos="{-math.pi / 2:.6f}{rest}"/>
+    <key name="goal" qpos="{math.pi / 2:.6f}{rest}"/>
+  </keyframe>
+</mujoco>
+"""
+
+
+def scaling_run(spec: str | None, lev: int, joints: str | None, time_limit: float | None) -> Any:
+    """One HD-I run in a fresh process (its own peak RSS)."""
     import json
     import subprocess
     import sys
 
-    say("[3] HD-I lazy scaling, default scene (3 joints), one process per level")
-    say("    l  cells       checks   N      wall[s]  CPU[s]  peak RSS[MB]  grown[MB]  B/check")
-    rows = []
+    arg = json.dumps({"spec": spec, "l": lev, "joints": joints, "time_limit": time_limit})
+    res = subprocess.run(
+        [sys.executable, "-c", SCALING_CODE, arg], capture_output=True, text=True, check=True
+    )
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+SCALING_HEADER = (
+    "    {:5s}  cells        checks   N      wall[s]  CPU[s]  peak RSS[MB]  above[MB]  B/check"
+)
+
+
+def _scaling_line(key: int, cells: int, row: dict[str, Any]) -> None:
+    say(
+        f"    {key:5d}  {cells:.3g}".ljust(23)
+        + f"{row['checks']:8d}  {row['N']:5d}  {row['wall']:7.2f}  {row['cpu']:6.2f}"
+        f"  {row['rss_mb']:12.0f}  {row['above_mb']:9.1f}"
+        f"  {row['above_mb'] * 2**20 / max(1, row['checks']):7.0f}"
+    )
+
+
+def bench_scaling(levels: list[int], joint_counts: list[int], out: Path) -> None:
+    """HD-I lazy against resolution (default scene) and joints (capsule arms, l = 6)."""
+    import tempfile
+
+    say("[3] HD-I lazy scaling, one fresh process per row; above: peak RSS above the")
+    say("    loaded scene (model, MuJoCo's batch, compiled kernels)")
+    say("    default scene (3 joints) against l:")
+    say(SCALING_HEADER.format("l"))
+    by_level = []
     for lev in levels:
-        res = subprocess.run(
-            [sys.executable, "-c", SCALING_CODE, str(lev)],
-            capture_output=True,
-            text=True,
-            check=True,
-        )
-        row = json.loads(res.stdout.strip().splitlines()[-1])
-        rows.append(row)
-        say(
-            f"    {lev}  {8**lev:10d}  {row['checks']:7d}  {row['N']:5d}  {row['wall']:7.2f}"
-            f"  {row['cpu']:6.2f}  {row['rss_mb']:12.0f}  {row['rss_above_mb']:9.1f}"
-            f"  {row['rss_above_mb'] * 2**20 / max(1, row['checks']):7.0f}"
-        )
-    _scaling_plot(rows, out)
+        row = scaling_run(None, lev, None, None)
+        by_level.append(row)
+        _scaling_line(lev, 8**lev, row)
+    say("    capsule arms (scripts/bench_speed.py: capsule_arm_xml) at l = 6 against joints:")
+    say(SCALING_HEADER.format("joints"))
+    by_joints = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for n in joint_counts:
+            path = Path(tmp) / f"capsule-arm-{n}.xml"
+            path.write_text(capsule_arm_xml(n))
+            row = scaling_run(str(path), 6, "all", 120.0)
+            by_joints.append(row)
+            _scaling_line(n, 64**n, row)
+    _scaling_plot(by_level, by_joints, out)
     say(f"wrote {out.relative_to(REPO) if out.is_relative_to(REPO) else out}")
 
 
-def _scaling_plot(rows: list[dict[str, Any]], out: Path) -> None:
+def bench_memory(lev: int, time_limit: float) -> None:
+    """Memory per sensed cell on a run that senses 1 M+ cells (arm6, stopped by a limit)."""
+    row = scaling_run("arm6", lev, "all", time_limit)
+    say(
+        f"[4] memory: HD-I lazy on arm6 (6 joints) at l = {lev}, stopped at {time_limit:g} s "
+        f"({row['status']}): {row['checks']:,} sensed cells, peak RSS {row['above_mb']:.0f} MB "
+        f"above the loaded scene = {row['above_mb'] * 2**20 / max(1, row['checks']):.0f} B "
+        "per sensed cell"
+    )
+
+
+def _scaling_plot(
+    by_level: list[dict[str, Any]], by_joints: list[dict[str, Any]], out: Path
+) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -243,20 +377,24 @@ def _scaling_plot(rows: list[dict[str, Any]], out: Path) -> None:
 
     from hdplan.files import atomic_output
 
-    ls = [r["l"] for r in rows]
-    fig, axes = plt.subplots(1, 3, figsize=(11, 3.2))
-    axes[0].semilogy(ls, [r["wall"] for r in rows], "o-", label="wall")
-    axes[0].semilogy(ls, [r["cpu"] for r in rows], "s--", label="CPU")
-    axes[0].set_ylabel("planning time [s]")
-    axes[0].legend()
-    axes[1].semilogy(ls, [r["checks"] for r in rows], "o-")
-    axes[1].set_ylabel("collision checks")
-    axes[2].plot(ls, [r["rss_above_mb"] for r in rows], "o-")
-    axes[2].set_ylabel("RSS grown while planning [MB]")
-    for ax in axes:
-        ax.set_xlabel("resolution l (2^l cells per joint)")
-        ax.grid(True, alpha=0.3)
-    fig.suptitle("HD-I, lazy, default scene (3 joints), under load")
+    fig, axes = plt.subplots(2, 3, figsize=(11, 6))
+    for row_axes, rows, key, label in (
+        (axes[0], by_level, "l", "resolution l (2^l cells per joint), 3 joints"),
+        (axes[1], by_joints, "joints", "joints (capsule arm), l = 6"),
+    ):
+        xs = [r[key] for r in rows]
+        row_axes[0].semilogy(xs, [r["wall"] for r in rows], "o-", label="wall")
+        row_axes[0].semilogy(xs, [r["cpu"] for r in rows], "s--", label="CPU")
+        row_axes[0].set_ylabel("planning time [s]")
+        row_axes[0].legend()
+        row_axes[1].semilogy(xs, [r["checks"] for r in rows], "o-")
+        row_axes[1].set_ylabel("collision checks")
+        row_axes[2].plot(xs, [r["above_mb"] for r in rows], "o-")
+        row_axes[2].set_ylabel("peak RSS above the scene [MB]")
+        for ax in row_axes:
+            ax.set_xlabel(label)
+            ax.grid(True, alpha=0.3)
+    fig.suptitle("HD-I, lazy sensing (scripts/bench_speed.py), under load")
     fig.tight_layout()
     with atomic_output(out) as tmp:
         fig.savefig(tmp, format="png", dpi=100)
@@ -273,6 +411,14 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--no-plain", action="store_true", help="skip the Python A*/BF loops")
     parser.add_argument("--no-scaling", action="store_true", help="skip the scaling table")
     parser.add_argument("--scaling-levels", type=int, nargs="+", default=[5, 6, 7, 8, 9])
+    parser.add_argument("--scaling-joints", type=int, nargs="+", default=[3, 4, 5, 6, 7])
+    parser.add_argument("--arm6-levels", type=int, nargs="*", default=[6, 7])
+    parser.add_argument("--lazy-levels", type=int, nargs="+", default=[6, 7], help="[2b]")
+    parser.add_argument("--no-lazy", action="store_true", help="skip A*/BF lazy [2b]")
+    parser.add_argument(
+        "--memory", type=float, default=0.0, metavar="SECONDS",
+        help="[4]: HD-I on arm6 at l = 9 for this long (1 M+ sensed cells need about 40 s)",
+    )  # fmt: skip
     parser.add_argument(
         "--plot", type=Path, default=REPO / "renders" / "speed_scaling.png", help="scaling plot"
     )
@@ -299,10 +445,16 @@ def main(argv: list[str] | None = None) -> None:
         bench_hdi_scene(args.levels, args.repeat)
         if not args.no_maze:
             bench_hdi_maze(args.repeat)
+        if args.arm6_levels:
+            bench_hdi_arm6(args.arm6_levels, args.repeat, plain_levels=[6])
     if not args.no_grid:
         bench_grid(args.repeat, plain=not args.no_plain)
+    if not args.no_lazy:
+        bench_lazy_grid(args.lazy_levels, 1)
     if not args.no_scaling:
-        bench_scaling(args.scaling_levels, args.plot)
+        bench_scaling(args.scaling_levels, args.scaling_joints, args.plot)
+    if args.memory > 0:
+        bench_memory(9, args.memory)
     if args.table is not None:
         from hdplan.files import write_text
 

@@ -141,3 +141,56 @@ def test_search_tree_compiled_bookkeeping_matches_naive_walks() -> None:
         marked = set(np.flatnonzero(tree.on_path[: len(parents)]).tolist())
         assert marked == set(root_path(node))
         anchor = node
+
+
+def test_cell_store_matches_a_dict_reference() -> None:
+    """CellStore (hdplan.cellstore): batches with repeats, growth past its first
+    capacity, ids outside the grid, and records given up (STALE) reserved again."""
+    from hdplan.cellstore import FREE, OBS, UNKNOWN, CellStore
+
+    rng = np.random.default_rng(5)
+    store = CellStore(16)
+    ref: dict[int, int] = {}
+    order: list[int] = []
+    for batch in range(60):
+        ids = rng.integers(-3, 5000, size=int(rng.integers(1, 90)))
+        records = store.reserve(ids)
+        new = list(dict.fromkeys(int(i) for i in ids if i >= 0 and int(i) not in ref))
+        assert store.keys[records].tolist() == new
+        if batch % 9 == 4:  # the world raised: nothing learnt, asked again next time
+            store.abandon(records)
+            again = store.reserve(np.asarray(new, dtype=np.int64))
+            assert sorted(again.tolist()) == sorted(records.tolist())
+        obs = rng.random(len(records)) < 0.4
+        store.fill(records, obs)
+        for k, o in zip(new, obs.tolist(), strict=True):
+            ref[k] = OBS if o else FREE
+            order.append(k)
+    probe = rng.integers(-2, 6000, size=3000)
+    want = [OBS if i < 0 else ref.get(int(i), UNKNOWN) for i in probe]
+    assert store.states_of(probe).tolist() == want
+    assert len(store) == len(ref) and store.keys[: len(store)].tolist() == order
+
+
+def test_flat_store_keeps_what_the_dict_knew() -> None:
+    """Sensor.flat_store(): the cells sensed through the dict move over in order, the
+    check count stays, and nothing is asked of the world twice."""
+    import reference as ref
+    from hdplan.sensing import Sensor
+
+    rng = np.random.default_rng(2)
+    occ = rng.random((9, 7, 5)) < 0.3
+    world = ref.RecordingWorld(occ)
+    sensor = Sensor(world)
+    cells = [tuple(int(x) for x in rng.integers(0, (9, 7, 5))) for _ in range(40)]
+    sensor.sense(cells[:20])
+    for c in cells[20:]:
+        sensor.is_obs(c)
+    before, asked = sensor.sensed, len(world.asked)
+    sensor.flat_store()
+    assert sensor.sensed == before and sensor.checks == len(set(cells)) == asked
+    assert all(sensor.is_obs(c) == bool(occ[c]) for c in cells)
+    assert all(sensor.known(c) == bool(occ[c]) for c in cells)
+    assert len(world.asked) == asked  # all answered from the store
+    sensor.sense([(0, 0, 0), (8, 6, 4), (9, 0, 0)])
+    assert sensor.is_obs((9, 0, 0)) and sensor.checks == len(set(world.asked))

@@ -39,6 +39,14 @@ def flat_ids_fit(shape: tuple[int, ...]) -> bool:
     return total < (1 << 62)
 
 
+def grown(a: np.ndarray, size: int) -> np.ndarray:
+    """A zeroed 1-D array of ``size`` holding a's values first: the pages past them
+    are mapped only when written (growing by doubling costs no resident memory)."""
+    out = np.zeros(size, dtype=a.dtype)
+    out[: len(a)] = a
+    return out
+
+
 class CellStore:
     """Insertion-ordered int64 ids with an int8 state each.
 
@@ -66,8 +74,11 @@ class CellStore:
         need = int(self.count[0]) + int(extra)
         if need > len(self.keys):
             cap = 1 << (need - 1).bit_length()
-            self.keys = np.resize(self.keys, cap)
-            self.states = np.resize(self.states, cap)
+            # Zeroed, filled up to the old size: pages past it are mapped when written.
+            keys, states = np.zeros(cap, dtype=np.int64), np.zeros(cap, dtype=np.int8)
+            n = int(self.count[0])
+            keys[:n], states[:n] = self.keys[:n], self.states[:n]
+            self.keys, self.states = keys, states
         if 2 * need > len(self.slots):
             slots = np.full(1 << (2 * need - 1).bit_length(), -1, dtype=np.int32)
             _rehash(self.keys, int(self.count[0]), slots)

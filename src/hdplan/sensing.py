@@ -55,11 +55,9 @@ class Sensor:
         self.shape: tuple[int, ...] = tuple(int(n) for n in world.shape)
         self.ndim = len(self.shape)
         self.periods: Periods = make_periods(self.shape, periodic)
-        # What is known: flat ids in a compact table (hdplan.cellstore); a dict of
-        # tuples only for grids too large for int64 ids; nothing for an eager sensor.
-        self.store: CellStore | None = (
-            CellStore() if not eager and flat_ids_fit(self.shape) else None
-        )
+        # What is known: a dict of tuples (the planners that ask cell by cell), until a
+        # planner on flat ids takes the compact store (flat_store(), hdplan.cellstore).
+        self.store: CellStore | None = None
         self._obs: dict[Cell, bool] = {}
         # The cells of the last sense() call and their states: the next can_move()
         # calls of a planner's expansion ask about these.
@@ -96,8 +94,7 @@ class Sensor:
 
     @property
     def sensed(self) -> tuple[Cell, ...]:
-        """Every classified cell, in the order it was first sensed (lazy sensing; an
-        eager sensor classified the whole grid at once and keeps no order: ())."""
+        """Every classified cell, in the order it was first sensed."""
         if self.store is None:
             return tuple(self._obs)
         keys = self.store.keys[: len(self.store)][self.store.known_mask()]
@@ -127,6 +124,37 @@ class Sensor:
         return None if state == UNKNOWN else state == OBS
 
     # -- flat ids (hdplan.cellstore) -----------------------------------------------
+
+    @property
+    def can_go_flat(self) -> bool:
+        """Whether :meth:`flat_store` can switch this sensor to flat ids (lazy, and
+        every cell's id fits in int64)."""
+        return self.store is not None or (self._dense is None and flat_ids_fit(self.shape))
+
+    def flat_store(self) -> CellStore:
+        """The compact store of what is known, keyed by flat ids; the first call moves
+        what the dict knows into it (in order) and keeps it there from then on.
+
+        Planners that work on flat ids (HD-I) take it; tuple queries keep working
+        (through :attr:`store`), cell by cell slower than the dict, in 20-35 bytes per
+        cell instead of 200-300.
+
+        Raises:
+          ValueError: The sensor is eager or the grid has 2^62 cells or more
+            (:attr:`can_go_flat` is False).
+        """
+        if self.store is not None:
+            return self.store
+        if not self.can_go_flat:
+            raise ValueError("flat ids need a lazy sensor on a grid of fewer than 2^62 cells")
+        store = CellStore(2 * len(self._obs))
+        if self._obs:
+            ids = self.flat_ids(np.asarray(list(self._obs), dtype=np.int64))
+            store.fill(store.reserve(ids), np.fromiter(self._obs.values(), bool, len(ids)))
+        self._checks = len(self._obs)
+        self._obs = {}
+        self.store = store
+        return store
 
     def flat_id(self, cell: Cell) -> int:
         """The cell's id (C order), or -1 (OUTSIDE) for a cell outside the grid."""
@@ -176,13 +204,11 @@ class Sensor:
         """Whether a cell is Obs, sensing it if it is not known yet."""
         if self.periods:
             cell = wrap(cell, self.periods)
+        if self.store is None:
+            return self._is_obs_dict(cell)
         v = self._recent.get(cell)
         if v is not None:
             return v
-        if self._dense is not None:
-            return not in_grid(cell, self.shape) or bool(self._dense[cell])
-        if self.store is None:
-            return self._is_obs_dict(cell)
         key = self.flat_id(cell)
         state = self.store.state(key)
         if state != UNKNOWN:
@@ -197,6 +223,10 @@ class Sensor:
             return v
         if not in_grid(cell, self.shape):
             return True
+        if self._dense is not None:
+            v = bool(self._dense[cell])
+            self._obs[cell] = v
+            return v
         v = bool(self.world.is_obs_many(np.asarray([cell], dtype=np.intp))[0])
         self._obs[cell] = v
         return v

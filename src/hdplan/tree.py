@@ -12,9 +12,14 @@ import numba
 import numpy as np
 import numpy.typing as npt
 
+from hdplan.cellstore import grown
 from hdplan.grid import Cell
 
 IntArray = npt.NDArray[np.intp]
+NodeArray = npt.NDArray[np.int32]
+# Node ids in the tree's own arrays (parent, depth, lifting table): 4 bytes each, the
+# lifting table being the tree's bulk (one row per power of two up to the depth).
+NODE = np.int32
 
 
 class SearchTree:
@@ -29,11 +34,11 @@ class SearchTree:
         self.cells: list[Cell] = [root]
         self.index: dict[Cell, int] = {root: 0}
         self._cap = max(2, capacity)
-        self.parent = np.zeros(self._cap, dtype=np.intp)
-        self.depth = np.zeros(self._cap, dtype=np.intp)
+        self.parent = np.zeros(self._cap, dtype=NODE)
+        self.depth = np.zeros(self._cap, dtype=NODE)
         self.cost = np.zeros(self._cap, dtype=np.float64)
         # up[k, i]: the 2^k-th ancestor of i (the root is its own parent).
-        self.up = np.zeros((1, self._cap), dtype=np.intp)
+        self.up = np.zeros((1, self._cap), dtype=NODE)
         # The anchor (where the robot stands) and the marks of its root path.
         self.anchor = 0
         self.on_path = np.zeros(self._cap, dtype=bool)
@@ -66,7 +71,7 @@ class SearchTree:
         tree.depth[:n] = depth
         tree.cost[:n] = cost
         levels = max(1, max(depth).bit_length())
-        up = np.zeros((levels, cap), dtype=np.intp)
+        up = np.zeros((levels, cap), dtype=NODE)
         up[0] = tree.parent
         for k in range(1, levels):
             up[k] = up[k - 1][up[k - 1]]
@@ -177,10 +182,12 @@ class SearchTree:
 
     def _grow(self) -> None:
         cap = self._cap * 2
-        self.parent = np.resize(self.parent, cap)
-        self.depth = np.resize(self.depth, cap)
-        self.cost = np.resize(self.cost, cap)
-        up = np.zeros((self.up.shape[0], cap), dtype=np.intp)
+        # Zeroed arrays, filled up to the old size: the pages past it are mapped only
+        # when nodes are written there.
+        self.parent = grown(self.parent, cap)
+        self.depth = grown(self.depth, cap)
+        self.cost = grown(self.cost, cap)
+        up = np.zeros((self.up.shape[0], cap), dtype=NODE)
         up[:, : self._cap] = self.up
         self.up = up
         on_path = np.zeros(cap, dtype=bool)
@@ -197,7 +204,7 @@ class SearchTree:
 
 
 @numba.njit(cache=True, nogil=True)
-def _fill_lifting(up: IntArray, i: int, parent: int) -> None:  # pragma: no cover - compiled
+def _fill_lifting(up: NodeArray, i: int, parent: int) -> None:  # pragma: no cover - compiled
     """up[k, i] = the 2^k-th ancestor of the new node i."""
     a = parent
     up[0, i] = a
@@ -208,7 +215,7 @@ def _fill_lifting(up: IntArray, i: int, parent: int) -> None:  # pragma: no cove
 
 @numba.njit(cache=True, nogil=True)
 def _move_anchor(
-    parent: IntArray, on_path: npt.NDArray[np.bool_], anchor: int, node: int
+    parent: NodeArray, on_path: npt.NDArray[np.bool_], anchor: int, node: int
 ) -> IntArray:  # pragma: no cover - compiled
     """Re-mark the anchor's root path for ``node``; the tree route walked, both ends."""
     # node up to the first ancestor on the anchor's path (the LCA), then anchor up to it.

@@ -81,6 +81,17 @@ def tables(m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     return offs.astype(np.int64), _padded(touch), _padded(box), step
 
 
+@functools.cache
+def packed_table(m: int) -> np.ndarray:
+    """The offsets, touch and box tables of :func:`tables` side by side (read-only):
+    int16 while they fit (m <= 9), int32 beyond."""
+    offsets, touch, box, _ = tables(m)
+    small = len(offsets) < np.iinfo(np.int16).max
+    tab = np.concatenate([offsets, touch, box], axis=1, dtype=np.int16 if small else np.int32)
+    tab.flags.writeable = False
+    return tab
+
+
 def _padded(table: np.ndarray) -> np.ndarray:
     """Each row's True columns, in order, -1-padded: (K, max count) int32."""
     counts = table.sum(axis=1)
@@ -118,14 +129,10 @@ class Workspace:
         corner_cutting: bool,
     ) -> None:
         m = len(shape)
-        offsets, touch, box, step = tables(m)
+        offsets, touch, _, step = tables(m)
         k = self.k = len(offsets)
         self.shape = np.asarray(shape, dtype=np.int64)
-        # Offsets and offset indices: int16 while they fit (m <= 9), int32 beyond.
-        small = k < np.iinfo(np.int16).max
-        self.tab = np.concatenate([offsets, touch, box], axis=1).astype(
-            np.int16 if small else np.int32
-        )
+        self.tab = packed_table(m)
         self.wi = np.zeros(STATE_SIZE + m + 2 * k, dtype=np.int64)
         self.st = self.wi[:STATE_SIZE]
         self.st[NODE] = self.st[MARK] = self.st[CLOSEST] = -1

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from hdplan.cellstore import CellStore
+from hdplan.cellstore import CellStore, grown
 from hdplan.errors import InvalidOption
 from hdplan.grid import (
     LENGTH_TOL,
@@ -208,7 +208,7 @@ def plan_hdi(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
 
 def _flat_ok(sensor: Sensor, periods: tuple[int, ...]) -> bool:
     """Whether :func:`_search_flat` applies: a lazy sensor on int64 ids, no circular axis."""
-    return sensor.store is not None and not periods
+    return sensor.can_go_flat and not periods
 
 
 def _search_flat(
@@ -238,8 +238,7 @@ def _search_flat(
     Returns:
       (status or None when the robot left, the robot's cell, c, expansions).
     """
-    store = sensor.store
-    assert store is not None
+    store = sensor.flat_store()
     K = _hdi_kernel
     shape = tuple(sensor.shape)
     ws = K.Workspace(
@@ -250,7 +249,7 @@ def _search_flat(
     tree = SearchTree(hit)
     nodes = CellStore()  # node i's cell id is nodes.keys[i]
     nodes.reserve(np.array([sensor.flat_id(hit)], dtype=np.int64))
-    open_ids = np.zeros(1024, dtype=np.intp)
+    open_ids = np.zeros(1024, dtype=np.int32)
     open_h = np.zeros(1024, dtype=np.float64)
     open_ids[0], open_h[0], st[K.OPEN] = 0, distance(hit, goal), 1
     motion = np.zeros(4096, dtype=np.int64)  # node ids the robot walks, in order
@@ -295,8 +294,8 @@ def _search_flat(
             tree.reserve(len(nodes) + k_all, depth)
             n_open = int(st[K.OPEN])
             if n_open + k_all > len(open_ids):
-                open_ids = np.resize(open_ids, 2 * (n_open + k_all))
-                open_h = np.resize(open_h, 2 * (n_open + k_all))
+                open_ids = grown(open_ids, 2 * (n_open + k_all))
+                open_h = grown(open_h, 2 * (n_open + k_all))
             if st[K.MOTION] + 2 * depth + 2 > len(motion) or st[K.TARGETS] + 1 > len(target_ids):
                 flush()
                 if 2 * depth + 2 > len(motion):
