@@ -26,7 +26,7 @@ import numpy as np
 from hdplan.cellstore import FREE, OBS, find_slot, lookup_one, reserve_many
 from hdplan.grid import move_cost, neighbour_offsets
 from hdplan.planners._grid_kernels import _metric
-from hdplan.planners._select_kernel import select
+from hdplan.planners._select_kernel import select_seeded
 from hdplan.tree import _move_anchor
 
 # What advance() stopped at (st[CODE]): an expansion made, its unknown neighbours
@@ -53,7 +53,8 @@ GOAL_ID = 13  # the goal's id
 SEEDS = 14  # the selection's seeds
 CC = 15  # 1: corner cutting
 TOUCH = 16  # columns of the touch table in tab (after the m offset columns)
-STATE_SIZE = 17
+MIN_H = 17  # the OPEN index of the lowest h (-1: to be found), the selection's seed
+STATE_SIZE = 18
 
 
 @functools.cache
@@ -232,12 +233,25 @@ def advance(
     anchor = st[ANCHOR]
     k = 0
     if n > 1:
-        k = select(open_ids[:n], open_h[:n], fl[2], anchor, on_path, up, cost, st[SEEDS], fl[3])
+        mh = st[MIN_H]
+        if mh < 0:
+            mh = 0
+            for i in range(1, n):
+                if open_h[i] < open_h[mh]:
+                    mh = i
+        k = select_seeded(
+            open_ids[:n], open_h[:n], fl[2], anchor, on_path, up, cost, st[SEEDS], fl[3], mh
+        )
+        st[MIN_H] = mh
     node = open_ids[k]
     n -= 1
     open_ids[k] = open_ids[n]
     open_h[k] = open_h[n]
     st[OPEN] = n
+    if st[MIN_H] == k:
+        st[MIN_H] = -1
+    elif st[MIN_H] == n:
+        st[MIN_H] = k
     route = _move_anchor(parent, on_path, anchor, node)
     t = st[MOTION]
     for r in range(1, len(route)):
@@ -386,6 +400,8 @@ def _candidates(
             st[CLOSEST] = i
         open_ids[n_open] = i
         open_h[n_open] = d
+        if st[MIN_H] >= 0 and d < open_h[st[MIN_H]]:
+            st[MIN_H] = n_open
         n_open += 1
     st[OPEN] = n_open
     return _DONE

@@ -64,7 +64,26 @@ def select(
     for i in range(1, n):
         if h[i] < h[k_min_h]:
             k_min_h = i
-    q0 = alpha * _route(ids[k_min_h], anchor, on_path, up, cost) + h[k_min_h]
+    return select_seeded(ids, h, alpha, anchor, on_path, up, cost, seeds, tie, k_min_h)
+
+
+@numba.njit(cache=True, nogil=True)
+def select_seeded(
+    ids: np.ndarray,
+    h: np.ndarray,
+    alpha: float,
+    anchor: int,
+    on_path: np.ndarray,
+    up: np.ndarray,
+    cost: np.ndarray,
+    seeds: int,
+    tie: float,
+    seed: int,
+) -> int:  # pragma: no cover - compiled
+    """:func:`select` with a given extra seed (any index: the seeds only bound the
+    lowest q from above, so the choice is the same; a low-h seed bounds it tightly)."""
+    n = ids.shape[0]
+    q0 = alpha * _route(ids[seed], anchor, on_path, up, cost) + h[seed]
     for i in range(max(0, n - seeds), n):
         q = alpha * _route(ids[i], anchor, on_path, up, cost) + h[i]
         if q < q0:

@@ -251,7 +251,7 @@ def _search_flat(
     nodes.reserve(np.array([sensor.flat_id(hit)], dtype=np.int64))
     open_ids = np.zeros(1024, dtype=np.int32)
     open_h = np.zeros(1024, dtype=np.float64)
-    open_ids[0], open_h[0], st[K.OPEN] = 0, distance(hit, goal), 1
+    open_ids[0], open_h[0], st[K.OPEN], st[K.MIN_H] = 0, distance(hit, goal), 1, 0
     motion = np.zeros(4096, dtype=np.int64)  # node ids the robot walks, in order
     target_ids = np.zeros(1024, dtype=np.int64)  # the expanded nodes, in order
 
@@ -269,22 +269,31 @@ def _search_flat(
     def route_to(node: int) -> list[Cell]:
         return cells_of(np.asarray(tree.path_to_root(node)[-2::-1], dtype=np.int64))
 
-    status: Status | None = None
-    while True:
-        st[K.STOP] = (limit := budget.exceeded(expansions)) is not None
-        K.advance(
+    def arrays() -> tuple[np.ndarray, ...]:
+        """advance()'s arguments (again after anything that may grow an array)."""
+        return (
             ws.wi, ws.wc, ws.wb, ws.fl, ws.tab, ws.shape,
             store.slots, store.keys, store.states, store.count,
             nodes.slots, nodes.keys, nodes.count,
             tree.parent, tree.depth, tree.cost, tree.up, tree.on_path,
             open_ids, open_h, motion, target_ids,
         )  # fmt: skip
+
+    args = arrays()
+    advance, answers, records, cells = K.advance, ws.answers, ws.records, ws.cells
+    limited = budget.max_expansions is not None or budget.deadline is not None
+    limit: Status | None = None
+    status: Status | None = None
+    while True:
+        if limited:
+            st[K.STOP] = (limit := budget.exceeded(expansions)) is not None
+        advance(*args)
         code = st[K.CODE]
         if code == K.SENSE:
             expansions += 1
-            r = int(st[K.RESERVED])
+            r = st[K.RESERVED]
             if r:
-                ws.answers[:r] = sensor.answers_for(ws.records[:r], ws.cells[:r])
+                answers[:r] = sensor.answers_for(records[:r], cells[:r])
                 st[K.FILL] = r
             continue
         if code == K.ROOM:
@@ -300,6 +309,7 @@ def _search_flat(
                 flush()
                 if 2 * depth + 2 > len(motion):
                     motion = np.zeros(4 * depth + 4, dtype=np.int64)
+            args = arrays()
             continue
         tree.anchor = int(st[K.ANCHOR])
         flush()
@@ -327,6 +337,7 @@ def _search_flat(
             c = ws.fl[0] = float(ws.fl[1])
             if not lookahead_free(sensor, n, goal, lookahead, cc):
                 st[K.MARK] = st[K.J]  # keep it as a node (the closest so far) and go on
+                args = arrays()  # the look-ahead may have grown the store
                 continue
         walk([n])
         targets.append(n)
