@@ -43,6 +43,10 @@ class SearchTree:
         self.anchor = 0
         self.on_path = np.zeros(self._cap, dtype=bool)
         self.on_path[0] = True
+        # jump[i]: a skew-binary jump pointer (Myers 1983), for compiled code that adds
+        # nodes itself without lifting rows (see reserve): an ancestor of i such that
+        # walking jump or parent pointers reaches any ancestor in O(log depth) steps.
+        self.jump = np.zeros(self._cap, dtype=NODE)
 
     @classmethod
     def from_parents(
@@ -100,16 +104,17 @@ class SearchTree:
         _fill_lifting(self.up, i, parent)
         return i
 
-    def reserve(self, size: int, depth: int) -> None:
-        """Room for ``size`` nodes and lifting rows for a node at ``depth``.
+    def reserve(self, size: int, depth: int | None = None) -> None:
+        """Room for ``size`` nodes, and lifting rows for a node at ``depth`` (None: none).
 
         For compiled code that adds nodes to the arrays itself (HD-I's expansion on
-        flat ids, :mod:`hdplan.planners._hdi_kernel`): it keeps the cells elsewhere,
-        so :attr:`cells`, :attr:`index` and ``len()`` then know only the root.
+        flat ids, :mod:`hdplan.planners._hdi_kernel`, which fills parent, depth, cost
+        and :attr:`jump` instead of lifting rows): it keeps the cells elsewhere, so
+        :attr:`cells`, :attr:`index` and ``len()`` then know only the root.
         """
         while size > self._cap:
             self._grow()
-        while depth >= (1 << self.up.shape[0]):
+        while depth is not None and depth >= (1 << self.up.shape[0]):
             self._add_level()
 
     def lca(self, a: IntArray, b: IntArray) -> IntArray:
@@ -193,6 +198,7 @@ class SearchTree:
         on_path = np.zeros(cap, dtype=bool)
         on_path[: self._cap] = self.on_path
         self.on_path = on_path
+        self.jump = grown(self.jump, cap)
         self._cap = cap
 
     def _add_level(self) -> None:

@@ -166,7 +166,7 @@ def advance(
     parent: np.ndarray,
     depth: np.ndarray,
     cost: np.ndarray,
-    up: np.ndarray,
+    jump: np.ndarray,
     on_path: np.ndarray,
     open_ids: np.ndarray,
     open_h: np.ndarray,
@@ -203,7 +203,6 @@ def advance(
         or n_nodes > len(tree_keys)
         or 2 * n_nodes > len(tree_slots)
         or n_nodes > len(parent)
-        or md + 1 >= (1 << up.shape[0])
         or st[OPEN] + k_all > len(open_ids)
         or st[MOTION] + 2 * md + 2 > len(motion)
         or st[TARGETS] + 1 > len(targets)
@@ -217,7 +216,7 @@ def advance(
             st, fl, st[CC] != 0, st[GOAL_ID], wi[STATE_SIZE : STATE_SIZE + m],
             tab[:, m : m + d_touch], tab[:, m + d_touch :], fl[5:], nb, nb_cells,
             wb[:k_all], wb[k_all : 2 * k_all], slots, keys, states,
-            tree_slots, tree_keys, tree_count, parent, depth, cost, up, open_ids, open_h,
+            tree_slots, tree_keys, tree_count, parent, depth, cost, jump, open_ids, open_h,
         )  # fmt: skip
         if code != _DONE:
             st[CODE] = code
@@ -239,9 +238,11 @@ def advance(
             for i in range(1, n):
                 if open_h[i] < open_h[mh]:
                     mh = i
+        no_lifting = parent.reshape((1, parent.shape[0]))  # unused with use_jump
         k = select_seeded(
-            open_ids[:n], open_h[:n], fl[2], anchor, on_path, up, cost, st[SEEDS], fl[3], mh
-        )
+            open_ids[:n], open_h[:n], fl[2], anchor, on_path, no_lifting, cost, st[SEEDS],
+            fl[3], mh, parent, jump, True,
+        )  # fmt: skip
         st[MIN_H] = mh
     node = open_ids[k]
     n -= 1
@@ -314,7 +315,7 @@ def _candidates(
     parent: np.ndarray,
     depth: np.ndarray,
     cost: np.ndarray,
-    up: np.ndarray,
+    jump: np.ndarray,
     open_ids: np.ndarray,
     open_h: np.ndarray,
 ) -> int:  # pragma: no cover - compiled
@@ -391,11 +392,12 @@ def _candidates(
         if dep > st[MAX_DEPTH]:
             st[MAX_DEPTH] = dep
         cost[i] = cost[node] + step[j]
-        a_ = node
-        up[0, i] = a_
-        for lev in range(1, up.shape[0]):
-            a_ = up[lev - 1, a_]
-            up[lev, i] = a_
+        # Skew-binary jump pointer (Myers 1983): O(log depth) steps to any ancestor.
+        jp = jump[node]
+        if depth[node] - depth[jp] == depth[jp] - depth[jump[jp]]:
+            jump[i] = jump[jp]
+        else:
+            jump[i] = node
         if j == mark:
             st[CLOSEST] = i
         open_ids[n_open] = i

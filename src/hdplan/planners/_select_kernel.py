@@ -44,6 +44,22 @@ def _route(
     return cost[anchor] + cost[x] - 2.0 * cost[y]
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _route_jump(
+    x: int, anchor: int, on_path: np.ndarray, parent: np.ndarray, jump: np.ndarray, cost: np.ndarray
+) -> float:  # pragma: no cover - compiled
+    """:func:`_route` through skew-binary jump pointers instead of a lifting table.
+
+    The anchor's root path is a prefix of every root path it meets: when jump[y] is off
+    the path, so is every node between y and it, so jumping skips no candidate.
+    """
+    y = x
+    while not on_path[y]:
+        j = jump[y]
+        y = j if not on_path[j] else parent[y]
+    return cost[anchor] + cost[x] - 2.0 * cost[y]
+
+
 @numba.njit(cache=True, nogil=True)
 def select(
     ids: np.ndarray,
@@ -64,7 +80,9 @@ def select(
     for i in range(1, n):
         if h[i] < h[k_min_h]:
             k_min_h = i
-    return select_seeded(ids, h, alpha, anchor, on_path, up, cost, seeds, tie, k_min_h)
+    return select_seeded(
+        ids, h, alpha, anchor, on_path, up, cost, seeds, tie, k_min_h, up[0], up[0], False
+    )
 
 
 @numba.njit(cache=True, nogil=True)
@@ -79,13 +97,36 @@ def select_seeded(
     seeds: int,
     tie: float,
     seed: int,
+    parent: np.ndarray,
+    jump: np.ndarray,
+    use_jump: bool,
 ) -> int:  # pragma: no cover - compiled
     """:func:`select` with a given extra seed (any index: the seeds only bound the
-    lowest q from above, so the choice is the same; a low-h seed bounds it tightly)."""
+    lowest q from above, so the choice is the same; a low-h seed bounds it tightly).
+
+    use_jump: find the lowest common ancestors through the tree's jump pointers
+    (parent, jump) instead of its lifting table (up): the same ancestors.
+    """
     n = ids.shape[0]
-    q0 = alpha * _route(ids[seed], anchor, on_path, up, cost) + h[seed]
+    q0 = (
+        alpha
+        * (
+            _route_jump(ids[seed], anchor, on_path, parent, jump, cost)
+            if use_jump
+            else _route(ids[seed], anchor, on_path, up, cost)
+        )
+        + h[seed]
+    )
     for i in range(max(0, n - seeds), n):
-        q = alpha * _route(ids[i], anchor, on_path, up, cost) + h[i]
+        q = (
+            alpha
+            * (
+                _route_jump(ids[i], anchor, on_path, parent, jump, cost)
+                if use_jump
+                else _route(ids[i], anchor, on_path, up, cost)
+            )
+            + h[i]
+        )
         if q < q0:
             q0 = q
     bound = q0 + tie
@@ -103,7 +144,15 @@ def select_seeded(
     q_min = np.inf
     for i in range(n):
         if h[i] <= bound and alpha * abs(c_anchor - cost[ids[i]]) + h[i] <= loose:
-            q = alpha * _route(ids[i], anchor, on_path, up, cost) + h[i]
+            q = (
+                alpha
+                * (
+                    _route_jump(ids[i], anchor, on_path, parent, jump, cost)
+                    if use_jump
+                    else _route(ids[i], anchor, on_path, up, cost)
+                )
+                + h[i]
+            )
             cand[m] = i
             qs[m] = q
             m += 1

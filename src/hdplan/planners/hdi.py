@@ -275,7 +275,7 @@ def _search_flat(
             ws.wi, ws.wc, ws.wb, ws.fl, ws.tab, ws.shape,
             store.slots, store.keys, store.states, store.count,
             nodes.slots, nodes.keys, nodes.count,
-            tree.parent, tree.depth, tree.cost, tree.up, tree.on_path,
+            tree.parent, tree.depth, tree.cost, tree.jump, tree.on_path,
             open_ids, open_h, motion, target_ids,
         )  # fmt: skip
 
@@ -300,7 +300,7 @@ def _search_flat(
             store.reserve_room(k_all)
             nodes.reserve_room(k_all)
             depth = int(st[K.MAX_DEPTH]) + 1
-            tree.reserve(len(nodes) + k_all, depth)
+            tree.reserve(len(nodes) + k_all)  # jump pointers, no lifting rows
             n_open = int(st[K.OPEN])
             if n_open + k_all > len(open_ids):
                 open_ids = grown(open_ids, 2 * (n_open + k_all))
