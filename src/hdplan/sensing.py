@@ -3,9 +3,10 @@
 A :class:`Sensor` stands between a planner and a :class:`hdplan.World`. It caches
 every answer, so a cell is never checked twice, and counts the distinct in-grid
 cells it asked about: each is one collision check. Cells outside the grid are Obs
-(algorithms.md, section 1) and cost nothing. The store is a dict, so memory grows
-with what was sensed, never with the grid: a 6-D grid of 64 cells per axis plans
-lazily in a few megabytes.
+(algorithms.md, section 1) and cost nothing. What it knows grows with what was
+sensed, never with the grid: a dict of tuples for the planners that ask cell by
+cell, or, once a planner on flat cell ids takes it (:meth:`Sensor.flat_store`, HD-I),
+a :class:`hdplan.cellstore.CellStore` of about 20 bytes per cell.
 
 On a circular axis (``periods``, see :mod:`hdplan.grid`) the sensor brings every
 cell it is asked about back into the grid modulo the axis's size before looking
@@ -41,6 +42,8 @@ class Sensor:
 
     Attributes:
       periods: The circular axes as :mod:`hdplan.grid` takes them (() for none).
+      store: The compact store of what is known, once :meth:`flat_store` made it
+        (None before).
     """
 
     def __init__(
