@@ -3,9 +3,10 @@
 A :class:`Sensor` stands between a planner and a :class:`hdplan.World`. It caches
 every answer, so a cell is never checked twice, and counts the distinct in-grid
 cells it asked about: each is one collision check. Cells outside the grid are Obs
-(algorithms.md, section 1) and cost nothing. The store is a dict, so memory grows
-with what was sensed, never with the grid: a 6-D grid of 64 cells per axis plans
-lazily in a few megabytes.
+(algorithms.md, section 1) and cost nothing. What it knows grows with what was
+sensed, never with the grid: a dict of tuples for the planners that ask cell by
+cell, or, once a planner on flat cell ids takes it (:meth:`Sensor.flat_store`, HD-I),
+a :class:`hdplan.cellstore.CellStore` of about 20 bytes per cell.
 
 On a circular axis (``periods``, see :mod:`hdplan.grid`) the sensor brings every
 cell it is asked about back into the grid modulo the axis's size before looking
@@ -20,6 +21,8 @@ from collections.abc import Iterable
 
 import numpy as np
 
+from hdplan import cellstore
+from hdplan.cellstore import FREE, OBS, OUTSIDE, UNKNOWN, CellStore, flat_ids_fit
 from hdplan.errors import InvalidOption, InvalidProblem, TimeLimitReached
 from hdplan.grid import Cell, Periods, box_cells, in_grid, make_periods, wrap
 from hdplan.world import GridWorld, TimedGridWorld, World
@@ -38,6 +41,8 @@ class Sensor:
 
     Attributes:
       periods: The circular axes as :mod:`hdplan.grid` takes them (() for none).
+      store: The compact store of what is known, once :meth:`flat_store` made it
+        (None before).
     """
 
     def __init__(
@@ -52,7 +57,18 @@ class Sensor:
         self.shape: tuple[int, ...] = tuple(int(n) for n in world.shape)
         self.ndim = len(self.shape)
         self.periods: Periods = make_periods(self.shape, periodic)
+        # What is known: a dict of tuples (the planners that ask cell by cell), until a
+        # planner on flat ids takes the compact store (flat_store(), hdplan.cellstore).
+        self.store: CellStore | None = None
         self._obs: dict[Cell, bool] = {}
+        # The cells of the last sense() call and their states: the next can_move()
+        # calls of a planner's expansion ask about these.
+        self._recent: dict[Cell, bool] = {}
+        self._shape_ids = np.asarray(self.shape, dtype=np.int64)
+        self._strides = np.asarray(
+            [math.prod(self.shape[k + 1 :]) for k in range(self.ndim)], dtype=np.int64
+        )
+        self._checks = 0
         self._dense: np.ndarray | None = None
         self.eager = eager
         if eager:
@@ -65,6 +81,8 @@ class Sensor:
         """Number of distinct in-grid cells classified (one collision check each)."""
         if self._dense is not None:
             return int(self._dense.size)
+        if self.store is not None:
+            return self._checks
         return len(self._obs)
 
     @property
@@ -79,12 +97,18 @@ class Sensor:
     @property
     def sensed(self) -> tuple[Cell, ...]:
         """Every classified cell, in the order it was first sensed."""
-        return tuple(self._obs)
+        if self.store is None:
+            return tuple(self._obs)
+        keys = self.store.keys[: len(self.store)][self.store.known_mask()]
+        return tuple(map(tuple, self.cells_of(keys).tolist()))
 
     def known_free_cells(self) -> np.ndarray:
         """(n, m) int: every cell known to be Free (sensed, or the whole map if eager)."""
         if self._dense is not None:
             return np.argwhere(~self._dense).astype(np.int64)
+        if self.store is not None:
+            n = len(self.store)
+            return self.cells_of(self.store.keys[:n][self.store.states[:n] == FREE])
         free = [c for c, v in self._obs.items() if not v]
         return np.asarray(free, dtype=np.int64).reshape(len(free), self.ndim)
 
@@ -96,7 +120,85 @@ class Sensor:
             return True
         if self._dense is not None:
             return bool(self._dense[cell])
-        return self._obs.get(cell)
+        if self.store is None:
+            return self._obs.get(cell)
+        state = self.store.state(self.flat_id(cell))
+        return None if state == UNKNOWN else state == OBS
+
+    # -- flat ids (hdplan.cellstore) -----------------------------------------------
+
+    @property
+    def can_go_flat(self) -> bool:
+        """Whether :meth:`flat_store` can switch this sensor to flat ids (lazy, and
+        every cell's id fits in int64)."""
+        return self.store is not None or (self._dense is None and flat_ids_fit(self.shape))
+
+    def flat_store(self) -> CellStore:
+        """The compact store of what is known, keyed by flat ids; the first call moves
+        what the dict knows into it (in order) and keeps it there from then on.
+
+        Planners that work on flat ids (HD-I) take it; tuple queries keep working
+        (through :attr:`store`), cell by cell slower than the dict, in 20-35 bytes per
+        cell instead of 200-300.
+
+        Raises:
+          ValueError: The sensor is eager or the grid has 2^62 cells or more
+            (:attr:`can_go_flat` is False).
+        """
+        if self.store is not None:
+            return self.store
+        if not self.can_go_flat:
+            raise ValueError("flat ids need a lazy sensor on a grid of fewer than 2^62 cells")
+        store = CellStore(2 * len(self._obs))
+        if self._obs:
+            ids = self.flat_ids(np.asarray(list(self._obs), dtype=np.int64))
+            store.fill(store.reserve(ids), np.fromiter(self._obs.values(), bool, len(ids)))
+        self._checks = len(self._obs)
+        self._obs = {}
+        self.store = store
+        return store
+
+    def flat_id(self, cell: Cell) -> int:
+        """The cell's id (C order), or -1 (OUTSIDE) for a cell outside the grid."""
+        key = 0
+        for x, n in zip(cell, self.shape, strict=True):
+            if not 0 <= x < n:
+                return OUTSIDE
+            key = key * n + x
+        return key
+
+    def flat_ids(self, cells: np.ndarray) -> np.ndarray:
+        """(n,) int64 ids of (n, m) int cells, -1 (OUTSIDE) for those outside the grid."""
+        c = np.asarray(cells, dtype=np.int64).reshape(-1, self.ndim)
+        ids = c @ self._strides
+        ids[((c < 0) | (c >= self._shape_ids)).any(axis=1)] = OUTSIDE
+        return ids
+
+    def cells_of(self, ids: np.ndarray) -> np.ndarray:
+        """(n, m) int64 cells of (n,) ids >= 0."""
+        out = np.empty((len(ids), self.ndim), dtype=np.int64)
+        cellstore.unravel(np.asarray(ids, dtype=np.int64), self._shape_ids, out)
+        return out
+
+    def classify_reserved(self, records: np.ndarray) -> None:
+        """Ask the world about records of :attr:`store` reserved (PENDING), in one call."""
+        assert self.store is not None
+        cells = self.cells_of(self.store.keys[records])
+        self.store.fill(records, self.answers_for(records, cells))
+
+    def answers_for(self, records: np.ndarray, cells: np.ndarray) -> np.ndarray:
+        """The world's answers (True = Obs) for reserved records of :attr:`store`, their
+        cells given, in one call; each counts as a check. The caller stores them
+        (:meth:`hdplan.cellstore.CellStore.fill`, or compiled code); if the world
+        raises, the records are given up (they stay unknown)."""
+        assert self.store is not None
+        try:
+            answers = self.world.is_obs_many(np.asarray(cells, dtype=np.intp))
+        except BaseException:
+            self.store.abandon(records)
+            raise
+        self._checks += len(records)
+        return np.asarray(answers, dtype=bool)
 
     # -- sensing -------------------------------------------------------------------
 
@@ -104,6 +206,20 @@ class Sensor:
         """Whether a cell is Obs, sensing it if it is not known yet."""
         if self.periods:
             cell = wrap(cell, self.periods)
+        if self.store is None:
+            return self._is_obs_dict(cell)
+        v = self._recent.get(cell)
+        if v is not None:
+            return v
+        key = self.flat_id(cell)
+        state = self.store.state(key)
+        if state != UNKNOWN:
+            return state == OBS
+        records = self.store.reserve(np.array([key], dtype=np.int64))
+        self.classify_reserved(records)
+        return bool(self.store.states[records[0]] == OBS)
+
+    def _is_obs_dict(self, cell: Cell) -> bool:
         v = self._obs.get(cell)
         if v is not None:
             return v
@@ -130,6 +246,19 @@ class Sensor:
             return
         if self.periods:
             cells = (wrap(c, self.periods) for c in cells)
+        if self.store is None:
+            self._sense_dict(cells)
+            return
+        todo = list(cells)
+        if not todo:
+            return
+        ids = self.flat_ids(np.asarray(todo, dtype=np.int64))
+        records = self.store.reserve(ids)
+        if len(records):
+            self.classify_reserved(records)
+        self._recent = dict(zip(todo, (self.store.states_of(ids) == OBS).tolist(), strict=True))
+
+    def _sense_dict(self, cells: Iterable[Cell]) -> None:
         todo = [c for c in dict.fromkeys(cells) if c not in self._obs and in_grid(c, self.shape)]
         if not todo:
             return

@@ -12,9 +12,14 @@ import numba
 import numpy as np
 import numpy.typing as npt
 
+from hdplan.cellstore import grown
 from hdplan.grid import Cell
 
 IntArray = npt.NDArray[np.intp]
+NodeArray = npt.NDArray[np.int32]
+# Node ids in the tree's own arrays (parent, depth, lifting table): 4 bytes each, the
+# lifting table being the tree's bulk (one row per power of two up to the depth).
+NODE = np.int32
 
 
 class SearchTree:
@@ -29,15 +34,19 @@ class SearchTree:
         self.cells: list[Cell] = [root]
         self.index: dict[Cell, int] = {root: 0}
         self._cap = max(2, capacity)
-        self.parent = np.zeros(self._cap, dtype=np.intp)
-        self.depth = np.zeros(self._cap, dtype=np.intp)
+        self.parent = np.zeros(self._cap, dtype=NODE)
+        self.depth = np.zeros(self._cap, dtype=NODE)
         self.cost = np.zeros(self._cap, dtype=np.float64)
         # up[k, i]: the 2^k-th ancestor of i (the root is its own parent).
-        self.up = np.zeros((1, self._cap), dtype=np.intp)
+        self.up = np.zeros((1, self._cap), dtype=NODE)
         # The anchor (where the robot stands) and the marks of its root path.
         self.anchor = 0
         self.on_path = np.zeros(self._cap, dtype=bool)
         self.on_path[0] = True
+        # jump[i]: a skew-binary jump pointer (Myers 1983), for compiled code that adds
+        # nodes itself without lifting rows (see reserve): an ancestor of i such that
+        # walking jump or parent pointers reaches any ancestor in O(log depth) steps.
+        self.jump = np.zeros(self._cap, dtype=NODE)
 
     @classmethod
     def from_parents(
@@ -66,7 +75,7 @@ class SearchTree:
         tree.depth[:n] = depth
         tree.cost[:n] = cost
         levels = max(1, max(depth).bit_length())
-        up = np.zeros((levels, cap), dtype=np.intp)
+        up = np.zeros((levels, cap), dtype=NODE)
         up[0] = tree.parent
         for k in range(1, levels):
             up[k] = up[k - 1][up[k - 1]]
@@ -94,6 +103,19 @@ class SearchTree:
             self._add_level()
         _fill_lifting(self.up, i, parent)
         return i
+
+    def reserve(self, size: int, depth: int | None = None) -> None:
+        """Room for ``size`` nodes, and lifting rows for a node at ``depth`` (None: none).
+
+        For compiled code that adds nodes to the arrays itself (HD-I's expansion on
+        flat ids, :mod:`hdplan.planners._hdi_kernel`, which fills parent, depth, cost
+        and :attr:`jump` instead of lifting rows): it keeps the cells elsewhere, so
+        :attr:`cells`, :attr:`index` and ``len()`` then know only the root.
+        """
+        while size > self._cap:
+            self._grow()
+        while depth is not None and depth >= (1 << self.up.shape[0]):
+            self._add_level()
 
     def lca(self, a: IntArray, b: IntArray) -> IntArray:
         """Lowest common ancestors of node pairs (a[i], b[i])."""
@@ -165,15 +187,18 @@ class SearchTree:
 
     def _grow(self) -> None:
         cap = self._cap * 2
-        self.parent = np.resize(self.parent, cap)
-        self.depth = np.resize(self.depth, cap)
-        self.cost = np.resize(self.cost, cap)
-        up = np.zeros((self.up.shape[0], cap), dtype=np.intp)
+        # Zeroed arrays, filled up to the old size: the pages past it are mapped only
+        # when nodes are written there.
+        self.parent = grown(self.parent, cap)
+        self.depth = grown(self.depth, cap)
+        self.cost = grown(self.cost, cap)
+        up = np.zeros((self.up.shape[0], cap), dtype=NODE)
         up[:, : self._cap] = self.up
         self.up = up
         on_path = np.zeros(cap, dtype=bool)
         on_path[: self._cap] = self.on_path
         self.on_path = on_path
+        self.jump = grown(self.jump, cap)
         self._cap = cap
 
     def _add_level(self) -> None:
@@ -185,7 +210,7 @@ class SearchTree:
 
 
 @numba.njit(cache=True, nogil=True)
-def _fill_lifting(up: IntArray, i: int, parent: int) -> None:  # pragma: no cover - compiled
+def _fill_lifting(up: NodeArray, i: int, parent: int) -> None:  # pragma: no cover - compiled
     """up[k, i] = the 2^k-th ancestor of the new node i."""
     a = parent
     up[0, i] = a
@@ -196,7 +221,7 @@ def _fill_lifting(up: IntArray, i: int, parent: int) -> None:  # pragma: no cove
 
 @numba.njit(cache=True, nogil=True)
 def _move_anchor(
-    parent: IntArray, on_path: npt.NDArray[np.bool_], anchor: int, node: int
+    parent: NodeArray, on_path: npt.NDArray[np.bool_], anchor: int, node: int
 ) -> IntArray:  # pragma: no cover - compiled
     """Re-mark the anchor's root path for ``node``; the tree route walked, both ends."""
     # node up to the first ancestor on the anchor's path (the LCA), then anchor up to it.

@@ -20,19 +20,43 @@ import numpy as np
 
 # Far above the rounding of route bounds (costs < 1e6 cells: rounding < 1e-9).
 _MARGIN = 1e-6
+# Parent steps tried before binary lifting in _route.
+_WALK = 4
 
 
 @numba.njit(cache=True, nogil=True)
 def _route(
     x: int, anchor: int, on_path: np.ndarray, up: np.ndarray, cost: np.ndarray
 ) -> float:  # pragma: no cover - compiled
+    # The lca is the deepest ancestor of x on the anchor's root path: a few parent
+    # steps find it for the nodes near the path (most seeds), lifting for the rest.
     y = x
+    for _ in range(_WALK):
+        if on_path[y]:
+            return cost[anchor] + cost[x] - 2.0 * cost[y]
+        y = up[0, y]
     if not on_path[y]:
         for k in range(up.shape[0] - 1, -1, -1):
             z = up[k, y]
             if not on_path[z]:
                 y = z
         y = up[0, y]
+    return cost[anchor] + cost[x] - 2.0 * cost[y]
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _route_jump(
+    x: int, anchor: int, on_path: np.ndarray, parent: np.ndarray, jump: np.ndarray, cost: np.ndarray
+) -> float:  # pragma: no cover - compiled
+    """:func:`_route` through skew-binary jump pointers instead of a lifting table.
+
+    The anchor's root path is a prefix of every root path it meets: when jump[y] is off
+    the path, so is every node between y and it, so jumping skips no candidate.
+    """
+    y = x
+    while not on_path[y]:
+        j = jump[y]
+        y = j if not on_path[j] else parent[y]
     return cost[anchor] + cost[x] - 2.0 * cost[y]
 
 
@@ -56,9 +80,53 @@ def select(
     for i in range(1, n):
         if h[i] < h[k_min_h]:
             k_min_h = i
-    q0 = alpha * _route(ids[k_min_h], anchor, on_path, up, cost) + h[k_min_h]
+    return select_seeded(
+        ids, h, alpha, anchor, on_path, up, cost, seeds, tie, k_min_h, up[0], up[0], False
+    )
+
+
+@numba.njit(cache=True, nogil=True)
+def select_seeded(
+    ids: np.ndarray,
+    h: np.ndarray,
+    alpha: float,
+    anchor: int,
+    on_path: np.ndarray,
+    up: np.ndarray,
+    cost: np.ndarray,
+    seeds: int,
+    tie: float,
+    seed: int,
+    parent: np.ndarray,
+    jump: np.ndarray,
+    use_jump: bool,
+) -> int:  # pragma: no cover - compiled
+    """:func:`select` with a given extra seed (any index: the seeds only bound the
+    lowest q from above, so the choice is the same; a low-h seed bounds it tightly).
+
+    use_jump: find the lowest common ancestors through the tree's jump pointers
+    (parent, jump) instead of its lifting table (up): the same ancestors.
+    """
+    n = ids.shape[0]
+    q0 = (
+        alpha
+        * (
+            _route_jump(ids[seed], anchor, on_path, parent, jump, cost)
+            if use_jump
+            else _route(ids[seed], anchor, on_path, up, cost)
+        )
+        + h[seed]
+    )
     for i in range(max(0, n - seeds), n):
-        q = alpha * _route(ids[i], anchor, on_path, up, cost) + h[i]
+        q = (
+            alpha
+            * (
+                _route_jump(ids[i], anchor, on_path, parent, jump, cost)
+                if use_jump
+                else _route(ids[i], anchor, on_path, up, cost)
+            )
+            + h[i]
+        )
         if q < q0:
             q0 = q
     bound = q0 + tie
@@ -76,7 +144,15 @@ def select(
     q_min = np.inf
     for i in range(n):
         if h[i] <= bound and alpha * abs(c_anchor - cost[ids[i]]) + h[i] <= loose:
-            q = alpha * _route(ids[i], anchor, on_path, up, cost) + h[i]
+            q = (
+                alpha
+                * (
+                    _route_jump(ids[i], anchor, on_path, parent, jump, cost)
+                    if use_jump
+                    else _route(ids[i], anchor, on_path, up, cost)
+                )
+                + h[i]
+            )
             cand[m] = i
             qs[m] = q
             m += 1
