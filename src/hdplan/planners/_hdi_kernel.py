@@ -26,7 +26,7 @@ import numpy as np
 from hdplan.cellstore import FREE, OBS, find_slot, lookup_one, reserve_many
 from hdplan.grid import move_cost, neighbour_offsets
 from hdplan.planners._grid_kernels import _metric
-from hdplan.planners._select_kernel import select_seeded
+from hdplan.planners._select_kernel import select
 from hdplan.tree import _move_anchor
 
 # What advance() stopped at (st[CODE]): an expansion made, its unknown neighbours
@@ -239,7 +239,7 @@ def advance(
                 if open_h[i] < open_h[mh]:
                     mh = i
         no_lifting = parent.reshape((1, parent.shape[0]))  # unused with use_jump
-        k = select_seeded(
+        k = select(
             open_ids[:n], open_h[:n], fl[2], anchor, on_path, no_lifting, cost, st[SEEDS],
             fl[3], mh, parent, jump, True,
         )  # fmt: skip

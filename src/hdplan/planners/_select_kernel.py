@@ -2,7 +2,7 @@
 
 The same rule, in the same floating-point operations, as the NumPy version in
 :func:`hdplan.planners.hdi._select_numpy`: bound the lowest q = alpha * m + h by
-scoring the seeds (the last ``seeds`` opened nodes and the lowest-h node), then
+scoring the seeds (the last ``seeds`` opened nodes and the given lowest-h one), then
 score only the nodes whose h does not exceed that bound (q >= h since m >= 0), and
 among the scores within ``tie`` of the lowest take the lower h, then the earlier
 node. A second, cheaper bound (m >= |cost(anchor) - cost(x)|) skips most of the
@@ -60,33 +60,25 @@ def _route_jump(
     return cost[anchor] + cost[x] - 2.0 * cost[y]
 
 
-@numba.njit(cache=True, nogil=True)
-def select(
-    ids: np.ndarray,
-    h: np.ndarray,
-    alpha: float,
+@numba.njit(cache=True, nogil=True, inline="always")
+def _route_by(
+    x: int,
     anchor: int,
     on_path: np.ndarray,
     up: np.ndarray,
+    parent: np.ndarray,
+    jump: np.ndarray,
     cost: np.ndarray,
-    seeds: int,
-    tie: float,
-) -> int:  # pragma: no cover - compiled
-    """Index into ids of the OPEN node with the lowest q (see the module docstring)."""
-    n = ids.shape[0]
-    if n == 1:
-        return 0
-    k_min_h = 0
-    for i in range(1, n):
-        if h[i] < h[k_min_h]:
-            k_min_h = i
-    return select_seeded(
-        ids, h, alpha, anchor, on_path, up, cost, seeds, tie, k_min_h, up[0], up[0], False
-    )
+    use_jump: bool,
+) -> float:  # pragma: no cover - compiled
+    """The route length from the anchor to x: :func:`_route_jump` or :func:`_route`."""
+    if use_jump:
+        return _route_jump(x, anchor, on_path, parent, jump, cost)
+    return _route(x, anchor, on_path, up, cost)
 
 
 @numba.njit(cache=True, nogil=True)
-def select_seeded(
+def select(
     ids: np.ndarray,
     h: np.ndarray,
     alpha: float,
@@ -101,32 +93,17 @@ def select_seeded(
     jump: np.ndarray,
     use_jump: bool,
 ) -> int:  # pragma: no cover - compiled
-    """:func:`select` with a given extra seed (any index: the seeds only bound the
-    lowest q from above, so the choice is the same; a low-h seed bounds it tightly).
+    """Index into ids of the OPEN node with the lowest q (see the module docstring).
 
+    seed: one extra seed, any index (the seeds only bound the lowest q from above, so
+    the choice is the same); the lowest-h node bounds it tightly.
     use_jump: find the lowest common ancestors through the tree's jump pointers
     (parent, jump) instead of its lifting table (up): the same ancestors.
     """
     n = ids.shape[0]
-    q0 = (
-        alpha
-        * (
-            _route_jump(ids[seed], anchor, on_path, parent, jump, cost)
-            if use_jump
-            else _route(ids[seed], anchor, on_path, up, cost)
-        )
-        + h[seed]
-    )
+    q0 = alpha * _route_by(ids[seed], anchor, on_path, up, parent, jump, cost, use_jump) + h[seed]
     for i in range(max(0, n - seeds), n):
-        q = (
-            alpha
-            * (
-                _route_jump(ids[i], anchor, on_path, parent, jump, cost)
-                if use_jump
-                else _route(ids[i], anchor, on_path, up, cost)
-            )
-            + h[i]
-        )
+        q = alpha * _route_by(ids[i], anchor, on_path, up, parent, jump, cost, use_jump) + h[i]
         if q < q0:
             q0 = q
     bound = q0 + tie
@@ -144,15 +121,7 @@ def select_seeded(
     q_min = np.inf
     for i in range(n):
         if h[i] <= bound and alpha * abs(c_anchor - cost[ids[i]]) + h[i] <= loose:
-            q = (
-                alpha
-                * (
-                    _route_jump(ids[i], anchor, on_path, parent, jump, cost)
-                    if use_jump
-                    else _route(ids[i], anchor, on_path, up, cost)
-                )
-                + h[i]
-            )
+            q = alpha * _route_by(ids[i], anchor, on_path, up, parent, jump, cost, use_jump) + h[i]
             cand[m] = i
             qs[m] = q
             m += 1

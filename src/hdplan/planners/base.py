@@ -128,7 +128,19 @@ class Options:
     """The base of every planner's options: a frozen, keyword-only dataclass whose
     ``__post_init__`` validates each field (:class:`hdplan.errors.InvalidOption`,
     its message starting with the field's name) and may normalise it (``np.int64(2)``
-    to ``2``) with :meth:`_set`. Fields are made with :func:`option`."""
+    to ``2``) with :meth:`_set`. Fields are made with :func:`option`.
+
+    This base checks the fields by their CLI ``type``: an ``int`` field with
+    :func:`int_option` (>= 0), a ``float`` one with :func:`real_option` (None passes
+    where None is the default). A subclass with checks of its own calls
+    ``super().__post_init__()`` before them."""
+
+    def __post_init__(self) -> None:
+        for f in option_fields(type(self)):
+            value = getattr(self, f.name)
+            check = _TYPE_CHECKS.get(f.metadata["type"])
+            if check is not None and not (value is None and f.default is None):
+                self._set(f.name, check(f.name, value))
 
     def resolve(self, problem: Problem) -> Options:
         """The options for one problem (a default that depends on it filled in)."""
@@ -457,3 +469,7 @@ def real_option(name: str, value: Any) -> float:
     if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
         raise InvalidOption(f"{name} must be a number, got {value!r}")
     return float(value)
+
+
+# How Options.__post_init__ checks a field, by the type the CLI parses it with.
+_TYPE_CHECKS: dict[Any, Callable[[str, Any], Any]] = {int: int_option, float: real_option}

@@ -21,16 +21,8 @@ from hdplan.grid import (
     segment_step,
     wrap,
 )
-from hdplan.planners.base import (
-    Budget,
-    Options,
-    PlannerSpec,
-    Problem,
-    Trace,
-    int_option,
-    option,
-)
-from hdplan.planners.straight import go_straight, lookahead_free
+from hdplan.planners.base import Budget, Options, PlannerSpec, Problem, Trace, option
+from hdplan.planners.straight import go_straight, lookahead_free, straight_end
 from hdplan.result import PlanResult, Status
 from hdplan.sensing import Sensor
 
@@ -55,7 +47,7 @@ class Class1Options(Options):
     def __post_init__(self) -> None:
         if self.direction not in DIRECTIONS:
             raise InvalidOption(f"direction must be 'cw' or 'ccw', got {self.direction!r}")
-        self._set("lookahead", int_option("lookahead", self.lookahead))
+        super().__post_init__()  # lookahead: an integer >= 0
 
 
 def plan_class1(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
@@ -91,13 +83,9 @@ def search_class1(problem: Problem, sensor: Sensor, options: Class1Options) -> T
     while status is None:
         motion += go_straight(sensor, cur, goal, cc, budget, per)
         cur = motion[-1]
-        if cur == goal:
-            status = Status.SUCCESS
+        status = straight_end(cur, goal, budget, hits)
+        if status is not None:
             break
-        if budget.stopped is not None:
-            status = budget.stopped
-            break
-        hits.append(cur)
         c = min(c, distance(cur, goal, per))
         state = tracer.begin(cur, segment_step(cur, goal, per))
         seen: dict[tuple[Cell, int], int] = {}  # state -> index in motion

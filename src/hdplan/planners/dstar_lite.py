@@ -41,15 +41,7 @@ from hdplan.grid import (
     offset_costs,
     segment_cells,
 )
-from hdplan.planners.base import (
-    Budget,
-    Options,
-    PlannerSpec,
-    Problem,
-    Trace,
-    int_option,
-    option,
-)
+from hdplan.planners.base import Budget, Options, PlannerSpec, Problem, Trace, option
 from hdplan.planners.straight import lookahead_free
 from hdplan.result import PlanResult, Status
 from hdplan.sensing import Sensor
@@ -83,7 +75,7 @@ class DStarLiteOptions(Options):
     on_step: StepHook | None = option(None, help="called after every (re)plan", hook=True)
 
     def __post_init__(self) -> None:
-        self._set("lookahead", int_option("lookahead", self.lookahead))
+        super().__post_init__()  # lookahead: an integer >= 0
         if self.on_step is not None and not callable(self.on_step):
             raise InvalidOption(f"on_step must be callable or None, got {self.on_step!r}")
 

@@ -28,17 +28,8 @@ from hdplan.grid import (
     neighbours,
 )
 from hdplan.planners import _hdi_kernel, _select_kernel
-from hdplan.planners.base import (
-    Budget,
-    Options,
-    PlannerSpec,
-    Problem,
-    Trace,
-    int_option,
-    option,
-    real_option,
-)
-from hdplan.planners.straight import go_straight, lookahead_free
+from hdplan.planners.base import Budget, Options, PlannerSpec, Problem, Trace, option
+from hdplan.planners.straight import go_straight, lookahead_free, straight_end
 from hdplan.result import PlanResult, Status
 from hdplan.sensing import Sensor
 from hdplan.tree import SearchTree
@@ -89,13 +80,9 @@ def search_hdi(problem: Problem, sensor: Sensor, options: HdiOptions) -> Trace:
         path += steps
         targets += steps
         cur = motion[-1]
-        if cur == goal:
-            status = Status.SUCCESS
+        status = straight_end(cur, goal, budget, hits)
+        if status is not None:
             break
-        if budget.stopped is not None:
-            status = budget.stopped
-            break
-        hits.append(cur)
         c = min(c, distance(cur, goal, per))
 
         # Steps 3-6: modified best-first around the obstacle, rooted at the hit node.
@@ -202,11 +189,9 @@ class HdiOptions(Options):
     lookahead: int = option(1, help="free steps needed to leave", type=int)
 
     def __post_init__(self) -> None:
-        if self.alpha is not None:
-            self._set("alpha", real_option("alpha", self.alpha))
-            if not 0.0 < self.alpha < 1.0:
-                raise InvalidOption(f"alpha must lie in (0, 1), got {self.alpha}")
-        self._set("lookahead", int_option("lookahead", self.lookahead))
+        super().__post_init__()  # alpha: a number or None; lookahead: an integer >= 0
+        if self.alpha is not None and not 0.0 < self.alpha < 1.0:
+            raise InvalidOption(f"alpha must lie in (0, 1), got {self.alpha}")
 
     def resolve(self, problem: Problem) -> HdiOptions:
         if self.alpha is not None:
@@ -392,11 +377,13 @@ def _select(tree: SearchTree, ids: np.ndarray, h: np.ndarray, alpha: float) -> i
     """
     if len(ids) == 1:
         return 0
-    return int(
-        _select_kernel.select(
-            ids, h, alpha, tree.anchor, tree.on_path, tree.up, tree.cost, _SEEDS, _TIE
-        )
-    )
+    up = tree.up  # the lifting table (jump pointers are the flat search's)
+    low_h = int(np.argmin(h))  # the first of the lowest, as _select_numpy's seed
+    k = _select_kernel.select(
+        ids, h, alpha, tree.anchor, tree.on_path, up, tree.cost, _SEEDS, _TIE,
+        low_h, up[0], up[0], False,
+    )  # fmt: skip
+    return int(k)
 
 
 def _select_numpy(tree: SearchTree, ids: np.ndarray, h: np.ndarray, alpha: float) -> int:

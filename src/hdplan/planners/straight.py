@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from hdplan.grid import Cell, Periods, segment_step
+from hdplan.result import Status
 from hdplan.sensing import Sensor
 
 if TYPE_CHECKING:
@@ -40,6 +41,21 @@ def go_straight(
         steps.append(nxt)
         cur = nxt
     return steps
+
+
+def straight_end(cur: Cell, goal: Cell, budget: Budget, hits: list[Cell]) -> Status | None:
+    """How a straight phase that stopped at ``cur`` ends the run, if it does.
+
+    Returns:
+      SUCCESS at the goal, the budget's stop when it ran out, else None: ``cur`` is a
+      hit node, appended to ``hits`` (the boundary phase starts there).
+    """
+    if cur == goal:
+        return Status.SUCCESS
+    if budget.stopped is not None:
+        return budget.stopped
+    hits.append(cur)
+    return None
 
 
 def lookahead_free(

@@ -16,7 +16,7 @@ from __future__ import annotations
 import dataclasses
 import os
 from collections.abc import Sequence
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -206,31 +206,19 @@ def save_map_picture(
     path_cells: Sequence[Sequence[int]] | npt.ArrayLike,
     visited_cells: Sequence[Sequence[int]] | npt.ArrayLike,
     out_path: str | os.PathLike[str],
-    *,
-    motion_cells: Sequence[Sequence[int]] | npt.ArrayLike = (),
-    motion_heat: bool = False,
-    heat_width: int = 1,
-    scale: int = 1,
-    marker_radius: int | None = None,
-    origin: Literal["upper", "lower"] = "upper",
-    colors: MapColors = MapColors(),
+    **options: Any,
 ) -> npt.NDArray[np.uint8]:
     """Write the picture of a 2-D map and a result as a PNG (atomically); see :func:`map_picture`.
+
+    Args:
+      occupancy_2d, path_cells, visited_cells: As for :func:`map_picture`.
+      out_path: The PNG to write.
+      options: :func:`map_picture`'s keyword options (``motion_cells``, ``scale``,
+        ``origin``, ``colors``, ...), passed on as they are.
 
     Returns:
       The picture, (rows * scale, cols * scale, 3) uint8.
     """
-    image = map_picture(
-        occupancy_2d,
-        path_cells,
-        visited_cells,
-        motion_cells=motion_cells,
-        motion_heat=motion_heat,
-        heat_width=heat_width,
-        scale=scale,
-        marker_radius=marker_radius,
-        origin=origin,
-        colors=colors,
-    )
+    image = map_picture(occupancy_2d, path_cells, visited_cells, **options)
     save_png(image, out_path)
     return image

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Sequence
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -227,22 +227,18 @@ def scene_trajectory(
     cells: Sequence[Sequence[int]] | npt.ArrayLike,
     *,
     resolution: int,
-    joint_speed: float | npt.ArrayLike,
-    fps: float,
-    q_start_rad: npt.ArrayLike | None = None,
-    q_goal_rad: npt.ArrayLike | None = None,
+    **options: Any,
 ) -> Trajectory:
-    """``grid_trajectory(scene.grid(resolution), cells, ...)``, kept for its callers.
+    """``grid_trajectory(scene.grid(resolution), cells, **options)``, kept for its callers.
 
     Args:
       scene: Anything with ``grid(l) -> JointGrid`` (a :class:`hdplan.Scene`).
-      cells, joint_speed, fps, q_start_rad, q_goal_rad: As for :func:`grid_trajectory`.
+      cells: As for :func:`grid_trajectory`.
       resolution: l, 2^l cells per axis.
+      options: :func:`grid_trajectory`'s keywords (``joint_speed``, ``fps``,
+        ``q_start_rad``, ``q_goal_rad``), passed on as they are.
     """
-    return grid_trajectory(
-        scene.grid(resolution), cells, joint_speed=joint_speed, fps=fps,
-        q_start_rad=q_start_rad, q_goal_rad=q_goal_rad,
-    )  # fmt: skip
+    return grid_trajectory(scene.grid(resolution), cells, **options)
 
 
 def _replace_ends(

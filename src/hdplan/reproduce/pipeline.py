@@ -81,7 +81,7 @@ def table1_paper(
     occ: BoolGrid | None = None,
     *,
     entries: Sequence[Entry] | None = None,
-    log: Log | None = None,
+    log: Log = _quiet,
 ) -> TableRun:
     """Table 1 on the shipped map from :data:`PAPER_MAP_START` to :data:`PAPER_MAP_GOAL`.
 
@@ -89,8 +89,7 @@ def table1_paper(
     occ = load_paper_map() if occ is None else occ
     counts = _counts(occ)
     rel = _repo_relative(paper_map_path())
-    if log is not None:
-        log(f"Table 1 on {rel} ({counts['obs']} Obs, {counts['share']:.1f} %)")
+    log(f"Table 1 on {rel} ({counts['obs']} Obs, {counts['share']:.1f} %)")
     return run_table(
         "table1_paper",
         prose("title_table1_paper", rel=rel, alpha=PAPER_ALPHA[1]),
@@ -114,7 +113,7 @@ def _portable(p: Path) -> str:
 
 
 def table1_maze(
-    problem: MazeProblem, *, entries: Sequence[Entry] | None = None, log: Log | None = None
+    problem: MazeProblem, *, entries: Sequence[Entry] | None = None, log: Log = _quiet
 ) -> TableRun:
     """Table 1 on the maze's chosen problem, with A* checked against the .scen's length.
 
@@ -122,14 +121,12 @@ def table1_maze(
     without it (Moving AI's rule), whose length must equal the file's optimum.
     """
     m, sc = problem.occupancy, problem.scenario
-    if log is not None:
-        log(f"Table 1 on {MAZE_NAME}, scenario {problem.index} (bucket {sc.bucket})")
+    log(f"Table 1 on {MAZE_NAME}, scenario {problem.index} (bucket {sc.bucket})")
     ref = plan(m, sc.start, sc.goal, planner="astar", corner_cutting=False)
     same = abs(ref.P - sc.optimal) <= SCEN_LENGTH_TOL * max(1.0, sc.optimal)
     verdict = "equal" if same else "DIFFERENT"
     note = prose("maze_check", p=ref.P, optimal=sc.optimal, verdict=verdict)
-    if log is not None:
-        log(f"  {note}")
+    log(f"  {note}")
     return run_table(
         "table1_maze",
         prose("title_table1_maze", name=MAZE_NAME, alpha=PAPER_ALPHA[1]),
@@ -164,13 +161,12 @@ def table1_maze(
 
 
 def table2_scene(
-    target: Target, *, entries: Sequence[Entry] | None = None, log: Log | None = None
+    target: Target, *, entries: Sequence[Entry] | None = None, log: Log = _quiet
 ) -> TableRun:
     """Table 2 on a scene target, planned lazily (call before classifying its grid)."""
     assert isinstance(target, SceneTarget)
     name = target.name
-    if log is not None:
-        log(f"Table 2 on {name}: start {target.start} goal {target.goal}, lazy")
+    log(f"Table 2 on {name}: start {target.start} goal {target.goal}, lazy")
     return run_table(
         f"table2_{name}",
         prose("title_table2", name=name),
