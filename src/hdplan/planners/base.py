@@ -112,7 +112,8 @@ def option(
       default: Its value when not given (the one place a default is stated).
       help: One line for ``--help``, after the planners that take it.
       type: How the CLI parses one value (``int``, ``float``; None: the string).
-      choices: The values the CLI offers, where they are few.
+      choices: The values the CLI offers, where they are few; the only values the
+        field takes (:class:`Options` checks).
       compare: The values a comparison or a sweep runs one row each of by default
         (Class1's two directions); such an option is no flag of ``hdplan compare``.
       hook: A callback, not a setting: no CLI flag, no sweep axis, not recorded in
@@ -130,10 +131,11 @@ class Options:
     its message starting with the field's name) and may normalise it (``np.int64(2)``
     to ``2``) with :meth:`_set`. Fields are made with :func:`option`.
 
-    This base checks the fields by their CLI ``type``: an ``int`` field with
-    :func:`int_option` (>= 0), a ``float`` one with :func:`real_option` (None passes
-    where None is the default). A subclass with checks of its own calls
-    ``super().__post_init__()`` before them."""
+    This base checks each field, in order, by what :func:`option` says of it: an
+    ``int`` field with :func:`int_option` (>= 0), a ``float`` one with
+    :func:`real_option` (None passes where None is the default), one with ``choices``
+    against them. A subclass with checks of its own calls ``super().__post_init__()``
+    before them."""
 
     def __post_init__(self) -> None:
         for f in option_fields(type(self)):
@@ -141,6 +143,11 @@ class Options:
             check = _TYPE_CHECKS.get(f.metadata["type"])
             if check is not None and not (value is None and f.default is None):
                 self._set(f.name, check(f.name, value))
+            choices = f.metadata["choices"]
+            if choices and value not in choices:
+                *most, last = (repr(c) for c in choices)
+                either = f"{', '.join(most)} or {last}" if most else last
+                raise InvalidOption(f"{f.name} must be {either}, got {value!r}")
 
     def resolve(self, problem: Problem) -> Options:
         """The options for one problem (a default that depends on it filled in)."""

@@ -11,7 +11,6 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
-from hdplan.errors import InvalidOption
 from hdplan.grid import (
     LENGTH_TOL,
     Cell,
@@ -37,17 +36,14 @@ class Class1Options(Options):
     Attributes:
       direction: "cw" or "ccw", the fixed orientation of boundary tracing.
       lookahead: Steps toward the goal that must be free to leave (>= 0).
+
+    :class:`Options` checks both (direction among :data:`DIRECTIONS`).
     """
 
     direction: str = option(
         "cw", help="tracing direction", type=str, choices=DIRECTIONS, compare=DIRECTIONS
     )
     lookahead: int = option(1, help="free steps needed to leave", type=int)
-
-    def __post_init__(self) -> None:
-        if self.direction not in DIRECTIONS:
-            raise InvalidOption(f"direction must be 'cw' or 'ccw', got {self.direction!r}")
-        super().__post_init__()  # lookahead: an integer >= 0
 
 
 def plan_class1(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
