@@ -7,7 +7,7 @@ import itertools
 from typing import Any
 
 from hdplan.grid import LENGTH_TOL, Cell, distance, neighbour_steps
-from hdplan.planners import _grid_kernels
+from hdplan.planners import _grid_kernels, _lazy_kernels
 from hdplan.planners.base import (
     Budget,
     Options,
@@ -16,6 +16,7 @@ from hdplan.planners.base import (
     Trace,
     known_grid,
     known_grid_trace,
+    lazy_flat,
     straight_lower_bound,
     trace_back,
     tree_route_total,
@@ -42,6 +43,8 @@ def search_astar(problem: Problem, sensor: Sensor, options: Options) -> Trace:
     if occ is not None:  # the whole grid is known: the compiled loop, the same search
         k = _grid_kernels.astar(occ, start, goal, problem.corner_cutting, problem.max_expansions)
         return known_grid_trace(k, k.visits, problem.shape)
+    if lazy_flat(problem, sensor):  # lazy, on flat ids: compiled, back to Python to sense
+        return _lazy_kernels.search("astar", problem, sensor)
     per = problem.periods  # () unless an axis is circular (hdplan.grid)
     budget = Budget(problem, wrap_up=0.2)  # S_route: the tree of every visit
     counter = itertools.count()

@@ -7,7 +7,7 @@ import itertools
 from typing import Any
 
 from hdplan.grid import Cell, distance, neighbours
-from hdplan.planners import _grid_kernels
+from hdplan.planners import _grid_kernels, _lazy_kernels
 from hdplan.planners.base import (
     Budget,
     Options,
@@ -16,6 +16,7 @@ from hdplan.planners.base import (
     Trace,
     known_grid,
     known_grid_trace,
+    lazy_flat,
     straight_lower_bound,
     trace_back,
     tree_route_total,
@@ -40,6 +41,8 @@ def search_bf(problem: Problem, sensor: Sensor, options: Options) -> Trace:
     if occ is not None and start != goal:  # the whole grid known: the compiled loop
         k = _grid_kernels.bf(occ, start, goal, problem.corner_cutting, problem.max_expansions)
         return known_grid_trace(k, k.visits[: k.expansions], problem.shape)
+    if start != goal and lazy_flat(problem, sensor):  # compiled, back to Python to sense
+        return _lazy_kernels.search("bf", problem, sensor)
     per = problem.periods  # () unless an axis is circular (hdplan.grid)
     budget = Budget(problem, wrap_up=0.2)  # S_route: the tree of every visit
     counter = itertools.count()
