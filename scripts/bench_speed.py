@@ -151,34 +151,62 @@ def bench_hdi_maze(repeat: int) -> None:
     )
 
 
-def bench_lazy_grid(levels: list[int], repeat: int) -> None:
-    """A* and BF lazy (Python heap loops) on the default scene against the bare loop."""
-    say("[2b] A*/BF lazy, default scene: planning vs the bare loop over their checks, CPU")
-    say("    l  planner  checks  plan CPU[s]  loop CPU[s]  ratio  overhead/checks")
+def bench_lazy_grid(levels: list[int], repeat: int, plain: bool) -> None:
+    """A* and BF lazy (the compiled loops of planners/_lazy_kernels.py, and the Python
+    heap loops) on the default scene against the bare loop over their checks."""
+    say("[2b] A*/BF lazy, default scene: planning vs the bare loop over their checks, CPU;")
+    say("     world: the CPU spent inside world.is_obs_many (MuJoCo and its Python wrapper),")
+    say("     own: planning minus world (the planner and the sensor)")
+    say("    l  planner  checks  calls  plan[s]  world[s]  loop[s]  ratio  own/loop  plain[s]  same")
     for lev in levels:
         for planner in ("astar", "bf"):
-            lazy_grid_row(lev, planner, repeat)
+            lazy_grid_row(lev, planner, repeat, plain)
 
 
-def lazy_grid_row(lev: int, planner: str, repeat: int) -> None:
+def lazy_grid_row(lev: int, planner: str, repeat: int, plain: bool) -> None:
     target = load_target(None, resolution=lev)
     scene = target.scene
     assert scene is not None and scene.path is not None
     loop = bare_collision_loop(scene.path, scene.joint_names)
+    module = {"astar": astar, "bf": bf}[planner]
     fn = {"astar": astar.plan_astar, "bf": bf.plan_bf}[planner]
+    spent = [0.0, 0]
 
-    def run() -> tuple[PlanResult, Sensor]:
+    def run(timed: bool = False) -> tuple[PlanResult, Sensor]:
         world = scene.world(lev)
+        if timed:  # the world's share: its calls timed one by one
+            ask = world.is_obs_many
+
+            def is_obs_many(cells: Any) -> Any:
+                t = time.process_time()
+                out = ask(cells)
+                spent[0] += time.process_time() - t
+                spent[1] += 1
+                return out
+
+            world.is_obs_many = is_obs_many  # type: ignore[method-assign]
         sensor = Sensor(world)
         problem = Problem(shape=tuple(world.shape), start=target.start, goal=target.goal)
         return fn(problem, sensor), sensor
 
     c_plan, (r, sensor) = cpu_best_of(repeat, run)
+    run(timed=True)
     q = scene.configs(np.asarray(sensor.sensed), lev)
     c_loop, _ = cpu_best_of(repeat, lambda: loop(q))
+    c_py, same_py = math.nan, "-"
+    if plain:
+        saved = module.lazy_flat
+        module.lazy_flat = lambda problem, sensor: False
+        try:
+            c_py, (r_py, s_py) = cpu_best_of(1, run)
+        finally:
+            module.lazy_flat = saved
+        same_py = str(same(r, r_py) and s_py.sensed == sensor.sensed)
+    c_world = spent[0]
     say(
-        f"    {lev}  {planner:7s}  {r.checks:6d}  {c_plan:11.3f}  {c_loop:11.3f}"
-        f"  {c_plan / c_loop:5.1f}  {(c_plan - c_loop) / c_loop:15.1f}"
+        f"    {lev}  {planner:7s}  {r.checks:6d}  {spent[1]:5d}  {c_plan:7.3f}  {c_world:8.3f}"
+        f"  {c_loop:7.3f}  {c_plan / c_loop:5.2f}  {(c_plan - c_world) / c_loop:8.2f}"
+        f"  {c_py:8.3f}  {same_py}"
     )
 
 
@@ -450,7 +478,7 @@ def main(argv: list[str] | None = None) -> None:
     if not args.no_grid:
         bench_grid(args.repeat, plain=not args.no_plain)
     if not args.no_lazy:
-        bench_lazy_grid(args.lazy_levels, 1)
+        bench_lazy_grid(args.lazy_levels, args.repeat, plain=not args.no_plain)
     if not args.no_scaling:
         bench_scaling(args.scaling_levels, args.scaling_joints, args.plot)
     if args.memory > 0:

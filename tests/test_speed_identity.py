@@ -100,6 +100,41 @@ def test_known_grid_kernel_matches_python_loop(
     assert {Status.SUCCESS, Status.NO_PATH, Status.EXPANSION_LIMIT} <= statuses
 
 
+@pytest.mark.parametrize("planner", ["astar", "bf"])
+@pytest.mark.parametrize("shape", GRID_SHAPES, ids=lambda s: f"{len(s)}d")
+def test_lazy_kernel_matches_python_loop(
+    planner: str, shape: tuple[int, ...], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Lazy A*/BF on flat ids (planners/_lazy_kernels.py) against the Python heap loop
+    on tuples: the same result field by field, and the world asked about the same
+    cells in the same batches (it stays lazy: nothing sensed ahead)."""
+    import reference as ref
+
+    from hdplan.planners import astar, bf
+    from hdplan.planners.base import Problem
+    from hdplan.sensing import Sensor
+
+    module, spec = (astar, astar.ASTAR) if planner == "astar" else (bf, bf.BF)
+    statuses = set()
+    for seed in range(SEEDS):
+        occ, start, goal = _problem(seed, shape)
+        limit = 3 if seed % 7 == 3 else None
+        problem = Problem(shape, start, goal, corner_cutting=seed % 2 == 0, max_expansions=limit)
+        runs = []
+        for flat in (True, False):
+            world = ref.RecordingWorld(occ)
+            sensor = Sensor(world)
+            with monkeypatch.context() as m:
+                if not flat:
+                    m.setattr(module, "lazy_flat", lambda problem, sensor: False)
+                result = spec.run(problem, sensor)
+            assert (sensor.store is not None) == flat  # the flat path ran, or did not
+            runs.append((_fields(result), world.asked, world.calls, sensor.sensed))
+        assert runs[0] == runs[1], (seed, problem)
+        statuses.add(runs[0][0]["status"])
+    assert {Status.SUCCESS, Status.NO_PATH, Status.EXPANSION_LIMIT} <= statuses
+
+
 def test_known_grid_kernel_start_is_goal() -> None:
     """A* through the kernel with start == goal: one expansion, the one-cell path."""
     occ = np.zeros((5, 5, 5), dtype=bool)

@@ -23,7 +23,7 @@ import math
 import numba
 import numpy as np
 
-from hdplan.cellstore import OBS, CellStore, find_slot, grown, reserve_many
+from hdplan.cellstore import FREE, OBS, CellStore, find_slot, grown, reserve_many
 from hdplan.grid import LENGTH_TOL, Cell, neighbour_offsets_array, offset_costs
 from hdplan.planners import _grid_kernels as G
 from hdplan.planners.base import Problem, Trace, cells_of
@@ -32,8 +32,11 @@ from hdplan.sensing import Sensor
 
 # What a call returns.
 DONE, SENSE, ROOM = 0, 1, 2
-# Fields of the int64 state array.
+# Fields of the state (the first NST entries of the work array).
 PHASE, NODE, HEAP, COUNTER, EXPANSIONS, VISITS, STATUS, PENDING_N, LIMIT = range(9)
+NST = 16
+# Entries of the problem array: the goal's id, the corner rule, m, then shape and goal.
+GOAL_ID, CORNER_CUTTING, NDIM, SHAPE = range(4)
 _CLOSED = 1
 
 
@@ -42,25 +45,25 @@ def search(planner: str, problem: Problem, sensor: Sensor) -> Trace:
     cells have flat ids (:func:`hdplan.planners.base.lazy_flat` says when)."""
     ws = _Workspace(planner, problem, sensor)
     kernel = _astar if planner == "astar" else _bf
-    store = sensor.flat_store()
-    st = ws.st
+    st, pend, ans, pcells = ws.st, ws.pend, ws.ans, ws.pcells
     while True:
         code = kernel(*ws.args)
-        if code == SENSE:
-            records = ws.pend[: st[PENDING_N]].copy()
-            cells = sensor.cells_of(store.keys[records])
-            store.fill(records, sensor.answers_for(records, cells))
+        if code == SENSE:  # the kernel stores the answers when it resumes
+            n = st[PENDING_N]
+            ans[:n] = sensor.answers_for(pend[:n], pcells[:n])
         elif code == ROOM:
             ws.make_room()
         else:
             break
     n_vis = int(st[VISITS])
-    visits = ws.nodes.keys[ws.visits[:n_vis]]
-    dist, route = G._visit_metrics(visits, ws.vpar[:n_vis], ws.shape, ws.sqrt)
+    keys = ws.nodes.keys
+    visits = keys[ws.vis[:n_vis, 0]]
+    vpar = np.ascontiguousarray(ws.vis[:n_vis, 1])
+    dist, route = G._visit_metrics(visits, vpar, ws.prob[SHAPE : SHAPE + problem.ndim], ws.sqrt)
     status = G._STATUS[int(st[STATUS])]
     path: list[Cell] = []
     if status is Status.SUCCESS:
-        path = cells_of(ws.nodes.keys[_trace(ws.parent, int(st[NODE]))], problem.shape)
+        path = cells_of(keys[_trace(ws.link, int(st[NODE]))], problem.shape)
     expansions = int(st[EXPANSIONS])
     return Trace(
         status=status,
@@ -74,48 +77,59 @@ def search(planner: str, problem: Problem, sensor: Sensor) -> Trace:
 
 
 class _Workspace:
-    """The kernel's arrays; :attr:`args` is their tuple, rebuilt when one grows."""
+    """The kernel's arrays, few of them (each argument of a compiled call costs time
+    to unbox); :attr:`args` is their tuple, rebuilt when one grows.
+
+    Attributes:
+      work: int64 scratch: the state (NST), the expansion's neighbour ids (K), the
+        records to sense (K), Obs per neighbour (K), the world's answers (K), the
+        cells to sense (K x m), two cells (2 x m).
+      table: (K, m + W + 1) int64 per move: its offset, the neighbour indices of its
+        box cells (the corner rule), their number.
+      prob: int64: GOAL_ID, CORNER_CUTTING, NDIM, the shape, the goal cell.
+      fl: float: the two tolerances, the move costs (K).
+      g, link (parent node, first-visit index + 1), vis (node, visit index of its
+        parent), heap_f (f, h), heap_i (generation, node): per node, visit, entry.
+    """
 
     def __init__(self, planner: str, problem: Problem, sensor: Sensor) -> None:
         m = problem.ndim
         offs = neighbour_offsets_array(m).astype(np.int64)
-        self.k = len(offs)
-        self.offsets = offs
-        self.costs = np.asarray(offset_costs(m), dtype=np.float64)
+        k = self.k = len(offs)
         boxes = _box_neighbours(offs.tolist())
-        self.boxes = np.zeros((self.k, max(1, max(map(len, boxes)))), dtype=np.int64)
-        self.box_n = np.asarray([len(b) for b in boxes], dtype=np.int64)
+        width = max(1, max(map(len, boxes)))
+        self.table = np.zeros((k, m + width + 1), dtype=np.int64)
+        self.table[:, :m] = offs
         for i, b in enumerate(boxes):
-            self.boxes[i, : len(b)] = b
-        self.shape = np.asarray(problem.shape, dtype=np.int64)
+            self.table[i, m : m + len(b)] = b
+            self.table[i, -1] = len(b)
+        self.prob = np.asarray(
+            [sensor.flat_id(problem.goal), problem.corner_cutting, m, *problem.shape,
+             *problem.goal], dtype=np.int64,
+        )  # fmt: skip
+        self.fl = np.concatenate([[LENGTH_TOL, LENGTH_TOL * 1e-3], offset_costs(m)])
         self.sqrt = np.sqrt(np.arange(m + 1, dtype=np.float64))
-        self.goal = np.asarray(problem.goal, dtype=np.int64)
-        self.goal_id = sensor.flat_id(problem.goal)
-        self.corner_cutting = problem.corner_cutting
         self.sensor = sensor
-        self.nb = np.zeros(self.k, dtype=np.int64)  # the expansion's neighbour ids
-        self.obs = np.zeros(self.k, dtype=np.bool_)
-        self.pend = np.zeros(self.k, dtype=np.int64)  # the records to sense
-        self.coords = np.zeros((2, m), dtype=np.int64)  # scratch: a cell, a difference
+        self.work = np.zeros(NST + 4 * k + k * m + 2 * m, dtype=np.int64)
+        self.st = self.work[:NST]
+        self.pend = self.work[NST + k : NST + 2 * k]
+        self.ans = self.work[NST + 3 * k : NST + 4 * k]
+        self.pcells = self.work[NST + 4 * k : NST + 4 * k + k * m].reshape(k, m)
         self.nodes = CellStore()
         self.nodes.reserve(np.array([sensor.flat_id(problem.start)], dtype=np.int64))
         n = len(self.nodes.keys)
         self.g = np.zeros(n)
-        self.parent = np.full(n, -1, dtype=np.int64)
-        self.first = np.zeros(n, dtype=np.int64)  # first-visit index + 1; 0: not visited
-        self.visits = np.zeros(1024, dtype=np.int64)  # node per visit
-        self.vpar = np.zeros(1024, dtype=np.int64)  # visit index of its parent
-        self.hf, self.hh = np.zeros(1024), np.zeros(1024)
-        self.hc, self.hv = np.zeros(1024, dtype=np.int64), np.zeros(1024, dtype=np.int64)
-        h0 = _start_h(self.coords, problem.start, self.goal)
+        self.link = np.zeros((n, 2), dtype=np.int64)
+        self.link[0, 0] = -1  # the root has no parent
+        self.vis = np.zeros((1024, 2), dtype=np.int64)
+        self.heap_f = np.zeros((1024, 2))
+        self.heap_i = np.zeros((1024, 2), dtype=np.int64)
+        h0 = G._metric(np.subtract(problem.start, problem.goal, dtype=np.int64))
         # The heap's keys: (f, h, generation) for A*, (h, 0, generation) for BF.
-        self.hf[0], self.hh[0], self.hv[0] = h0, h0 if planner == "astar" else 0.0, 0
-        self.st = np.zeros(9, dtype=np.int64)
+        self.heap_f[0] = h0, h0 if planner == "astar" else 0.0
         self.st[HEAP], self.st[COUNTER] = 1, 1
-        limit = problem.max_expansions
-        self.st[LIMIT] = -1 if limit is None else limit
-        self.tol = np.array([LENGTH_TOL, LENGTH_TOL * 1e-3])
-        sensor.flat_store().reserve_room(self.k)
+        self.st[LIMIT] = -1 if problem.max_expansions is None else problem.max_expansions
+        sensor.flat_store().reserve_room(k)
         self._build()
 
     def make_room(self) -> None:
@@ -125,28 +139,28 @@ class _Workspace:
         self.nodes.reserve_room(k)
         n = len(self.nodes.keys)
         if n > len(self.g):
-            self.g, self.first = grown(self.g, n), grown(self.first, n)
-            self.parent = grown(self.parent, n)
-        if st[HEAP] + k > len(self.hf):
+            self.g, self.link = grown(self.g, n), _grown_rows(self.link, n)
+        if st[HEAP] + k > len(self.heap_f):
             size = 2 * (int(st[HEAP]) + k)
-            self.hf, self.hh = grown(self.hf, size), grown(self.hh, size)
-            self.hc, self.hv = grown(self.hc, size), grown(self.hv, size)
-        if st[VISITS] + 2 > len(self.visits):
-            size = 2 * len(self.visits)
-            self.visits, self.vpar = grown(self.visits, size), grown(self.vpar, size)
+            self.heap_f, self.heap_i = _grown_rows(self.heap_f, size), _grown_rows(self.heap_i, size)
+        if st[VISITS] + 2 > len(self.vis):
+            self.vis = _grown_rows(self.vis, 2 * len(self.vis))
         self._build()
 
     def _build(self) -> None:
         s, nd = self.sensor.flat_store(), self.nodes
         self.args = (
-            self.st, self.nb, self.obs, self.pend, self.coords,
-            self.offsets, self.costs, self.boxes, self.box_n, self.shape,
-            self.goal, self.goal_id, self.corner_cutting, self.tol,
-            s.slots, s.keys, s.states, s.count,
-            nd.slots, nd.keys, nd.states, nd.count,
-            self.g, self.parent, self.first, self.visits, self.vpar,
-            self.hf, self.hh, self.hc, self.hv,
+            self.work, self.table, self.prob, self.fl,
+            s.slots, s.keys, s.states, s.count, nd.slots, nd.keys, nd.states, nd.count,
+            self.g, self.link, self.vis, self.heap_f, self.heap_i,
         )  # fmt: skip
+
+
+def _grown_rows(a: np.ndarray, size: int) -> np.ndarray:
+    """A zeroed (size, ...) array holding a's rows first (:func:`hdplan.cellstore.grown`)."""
+    out = np.zeros((size, *a.shape[1:]), dtype=a.dtype)
+    out[: len(a)] = a
+    return out
 
 
 def _box_neighbours(offsets: list[list[int]]) -> list[list[int]]:
@@ -167,43 +181,56 @@ def _box_neighbours(offsets: list[list[int]]) -> list[list[int]]:
     return out
 
 
-def _start_h(scratch: np.ndarray, start: Cell, goal: np.ndarray) -> float:
-    scratch[1] = np.asarray(start, dtype=np.int64) - goal
-    return float(G._metric(scratch[1].copy()))
-
-
 # -- compiled parts -------------------------------------------------------------------
 
 
 @numba.njit(cache=True, nogil=True)
-def _trace(parent: np.ndarray, node: int) -> np.ndarray:  # pragma: no cover
-    """The nodes from the root to ``node`` along parent (-1 at the root)."""
+def _trace(link: np.ndarray, node: int) -> np.ndarray:  # pragma: no cover
+    """The nodes from the root to ``node`` along the parents (link[:, 0], -1 at the root)."""
     n, i = 1, node
-    while parent[i] >= 0:
-        i = parent[i]
+    while link[i, 0] >= 0:
+        i = link[i, 0]
         n += 1
     out = np.empty(n, dtype=np.int64)
     i = node
     for k in range(n - 1, -1, -1):
         out[k] = i
-        i = parent[i]
+        i = link[i, 0]
     return out
 
 
-@numba.njit(cache=True, nogil=True)
-def _room(st, k, s_keys, s_slots, s_count, n_keys, n_slots, n_count, g, hf, visits):  # type: ignore[no-untyped-def]  # pragma: no cover
+@numba.njit(cache=True, nogil=True, inline="always")
+def _views(work, table, prob):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """The parts of the work, move and problem arrays (see :class:`_Workspace`)."""
+    k = table.shape[0]
+    m = prob[NDIM]
+    width = table.shape[1] - m - 1
+    st = work[:NST]
+    nb = work[NST : NST + k]
+    pend = work[NST + k : NST + 2 * k]
+    obs = work[NST + 2 * k : NST + 3 * k]
+    ans = work[NST + 3 * k : NST + 4 * k]
+    pcells = work[NST + 4 * k : NST + 4 * k + k * m].reshape((k, m))
+    coords = work[NST + 4 * k + k * m : NST + 4 * k + k * m + 2 * m].reshape((2, m))
+    offsets, boxes, box_n = table[:, :m], table[:, m : m + width], table[:, m + width]
+    shape, goal = prob[SHAPE : SHAPE + m], prob[SHAPE + m : SHAPE + 2 * m]
+    return st, nb, pend, obs, ans, pcells, coords, offsets, boxes, box_n, shape, goal
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _room(st, k, s_keys, s_slots, s_count, n_slots, n_count, g, heap_f, vis):  # type: ignore[no-untyped-def]  # pragma: no cover
     """Whether every array has room for one more expansion."""
     if s_count[0] + k > s_keys.shape[0] or 2 * (s_count[0] + k) > s_slots.shape[0]:
         return False
     if n_count[0] + k > g.shape[0] or 2 * (n_count[0] + k) > n_slots.shape[0]:
         return False
-    return st[HEAP] + k <= hf.shape[0] and st[VISITS] + 2 <= visits.shape[0]
+    return st[HEAP] + k <= heap_f.shape[0] and st[VISITS] + 2 <= vis.shape[0]
 
 
-@numba.njit(cache=True, nogil=True)
-def _neighbours(node, st, nb, pend, coords, offsets, shape, s_slots, s_keys, s_states, s_count, n_keys):  # type: ignore[no-untyped-def]  # pragma: no cover
+@numba.njit(cache=True, nogil=True, inline="always")
+def _neighbours(node, st, nb, pend, pcells, coords, offsets, shape, s_slots, s_keys, s_states, s_count, n_keys):  # type: ignore[no-untyped-def]  # pragma: no cover
     """The neighbour ids of ``node`` into nb (-1 outside the grid), its cell into
-    coords[0], the unknown ones reserved; True if there are some (st[PENDING_N])."""
+    coords[0]; the unknown ones reserved (pend, their cells pcells); True if any."""
     m = shape.shape[0]
     key = n_keys[node]
     for a in range(m - 1, -1, -1):
@@ -219,13 +246,21 @@ def _neighbours(node, st, nb, pend, coords, offsets, shape, s_slots, s_keys, s_s
             nid = nid * shape[a] + x
         nb[k] = nid
     n = reserve_many(s_slots, s_keys, s_states, s_count, nb, pend)
+    for i in range(n):
+        key = s_keys[pend[i]]
+        for a in range(m - 1, -1, -1):
+            pcells[i, a] = key % shape[a]
+            key //= shape[a]
     st[PENDING_N] = n
     return n > 0
 
 
-@numba.njit(cache=True, nogil=True)
-def _classify(nb, obs, s_slots, s_keys, s_states):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """obs[k]: whether neighbour k is Obs (outside the grid: Obs); all are known."""
+@numba.njit(cache=True, nogil=True, inline="always")
+def _classify(st, nb, obs, pend, ans, s_slots, s_keys, s_states):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Store the answers for the records sensed; obs[k]: whether neighbour k is Obs."""
+    for i in range(st[PENDING_N]):
+        s_states[pend[i]] = OBS if ans[i] else FREE
+    st[PENDING_N] = 0
     for k in range(nb.shape[0]):
         nid = nb[k]
         obs[k] = nid < 0 or s_states[s_slots[find_slot(s_slots, s_keys, nid)]] == OBS
@@ -243,8 +278,8 @@ def _can_move(k, obs, boxes, box_n, corner_cutting):  # type: ignore[no-untyped-
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _node(n_slots, n_keys, n_states, n_count, nid):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """The node of cell id nid, or -1-slot where it would go."""
+def _node(n_slots, n_keys, nid):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """The node of cell id nid, or -1 - the slot where it would go."""
     s = find_slot(n_slots, n_keys, nid)
     j = n_slots[s]
     return j if j >= 0 else -1 - s
@@ -269,22 +304,27 @@ def _h_of(coords, k, offsets, goal):  # type: ignore[no-untyped-def]  # pragma: 
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _visit(node, st, parent, first, visits, vpar):  # type: ignore[no-untyped-def]  # pragma: no cover
+def _visit(node, st, link, vis):  # type: ignore[no-untyped-def]  # pragma: no cover
     i = st[VISITS]
-    first[node] = i + 1
-    visits[i] = node
-    vpar[i] = first[parent[node]] - 1 if parent[node] >= 0 else -1
+    link[node, 1] = i + 1
+    vis[i, 0] = node
+    par = link[node, 0]
+    vis[i, 1] = link[par, 1] - 1 if par >= 0 else -1
     st[VISITS] = i + 1
 
 
 @numba.njit(cache=True, nogil=True)
 def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
-    st, nb, obs, pend, coords, offsets, costs, boxes, box_n, shape, goal, goal_id,
-    corner_cutting, tol, s_slots, s_keys, s_states, s_count,
-    n_slots, n_keys, n_states, n_count, g, parent, first, visits, vpar, hf, hh, hc, hv,
+    work, table, prob, fl, s_slots, s_keys, s_states, s_count,
+    n_slots, n_keys, n_states, n_count, g, link, vis, heap_f, heap_i,
 ):  # fmt: skip
     """A* until it must sense (SENSE), needs room (ROOM) or ends (DONE, st[STATUS])."""
-    k_all = offsets.shape[0]
+    st, nb, pend, obs, ans, pcells, coords, offsets, boxes, box_n, shape, goal = _views(
+        work, table, prob
+    )
+    hf, hh, hc, hv = heap_f[:, 0], heap_f[:, 1], heap_i[:, 0], heap_i[:, 1]
+    k_all, goal_id, cc = offsets.shape[0], prob[GOAL_ID], prob[CORNER_CUTTING] != 0
+    tol, tol_improve, costs = fl[0], fl[1], fl[2:]
     while True:
         if st[PHASE] == 0:
             if st[HEAP] == 0:
@@ -293,39 +333,40 @@ def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
             if st[LIMIT] >= 0 and st[EXPANSIONS] >= st[LIMIT]:
                 st[STATUS] = G.EXPANSION_LIMIT
                 return DONE
-            if not _room(st, k_all, s_keys, s_slots, s_count, n_keys, n_slots, n_count, g, hf, visits):
+            if not _room(st, k_all, s_keys, s_slots, s_count, n_slots, n_count, g, heap_f, vis):
                 return ROOM
             f, hp, p = hf[0], hh[0], hv[0]
             G._pop(hf, hh, hc, hv, st[HEAP])
             st[HEAP] -= 1
-            if n_states[p] & _CLOSED or f > g[p] + hp + tol[0]:
+            if n_states[p] & _CLOSED or f > g[p] + hp + tol:
                 continue  # a stale heap entry
             n_states[p] |= _CLOSED
             st[EXPANSIONS] += 1
-            if first[p] == 0:
-                _visit(p, st, parent, first, visits, vpar)
+            if link[p, 1] == 0:
+                _visit(p, st, link, vis)
             if n_keys[p] == goal_id:
                 st[STATUS], st[NODE] = G.SUCCESS, p
                 return DONE
             st[NODE] = p
-            if _neighbours(p, st, nb, pend, coords, offsets, shape, s_slots, s_keys, s_states, s_count, n_keys):
+            if _neighbours(p, st, nb, pend, pcells, coords, offsets, shape,
+                           s_slots, s_keys, s_states, s_count, n_keys):  # fmt: skip
                 st[PHASE] = 1
                 return SENSE
         st[PHASE] = 0
         p = st[NODE]
-        _classify(nb, obs, s_slots, s_keys, s_states)
+        _classify(st, nb, obs, pend, ans, s_slots, s_keys, s_states)
         gp = g[p]
         for k in range(k_all):
-            if not _can_move(k, obs, boxes, box_n, corner_cutting):
+            if not _can_move(k, obs, boxes, box_n, cc):
                 continue
             gn = gp + costs[k]
-            j = _node(n_slots, n_keys, n_states, n_count, nb[k])
-            if j >= 0 and g[j] <= gn + tol[1]:
+            j = _node(n_slots, n_keys, nb[k])
+            if j >= 0 and g[j] <= gn + tol_improve:
                 continue
             if j < 0:
                 j = _add_node(n_slots, n_keys, n_states, n_count, j, nb[k])
             g[j] = gn
-            parent[j] = p
+            link[j, 0] = p
             n_states[j] = 0  # re-opens an improved CLOSED node
             hn = _h_of(coords, k, offsets, goal)
             G._push(hf, hh, hc, hv, st[HEAP], gn + hn, hn, st[COUNTER], j)
@@ -335,13 +376,16 @@ def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
 
 @numba.njit(cache=True, nogil=True)
 def _bf(  # type: ignore[no-untyped-def]  # pragma: no cover
-    st, nb, obs, pend, coords, offsets, costs, boxes, box_n, shape, goal, goal_id,
-    corner_cutting, tol, s_slots, s_keys, s_states, s_count,
-    n_slots, n_keys, n_states, n_count, g, parent, first, visits, vpar, hf, hh, hc, hv,
+    work, table, prob, fl, s_slots, s_keys, s_states, s_count,
+    n_slots, n_keys, n_states, n_count, g, link, vis, heap_f, heap_i,
 ):  # fmt: skip
     """Best-first, as :func:`_astar`; start != goal. On success the goal is the last
     visit (after the expansions)."""
-    k_all = offsets.shape[0]
+    st, nb, pend, obs, ans, pcells, coords, offsets, boxes, box_n, shape, goal = _views(
+        work, table, prob
+    )
+    hf, hh, hc, hv = heap_f[:, 0], heap_f[:, 1], heap_i[:, 0], heap_i[:, 1]
+    k_all, goal_id, cc = offsets.shape[0], prob[GOAL_ID], prob[CORNER_CUTTING] != 0
     while True:
         if st[PHASE] == 0:
             if st[HEAP] == 0:
@@ -350,31 +394,32 @@ def _bf(  # type: ignore[no-untyped-def]  # pragma: no cover
             if st[LIMIT] >= 0 and st[VISITS] >= st[LIMIT]:
                 st[STATUS] = G.EXPANSION_LIMIT
                 return DONE
-            if not _room(st, k_all, s_keys, s_slots, s_count, n_keys, n_slots, n_count, g, hf, visits):
+            if not _room(st, k_all, s_keys, s_slots, s_count, n_slots, n_count, g, heap_f, vis):
                 return ROOM
             p = hv[0]
             G._pop(hf, hh, hc, hv, st[HEAP])
             st[HEAP] -= 1
-            _visit(p, st, parent, first, visits, vpar)
+            _visit(p, st, link, vis)
             st[EXPANSIONS] += 1
             st[NODE] = p
-            if _neighbours(p, st, nb, pend, coords, offsets, shape, s_slots, s_keys, s_states, s_count, n_keys):
+            if _neighbours(p, st, nb, pend, pcells, coords, offsets, shape,
+                           s_slots, s_keys, s_states, s_count, n_keys):  # fmt: skip
                 st[PHASE] = 1
                 return SENSE
         st[PHASE] = 0
         p = st[NODE]
-        _classify(nb, obs, s_slots, s_keys, s_states)
+        _classify(st, nb, obs, pend, ans, s_slots, s_keys, s_states)
         for k in range(k_all):
             if nb[k] < 0:
                 continue
-            j = _node(n_slots, n_keys, n_states, n_count, nb[k])
-            if j >= 0 or not _can_move(k, obs, boxes, box_n, corner_cutting):
+            j = _node(n_slots, n_keys, nb[k])
+            if j >= 0 or not _can_move(k, obs, boxes, box_n, cc):
                 continue
             j = _add_node(n_slots, n_keys, n_states, n_count, j, nb[k])
-            parent[j] = p
+            link[j, 0] = p
             if nb[k] == goal_id:
                 st[STATUS], st[NODE] = G.SUCCESS, j
-                _visit(j, st, parent, first, visits, vpar)
+                _visit(j, st, link, vis)
                 return DONE
             G._push(hf, hh, hc, hv, st[HEAP], _h_of(coords, k, offsets, goal), 0.0, st[COUNTER], j)
             st[COUNTER] += 1
