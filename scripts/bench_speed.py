@@ -157,7 +157,7 @@ def bench_lazy_grid(levels: list[int], repeat: int, plain: bool) -> None:
     say("[2b] A*/BF lazy, default scene: planning vs the bare loop over their checks, CPU;")
     say("     world: the CPU spent inside world.is_obs_many (MuJoCo and its Python wrapper),")
     say("     own: planning minus world (the planner and the sensor)")
-    say("    l  planner  checks  calls  plan[s]  world[s]  loop[s]  ratio  own/loop  plain[s]  same")
+    say("    l  planner  checks  calls  plan[s]  world[s]  loop[s]  ratio  own/loop  plain[s] same")
     for lev in levels:
         for planner in ("astar", "bf"):
             lazy_grid_row(lev, planner, repeat, plain)
@@ -206,7 +206,7 @@ def lazy_grid_row(lev: int, planner: str, repeat: int, plain: bool) -> None:
     say(
         f"    {lev}  {planner:7s}  {r.checks:6d}  {spent[1]:5d}  {c_plan:7.3f}  {c_world:8.3f}"
         f"  {c_loop:7.3f}  {c_plan / c_loop:5.2f}  {(c_plan - c_world) / c_loop:8.2f}"
-        f"  {c_py:8.3f}  {same_py}"
+        f"  {c_py:8.3f} {same_py}"
     )
 
 

@@ -109,7 +109,6 @@ def test_lazy_kernel_matches_python_loop(
     on tuples: the same result field by field, and the world asked about the same
     cells in the same batches (it stays lazy: nothing sensed ahead)."""
     import reference as ref
-
     from hdplan.planners import astar, bf
     from hdplan.planners.base import Problem
     from hdplan.sensing import Sensor

@@ -142,7 +142,8 @@ class _Workspace:
             self.g, self.link = grown(self.g, n), _grown_rows(self.link, n)
         if st[HEAP] + k > len(self.heap_f):
             size = 2 * (int(st[HEAP]) + k)
-            self.heap_f, self.heap_i = _grown_rows(self.heap_f, size), _grown_rows(self.heap_i, size)
+            self.heap_f = _grown_rows(self.heap_f, size)
+            self.heap_i = _grown_rows(self.heap_i, size)
         if st[VISITS] + 2 > len(self.vis):
             self.vis = _grown_rows(self.vis, 2 * len(self.vis))
         self._build()
@@ -228,7 +229,9 @@ def _room(st, k, s_keys, s_slots, s_count, n_slots, n_count, g, heap_f, vis):  #
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _neighbours(node, st, nb, pend, pcells, coords, offsets, shape, s_slots, s_keys, s_states, s_count, n_keys):  # type: ignore[no-untyped-def]  # pragma: no cover
+def _neighbours(  # type: ignore[no-untyped-def]  # pragma: no cover
+    node, st, nb, pend, pcells, coords, offsets, shape, s_slots, s_keys, s_states, s_count, n_keys
+):
     """The neighbour ids of ``node`` into nb (-1 outside the grid), its cell into
     coords[0]; the unknown ones reserved (pend, their cells pcells); True if any."""
     m = shape.shape[0]
