@@ -18,7 +18,7 @@ Compiled once and cached on disk (``cache=True``).
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numba
 import numpy as np
@@ -26,6 +26,9 @@ import numpy.typing as npt
 
 from hdplan.grid import LENGTH_TOL, neighbour_offsets_array, offset_costs
 from hdplan.result import Status
+
+if TYPE_CHECKING:  # base imports this module's result type the same way
+    from hdplan.planners.base import Problem
 
 # Status codes the kernels return.
 NO_PATH, SUCCESS, EXPANSION_LIMIT = 0, 1, 2
@@ -58,55 +61,20 @@ class GridSearch(NamedTuple):
     S_route: float
 
 
-def astar(
-    occ: npt.NDArray[np.bool_],
-    start: tuple[int, ...],
-    goal: tuple[int, ...],
-    corner_cutting: bool,
-    max_expansions: int | None,
-) -> GridSearch:
-    """A* (see :func:`hdplan.planners.astar.plan_astar`) on a known grid, True = Obs."""
-    g = _Geometry(occ, start, goal)
-    status, path, visits, vpar, expansions = _astar(
-        g.occ,
-        g.shape,
-        g.deltas,
-        g.costs,
-        g.boxes,
-        g.box_n,
-        g.start,
-        g.goal,
-        g.goal_coords,
-        corner_cutting,
-        -1 if max_expansions is None else max_expansions,
-        LENGTH_TOL,
-        LENGTH_TOL * 1e-3,
-    )
-    return _finish(g, status, path, visits, vpar, expansions)
-
-
-def bf(
-    occ: npt.NDArray[np.bool_],
-    start: tuple[int, ...],
-    goal: tuple[int, ...],
-    corner_cutting: bool,
-    max_expansions: int | None,
-) -> GridSearch:
-    """Best-first (see :func:`hdplan.planners.bf.plan_bf`) on a known grid; start != goal."""
-    g = _Geometry(occ, start, goal)
-    status, path, visits, vpar, expansions = _bf(
-        g.occ,
-        g.shape,
-        g.deltas,
-        g.boxes,
-        g.box_n,
-        g.start,
-        g.goal,
-        g.goal_coords,
-        corner_cutting,
-        -1 if max_expansions is None else max_expansions,
-    )
-    return _finish(g, status, path, visits, vpar, expansions)
+def search(planner: str, occ: npt.NDArray[np.bool_], problem: Problem) -> GridSearch:
+    """A* (``planner="astar"``, see :func:`hdplan.planners.astar.search_astar`) or
+    best-first (``"bf"``, start != goal, see :func:`hdplan.planners.bf.search_bf`) on
+    a known grid, True = Obs."""
+    g = _Geometry(occ, problem.start, problem.goal)
+    cc, limit = problem.corner_cutting, problem.max_expansions
+    limit = -1 if limit is None else limit
+    if planner == "astar":
+        found = _astar(g.occ, g.shape, g.deltas, g.costs, g.boxes, g.box_n, g.start, g.goal,
+                       g.goal_coords, cc, limit, LENGTH_TOL, LENGTH_TOL * 1e-3)  # fmt: skip
+    else:
+        found = _bf(g.occ, g.shape, g.deltas, g.boxes, g.box_n, g.start, g.goal,
+                    g.goal_coords, cc, limit)  # fmt: skip
+    return _finish(g, *found)
 
 
 class _Geometry:

@@ -35,8 +35,9 @@ DONE, SENSE, ROOM = 0, 1, 2
 # Fields of the state (the first NST entries of the work array).
 PHASE, NODE, HEAP, COUNTER, EXPANSIONS, VISITS, STATUS, PENDING_N, LIMIT = range(9)
 NST = 16
-# Entries of the problem array: the goal's id, the corner rule, m, then shape and goal.
-GOAL_ID, CORNER_CUTTING, NDIM, SHAPE = range(4)
+# Entries of the problem array: the goal's id, the corner rule, A* (else BF), m, then
+# the shape and the goal cell.
+GOAL_ID, CORNER_CUTTING, ASTAR, NDIM, SHAPE = range(5)
 _CLOSED = 1
 
 
@@ -44,10 +45,9 @@ def search(planner: str, problem: Problem, sensor: Sensor) -> Trace:
     """A* (``planner="astar"``) or BF (``"bf"``, start != goal) on a lazy sensor whose
     cells have flat ids (:func:`hdplan.planners.base.lazy_flat` says when)."""
     ws = _Workspace(planner, problem, sensor)
-    kernel = _astar if planner == "astar" else _bf
     st, pend, ans, pcells = ws.st, ws.pend, ws.ans, ws.pcells
     while True:
-        code = kernel(*ws.args)
+        code = _search(*ws.args)
         if code == SENSE:  # the kernel stores the answers when it resumes
             n = st[PENDING_N]
             ans[:n] = sensor.answers_for(pend[:n], pcells[:n])
@@ -86,7 +86,7 @@ class _Workspace:
         cells to sense (K x m), two cells (2 x m).
       table: (K, m + W + 1) int64 per move: its offset, the neighbour indices of its
         box cells (the corner rule), their number.
-      prob: int64: GOAL_ID, CORNER_CUTTING, NDIM, the shape, the goal cell.
+      prob: int64: GOAL_ID, CORNER_CUTTING, ASTAR, NDIM, the shape, the goal cell.
       fl: float: the two tolerances, the move costs (K).
       g, link (parent node, first-visit index + 1), vis (node, visit index of its
         parent), heap_f (f, h), heap_i (generation, node): per node, visit, entry.
@@ -104,8 +104,8 @@ class _Workspace:
             self.table[i, m : m + len(b)] = b
             self.table[i, -1] = len(b)
         self.prob = np.asarray(
-            [sensor.flat_id(problem.goal), problem.corner_cutting, m, *problem.shape,
-             *problem.goal], dtype=np.int64,
+            [sensor.flat_id(problem.goal), problem.corner_cutting, planner == "astar", m,
+             *problem.shape, *problem.goal], dtype=np.int64,
         )  # fmt: skip
         self.fl = np.concatenate([[LENGTH_TOL, LENGTH_TOL * 1e-3], offset_costs(m)])
         self.sqrt = np.sqrt(np.arange(m + 1, dtype=np.float64))
@@ -235,10 +235,7 @@ def _neighbours(  # type: ignore[no-untyped-def]  # pragma: no cover
     """The neighbour ids of ``node`` into nb (-1 outside the grid), its cell into
     coords[0]; the unknown ones reserved (pend, their cells pcells); True if any."""
     m = shape.shape[0]
-    key = n_keys[node]
-    for a in range(m - 1, -1, -1):
-        coords[0, a] = key % shape[a]
-        key //= shape[a]
+    G._decode(n_keys[node], shape, coords[0])
     for k in range(offsets.shape[0]):
         nid = 0
         for a in range(m):
@@ -250,10 +247,7 @@ def _neighbours(  # type: ignore[no-untyped-def]  # pragma: no cover
         nb[k] = nid
     n = reserve_many(s_slots, s_keys, s_states, s_count, nb, pend)
     for i in range(n):
-        key = s_keys[pend[i]]
-        for a in range(m - 1, -1, -1):
-            pcells[i, a] = key % shape[a]
-            key //= shape[a]
+        G._decode(s_keys[pend[i]], shape, pcells[i])
     st[PENDING_N] = n
     return n > 0
 
@@ -317,16 +311,18 @@ def _visit(node, st, link, vis):  # type: ignore[no-untyped-def]  # pragma: no c
 
 
 @numba.njit(cache=True, nogil=True)
-def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
+def _search(  # type: ignore[no-untyped-def]  # pragma: no cover
     work, table, prob, fl, s_slots, s_keys, s_states, s_count,
     n_slots, n_keys, n_states, n_count, g, link, vis, heap_f, heap_i,
 ):  # fmt: skip
-    """A* until it must sense (SENSE), needs room (ROOM) or ends (DONE, st[STATUS])."""
+    """A* or BF (prob[ASTAR]) until it must sense (SENSE), needs room (ROOM) or ends
+    (DONE, st[STATUS]). BF: start != goal; on success the goal is its last visit."""
     st, nb, pend, obs, ans, pcells, coords, offsets, boxes, box_n, shape, goal = _views(
         work, table, prob
     )
     hf, hh, hc, hv = heap_f[:, 0], heap_f[:, 1], heap_i[:, 0], heap_i[:, 1]
     k_all, goal_id, cc = offsets.shape[0], prob[GOAL_ID], prob[CORNER_CUTTING] != 0
+    astar = prob[ASTAR] != 0
     tol, tol_improve, costs = fl[0], fl[1], fl[2:]
     while True:
         if st[PHASE] == 0:
@@ -341,13 +337,13 @@ def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
             f, hp, p = hf[0], hh[0], hv[0]
             G._pop(hf, hh, hc, hv, st[HEAP])
             st[HEAP] -= 1
-            if n_states[p] & _CLOSED or f > g[p] + hp + tol:
+            if astar and (n_states[p] & _CLOSED or f > g[p] + hp + tol):
                 continue  # a stale heap entry
             n_states[p] |= _CLOSED
             st[EXPANSIONS] += 1
-            if link[p, 1] == 0:
+            if link[p, 1] == 0:  # BF expands a node once, A* may again
                 _visit(p, st, link, vis)
-            if n_keys[p] == goal_id:
+            if n_keys[p] == goal_id:  # A* only: BF stops when it generates the goal
                 st[STATUS], st[NODE] = G.SUCCESS, p
                 return DONE
             st[NODE] = p
@@ -360,70 +356,30 @@ def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
         _classify(st, nb, obs, pend, ans, s_slots, s_keys, s_states)
         gp = g[p]
         for k in range(k_all):
-            if not _can_move(k, obs, boxes, box_n, cc):
-                continue
-            gn = gp + costs[k]
-            j = _node(n_slots, n_keys, nb[k])
-            if j >= 0 and g[j] <= gn + tol_improve:
-                continue
-            if j < 0:
-                j = _add_node(n_slots, n_keys, n_states, n_count, j, nb[k])
-            g[j] = gn
-            link[j, 0] = p
-            n_states[j] = 0  # re-opens an improved CLOSED node
-            hn = _h_of(coords, k, offsets, goal)
-            G._push(hf, hh, hc, hv, st[HEAP], gn + hn, hn, st[COUNTER], j)
-            st[COUNTER] += 1
-            st[HEAP] += 1
-
-
-@numba.njit(cache=True, nogil=True)
-def _bf(  # type: ignore[no-untyped-def]  # pragma: no cover
-    work, table, prob, fl, s_slots, s_keys, s_states, s_count,
-    n_slots, n_keys, n_states, n_count, g, link, vis, heap_f, heap_i,
-):  # fmt: skip
-    """Best-first, as :func:`_astar`; start != goal. On success the goal is the last
-    visit (after the expansions)."""
-    st, nb, pend, obs, ans, pcells, coords, offsets, boxes, box_n, shape, goal = _views(
-        work, table, prob
-    )
-    hf, hh, hc, hv = heap_f[:, 0], heap_f[:, 1], heap_i[:, 0], heap_i[:, 1]
-    k_all, goal_id, cc = offsets.shape[0], prob[GOAL_ID], prob[CORNER_CUTTING] != 0
-    while True:
-        if st[PHASE] == 0:
-            if st[HEAP] == 0:
-                st[STATUS] = G.NO_PATH
-                return DONE
-            if st[LIMIT] >= 0 and st[VISITS] >= st[LIMIT]:
-                st[STATUS] = G.EXPANSION_LIMIT
-                return DONE
-            if not _room(st, k_all, s_keys, s_slots, s_count, n_slots, n_count, g, heap_f, vis):
-                return ROOM
-            p = hv[0]
-            G._pop(hf, hh, hc, hv, st[HEAP])
-            st[HEAP] -= 1
-            _visit(p, st, link, vis)
-            st[EXPANSIONS] += 1
-            st[NODE] = p
-            if _neighbours(p, st, nb, pend, pcells, coords, offsets, shape,
-                           s_slots, s_keys, s_states, s_count, n_keys):  # fmt: skip
-                st[PHASE] = 1
-                return SENSE
-        st[PHASE] = 0
-        p = st[NODE]
-        _classify(st, nb, obs, pend, ans, s_slots, s_keys, s_states)
-        for k in range(k_all):
             if nb[k] < 0:
                 continue
             j = _node(n_slots, n_keys, nb[k])
-            if j >= 0 or not _can_move(k, obs, boxes, box_n, cc):
-                continue
-            j = _add_node(n_slots, n_keys, n_states, n_count, j, nb[k])
+            if astar:  # g + step, a node reached more cheaply redirected
+                if not _can_move(k, obs, boxes, box_n, cc):
+                    continue
+                gn = gp + costs[k]
+                if j >= 0 and g[j] <= gn + tol_improve:
+                    continue
+            elif j >= 0 or not _can_move(k, obs, boxes, box_n, cc):
+                continue  # BF: a node is generated once
+            if j < 0:
+                j = _add_node(n_slots, n_keys, n_states, n_count, j, nb[k])
             link[j, 0] = p
-            if nb[k] == goal_id:
+            if not astar and nb[k] == goal_id:
                 st[STATUS], st[NODE] = G.SUCCESS, j
                 _visit(j, st, link, vis)
                 return DONE
-            G._push(hf, hh, hc, hv, st[HEAP], _h_of(coords, k, offsets, goal), 0.0, st[COUNTER], j)
+            hn = _h_of(coords, k, offsets, goal)
+            if astar:
+                g[j] = gn
+                n_states[j] = 0  # re-opens an improved CLOSED node
+                G._push(hf, hh, hc, hv, st[HEAP], gn + hn, hn, st[COUNTER], j)
+            else:
+                G._push(hf, hh, hc, hv, st[HEAP], hn, 0.0, st[COUNTER], j)
             st[COUNTER] += 1
             st[HEAP] += 1

@@ -41,7 +41,7 @@ def search_astar(problem: Problem, sensor: Sensor, options: Options) -> Trace:
     start, goal = problem.start, problem.goal
     occ = known_grid(problem, sensor)
     if occ is not None:  # the whole grid is known: the compiled loop, the same search
-        k = _grid_kernels.astar(occ, start, goal, problem.corner_cutting, problem.max_expansions)
+        k = _grid_kernels.search("astar", occ, problem)
         return known_grid_trace(k, k.visits, problem.shape)
     if lazy_flat(problem, sensor):  # lazy, on flat ids: compiled, back to Python to sense
         return _lazy_kernels.search("astar", problem, sensor)

@@ -39,7 +39,7 @@ def search_bf(problem: Problem, sensor: Sensor, options: Options) -> Trace:
     start, goal = problem.start, problem.goal
     occ = known_grid(problem, sensor)
     if occ is not None and start != goal:  # the whole grid known: the compiled loop
-        k = _grid_kernels.bf(occ, start, goal, problem.corner_cutting, problem.max_expansions)
+        k = _grid_kernels.search("bf", occ, problem)
         return known_grid_trace(k, k.visits[: k.expansions], problem.shape)
     if start != goal and lazy_flat(problem, sensor):  # compiled, back to Python to sense
         return _lazy_kernels.search("bf", problem, sensor)
