@@ -441,15 +441,17 @@ def _visit_metrics(visits, vpar, shape, sqrt):  # type: ignore[no-untyped-def]  
                 changed += 1
         cost[i] = cost[j] + sqrt[changed]
         depth[i] = depth[j] + 1
-    # Binary lifting: up[k, i] is the 2^k-th ancestor of visit i (the root its own).
-    levels = 1
-    while (1 << levels) <= (depth.max() if n > 0 else 0):
-        levels += 1
-    up = np.zeros((n, levels), dtype=np.int64)  # up[i, k]: node-major, one cache line
+    # Skew-binary jump pointers (Myers 1983), one per visit: the lca of two visits in
+    # O(log depth) steps without a lifting table. A jump's depth depends on the depth
+    # alone, so two visits of equal depth jump to equal depths.
+    par = vpar.copy()
+    jump = np.zeros(n, dtype=np.int64)
+    if n > 0:
+        par[0] = 0  # the root is its own parent and jump
     for i in range(1, n):
-        up[i, 0] = vpar[i]
-        for k in range(1, levels):  # ancestors come first: their rows are complete
-            up[i, k] = up[up[i, k - 1], k - 1]
+        p = par[i]
+        q = jump[p]
+        jump[i] = jump[q] if depth[p] - depth[q] == depth[q] - depth[jump[q]] else p
     dist = np.empty(max(0, n - 1))
     route = np.empty(max(0, n - 1))
     for i in range(n - 1):
@@ -461,17 +463,12 @@ def _visit_metrics(visits, vpar, shape, sqrt):  # type: ignore[no-untyped-def]  
         x, y = i, i + 1
         if depth[x] < depth[y]:
             x, y = y, x
-        lift = depth[x] - depth[y]
-        k = 0
-        while lift > 0:
-            if lift & 1:
-                x = up[x, k]
-            lift >>= 1
-            k += 1
-        if x != y:
-            for k in range(levels - 1, -1, -1):
-                if up[x, k] != up[y, k]:
-                    x, y = up[x, k], up[y, k]
-            x = up[x, 0]
+        while depth[x] > depth[y]:
+            x = jump[x] if depth[jump[x]] >= depth[y] else par[x]
+        while x != y:
+            if jump[x] != jump[y]:
+                x, y = jump[x], jump[y]
+            else:
+                x, y = par[x], par[y]
         route[i] = cost[i] + cost[i + 1] - 2.0 * cost[x]
     return dist, route
