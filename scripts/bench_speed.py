@@ -170,7 +170,7 @@ def lazy_grid_row(lev: int, planner: str, repeat: int, plain: bool) -> None:
     loop = bare_collision_loop(scene.path, scene.joint_names)
     module = {"astar": astar, "bf": bf}[planner]
     fn = {"astar": astar.plan_astar, "bf": bf.plan_bf}[planner]
-    spent = [0.0, 0]
+    spent: list[float] = [0.0, 0]
 
     def run(timed: bool = False) -> tuple[PlanResult, Sensor]:
         world = scene.world(lev)
@@ -190,7 +190,11 @@ def lazy_grid_row(lev: int, planner: str, repeat: int, plain: bool) -> None:
         return fn(problem, sensor), sensor
 
     c_plan, (r, sensor) = cpu_best_of(repeat, run)
-    run(timed=True)
+    c_world = math.inf
+    for _ in range(repeat):  # the least of the world's share over as many runs
+        spent[:] = [0.0, 0]
+        run(timed=True)
+        c_world = min(c_world, spent[0])
     q = scene.configs(np.asarray(sensor.sensed), lev)
     c_loop, _ = cpu_best_of(repeat, lambda: loop(q))
     c_py, same_py = math.nan, "-"
@@ -202,7 +206,6 @@ def lazy_grid_row(lev: int, planner: str, repeat: int, plain: bool) -> None:
         finally:
             module.lazy_flat = saved
         same_py = str(same(r, r_py) and s_py.sensed == sensor.sensed)
-    c_world = spent[0]
     say(
         f"    {lev}  {planner:7s}  {r.checks:6d}  {spent[1]:5d}  {c_plan:7.3f}  {c_world:8.3f}"
         f"  {c_loop:7.3f}  {c_plan / c_loop:5.2f}  {(c_plan - c_world) / c_loop:8.2f}"
