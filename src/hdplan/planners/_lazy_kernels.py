@@ -23,7 +23,7 @@ import math
 import numba
 import numpy as np
 
-from hdplan.cellstore import FREE, OBS, CellStore, find_slot, grown, reserve_many
+from hdplan.cellstore import FREE, OBS, PENDING, STALE, CellStore, find_slot, grown
 from hdplan.grid import LENGTH_TOL, Cell, neighbour_offsets_array, offset_costs
 from hdplan.planners import _grid_kernels as G
 from hdplan.planners.base import Problem, Trace, cells_of
@@ -82,8 +82,8 @@ class _Workspace:
 
     Attributes:
       work: int64 scratch: the state (NST), the expansion's neighbour ids (K), the
-        records to sense (K), Obs per neighbour (K), the world's answers (K), the
-        cells to sense (K x m), two cells (2 x m).
+        records to sense (K), Obs per neighbour (K), the world's answers (K), each
+        neighbour's record in the store (K), the cells to sense (K x m), two cells (2 x m).
       table: (K, m + W + 1) int64 per move: its offset, the neighbour indices of its
         box cells (the corner rule), their number.
       prob: int64: GOAL_ID, CORNER_CUTTING, ASTAR, NDIM, the shape, the goal cell.
@@ -110,11 +110,11 @@ class _Workspace:
         self.fl = np.concatenate([[LENGTH_TOL, LENGTH_TOL * 1e-3], offset_costs(m)])
         self.sqrt = np.sqrt(np.arange(m + 1, dtype=np.float64))
         self.sensor = sensor
-        self.work = np.zeros(NST + 4 * k + k * m + 2 * m, dtype=np.int64)
+        self.work = np.zeros(NST + 5 * k + k * m + 2 * m, dtype=np.int64)
         self.st = self.work[:NST]
         self.pend = self.work[NST + k : NST + 2 * k]
         self.ans = self.work[NST + 3 * k : NST + 4 * k]
-        self.pcells = self.work[NST + 4 * k : NST + 4 * k + k * m].reshape(k, m)
+        self.pcells = self.work[NST + 5 * k : NST + 5 * k + k * m].reshape(k, m)
         self.nodes = CellStore()
         self.nodes.reserve(np.array([sensor.flat_id(problem.start)], dtype=np.int64))
         n = len(self.nodes.keys)
@@ -211,11 +211,12 @@ def _views(work, table, prob):  # type: ignore[no-untyped-def]  # pragma: no cov
     pend = work[NST + k : NST + 2 * k]
     obs = work[NST + 2 * k : NST + 3 * k]
     ans = work[NST + 3 * k : NST + 4 * k]
-    pcells = work[NST + 4 * k : NST + 4 * k + k * m].reshape((k, m))
-    coords = work[NST + 4 * k + k * m : NST + 4 * k + k * m + 2 * m].reshape((2, m))
+    rec = work[NST + 4 * k : NST + 5 * k]
+    pcells = work[NST + 5 * k : NST + 5 * k + k * m].reshape((k, m))
+    coords = work[NST + 5 * k + k * m : NST + 5 * k + k * m + 2 * m].reshape((2, m))
     offsets, boxes, box_n = table[:, :m], table[:, m : m + width], table[:, m + width]
     shape, goal = prob[SHAPE : SHAPE + m], prob[SHAPE + m : SHAPE + 2 * m]
-    return st, nb, pend, obs, ans, pcells, coords, offsets, boxes, box_n, shape, goal
+    return st, nb, pend, obs, ans, rec, pcells, coords, offsets, boxes, box_n, shape, goal
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -230,10 +231,12 @@ def _room(st, k, s_keys, s_slots, s_count, n_slots, n_count, g, heap_f, vis):  #
 
 @numba.njit(cache=True, nogil=True, inline="always")
 def _neighbours(  # type: ignore[no-untyped-def]  # pragma: no cover
-    node, st, nb, pend, pcells, coords, offsets, shape, s_slots, s_keys, s_states, s_count, n_keys
-):
-    """The neighbour ids of ``node`` into nb (-1 outside the grid), its cell into
-    coords[0]; the unknown ones reserved (pend, their cells pcells); True if any."""
+    node, st, nb, rec, pend, pcells, coords, offsets, shape, s_slots, s_keys, s_states, s_count,
+    n_keys,
+):  # fmt: skip
+    """The neighbour ids of ``node`` into nb (-1 outside the grid), their records in the
+    store into rec, its cell into coords[0]; the unknown ones reserved as
+    :func:`hdplan.cellstore.reserve_many` does (pend, their cells pcells); True if any."""
     m = shape.shape[0]
     G._decode(n_keys[node], shape, coords[0])
     for k in range(offsets.shape[0]):
@@ -245,22 +248,41 @@ def _neighbours(  # type: ignore[no-untyped-def]  # pragma: no cover
                 break
             nid = nid * shape[a] + x
         nb[k] = nid
-    n = reserve_many(s_slots, s_keys, s_states, s_count, nb, pend)
-    for i in range(n):
-        G._decode(s_keys[pend[i]], shape, pcells[i])
+    n = 0
+    for k in range(offsets.shape[0]):  # reserve_many, keeping each neighbour's record
+        nid = nb[k]
+        if nid < 0:
+            rec[k] = -1
+            continue
+        slot = find_slot(s_slots, s_keys, nid)
+        j = s_slots[slot]
+        if j < 0:
+            j = s_count[0]
+            s_count[0] = j + 1
+            s_keys[j] = nid
+            s_slots[slot] = j
+            s_states[j] = PENDING
+        elif s_states[j] == STALE:
+            s_states[j] = PENDING
+        else:
+            rec[k] = j
+            continue
+        rec[k] = j
+        pend[n] = j
+        G._decode(nid, shape, pcells[n])
+        n += 1
     st[PENDING_N] = n
     return n > 0
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _classify(st, nb, obs, pend, ans, s_slots, s_keys, s_states):  # type: ignore[no-untyped-def]  # pragma: no cover
+def _classify(st, rec, obs, pend, ans, s_states):  # type: ignore[no-untyped-def]  # pragma: no cover
     """Store the answers for the records sensed; obs[k]: whether neighbour k is Obs."""
     for i in range(st[PENDING_N]):
         s_states[pend[i]] = OBS if ans[i] else FREE
     st[PENDING_N] = 0
-    for k in range(nb.shape[0]):
-        nid = nb[k]
-        obs[k] = nid < 0 or s_states[s_slots[find_slot(s_slots, s_keys, nid)]] == OBS
+    for k in range(rec.shape[0]):
+        obs[k] = rec[k] < 0 or s_states[rec[k]] == OBS
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -317,7 +339,7 @@ def _search(  # type: ignore[no-untyped-def]  # pragma: no cover
 ):  # fmt: skip
     """A* or BF (prob[ASTAR]) until it must sense (SENSE), needs room (ROOM) or ends
     (DONE, st[STATUS]). BF: start != goal; on success the goal is its last visit."""
-    st, nb, pend, obs, ans, pcells, coords, offsets, boxes, box_n, shape, goal = _views(
+    st, nb, pend, obs, ans, rec, pcells, coords, offsets, boxes, box_n, shape, goal = _views(
         work, table, prob
     )
     hf, hh, hc, hv = heap_f[:, 0], heap_f[:, 1], heap_i[:, 0], heap_i[:, 1]
@@ -347,25 +369,25 @@ def _search(  # type: ignore[no-untyped-def]  # pragma: no cover
                 st[STATUS], st[NODE] = G.SUCCESS, p
                 return DONE
             st[NODE] = p
-            if _neighbours(p, st, nb, pend, pcells, coords, offsets, shape,
+            if _neighbours(p, st, nb, rec, pend, pcells, coords, offsets, shape,
                            s_slots, s_keys, s_states, s_count, n_keys):  # fmt: skip
                 st[PHASE] = 1
                 return SENSE
         st[PHASE] = 0
         p = st[NODE]
-        _classify(st, nb, obs, pend, ans, s_slots, s_keys, s_states)
+        _classify(st, rec, obs, pend, ans, s_states)
         gp = g[p]
         for k in range(k_all):
-            if nb[k] < 0:
+            # The move rule, then the node (the Python loops test BF's "seen" first:
+            # both are plain tests, so either order gives the same generation).
+            if not _can_move(k, obs, boxes, box_n, cc):
                 continue
             j = _node(n_slots, n_keys, nb[k])
             if astar:  # g + step, a node reached more cheaply redirected
-                if not _can_move(k, obs, boxes, box_n, cc):
-                    continue
                 gn = gp + costs[k]
                 if j >= 0 and g[j] <= gn + tol_improve:
                     continue
-            elif j >= 0 or not _can_move(k, obs, boxes, box_n, cc):
+            elif j >= 0:
                 continue  # BF: a node is generated once
             if j < 0:
                 j = _add_node(n_slots, n_keys, n_states, n_count, j, nb[k])
