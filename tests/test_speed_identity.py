@@ -134,6 +134,34 @@ def test_lazy_kernel_matches_python_loop(
     assert {Status.SUCCESS, Status.NO_PATH, Status.EXPANSION_LIMIT} <= statuses
 
 
+def test_lazy_kernel_on_a_sensor_that_knows_cells(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Lazy A*/BF on flat ids with a sensor that already knows cells (a second search on
+    it, the other corner rule), start == goal and a limit of 0: as the Python loop."""
+    from hdplan.planners import astar, bf
+    from hdplan.planners.base import Problem
+    from hdplan.sensing import Sensor
+    from hdplan.world import ArrayWorld
+
+    occ, start, goal = _problem(1, (12, 12, 12))
+    problems = [
+        Problem(occ.shape, start, goal),
+        Problem(occ.shape, goal, start, corner_cutting=False),
+        Problem(occ.shape, goal, goal),
+        Problem(occ.shape, start, goal, max_expansions=0),
+    ]
+    for module, spec in ((astar, astar.ASTAR), (bf, bf.BF)):
+        runs = []
+        for flat in (True, False):
+            sensor = Sensor(ArrayWorld(occ))
+            with monkeypatch.context() as m:
+                if not flat:
+                    m.setattr(module, "lazy_flat", lambda problem, sensor: False)
+                results = [_fields(spec.run(p, sensor)) for p in problems]
+            runs.append((results, sensor.sensed, sensor.checks))
+        assert runs[0] == runs[1], spec.name
+        assert runs[0][0][0]["status"] is Status.SUCCESS
+
+
 def test_known_grid_kernel_start_is_goal() -> None:
     """A* through the kernel with start == goal: one expansion, the one-cell path."""
     occ = np.zeros((5, 5, 5), dtype=bool)

@@ -45,14 +45,16 @@ def search(planner: str, problem: Problem, sensor: Sensor) -> Trace:
     """A* (``planner="astar"``) or BF (``"bf"``, start != goal) on a lazy sensor whose
     cells have flat ids (:func:`hdplan.planners.base.lazy_flat` says when)."""
     ws = _Workspace(planner, problem, sensor)
-    st, pend, ans, pcells = ws.st, ws.pend, ws.ans, ws.pcells
+    st, pend, ans, pcells, args = ws.st, ws.pend, ws.ans, ws.pcells, ws.args
+    answers_for = sensor.answers_for
     while True:
-        code = _search(*ws.args)
+        code = _search(*args)
         if code == SENSE:  # the kernel stores the answers when it resumes
-            n = st[PENDING_N]
-            ans[:n] = sensor.answers_for(pend[:n], pcells[:n])
+            n = int(st[PENDING_N])
+            ans[:n] = answers_for(pend[:n], pcells[:n])
         elif code == ROOM:
             ws.make_room()
+            args = ws.args
         else:
             break
     n_vis = int(st[VISITS])
