@@ -162,6 +162,35 @@ def test_lazy_kernel_on_a_sensor_that_knows_cells(monkeypatch: pytest.MonkeyPatc
         assert runs[0][0][0]["status"] is Status.SUCCESS
 
 
+@pytest.mark.parametrize("planner", ["astar", "bf"])
+def test_lazy_kernel_time_limit(planner: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Lazy A*/BF on flat ids under a time limit: a limit already past stops both paths
+    at the first clock read (TIME_LIMIT, nothing visited, nothing sensed); a generous
+    one changes nothing (the same result as without a limit, through the kernel)."""
+    from hdplan.planners import astar, bf
+    from hdplan.planners.base import Problem
+    from hdplan.sensing import Sensor
+    from hdplan.world import ArrayWorld
+
+    module, spec = (astar, astar.ASTAR) if planner == "astar" else (bf, bf.BF)
+    occ, start, goal = _problem(2, (20, 20, 20))
+    free = Problem(occ.shape, start, goal)
+    past = dataclasses.replace(free, time_limit=1e-9)
+    runs = []
+    for flat in (True, False):
+        with monkeypatch.context() as m:
+            if not flat:
+                m.setattr(module, "lazy_flat", lambda problem, sensor: False)
+            sensor = Sensor(ArrayWorld(occ))
+            runs.append((_fields(spec.run(past, sensor)), sensor.checks))
+    assert runs[0] == runs[1]
+    assert runs[0][0]["status"] is Status.TIME_LIMIT and runs[0][0]["N"] == runs[0][1] == 0
+    sensor = Sensor(ArrayWorld(occ))
+    timed = spec.run(dataclasses.replace(free, time_limit=600.0), sensor)
+    assert sensor.store is not None  # the kernel ran
+    assert _fields(timed) == _fields(spec.run(free, Sensor(ArrayWorld(occ))))
+
+
 def test_known_grid_kernel_start_is_goal() -> None:
     """A* through the kernel with start == goal: one expansion, the one-cell path."""
     occ = np.zeros((5, 5, 5), dtype=bool)

@@ -7,7 +7,8 @@ neighbours the robot does not know: it reserves them in the sensor's store
 (:meth:`hdplan.Sensor.flat_store`) and returns; Python asks the world about them in
 one call (:meth:`hdplan.Sensor.answers_for`, one check each, in the order the plain
 loop's ``sensor.sense`` asks) and calls again, and the kernel resumes that
-expansion. It returns also when an array needs room, and at the end.
+expansion. It returns also when an array needs room, under a time limit before
+the expansions at which the Python loops read the clock, and at the end.
 
 The search's nodes are a second :class:`~hdplan.cellstore.CellStore` (record i:
 node i's cell id; its state byte: CLOSED) with g, parent and first-visit index per
@@ -26,14 +27,17 @@ import numpy as np
 from hdplan.cellstore import FREE, OBS, PENDING, STALE, CellStore, find_slot, grown
 from hdplan.grid import LENGTH_TOL, Cell, neighbour_offsets_array, offset_costs
 from hdplan.planners import _grid_kernels as G
-from hdplan.planners.base import Problem, Trace, cells_of
+from hdplan.planners.base import Budget, Problem, Trace, cells_of
 from hdplan.result import Status
 from hdplan.sensing import Sensor
 
 # What a call returns.
-DONE, SENSE, ROOM = 0, 1, 2
-# Fields of the state (the first NST entries of the work array).
+DONE, SENSE, ROOM, CLOCK = 0, 1, 2, 3
+# Fields of the state (the first NST entries of the work array). CLOCK_EVERY: with a
+# time limit, the kernel returns CLOCK before the expansions at which the Python
+# loops read the clock (Budget.EXPANSIONS_PER_CHECK); CLOCKED: the last such + 1.
 PHASE, NODE, HEAP, COUNTER, EXPANSIONS, VISITS, STATUS, PENDING_N, LIMIT = range(9)
+CLOCK_EVERY, CLOCKED = 9, 10
 NST = 16
 # Entries of the problem array: the goal's id, the corner rule, A* (else BF), m, then
 # the shape and the goal cell.
@@ -44,9 +48,13 @@ _CLOSED = 1
 def search(planner: str, problem: Problem, sensor: Sensor) -> Trace:
     """A* (``planner="astar"``) or BF (``"bf"``, start != goal) on a lazy sensor whose
     cells have flat ids (:func:`hdplan.planners.base.lazy_flat` says when)."""
+    budget = Budget(problem, wrap_up=0.2)  # as the Python loops
     ws = _Workspace(planner, problem, sensor)
     st, pend, ans, pcells, args = ws.st, ws.pend, ws.ans, ws.pcells, ws.args
+    if budget.deadline is not None:
+        st[CLOCK_EVERY] = Budget.EXPANSIONS_PER_CHECK
     answers_for = sensor.answers_for
+    stopped: Status | None = None
     while True:
         code = _search(*args)
         if code == SENSE:  # the kernel stores the answers when it resumes
@@ -55,6 +63,10 @@ def search(planner: str, problem: Problem, sensor: Sensor) -> Trace:
         elif code == ROOM:
             ws.make_room()
             args = ws.args
+        elif code == CLOCK:
+            stopped = budget.exceeded(int(st[EXPANSIONS]))
+            if stopped is not None:
+                break
         else:
             break
     n_vis = int(st[VISITS])
@@ -62,7 +74,7 @@ def search(planner: str, problem: Problem, sensor: Sensor) -> Trace:
     visits = keys[ws.vis[:n_vis, 0]]
     vpar = np.ascontiguousarray(ws.vis[:n_vis, 1])
     dist, route = G._visit_metrics(visits, vpar, ws.prob[SHAPE : SHAPE + problem.ndim], ws.sqrt)
-    status = G._STATUS[int(st[STATUS])]
+    status = stopped or G._STATUS[int(st[STATUS])]
     path: list[Cell] = []
     if status is Status.SUCCESS:
         path = cells_of(keys[_trace(ws.link, int(st[NODE]))], problem.shape)
@@ -356,6 +368,10 @@ def _search(  # type: ignore[no-untyped-def]  # pragma: no cover
             if st[LIMIT] >= 0 and st[EXPANSIONS] >= st[LIMIT]:
                 st[STATUS] = G.EXPANSION_LIMIT
                 return DONE
+            e = st[EXPANSIONS]
+            if st[CLOCK_EVERY] > 0 and e % st[CLOCK_EVERY] == 0 and st[CLOCKED] != e + 1:
+                st[CLOCKED] = e + 1
+                return CLOCK  # Python reads the clock, then calls again
             if not _room(st, k_all, s_keys, s_slots, s_count, n_slots, n_count, g, heap_f, vis):
                 return ROOM
             f, hp, p = hf[0], hh[0], hv[0]

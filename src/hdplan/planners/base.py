@@ -363,14 +363,13 @@ def known_grid(problem: Problem, sensor: Sensor) -> np.ndarray | None:
 def lazy_flat(problem: Problem, sensor: Sensor) -> bool:
     """Whether the compiled lazy A*/BF (:mod:`hdplan.planners._lazy_kernels`) applies.
 
-    It needs a lazy sensor whose cells have int64 ids (:attr:`hdplan.Sensor.can_go_flat`),
-    no time limit and no circular axis, and knows the Problem fields of
+    It needs a lazy sensor whose cells have int64 ids (:attr:`hdplan.Sensor.can_go_flat`)
+    and no circular axis (its neighbours do not wrap), and knows the Problem fields of
     :func:`known_grid`; anything else goes to the Python loop.
     """
     return (
         sensor.occupancy is None
         and sensor.can_go_flat
-        and problem.time_limit is None
         and not any(problem.periodic)
         and not sensor.periods
         and {f.name for f in dataclasses.fields(problem)} == _KERNEL_FIELDS
