@@ -173,21 +173,32 @@ def reserve_many(
         key = ids[t]
         if key < 0:
             continue
-        s = find_slot(slots, keys, key)
-        j = slots[s]
+        j = reserve_one(slots, keys, states, count, key)
         if j < 0:
-            j = count[0]
-            count[0] = j + 1
-            keys[j] = key
-            states[j] = PENDING
-            slots[s] = j
-        elif states[j] == STALE:
-            states[j] = PENDING
-        else:
-            continue
-        out[k] = j
-        k += 1
+            out[k] = -1 - j
+            k += 1
     return k
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def reserve_one(
+    slots: np.ndarray, keys: np.ndarray, states: np.ndarray, count: np.ndarray, key: int
+) -> int:  # pragma: no cover - compiled
+    """Reserve id ``key`` >= 0 if it is unknown (PENDING): -1 - its record; the record
+    of a known (or already pending) id. Room for one new record must be made first."""
+    s = find_slot(slots, keys, key)
+    j = slots[s]
+    if j < 0:
+        j = count[0]
+        count[0] = j + 1
+        keys[j] = key
+        states[j] = PENDING
+        slots[s] = j
+    elif states[j] == STALE:
+        states[j] = PENDING
+    else:
+        return int(j)
+    return int(-1 - j)
 
 
 @numba.njit(cache=True, nogil=True)

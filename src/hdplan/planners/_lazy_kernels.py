@@ -24,7 +24,7 @@ import math
 import numba
 import numpy as np
 
-from hdplan.cellstore import FREE, OBS, PENDING, STALE, CellStore, find_slot, grown
+from hdplan.cellstore import FREE, OBS, CellStore, find_slot, grown, reserve_one
 from hdplan.grid import LENGTH_TOL, Cell, neighbour_offsets_array, offset_costs
 from hdplan.planners import _grid_kernels as G
 from hdplan.planners.base import Budget, Problem, Trace, cells_of
@@ -268,21 +268,11 @@ def _neighbours(  # type: ignore[no-untyped-def]  # pragma: no cover
         if nid < 0:
             rec[k] = -1
             continue
-        slot = find_slot(s_slots, s_keys, nid)
-        j = s_slots[slot]
-        if j < 0:
-            j = s_count[0]
-            s_count[0] = j + 1
-            s_keys[j] = nid
-            s_slots[slot] = j
-            s_states[j] = PENDING
-        elif s_states[j] == STALE:
-            s_states[j] = PENDING
-        else:
+        j = reserve_one(s_slots, s_keys, s_states, s_count, nid)
+        if j >= 0:
             rec[k] = j
             continue
-        rec[k] = j
-        pend[n] = j
+        rec[k] = pend[n] = -1 - j
         G._decode(nid, shape, pcells[n])
         n += 1
     st[PENDING_N] = n
