@@ -100,6 +100,97 @@ def test_known_grid_kernel_matches_python_loop(
     assert {Status.SUCCESS, Status.NO_PATH, Status.EXPANSION_LIMIT} <= statuses
 
 
+@pytest.mark.parametrize("planner", ["astar", "bf"])
+@pytest.mark.parametrize("shape", GRID_SHAPES, ids=lambda s: f"{len(s)}d")
+def test_lazy_kernel_matches_python_loop(
+    planner: str, shape: tuple[int, ...], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Lazy A*/BF on flat ids (planners/_lazy_kernels.py) against the Python heap loop
+    on tuples: the same result field by field, and the world asked about the same
+    cells in the same batches (it stays lazy: nothing sensed ahead)."""
+    import reference as ref
+    from hdplan.planners import astar, bf
+    from hdplan.planners.base import Problem
+    from hdplan.sensing import Sensor
+
+    module, spec = (astar, astar.ASTAR) if planner == "astar" else (bf, bf.BF)
+    statuses = set()
+    for seed in range(SEEDS):
+        occ, start, goal = _problem(seed, shape)
+        limit = 3 if seed % 7 == 3 else None
+        problem = Problem(shape, start, goal, corner_cutting=seed % 2 == 0, max_expansions=limit)
+        runs = []
+        for flat in (True, False):
+            world = ref.RecordingWorld(occ)
+            sensor = Sensor(world)
+            with monkeypatch.context() as m:
+                if not flat:
+                    m.setattr(module, "lazy_flat", lambda problem, sensor: False)
+                result = spec.run(problem, sensor)
+            assert (sensor.store is not None) == flat  # the flat path ran, or did not
+            runs.append((_fields(result), world.asked, world.calls, sensor.sensed))
+        assert runs[0] == runs[1], (seed, problem)
+        statuses.add(runs[0][0]["status"])
+    assert {Status.SUCCESS, Status.NO_PATH, Status.EXPANSION_LIMIT} <= statuses
+
+
+def test_lazy_kernel_on_a_sensor_that_knows_cells(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Lazy A*/BF on flat ids with a sensor that already knows cells (a second search on
+    it, the other corner rule), start == goal and a limit of 0: as the Python loop."""
+    from hdplan.planners import astar, bf
+    from hdplan.planners.base import Problem
+    from hdplan.sensing import Sensor
+    from hdplan.world import ArrayWorld
+
+    occ, start, goal = _problem(1, (12, 12, 12))
+    problems = [
+        Problem(occ.shape, start, goal),
+        Problem(occ.shape, goal, start, corner_cutting=False),
+        Problem(occ.shape, goal, goal),
+        Problem(occ.shape, start, goal, max_expansions=0),
+    ]
+    for module, spec in ((astar, astar.ASTAR), (bf, bf.BF)):
+        runs = []
+        for flat in (True, False):
+            sensor = Sensor(ArrayWorld(occ))
+            with monkeypatch.context() as m:
+                if not flat:
+                    m.setattr(module, "lazy_flat", lambda problem, sensor: False)
+                results = [_fields(spec.run(p, sensor)) for p in problems]
+            runs.append((results, sensor.sensed, sensor.checks))
+        assert runs[0] == runs[1], spec.name
+        assert runs[0][0][0]["status"] is Status.SUCCESS
+
+
+@pytest.mark.parametrize("planner", ["astar", "bf"])
+def test_lazy_kernel_time_limit(planner: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Lazy A*/BF on flat ids under a time limit: a limit already past stops both paths
+    at the first clock read (TIME_LIMIT, nothing visited, nothing sensed); a generous
+    one changes nothing (the same result as without a limit, through the kernel)."""
+    from hdplan.planners import astar, bf
+    from hdplan.planners.base import Problem
+    from hdplan.sensing import Sensor
+    from hdplan.world import ArrayWorld
+
+    module, spec = (astar, astar.ASTAR) if planner == "astar" else (bf, bf.BF)
+    occ, start, goal = _problem(2, (20, 20, 20))
+    free = Problem(occ.shape, start, goal)
+    past = dataclasses.replace(free, time_limit=1e-9)
+    runs = []
+    for flat in (True, False):
+        with monkeypatch.context() as m:
+            if not flat:
+                m.setattr(module, "lazy_flat", lambda problem, sensor: False)
+            sensor = Sensor(ArrayWorld(occ))
+            runs.append((_fields(spec.run(past, sensor)), sensor.checks))
+    assert runs[0] == runs[1]
+    assert runs[0][0]["status"] is Status.TIME_LIMIT and runs[0][0]["N"] == runs[0][1] == 0
+    sensor = Sensor(ArrayWorld(occ))
+    timed = spec.run(dataclasses.replace(free, time_limit=600.0), sensor)
+    assert sensor.store is not None  # the kernel ran
+    assert _fields(timed) == _fields(spec.run(free, Sensor(ArrayWorld(occ))))
+
+
 def test_known_grid_kernel_start_is_goal() -> None:
     """A* through the kernel with start == goal: one expansion, the one-cell path."""
     occ = np.zeros((5, 5, 5), dtype=bool)
