@@ -59,16 +59,26 @@ class Backtracking:
         """S_back / S (0 for a motion that never moved)."""
         return self.S_back / self.S if self.S > 0 else 0.0
 
+    @property
+    def switches(self) -> int:
+        """Front switches: walks back longer than :data:`STEP_BACK`."""
+        return int((self.walks > STEP_BACK).sum())
+
+    @property
+    def S_switch(self) -> float:
+        """Length of the front switches (the rest of S_back is steps back)."""
+        return float(self.walks[self.walks > STEP_BACK].sum())
+
     def row(self) -> dict[str, float | int | None]:
         """The split as flat fields (a sweep row): S_back, steps back and front
-        switches (walks longer than :data:`STEP_BACK`) with their total length
-        and median length and h gain."""
+        switches with their total length and median length and h gain (None
+        without a switch)."""
         far = self.walks > STEP_BACK
         return {
             "S_back": self.S_back,
-            "steps_back": int((~far).sum()),
-            "switches": int(far.sum()),
-            "S_switch": float(self.walks[far].sum()),
+            "steps_back": len(self.walks) - self.switches,
+            "switches": self.switches,
+            "S_switch": self.S_switch,
             "switch_walk_median": float(np.median(self.walks[far])) if far.any() else None,
             "switch_gain_median": float(np.median(self.gains[far])) if far.any() else None,
         }

@@ -125,16 +125,7 @@ def random_maps(folder: Path, seeds: Sequence[int], client: Client | None) -> li
 def table1_tasks(scale: Scale, maps_dir: Path, client: Client | None) -> list[Task]:
     """Table 1's sweep: random maps corner to corner, paper512 pairs, Moving AI samples."""
     grid = option_grid(list(TABLE1_PLANNERS), {})
-    corners = SweepProblem("corners", PAPER_MAP_START, PAPER_MAP_GOAL, {"rule": "corners"})
-    seeds = [scale.seed + k for k in range(scale.maps)]
-    tasks = build_tasks(
-        random_maps(maps_dir, seeds, client), ProblemSource(problems=(corners,)), grid
-    )
-    tasks += build_tasks(
-        [paper_map_path()],
-        ProblemSource(pairs=scale.pairs, seed=scale.seed, min_distance=MIN_DISTANCE[1], min_hits=1),
-        grid,
-    )
+    tasks = _maps_and_pairs(scale, maps_dir, client, grid)
     bench = benchmarks_dir()
     for name, n in (("maze512-1-1.map", scale.maze), ("arena.map", scale.arena)):
         if n and (bench / name).is_file():
@@ -142,6 +133,22 @@ def table1_tasks(scale: Scale, maps_dir: Path, client: Client | None) -> list[Ta
                 [bench / name], ProblemSource(scenarios=str(n), seed=scale.seed), grid
             )
     return tasks
+
+
+def _maps_and_pairs(
+    scale: Scale, maps_dir: Path, client: Client | None, grid: Sequence[tuple[str, dict[str, Any]]]
+) -> list[Task]:
+    """The grid on Table 1's seeded random maps (corner to corner) and paper512 pairs."""
+    corners = SweepProblem("corners", PAPER_MAP_START, PAPER_MAP_GOAL, {"rule": "corners"})
+    seeds = [scale.seed + k for k in range(scale.maps)]
+    tasks = build_tasks(
+        random_maps(maps_dir, seeds, client), ProblemSource(problems=(corners,)), grid
+    )
+    return tasks + build_tasks(
+        [paper_map_path()],
+        ProblemSource(pairs=scale.pairs, seed=scale.seed, min_distance=MIN_DISTANCE[1], min_hits=1),
+        grid,
+    )
 
 
 #: HD-I's alpha in the sweep behind "why S(BF) >> S(HD-I) fails" (part 3): the
@@ -152,18 +159,8 @@ WHY_ALPHAS = (0.03, 0.1, 0.3, 0.9)
 def why_tasks(scale: Scale, maps_dir: Path, client: Client | None) -> list[Task]:
     """Part 3: HD-I alone at each of :data:`WHY_ALPHAS` on Table 1's random maps and
     paper512 pairs, so its S can be split by alpha (rows carry the walks back)."""
-    from hdplan.sweeps import ProblemSource, SweepProblem, build_tasks, option_grid
-
-    grid = option_grid(["hdi"], {"alpha": list(WHY_ALPHAS)})
-    corners = SweepProblem("corners", PAPER_MAP_START, PAPER_MAP_GOAL, {"rule": "corners"})
-    seeds = [scale.seed + k for k in range(scale.maps)]
-    tasks = build_tasks(
-        random_maps(maps_dir, seeds, client), ProblemSource(problems=(corners,)), grid
-    )
-    return tasks + build_tasks(
-        [paper_map_path()],
-        ProblemSource(pairs=scale.pairs, seed=scale.seed, min_distance=MIN_DISTANCE[1], min_hits=1),
-        grid,
+    return _maps_and_pairs(
+        scale, maps_dir, client, option_grid(["hdi"], {"alpha": list(WHY_ALPHAS)})
     )
 
 

@@ -21,7 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 import hdplan.render as hr
-from hdplan.backtrack import STEP_BACK, backtracking
+from hdplan.backtrack import backtracking
 from hdplan.files import atomic_output, write_text
 from hdplan.grid import Cell, distance
 from hdplan.outputs import save_result_picture
@@ -323,14 +323,13 @@ def _hdi_split(run: TableRun, sweep: SweepStats | None) -> str:
     """Where this run's HD-I S went, and at the sweep's alphas on the Table-1 maps."""
     h = _r(run, "HD-I")
     b = backtracking(h.motion, h.goal)
-    far = b.walks > STEP_BACK
-    alpha = h.options.get("alpha")
+    row = b.row()
     text = prose(
         "explain_hdi_split", s=b.S, p=h.P, new=100 * b.S_new / b.S,
-        steps=int((~far).sum()), step_share=100 * float(b.walks[~far].sum()) / b.S,
-        switches=int(far.sum()), switch_share=100 * float(b.walks[far].sum()) / b.S,
-        walk=float(np.median(b.walks[far])) if far.any() else 0.0,
-        gain=float(np.median(b.gains[far])) if far.any() else 0.0, alpha=alpha,
+        steps=row["steps_back"], step_share=100 * (b.S_back - b.S_switch) / b.S,
+        switches=b.switches, switch_share=100 * b.S_switch / b.S,
+        walk=row["switch_walk_median"] or 0.0, gain=row["switch_gain_median"] or 0.0,
+        alpha=h.options.get("alpha"),
     )  # fmt: skip
     if sweep is None:
         return text
