@@ -7,6 +7,7 @@ import math
 import shutil
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 from scipy import ndimage
@@ -289,3 +290,27 @@ def test_cell_centres_match_the_grid(tmp_path: Path) -> None:
         assert occ[cell] == scene.in_collision(world.config(cell)), cell
     lo, hi = scene.ranges[0]
     assert math.isclose(world.config((0, 0))[0], lo + (hi - lo) / 16)
+
+
+def test_mesh_scene_key_does_not_depend_on_where_the_files_are(tmp_path: Path) -> None:
+    """MuJoCo records a mesh scene's asset paths (absolute) in the model; the cache key
+    and the model hash leave them out, so a moved checkout keeps its caches and its
+    results' hashes. A changed mesh still changes them."""
+    here = shutil.copytree(MODELS / "hd_arm", tmp_path / "a")
+    there = shutil.copytree(MODELS / "hd_arm", tmp_path / "a much longer folder" / "b")
+    a = Scene.from_file(here / "scene_mesh.xml")
+    b = Scene.from_file(there / "scene_mesh.xml")
+    assert bytes(a.model.paths) != bytes(b.model.paths)  # what MuJoCo records differs
+    assert a.collision_model_bytes() == b.collision_model_bytes()
+    assert a.world(3).cache_key() == b.world(3).cache_key()
+    shutil.copy(there / "assets" / "boulder.stl", there / "assets" / "crystal.stl")
+    c = Scene.from_file(there / "scene_mesh.xml")
+    assert c.collision_model_bytes() != b.collision_model_bytes()
+
+
+def test_model_without_paths_keeps_its_plain_bytes() -> None:
+    """A scene with no asset file keeps the plain MJB (its cache keys are unchanged)."""
+    s = Scene.from_file(MODELS / "hd_arm" / "scene.xml")
+    buf = np.zeros(mujoco.mj_sizeModel(s._check_model), dtype=np.uint8)
+    mujoco.mj_saveModel(s._check_model, None, buf)
+    assert s.collision_model_bytes() == buf.tobytes()
