@@ -15,6 +15,7 @@ import pytest
 
 import hdplan
 import reference as ref
+import torus_reference as torus
 from conftest import BENCHMARKS
 from hdplan import Status, maps
 from hdplan.planners.base import Problem
@@ -253,7 +254,48 @@ def test_remove_loops_cuts_back_to_the_first_visit() -> None:
     assert remove_loops([a]) == [a]
 
 
-def test_circular_axes_are_refused_with_the_planners_that_take_them() -> None:
-    occ = np.zeros((8, 8), dtype=bool)
-    with pytest.raises(hdplan.errors.InvalidProblem, match=r"circular axes.*bf, astar"):
-        hdplan.plan(occ, (0, 0), (0, 7), planner="dstar_lite", periodic=(False, True))
+def _torus_run(
+    occ: np.ndarray,
+    start: tuple[int, ...],
+    goal: tuple[int, ...],
+    periodic: tuple[bool, ...],
+    corner_cutting: bool,
+) -> tuple[PlanResult, list[tuple[float, float]]]:
+    """Plan on circular axes; (plan cost, Dijkstra on the torus belief) at every step."""
+    sensor = Sensor(ArrayWorld(occ), periodic=periodic)
+    steps: list[tuple[float, float]] = []
+
+    def hook(cell: tuple[int, ...], cost: float) -> None:
+        b = _belief(sensor, occ.shape)
+        steps.append((cost, torus.torus_length(b, periodic, cell, goal, corner_cutting)))
+
+    problem = Problem(occ.shape, start, goal, corner_cutting, periodic=periodic, **GUARD)  # type: ignore[arg-type]
+    return plan_dstar_lite(problem, sensor, on_step=hook), steps
+
+
+@CC
+@pytest.mark.parametrize(
+    ("shape", "periodic"),
+    [((16, 16), (True, True)), ((16, 16), (False, True)), ((6, 6, 6), (True, False, True))],
+)
+def test_on_circular_axes_every_plan_cost_equals_dijkstra_on_the_torus_belief(
+    corner_cutting: bool, shape: tuple[int, ...], periodic: tuple[bool, ...]
+) -> None:
+    """Continuous joints: at every step the plan's cost is Dijkstra's on the belief, on
+    an explicitly built periodic graph (tests/torus_reference.py); success exactly when
+    start and goal are connected on the torus; every move is an edge of that graph."""
+    rng = np.random.default_rng(41 + len(shape))
+    outcomes, seams = set(), 0
+    for k in range(8):
+        occ = ref.random_map(rng, shape, ((0.25, 0.72) if len(shape) == 2 else (0.3, 0.9))[k % 2])
+        s, g = ref.pick_free(rng, occ)
+        r, steps = _torus_run(occ, s, g, periodic, corner_cutting)
+        assert all(_same(cost, d) for cost, d in steps), steps
+        assert r.success == torus.torus_connected(occ, periodic, s, g, corner_cutting)
+        edges = torus.torus_graph(occ, periodic, corner_cutting)
+        for a, b in zip(r.motion, r.motion[1:], strict=False):
+            ia, ib = (int(np.ravel_multi_index(c, shape)) for c in (a, b))
+            assert edges[ia, ib] > 0, (a, b)
+            seams += any(abs(x - y) > 1 for x, y in zip(a, b, strict=True))
+        outcomes.add(r.success)
+    assert outcomes == {True, False} and seams > 0  # both outcomes, and seam crossings

@@ -89,6 +89,8 @@ def test_astar_length_equals_dijkstra_on_the_torus(shape, corner_cutting):
         ("class1", (20, 20), (False, True)),
         ("hdi", (8, 8, 8), (True, False, True)),
         ("bf", (20, 20), (True, True)),
+        ("dstar_lite", (20, 20), (True, True)),
+        ("dstar_lite", (8, 8, 8), (True, False, True)),
     ],
 )
 def test_planners_succeed_exactly_when_connected_on_the_torus(planner, shape, periodic):
@@ -110,7 +112,7 @@ def test_planners_succeed_exactly_when_connected_on_the_torus(planner, shape, pe
     assert outcomes == {True, False}
 
 
-@pytest.mark.parametrize("planner", ["bf", "astar", "class1", "hdi"])
+@pytest.mark.parametrize("planner", ["bf", "astar", "class1", "hdi", "dstar_lite"])
 def test_a_way_only_across_the_seam_is_found_there(planner):
     """A wall splits the map except through the seam: only a circular axis connects."""
     occ = np.zeros((12, 30), dtype=bool)

@@ -17,9 +17,12 @@ themselves, so every move the robot makes is one it has sensed.
 
 Inside, a cell is a flat integer id on the grid padded by one cell on every side,
 so a neighbour is ``id + delta[k]`` from a precomputed offset table and the cells
-outside the grid (Obs) need no bounds test. The queue is a binary heap with lazy
-deletion: a vertex's live entry is the one object stored for it in ``entry``, every
-other heap item for it is stale and skipped.
+outside the grid (Obs) need no bounds test. On circular axes (continuous joints) a
+cell on the seam takes a move table of its own, whose deltas step across the seam
+to the cell on the other side (:class:`_Seams`), and the heuristic takes each
+circular axis's difference the short way round; nothing else changes. The queue is
+a binary heap with lazy deletion: a vertex's live entry is the one object stored for
+it in ``entry``, every other heap item for it is stale and skipped.
 """
 
 from __future__ import annotations
@@ -27,14 +30,16 @@ from __future__ import annotations
 import dataclasses
 import functools
 import heapq
+import itertools
 import math
 import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from hdplan.errors import InvalidOption, InvalidProblem
+from hdplan.errors import InvalidOption
 from hdplan.grid import (
     Cell,
+    Periods,
     box_cells,
     neighbour_offsets,
     neighbours,
@@ -97,13 +102,6 @@ def search_dstar_lite(problem: Problem, sensor: Sensor, options: DStarLiteOption
     Ties between successors of equal cost go to the first in
     :func:`hdplan.grid.neighbour_offsets` order; queue ties to the lower cell id.
     """
-    if any(problem.periodic):
-        # Its flat-id tables pad the grid with an Obs border; circular axes would need
-        # neighbour ids across the seam instead (hdplan.grid.wrap).
-        raise InvalidProblem(
-            "dstar_lite does not plan on circular axes (continuous joints) yet; "
-            "use bf, astar, class1 or hdi, or give the joint a range below 360 degrees"
-        )
     run = _DStarLite(problem, sensor, lookahead=options.lookahead, on_step=options.on_step)
     status = run.drive()
     motion = [run.cell(i) for i in run.motion]
@@ -190,14 +188,26 @@ def _tables(
     )
 
 
-def _metric(m: int) -> Callable[[Cell, Cell], int]:
+def _metric(m: int, periods: Periods = ()) -> Callable[[Cell, Cell], int]:
     """The piecewise L2 metric of :func:`hdplan.grid.distance` in 1/SCALE cells.
 
     The length of a shortest path on the empty grid, summed from the same integer
-    move costs as the search's, so it stays consistent with them exactly.
+    move costs as the search's, so it stays consistent with them exactly. On a
+    circular axis of n cells the difference d is taken the short way, min(d, n - d).
     """
     w = [0, *(round(math.sqrt(k) * SCALE) for k in range(1, m + 1))]
     w1, w2 = w[1], w[2]
+    if periods:
+
+        def hp(a: Cell, b: Cell) -> int:
+            d = [abs(x - y) for x, y in zip(a, b, strict=True)]
+            d = sorted((min(x, n - x) if n else x for x, n in zip(d, periods, strict=True)),
+                       reverse=True)  # fmt: skip
+            d.append(0)
+            return sum(w[k + 1] * (d[k] - d[k + 1]) for k in range(m))
+
+        return hp
+
     if m == 2:
 
         def h2(a: Cell, b: Cell) -> int:
@@ -223,6 +233,66 @@ def _metric(m: int) -> Callable[[Cell, Cell], int]:
         return sum(w[k + 1] * (d[k] - d[k + 1]) for k in range(m))
 
     return hm
+
+
+class _Seams:
+    """Move tables for the cells on the seam of a circular axis.
+
+    A cell at index n - 1 of a circular axis of n cells steps by +1 on that axis to
+    index 0, that is by ``(1 - n) * stride`` in flat ids, and a cell at index 0 by -1
+    to n - 1, ``(n - 1) * stride``; box cells likewise. Cells are classed per
+    circular axis as at 0, inside, or at n - 1 (n >= 3, so the three differ); each of
+    the 3^c classes of c circular axes has its own table of
+    (flat delta, cost, box deltas), in :func:`hdplan.grid.neighbour_offsets` order.
+    """
+
+    def __init__(
+        self,
+        periods: Periods,
+        strides: Sequence[int],
+        padded: Sequence[int],
+        costs: Sequence[int],
+        corner_cutting: bool,
+    ) -> None:
+        m = len(periods)
+        self.axes = [(strides[j], padded[j], n) for j, n in enumerate(periods) if n]
+        offs = neighbour_offsets(m)
+        zero = (0,) * m
+        self.tables = []
+        for cls in itertools.product((0, 1, 2), repeat=len(self.axes)):
+            low = {j for j, c in zip(_circular(periods), cls, strict=True) if c == 0}
+            high = {j for j, c in zip(_circular(periods), cls, strict=True) if c == 2}
+
+            def flat(o: Sequence[int], low: set[int] = low, high: set[int] = high) -> int:
+                f = 0
+                for j, x in enumerate(o):
+                    if (x == 1 and j in high) or (x == -1 and j in low):
+                        x -= x * periods[j]  # across the seam: to the other end
+                    f += x * strides[j]
+                return f
+
+            self.tables.append(
+                tuple(
+                    (
+                        flat(o),
+                        wk,
+                        () if corner_cutting else tuple(flat(b) for b in box_cells(zero, o)),
+                    )
+                    for o, wk in zip(offs, costs, strict=True)
+                )
+            )
+
+    def moves(self, i: int) -> tuple[tuple[int, int, tuple[int, ...]], ...]:
+        """The move table of the cell with flat id i."""
+        k = 0
+        for stride, padded, n in self.axes:
+            x = (i // stride) % padded - 1
+            k = 3 * k + (0 if x == 0 else 2 if x == n - 1 else 1)
+        return self.tables[k]
+
+
+def _circular(periods: Periods) -> list[int]:
+    return [j for j, n in enumerate(periods) if n]
 
 
 class _Belief(dict[int, bool]):
@@ -254,8 +324,13 @@ class _DStarLite:
         self.strides, self.delta, self.w, self.boxes, self.through = _tables(
             shape, problem.corner_cutting
         )
-        # (flat delta, cost, box deltas) per neighbour offset: the moves out of a cell.
+        # (flat delta, cost, box deltas) per neighbour offset: the moves out of a cell
+        # (out of a cell on the seam of a circular axis: self.seams).
         self.moves = tuple(zip(self.delta, self.w, self.boxes, strict=True))
+        self.per = problem.periods
+        self.seams = (
+            _Seams(self.per, self.strides, self.padded, self.w, self.cc) if self.per else None
+        )
         self.cells: dict[int, Cell] = {}
         self.blocked = _Belief(self)
         self.g: dict[int, float] = {}
@@ -263,7 +338,7 @@ class _DStarLite:
         self.heap: list[tuple[float, float, int]] = []
         self.entry: dict[int, tuple[float, float, int]] = {}
         self.km = 0
-        self.h = _metric(len(shape))
+        self.h = _metric(len(shape), self.per)
         self.budget = Budget(problem)
         self.deadline = (
             None if problem.time_limit is None else time.perf_counter() + problem.time_limit
@@ -289,6 +364,10 @@ class _DStarLite:
             c = tuple((i // s) % n - 1 for s, n in zip(self.strides, self.padded, strict=True))
             self.cells[i] = c
         return c
+
+    def moves_at(self, i: int) -> tuple[tuple[int, int, tuple[int, ...]], ...]:
+        """(flat delta, cost, box deltas) of the moves out of cell i."""
+        return self.moves if self.seams is None else self.seams.moves(i)
 
     # -- the robot -------------------------------------------------------------------
 
@@ -330,13 +409,13 @@ class _DStarLite:
         """Sense around cell i; the cells believed Free until now that are Obs."""
         c = self.cell(i)
         sensor, blocked = self.sensor, self.blocked
-        nbrs = neighbours(c)
+        nbrs = neighbours(c, self.per)
         sensor.sense(nbrs)
-        pairs = list(zip([i + d for d in self.delta], nbrs, strict=True))
+        pairs = list(zip([i + d for d, _, _ in self.moves_at(i)], nbrs, strict=True))
         goal = self.problem.goal
         if self.lookahead and c != goal:
-            lookahead_free(sensor, c, goal, self.lookahead, self.cc)
-            seg = segment_cells(c, goal, self.lookahead)
+            lookahead_free(sensor, c, goal, self.lookahead, self.cc, self.per)
+            seg = segment_cells(c, goal, self.lookahead, self.per)
             prev = c
             for s in seg:
                 pairs.append((self.id(s), s))
@@ -360,7 +439,7 @@ class _DStarLite:
         Free; (-1, inf) when none has a finite g. Ties go to the first in offset order."""
         g, blocked = self.g, self.blocked
         best, best_v = -1, INF
-        for d, wk, box in self.moves:
+        for d, wk, box in self.moves_at(s):
             t = s + d
             gt = g.get(t, INF)
             if gt == INF or blocked[t] or (box and any(blocked[s + b] for b in box)):
@@ -386,10 +465,14 @@ class _DStarLite:
             t = self.best_successor(s)
             if t in xs:
                 return True
-            if not cc and any(s + b in xs for b in self.boxes[self.delta.index(t - s)]):
+            if not cc and any(s + b in xs for b in self.box_of(s, t)):
                 return True
             s, v, n = t, g.get(t, INF), n - 1
         return False
+
+    def box_of(self, s: int, t: int) -> tuple[int, ...]:
+        """The box deltas of the move from s to its neighbour t."""
+        return next(box for d, _, box in self.moves_at(s) if s + d == t)
 
     # -- the search ------------------------------------------------------------------
 
@@ -419,8 +502,7 @@ class _DStarLite:
         their sources are x and its neighbours. A source u's rhs is recomputed
         only where it came through a changed edge: rhs(u) = c_old(u, v) + g(v).
         """
-        g, rhs, blocked, delta, w = self.g, self.rhs, self.blocked, self.delta, self.w
-        boxes, through = self.boxes, self.through
+        g, rhs, blocked, through = self.g, self.rhs, self.blocked, self.through
         goal = self.goal
         recompute: set[int] = set()
         # c_old: the cost before these cells turned Obs.
@@ -428,18 +510,23 @@ class _DStarLite:
             blocked[x] = False
         hit = self.blocks_plan(set(changed))
         for x in changed:
-            for k, d in enumerate(delta):
-                u = x - d  # x = u + delta[k]
+            out_of_x = self.moves_at(x)
+            last = len(out_of_x) - 1
+            for k in range(len(out_of_x)):
+                # Offsets come in opposite pairs, k and last - k: u steps to x by move k.
+                u = x + out_of_x[last - k][0]
                 if u in recompute or blocked[u]:
                     continue
                 ru = rhs.get(u, INF)
                 if ru == INF:
                     continue
+                out_of_u = self.moves_at(u)
                 for k2 in (k, *through[k]):
-                    v = u + delta[k2]
-                    if blocked[v] or any(blocked[u + b] for b in boxes[k2]):
+                    d2, w2, box2 = out_of_u[k2]
+                    v = u + d2
+                    if blocked[v] or any(blocked[u + b] for b in box2):
                         continue
-                    if ru == w[k2] + g.get(v, INF):
+                    if ru == w2 + g.get(v, INF):
                         recompute.add(u)
                         break
         for x in changed:
@@ -458,6 +545,7 @@ class _DStarLite:
         """ComputeShortestPath (Fig. 4, lines 10-28), with lazy deletion from the heap."""
         g, rhs, heap, entry, blocked = self.g, self.rhs, self.heap, self.entry, self.blocked
         goal, visited, budget, moves = self.goal, self.visited, self.budget, self.moves
+        seams = self.seams
         km, sc, h, cells, cell = self.km, self.start_cell, self.h, self.cells, self.cell
         heappop, heappush = heapq.heappop, heapq.heappush
         s = self.start
@@ -491,9 +579,10 @@ class _DStarLite:
             visited[u] = None
             heappop(heap)
             del entry[u]
+            out = moves if seams is None else seams.moves(u)
             if gu > ru:  # overconsistent: g(u) = rhs(u), relax the predecessors
                 g[u] = ru
-                for d, wk, box in moves:
+                for d, wk, box in out:
                     s2 = u + d
                     v = wk + ru
                     if v >= rhs.get(s2, INF) or s2 == goal or blocked[s2]:
@@ -515,7 +604,7 @@ class _DStarLite:
                         entry.pop(s2, None)
             else:  # underconsistent: g(u) = inf, repair what came through u
                 g[u] = INF
-                for d, wk, box in moves:
+                for d, wk, box in out:
                     s2 = u + d
                     if rhs.get(s2, INF) != wk + gu or s2 == goal or blocked[s2]:
                         continue
