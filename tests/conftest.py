@@ -33,6 +33,35 @@ DEFAULT_SCENE = MODELS / "hd_arm" / "scene.xml"
 NO_PATH_SCENE = MODELS / "hd_arm" / "scene_ring.xml"
 
 
+# A three-joint arm beside a wall (planned: j1, j2; j3 held). {j1} is the first joint's
+# range attribute: empty for an unlimited (continuous) hinge. Its "start" keyframe
+# holds j3 at 0, so the "goal" keyframe (j3 = 1.5) collides only when j3 is held.
+HELD_ARM = """
+<mujoco model="held">
+  <compiler angle="radian"/>
+  <worldbody>
+    <geom name="wall" type="box" size="0.05 1 1" pos="0.7 0 0.5"/>
+    <body name="b1" pos="0 0 0.5">
+      <joint name="j1" axis="0 0 1" {j1}/>
+      <geom name="g1" type="capsule" fromto="0 0 0 0.3 0 0" size="0.03"/>
+      <body name="b2" pos="0.3 0 0">
+        <joint name="j2" axis="0 0 1" range="-3 3"/>
+        <geom name="g2" type="capsule" fromto="0 0 0 0.2 0 0" size="0.03"/>
+        <body name="b3" pos="0.2 0 0">
+          <joint name="j3" axis="0 1 0" range="-2 2"/>
+          <geom name="g3" type="capsule" fromto="0.03 0 0 0.3 0 0" size="0.03"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <keyframe>
+    <key name="start" qpos="1.5 0 0"/>
+    <key name="goal" qpos="0 0 1.5"/>
+  </keyframe>
+</mujoco>
+"""
+
+
 def write_mjcf(folder: Path, xml: str, name: str = "model.xml") -> Path:
     """A tiny inline MJCF model written to ``folder/name`` (the tests build them from strings)."""
     path = folder / name

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import hdplan
+from conftest import HELD_ARM
 from hdplan.errors import InvalidProblem, SceneError
 from hdplan.scene import Scene
 from hdplan.targets import load_target
@@ -53,35 +54,9 @@ def test_goal_keyframe_with_unplanned_joints_warns() -> None:
     assert "'goal'" in w and "wrist_1, wrist_2, wrist_3" in w and "keyframe 'start'" in w
 
 
-HELD = """
-<mujoco model="held">
-  <compiler angle="radian"/>
-  <worldbody>
-    <geom name="wall" type="box" size="0.05 1 1" pos="0.7 0 0.5"/>
-    <body name="b1" pos="0 0 0.5">
-      <joint name="j1" axis="0 0 1" {j1}/>
-      <geom name="g1" type="capsule" fromto="0 0 0 0.3 0 0" size="0.03"/>
-      <body name="b2" pos="0.3 0 0">
-        <joint name="j2" axis="0 0 1" range="-3 3"/>
-        <geom name="g2" type="capsule" fromto="0 0 0 0.2 0 0" size="0.03"/>
-        <body name="b3" pos="0.2 0 0">
-          <joint name="j3" axis="0 1 0" range="-2 2"/>
-          <geom name="g3" type="capsule" fromto="0.03 0 0 0.3 0 0" size="0.03"/>
-        </body>
-      </body>
-    </body>
-  </worldbody>
-  <keyframe>
-    <key name="start" qpos="1.5 0 0"/>
-    <key name="goal" qpos="0 0 1.5"/>
-  </keyframe>
-</mujoco>
-"""
-
-
 def test_collision_caused_by_the_hold_pose_names_it(tmp_path: Path) -> None:
     path = tmp_path / "held.xml"
-    path.write_text(HELD.format(j1='range="-3 3"'))
+    path.write_text(HELD_ARM.format(j1='range="-3 3"'))
     with pytest.raises(InvalidProblem) as e:
         load_target(path, resolution=4, joints=["j1", "j2"])
     msg = str(e.value)
@@ -95,7 +70,7 @@ def test_unlimited_hinge_plans_across_the_seam(tmp_path: Path) -> None:
     """170 deg -> -170 deg on a continuous joint is 20 deg, across the seam; a wall at
     0 deg blocks the way through 0 so that with the joint as a line there is none."""
     path = tmp_path / "turn.xml"
-    path.write_text(HELD.format(j1="").replace('pos="0.7 0 0.5"', 'pos="0.2 0 0.5"'))
+    path.write_text(HELD_ARM.format(j1="").replace('pos="0.7 0 0.5"', 'pos="0.2 0 0.5"'))
     q = {"start": "170, 0", "goal": "-170, 0"}
     circ = load_target(path, resolution=6, joints=["j1", "j2"], **q)
     assert circ.scene is not None and circ.scene.periodic == (True, False)
@@ -112,7 +87,7 @@ def test_unlimited_hinge_plans_across_the_seam(tmp_path: Path) -> None:
 
 def test_wrap_declares_a_full_turn_continuous(tmp_path: Path) -> None:
     path = tmp_path / "w.xml"
-    path.write_text(HELD.format(j1=f'range="0 {2 * math.pi}"'))
+    path.write_text(HELD_ARM.format(j1=f'range="0 {2 * math.pi}"'))
     scene = Scene.from_file(path, joints=["j1", "j2"], wrap=["j1"])
     assert scene.periodic == (True, False)
     # -10 deg is 350 deg on the circle: in range, in the last cells
@@ -179,7 +154,7 @@ def test_replay_turns_the_short_way_across_the_seam(tmp_path: Path) -> None:
     from hdplan.render import scene_trajectory
 
     path = tmp_path / "turn.xml"
-    path.write_text(HELD.format(j1="").replace('pos="0.7 0 0.5"', 'pos="0.2 0 0.5"'))
+    path.write_text(HELD_ARM.format(j1="").replace('pos="0.7 0 0.5"', 'pos="0.2 0 0.5"'))
     t = load_target(path, resolution=6, joints=["j1", "j2"], start="170, 0", goal="-170, 0")
     r = hdplan.plan(t.world, t.start, t.goal, planner="hdi")
     assert t.scene is not None and r.success

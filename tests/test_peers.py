@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from conftest import DEFAULT_SCENE, NO_PATH_SCENE
+from conftest import DEFAULT_SCENE, HELD_ARM, NO_PATH_SCENE, write_mjcf
 from hdplan import peers
 from hdplan.cli import main
 from hdplan.grid import distance
@@ -290,3 +290,43 @@ def test_side_by_side_plans_all_six_joints_of_arm6_and_leaves_out_the_unclassifi
     assert "| hdplan A* (classified grid) | yes | 0/1 (not run: 6.9e+10 cells) |" in (
         sbs.side_by_side_markdown(doc)
     )
+
+
+@pytest.mark.parametrize(
+    ("j1", "wall", "start_deg", "goal_deg"),
+    [
+        ("", "0.2 0 0.5", 170.0, -170.0),  # unlimited: [-180, 180), wall at 0 deg
+        (f'range="0 {2 * math.pi}"', "-0.2 0 0.5", 10.0, 350.0),  # --wrap, wall at 180
+    ],
+    ids=["unlimited", "wrap"],
+)
+def test_continuous_joint_is_an_ompl_circle(
+    ompl: None, tmp_path: Path, j1: str, wall: str, start_deg: float, goal_deg: float
+) -> None:
+    """A wall blocks the way through the middle of the range: the only way is across the
+    seam, 20 deg. OMPL finds it on its SO2 circle, the waypoints stay inside the range,
+    the lengths and the dense re-check take the step across the seam the short way; with
+    the joint as a line there is no path."""
+    xml = HELD_ARM.format(j1=j1).replace('pos="0.7 0 0.5"', f'pos="{wall}"')
+    path = write_mjcf(tmp_path, xml)
+    scene = Scene.from_file(path, joints=["j1", "j2"], wrap=["j1"] if j1 else ())
+    assert scene.periodic == (True, False)
+    q0, q1 = np.radians([start_deg, 0.0]), np.radians([goal_deg, 0.0])
+    r = peers.plan_peer(scene, q0, q1, planner="rrtconnect", time_limit=5.0, resolution=6)
+    assert r.status is Status.SUCCESS and r.collision_free
+    q = np.asarray(r.path_rad)
+    assert np.allclose(q[0], scene.wrap_config(q0)) and np.allclose(q[-1], scene.wrap_config(q1))
+    lo, hi = scene.ranges[:, 0], scene.ranges[:, 1]
+    assert ((q >= lo - 1e-12) & (q < hi + 1e-12)).all()
+    j1_steps = np.abs(peers.circular_steps(np.diff(q, axis=0), scene.periodic)[:, 0])
+    assert math.fsum(j1_steps) == pytest.approx(math.radians(20.0), abs=0.05)  # simplified
+    assert r.length_rad >= math.radians(20.0) - 1e-9
+    # The reference: the same motions sampled the short way round, checked by a fresh model.
+    fresh = FreshMujoco(path, scene)
+    steps = peers.circular_steps(np.diff(q, axis=0), scene.periodic)
+    unwrapped = np.concatenate([q[:1], q[0] + np.cumsum(steps, axis=0)])
+    assert not any(fresh.collides(s) for s in reference_samples(unwrapped, np.full(2, 0.01)))
+    line = Scene.from_file(path, joints=["j1", "j2"], ranges_rad={"j1": tuple(scene.ranges[0])})
+    assert line.periodic == (False, False)
+    r_line = peers.plan_peer(line, q0, q1, planner="rrtconnect", time_limit=0.5, resolution=6)
+    assert r_line.status is Status.TIME_LIMIT

@@ -11,6 +11,15 @@ stops at the first collision; a batch would check states OMPL never asks about).
 Motions are validated by OMPL's discrete motion validator at ``motion_resolution``
 of the space's maximum extent.
 
+Continuous joints (``Scene.periodic``) are OMPL circles: the space is then OMPL's
+compound of one ``SO2StateSpace`` per continuous joint and one
+``RealVectorStateSpace`` for the other joints, so that OMPL samples, interpolates
+and measures across the seam as hdplan's planners move across it. OMPL measures a
+compound space's distance as the sum of its parts' (each circle's angle the short
+way, the line joints' Euclidean norm), and the anytime planners shorten that. The
+path's lengths and its dense re-check here take each circular step the short way
+round too; waypoints are reported inside the joint ranges.
+
 Each run is measured as hdplan's planners are (:class:`PeerResult`): status, time,
 collision checks (planning and simplifying separately), the path's length in
 radians and in the grid's piecewise L2 metric in cells (comparable to P), and
@@ -34,7 +43,6 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import importlib
-import itertools
 import math
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -321,29 +329,48 @@ def path_lengths(scene: Scene, path_rad: npt.ArrayLike, resolution: int) -> tupl
     q = _as_path(scene, path_rad)
     if len(q) < 2:
         return 0.0, 0.0
-    dq = np.diff(q, axis=0)
+    dq = circular_steps(np.diff(q, axis=0), scene.periodic)
     rad = math.fsum(np.linalg.norm(dq, axis=1))
     cells = math.fsum(metric_lengths(dq / scene.grid(resolution).cell_size))
     return rad, cells
 
 
-def dense_samples(path_rad: npt.ArrayLike, step_rad: npt.ArrayLike) -> RealArray:
+def circular_steps(dq_rad: npt.ArrayLike, periodic: Sequence[bool]) -> RealArray:
+    """Joint-space steps with each circular axis's step taken the short way, in [-pi, pi).
+
+    Args:
+      dq_rad: (k, m) float, differences between consecutive waypoints [rad].
+      periodic: (m,) bool, True for each circular axis; () for none.
+    """
+    dq = np.array(dq_rad, dtype=np.float64)
+    per = np.asarray(periodic, dtype=bool)
+    if per.any():
+        dq[:, per] = np.mod(dq[:, per] + math.pi, 2 * math.pi) - math.pi
+    return dq
+
+
+def dense_samples(
+    path_rad: npt.ArrayLike, step_rad: npt.ArrayLike, periodic: Sequence[bool] = ()
+) -> RealArray:
     """Samples of a joint-space path no farther apart than ``step_rad`` on any axis.
 
     Args:
       path_rad: (k, m) float, waypoints joined by straight motions [rad], k >= 1.
       step_rad: (m,) float > 0, the largest step on each axis [rad].
+      periodic: (m,) bool, True for each circular axis, whose motions go the short
+        way round (samples past the seam are not wrapped back); () for none.
 
     Returns:
       (n, m) float: every waypoint, and evenly spaced points on each motion.
     """
     q = np.asarray(path_rad, dtype=np.float64)
     step = np.asarray(step_rad, dtype=np.float64)
+    steps = circular_steps(np.diff(q, axis=0), periodic)
     parts = []
-    for a, b in itertools.pairwise(q):
-        k = max(1, math.ceil(float(np.max(np.abs(b - a) / step))))
+    for a, d in zip(q[:-1], steps, strict=True):
+        k = max(1, math.ceil(float(np.max(np.abs(d) / step))))
         t = np.arange(k, dtype=np.float64)[:, None] / k
-        parts.append(a + t * (b - a))
+        parts.append(a + t * d)
     parts.append(q[-1:])
     return np.concatenate(parts, axis=0)
 
@@ -368,7 +395,7 @@ def dense_check(
     q = _as_path(scene, path_rad)
     if not len(q):
         raise InvalidOption("a path to re-check needs at least one waypoint")
-    samples = dense_samples(q, step_cells * scene.grid(resolution).cell_size)
+    samples = dense_samples(q, step_cells * scene.grid(resolution).cell_size, scene.periodic)
     hits = int(np.count_nonzero(scene.in_collision_many(samples)))
     return DenseCheck(samples=len(samples), collisions=hits, step_cells=float(step_cells))
 
@@ -416,15 +443,65 @@ class CountingChecker:
       calls: States checked so far.
     """
 
-    def __init__(self, scene: Scene) -> None:
+    def __init__(self, scene: Scene, layout: StateLayout | None = None) -> None:
         self.scene = scene
         self.m = scene.ndim
+        self.layout = layout
         self.calls = 0
 
     def __call__(self, state: Any) -> bool:
         self.calls += 1
+        if self.layout is not None:
+            return not self.scene.in_collision(self.layout.read(state))
         q = np.fromiter((state[i] for i in range(self.m)), dtype=np.float64, count=self.m)
         return not self.scene.in_collision(q)
+
+
+class StateLayout:
+    """Where each planning joint sits in OMPL's compound state (continuous joints).
+
+    Each continuous joint is an ``SO2StateSpace`` of its own (angle in [-pi, pi], the
+    joint's value minus the middle of its range); the other joints share one
+    ``RealVectorStateSpace``, in joint order, after the circles.
+    """
+
+    def __init__(self, ob: ModuleType, scene: Scene) -> None:
+        self.scene = scene
+        per = np.asarray(scene.periodic, dtype=bool)
+        self.circles = [int(i) for i in np.flatnonzero(per)]
+        self.lines = [int(i) for i in np.flatnonzero(~per)]
+        self.middle = scene.ranges.mean(axis=1)
+        self.space = ob.CompoundStateSpace()
+        for _ in self.circles:
+            self.space.addSubspace(ob.SO2StateSpace(), 1.0)
+        if self.lines:
+            rv = ob.RealVectorStateSpace(len(self.lines))
+            bounds = ob.RealVectorBounds(len(self.lines))
+            for k, i in enumerate(self.lines):
+                bounds.setLow(k, float(scene.ranges[i, 0]))
+                bounds.setHigh(k, float(scene.ranges[i, 1]))
+            rv.setBounds(bounds)
+            self.space.addSubspace(rv, 1.0)
+
+    def read(self, state: Any) -> RealArray:
+        """(m,) the joint values of a state [rad], circular ones inside their range."""
+        q = np.empty(len(self.middle))
+        for k, i in enumerate(self.circles):
+            q[i] = self.middle[i] + state[k].value
+        if self.lines:
+            line = state[len(self.circles)]
+            for k, i in enumerate(self.lines):
+                q[i] = line[k]
+        return self.scene.wrap_config(q)
+
+    def write(self, q_rad: RealArray, state: Any) -> None:
+        """Set a state from (m,) joint values [rad]."""
+        for k, i in enumerate(self.circles):
+            state[k].value = float(math.remainder(q_rad[i] - self.middle[i], 2 * math.pi))
+        if self.lines:
+            line = state[len(self.circles)]
+            for k, i in enumerate(self.lines):
+                line[k] = float(q_rad[i])
 
 
 def simple_setup(
@@ -480,21 +557,29 @@ def _simple_setup(
     motion_resolution: float,
 ) -> tuple[Any, CountingChecker]:
     m = scene.ndim
-    space = ob.RealVectorStateSpace(m)
-    bounds = ob.RealVectorBounds(m)
-    for i, (lo, hi) in enumerate(scene.ranges):
-        bounds.setLow(i, float(lo))
-        bounds.setHigh(i, float(hi))
-    space.setBounds(bounds)
+    layout = StateLayout(ob, scene) if any(scene.periodic) else None
+    if layout is None:
+        space = ob.RealVectorStateSpace(m)
+        bounds = ob.RealVectorBounds(m)
+        for i, (lo, hi) in enumerate(scene.ranges):
+            bounds.setLow(i, float(lo))
+            bounds.setHigh(i, float(hi))
+        space.setBounds(bounds)
+    else:
+        space = layout.space
     ss = og.SimpleSetup(space)
-    checker = CountingChecker(scene)
+    checker = CountingChecker(scene, layout)
     ss.setStateValidityChecker(checker)
     si = ss.getSpaceInformation()
     si.setStateValidityCheckingResolution(float(motion_resolution))
     start, goal = space.allocState(), space.allocState()
-    for i in range(m):
-        start[i] = float(q0[i])
-        goal[i] = float(q1[i])
+    if layout is None:
+        for i in range(m):
+            start[i] = float(q0[i])
+            goal[i] = float(q1[i])
+    else:
+        layout.write(q0, start)
+        layout.write(q1, goal)
     ss.setStartAndGoalStates(start, goal)
     ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
     ss.setPlanner(getattr(og, spec.ompl_class)(si))
@@ -572,8 +657,14 @@ def plan_peer(
                 ss.simplifySolution()  # no duration: simplifyMax, deterministic
                 simplify_time = time.perf_counter() - t1
             sol = ss.getSolutionPath()
+            layout = checker.layout
             path = np.array(
-                [[sol.getState(k)[i] for i in range(m)] for k in range(sol.getStateCount())],
+                [
+                    layout.read(sol.getState(k))
+                    if layout is not None
+                    else [sol.getState(k)[i] for i in range(m)]
+                    for k in range(sol.getStateCount())
+                ],
                 dtype=np.float64,
             )
         checks_simplify = checker.calls - checks
