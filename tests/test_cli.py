@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import subprocess
@@ -12,7 +13,9 @@ import numpy as np
 import pytest
 
 from conftest import BENCHMARKS, DEFAULT_SCENE, fresh_contacts
+from hdplan import cli
 from hdplan.grid import path_length
+from hdplan.targets import load_target
 
 ARENA = BENCHMARKS / "arena.map"
 RES = 5  # 32^3: fast, still a real problem
@@ -262,3 +265,16 @@ def test_bad_input_exits_nonzero_with_message(tmp_path: Path, args: list, messag
     assert "Traceback" not in r.stderr, r.stderr
     assert message in r.stderr, r.stderr
     assert len(r.stderr.strip().splitlines()) <= 3, r.stderr
+
+
+def test_a_very_long_walk_gets_a_note_before_planning(capsys: pytest.CaptureFixture[str]) -> None:
+    """At l = 22 the default scene's start and goal are over a million cells apart:
+    the user hears it will be long, and how to keep it short, unless a time limit is set."""
+    target = load_target(DEFAULT_SCENE, resolution=22)
+    cli._warn(argparse.Namespace(command="plan", time_limit=None), target)
+    err = capsys.readouterr().err
+    assert "cells apart on one axis" in err and "--time-limit" in err
+    cli._warn(argparse.Namespace(command="plan", time_limit=5.0), target)
+    assert "cells apart" not in capsys.readouterr().err
+    cli._warn(argparse.Namespace(command="plan", time_limit=None), load_target(DEFAULT_SCENE))
+    assert "cells apart" not in capsys.readouterr().err  # l = 7: nothing to say

@@ -394,6 +394,11 @@ def test_unknown_joint(tmp_path: Path) -> None:
         Scene.from_file(path, joints=["j1", "j1"])
     with pytest.raises(SceneError, match="sequence of joint names"):
         Scene.from_file(path, joints="j1")
+    # A single misspelt joint: its name is the error, not the count.
+    with pytest.raises(UnknownName, match=r"unknown joint 'nope'; known joints: 'j1'"):
+        Scene.from_file(path, joints=["nope"])
+    with pytest.raises(SceneError, match=r"at least 2 joints, got joints=\['j2'\]; the hinges"):
+        Scene.from_file(path, joints=["j2"])
 
 
 def test_slide_joint_refused(tmp_path: Path) -> None:

@@ -20,6 +20,7 @@ from hdplan.api import plan
 from hdplan.cluster import classify_on_cluster, dask_client
 from hdplan.errors import HdplanError, InvalidOption, UnknownName
 from hdplan.files import write_text
+from hdplan.grid import difference, make_periods
 from hdplan.outputs import (
     check_output_paths,
     check_outputs,
@@ -52,6 +53,9 @@ from hdplan.view import LOOPBACK, check_address
 EXIT_ERROR = 2
 EXIT_NO_PATH = 1
 RENDERS = Path("renders")
+# Start and goal farther apart than this many cells on an axis get a note before
+# planning: any planner then needs at least as many checks (seconds per million).
+LONG_WALK_CELLS = 1_000_000
 
 # Output options take their PATH only after '=' (`--json=out.json`); a bare `--json`
 # writes the default file. So `hdplan plan --json mine.xml` plans mine.xml: an output
@@ -466,6 +470,17 @@ def _load(args: argparse.Namespace, *, lazy: bool = True) -> Target:
 def _warn(args: argparse.Namespace, target: Target) -> None:
     for w in target.warnings:
         print(f"hdplan {args.command}: warning: {w}", file=sys.stderr)
+    shape = tuple(target.world.shape)
+    periods = make_periods(shape, getattr(target.world, "periodic", ()) or ())
+    walk = max(abs(x) for x in difference(target.start, target.goal, periods))
+    if walk > LONG_WALK_CELLS and getattr(args, "time_limit", None) is None:
+        print(
+            f"hdplan {args.command}: note: start and goal are {walk:,} cells apart on one "
+            f"axis of the {'x'.join(map(str, shape))} grid; every planner senses or expands "
+            "at least that many cells, so this runs for a long time. A lower --resolution, "
+            "or --time-limit S (it stops with a status), keeps it short",
+            file=sys.stderr,
+        )
 
 
 def _renders_arm(args: argparse.Namespace) -> bool:

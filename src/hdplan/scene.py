@@ -240,13 +240,9 @@ class Scene:
                 f"{joints!r}; write joints=[{joints!r}, ...]"
             )
         names = list(joints)
-        if len(names) < 2:
-            raise SceneError(f"plan at least 2 joints, got joints={names!r}")
-        if len(set(names)) != len(names):
-            raise SceneError(f"joints lists a joint twice: {names!r}")
         known = [_joint_name(m, j) for j in range(m.njnt)]
         ids = []
-        for n in names:
+        for n in names:  # names first: a misspelt one says which joints there are
             j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)
             if j < 0:
                 raise UnknownName("joint", n, known)
@@ -258,6 +254,14 @@ class Scene:
                     f"can be planned (hinges: {hinge_names})"
                 )
             ids.append(j)
+        if len(set(names)) != len(names):
+            raise SceneError(f"joints lists a joint twice: {names!r}")
+        if len(names) < 2:
+            hinge_names = ", ".join(repr(_joint_name(m, h)) for h in hinges) or "none"
+            raise SceneError(
+                f"plan at least 2 joints, got joints={names!r}; the hinges of "
+                f"{self._where}: {hinge_names} (or joints='all')"
+            )
         return ids
 
     def _ranges(
