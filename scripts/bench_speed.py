@@ -177,16 +177,8 @@ def lazy_grid_row(lev: int, planner: str, repeat: int, plain: bool) -> None:
     def run(timed: bool = False) -> tuple[PlanResult, Sensor]:
         world = scene.world(lev)
         if timed:  # the world's share: its calls timed one by one
-            ask = world.is_obs_many
-
-            def is_obs_many(cells: Any) -> Any:
-                t = time.process_time()
-                out = ask(cells)
-                spent[0] += time.process_time() - t
-                spent[1] += 1
-                return out
-
-            world.is_obs_many = is_obs_many  # type: ignore[method-assign]
+            for name in ("is_obs_many", "is_obs_unchecked"):
+                setattr(world, name, timed_call(getattr(world, name), spent))
         sensor = Sensor(world)
         problem = Problem(shape=tuple(world.shape), start=target.start, goal=target.goal)
         return fn(problem, sensor), sensor
@@ -213,6 +205,19 @@ def lazy_grid_row(lev: int, planner: str, repeat: int, plain: bool) -> None:
         f"  {c_loop:7.3f}  {c_plan / c_loop:5.2f}  {(c_plan - c_world) / c_loop:8.2f}"
         f"  {c_py:8.3f} {same_py}"
     )
+
+
+def timed_call(ask: Callable[[Any], Any], spent: list[float]) -> Callable[[Any], Any]:
+    """``ask`` adding its CPU time to spent[0] and its calls to spent[1]."""
+
+    def call(cells: Any) -> Any:
+        t = time.process_time()
+        out = ask(cells)
+        spent[0] += time.process_time() - t
+        spent[1] += 1
+        return out
+
+    return call
 
 
 def bench_grid(repeat: int, plain: bool) -> None:

@@ -285,3 +285,27 @@ def test_flat_store_keeps_what_the_dict_knew() -> None:
     assert len(world.asked) == asked  # all answered from the store
     sensor.sense([(0, 0, 0), (8, 6, 4), (9, 0, 0)])
     assert sensor.is_obs((9, 0, 0)) and sensor.checks == len(set(world.asked))
+
+
+@pytest.mark.parametrize("cells_mode", ["centre", "certified"])
+def test_unchecked_world_call_matches_is_obs_many(cells_mode: str) -> None:
+    """MujocoWorld.is_obs_unchecked (the sensor's flat path) gives is_obs_many's answers
+    and counts, in one-cell calls and above the batch threshold, and both agree with
+    Scene.in_collision at the cells' centres (centre mode)."""
+    from hdplan.batching import BATCH_THRESHOLD
+    from hdplan.targets import load_target
+
+    scene = load_target(None, resolution=6).scene
+    assert scene is not None
+    rng = np.random.default_rng(12)
+    n = 2 * BATCH_THRESHOLD if cells_mode == "centre" else 6
+    cells = rng.integers(0, 64, size=(n, 3)).astype(np.intp)
+    lean, full = scene.world(6, cells=cells_mode), scene.world(6, cells=cells_mode)
+    many = full.is_obs_many(cells)
+    assert lean.is_obs_unchecked(cells).tolist() == many.tolist()  # the batch path
+    singles = [bool(lean.is_obs_unchecked(cells[i : i + 1])[0]) for i in range(n)]
+    assert singles == many.tolist()
+    assert (lean.checks, lean.classified) == (2 * n, 2 * n) and full.checks == n
+    if cells_mode == "centre":
+        want = [scene.in_collision(scene.config(tuple(c), 6)) for c in cells.tolist()]
+        assert many.tolist() == want and 0 < sum(want) < n

@@ -32,7 +32,7 @@ from hdplan.certify import check_cells
 from hdplan.errors import InvalidOption, TimeLimitReached
 from hdplan.files import atomic_output
 from hdplan.grid import Cell
-from hdplan.jointgrid import JointGrid
+from hdplan.jointgrid import JointGrid, cell_centres
 
 if TYPE_CHECKING:
     from hdplan.scene import Scene
@@ -144,6 +144,9 @@ class MujocoWorld:
         self.cache_error: str | None = None
         self.progress_lines = False
         self._grid: npt.NDArray[np.bool_] | None = None
+        # The centres' formula's parts, for is_obs_unchecked (jointgrid.cell_centres).
+        self._lows = np.ascontiguousarray(grid.ranges[:, 0])
+        self._size = np.ascontiguousarray(grid.cell_size)
         if not lazy:
             self.occupancy()
 
@@ -178,6 +181,20 @@ class MujocoWorld:
             return np.asarray(self._grid[tuple(c.T)], dtype=bool)
         self.classified += len(c)
         return self._classify(self.grid.centres(c))
+
+    def is_obs_unchecked(self, cells: npt.NDArray[np.intp]) -> npt.NDArray[np.bool_]:
+        """:meth:`is_obs_many` for cells the caller has checked, (n, m) intp in the grid
+        (the :class:`hdplan.world.UncheckedWorld` protocol): the same answers, without
+        the checks that cost more than a lazy planner's one or two cells a call."""
+        n = len(cells)
+        self.checks += n
+        if self._grid is not None:
+            return np.asarray(self._grid[tuple(cells.T)], dtype=bool)
+        self.classified += n
+        q = cell_centres(self._lows, self._size, cells)
+        if self.cells == "centre":
+            return self.scene.in_collision_unchecked(q)
+        return self._classify(q)
 
     def _classify(self, q: npt.NDArray[np.float64]) -> npt.NDArray[np.bool_]:
         if self.cells == "centre":

@@ -603,11 +603,17 @@ class Scene:
         q = np.asarray(q_rad, dtype=np.float64)
         if q.ndim != 2 or q.shape[1] != self.ndim:
             raise ValueError(f"q_rad must be (n, {self.ndim}) float, got shape {q.shape}")
+        return self.in_collision_unchecked(q)
+
+    def in_collision_unchecked(self, q: RealArray) -> npt.NDArray[np.bool_]:
+        """:meth:`in_collision_many` for configurations the caller has checked: (n, m)
+        float64 [rad] (the lean path of :meth:`hdplan.MujocoWorld.is_obs_unchecked`)."""
         n = len(q)
         out = np.empty(n, dtype=bool)
         if n <= BATCH_THRESHOLD:
+            collides = self._collides
             for i in range(n):
-                out[i] = self._collides(q[i])
+                out[i] = collides(q[i])
             return out
         batch, qpos, ncon = self._batch_arrays(n)
         size = len(qpos)

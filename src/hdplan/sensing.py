@@ -25,7 +25,7 @@ from hdplan import cellstore
 from hdplan.cellstore import FREE, OBS, OUTSIDE, UNKNOWN, CellStore, flat_ids_fit
 from hdplan.errors import InvalidOption, InvalidProblem, TimeLimitReached
 from hdplan.grid import Cell, Periods, box_cells, in_grid, make_periods, wrap
-from hdplan.world import GridWorld, TimedGridWorld, World
+from hdplan.world import GridWorld, TimedGridWorld, UncheckedWorld, World
 
 
 class Sensor:
@@ -69,6 +69,10 @@ class Sensor:
             [math.prod(self.shape[k + 1 :]) for k in range(self.ndim)], dtype=np.int64
         )
         self._checks = 0
+        # The flat path's cells come from in-grid ids: a world may skip checking them.
+        self._ask_unchecked = (
+            world.is_obs_unchecked if isinstance(world, UncheckedWorld) else world.is_obs_many
+        )
         self._dense: np.ndarray | None = None
         self.eager = eager
         if eager:
@@ -193,7 +197,7 @@ class Sensor:
         raises, the records are given up (they stay unknown)."""
         assert self.store is not None
         try:
-            answers = self.world.is_obs_many(np.asarray(cells, dtype=np.intp))
+            answers = self._ask_unchecked(np.asarray(cells, dtype=np.intp))
         except BaseException:
             self.store.abandon(records)
             raise

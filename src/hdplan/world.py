@@ -11,7 +11,12 @@ Three protocols, each a capability a sensor asks for by ``isinstance``:
   this package: :class:`ArrayWorld`, :class:`hdplan.MujocoWorld`), which an eager
   sensor takes instead of asking cell by cell;
 - :class:`TimedGridWorld`: a grid that takes time to classify and can stop at a
-  deadline, ``occupancy_by(deadline)`` (:class:`hdplan.MujocoWorld`).
+  deadline, ``occupancy_by(deadline)`` (:class:`hdplan.MujocoWorld`);
+- :class:`UncheckedWorld`: also "which of these cells are Obs?" for cells its caller
+  has already checked, ``is_obs_unchecked(cells)`` (:class:`hdplan.MujocoWorld`),
+  which a sensor on flat cell ids takes: its cells come from in-grid ids, and a
+  lazy planner asks about one or two cells a call, so the checks of
+  ``is_obs_many`` would cost more than the cells' collision checks.
 """
 
 from __future__ import annotations
@@ -65,6 +70,22 @@ class TimedGridWorld(GridWorld, Protocol):
 
         Raises:
           hdplan.errors.TimeLimitReached: The deadline passed first.
+        """
+        ...
+
+
+@runtime_checkable
+class UncheckedWorld(World, Protocol):
+    """A world with a lean call for cells known to be valid."""
+
+    def is_obs_unchecked(self, cells: npt.NDArray[np.intp]) -> npt.NDArray[np.bool_]:
+        """:meth:`World.is_obs_many` without checking its argument.
+
+        Args:
+          cells: (n, m) intp, every cell in the grid (the caller checked them).
+
+        Returns:
+          (n,) bool, True where the cell is Obs.
         """
         ...
 
