@@ -156,16 +156,24 @@ def bench_hdi_maze(repeat: int) -> None:
 def bench_lazy_grid(levels: list[int], repeat: int, plain: bool) -> None:
     """A* and BF lazy (the compiled loops of planners/_lazy_kernels.py, and the Python
     heap loops) on the default scene against the bare loop over their checks."""
-    say("[2b] A*/BF lazy, default scene: planning vs the bare loop over their checks, CPU;")
-    say("     world: the CPU spent inside world.is_obs_many (MuJoCo and its Python wrapper),")
-    say("     own: planning minus world (the planner and the sensor)")
-    say("    l  planner  checks  calls  plan[s]  world[s]  loop[s]  ratio  own/loop  plain[s] same")
+    say("[2b] A*/BF lazy, default scene: planning vs the bare loop over their checks, CPU.")
+    say("     plan: the compiled loop checking cells itself (hdplan.native_checks);")
+    say("     kernel checks: those checks alone, compiled; own: plan minus them, vs loop;")
+    say("     py-world: the compiled loop asking the world through Python instead (calls,")
+    say("     world: the CPU inside the world's calls); plain: the Python heap loop;")
+    say("     same: every PlanResult field and the sensed cells in order, all three paths")
+    say(
+        "    l  planner  checks  plan[s]  loop[s]  ratio  kernel checks[s]  own/loop"
+        "  py-world[s]  calls  world[s]  ratio  plain[s] same"
+    )
     for lev in levels:
         for planner in ("astar", "bf"):
             lazy_grid_row(lev, planner, repeat, plain)
 
 
 def lazy_grid_row(lev: int, planner: str, repeat: int, plain: bool) -> None:
+    from hdplan.native_checks import check_cells
+
     target = load_target(None, resolution=lev)
     scene = target.scene
     assert scene is not None and scene.path is not None
@@ -174,8 +182,10 @@ def lazy_grid_row(lev: int, planner: str, repeat: int, plain: bool) -> None:
     fn = {"astar": astar.plan_astar, "bf": bf.plan_bf}[planner]
     spent: list[float] = [0.0, 0]
 
-    def run(timed: bool = False) -> tuple[PlanResult, Sensor]:
+    def run(path: str = "compiled", timed: bool = False) -> tuple[PlanResult, Sensor]:
         world = scene.world(lev)
+        if path != "compiled":
+            world.compiled_checker = lambda: None  # type: ignore[method-assign]
         if timed:  # the world's share: its calls timed one by one
             for name in ("is_obs_many", "is_obs_unchecked"):
                 setattr(world, name, timed_call(getattr(world, name), spent))
@@ -184,26 +194,38 @@ def lazy_grid_row(lev: int, planner: str, repeat: int, plain: bool) -> None:
         return fn(problem, sensor), sensor
 
     c_plan, (r, sensor) = cpu_best_of(repeat, run)
+    c_pyw, (r_pyw, s_pyw) = cpu_best_of(repeat, lambda: run("python world"))
     c_world = math.inf
     for _ in range(repeat):  # the least of the world's share over as many runs
         spent[:] = [0.0, 0]
-        run(timed=True)
+        run("python world", timed=True)
         c_world = min(c_world, spent[0])
-    q = scene.configs(np.asarray(sensor.sensed), lev)
+    cells = np.asarray(sensor.sensed, dtype=np.int64)
+    q = scene.configs(cells, lev)
     c_loop, _ = cpu_best_of(repeat, lambda: loop(q))
+    checker = scene.world(lev).compiled_checker()
+    assert checker is not None
+    out = np.zeros(len(cells), dtype=np.int64)
+    c_checks, _ = cpu_best_of(
+        repeat,
+        lambda: check_cells(checker.ints, checker.floats, checker.qpos, cells, len(cells), out),
+    )
+    ok = same(r, r_pyw) and s_pyw.sensed == sensor.sensed
     c_py, same_py = math.nan, "-"
     if plain:
         saved = module.lazy_flat
         module.lazy_flat = lambda problem, sensor: False
         try:
-            c_py, (r_py, s_py) = cpu_best_of(1, run)
+            c_py, (r_py, s_py) = cpu_best_of(1, lambda: run("plain"))
         finally:
             module.lazy_flat = saved
-        same_py = str(same(r, r_py) and s_py.sensed == sensor.sensed)
+        ok = ok and same(r, r_py) and s_py.sensed == sensor.sensed
+    same_py = str(ok)
     say(
-        f"    {lev}  {planner:7s}  {r.checks:6d}  {spent[1]:5d}  {c_plan:7.3f}  {c_world:8.3f}"
-        f"  {c_loop:7.3f}  {c_plan / c_loop:5.2f}  {(c_plan - c_world) / c_loop:8.2f}"
-        f"  {c_py:8.3f} {same_py}"
+        f"    {lev}  {planner:7s}  {r.checks:6d}  {c_plan:7.3f}  {c_loop:7.3f}"
+        f"  {c_plan / c_loop:5.2f}  {c_checks:16.3f}  {(c_plan - c_checks) / c_loop:8.2f}"
+        f"  {c_pyw:11.3f}  {spent[1]:5d}"
+        f"  {c_world:8.3f}  {c_pyw / c_loop:5.2f}  {c_py:8.3f} {same_py}"
     )
 
 

@@ -33,6 +33,7 @@ from hdplan.errors import InvalidOption, TimeLimitReached
 from hdplan.files import atomic_output
 from hdplan.grid import Cell
 from hdplan.jointgrid import JointGrid, cell_centres
+from hdplan.native_checks import CompiledChecker, make_checker
 
 if TYPE_CHECKING:
     from hdplan.scene import Scene
@@ -147,6 +148,7 @@ class MujocoWorld:
         # The centres' formula's parts, for is_obs_unchecked (jointgrid.cell_centres).
         self._lows = np.ascontiguousarray(grid.ranges[:, 0])
         self._size = np.ascontiguousarray(grid.cell_size)
+        self._checker: CompiledChecker | bool | None = False  # False: not made yet
         if not lazy:
             self.occupancy()
 
@@ -195,6 +197,31 @@ class MujocoWorld:
         if self.cells == "centre":
             return self.scene.in_collision_unchecked(q)
         return self._classify(q)
+
+    def compiled_checker(self) -> CompiledChecker | None:
+        """MuJoCo's check of this world's cells for compiled code to call itself (the
+        :class:`hdplan.world.CompiledWorld` protocol; :mod:`hdplan.native_checks`), or
+        None: for an eager or certified world, or where it cannot be made and validated.
+        It runs on an MjData of its own; whoever calls it reports its checks
+        (:meth:`count_compiled`)."""
+        if self._grid is not None or self.cells != "centre":
+            return None
+        if self._checker is False:
+            self._checker = make_checker(self.scene, self.grid)
+        assert not isinstance(self._checker, bool)
+        return self._checker
+
+    def __getstate__(self) -> dict[str, object]:
+        # The checker holds addresses of this process's MuJoCo structs: a copy (pickle,
+        # deepcopy) makes its own when asked.
+        state = self.__dict__.copy()
+        state["_checker"] = False
+        return state
+
+    def count_compiled(self, n: int) -> None:
+        """Count n cells checked by compiled code through :meth:`compiled_checker`."""
+        self.checks += n
+        self.classified += n
 
     def _classify(self, q: npt.NDArray[np.float64]) -> npt.NDArray[np.bool_]:
         if self.cells == "centre":

@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Iterable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -25,7 +26,10 @@ from hdplan import cellstore
 from hdplan.cellstore import FREE, OBS, OUTSIDE, UNKNOWN, CellStore, flat_ids_fit
 from hdplan.errors import InvalidOption, InvalidProblem, TimeLimitReached
 from hdplan.grid import Cell, Periods, box_cells, in_grid, make_periods, wrap
-from hdplan.world import GridWorld, TimedGridWorld, UncheckedWorld, World
+from hdplan.world import CompiledWorld, GridWorld, TimedGridWorld, UncheckedWorld, World
+
+if TYPE_CHECKING:
+    from hdplan.native_checks import CompiledChecker
 
 
 class Sensor:
@@ -183,6 +187,23 @@ class Sensor:
         out = np.empty((len(ids), self.ndim), dtype=np.int64)
         cellstore.unravel(np.asarray(ids, dtype=np.int64), self._shape_ids, out)
         return out
+
+    def compiled_checker(self) -> CompiledChecker | None:
+        """The world's collision check for compiled code on the flat path (a lazy
+        :class:`hdplan.world.CompiledWorld` that offers one), or None. Compiled code
+        that checks reserved records itself stores their answers and reports them
+        (:meth:`count_compiled`)."""
+        if self._dense is not None or not isinstance(self.world, CompiledWorld):
+            return None
+        return self.world.compiled_checker()
+
+    def count_compiled(self, n: int) -> None:
+        """Count n records of :attr:`store` that compiled code checked and filled through
+        :meth:`compiled_checker` (each a check, as :meth:`answers_for` counts them)."""
+        if n:
+            assert isinstance(self.world, CompiledWorld)
+            self._checks += n
+            self.world.count_compiled(n)
 
     def classify_reserved(self, records: np.ndarray) -> None:
         """Ask the world about records of :attr:`store` reserved (PENDING), in one call."""

@@ -16,17 +16,24 @@ Three protocols, each a capability a sensor asks for by ``isinstance``:
   has already checked, ``is_obs_unchecked(cells)`` (:class:`hdplan.MujocoWorld`),
   which a sensor on flat cell ids takes: its cells come from in-grid ids, and a
   lazy planner asks about one or two cells a call, so the checks of
-  ``is_obs_many`` would cost more than the cells' collision checks.
+  ``is_obs_many`` would cost more than the cells' collision checks;
+- :class:`CompiledWorld`: a collision check that compiled code calls itself,
+  ``compiled_checker()`` (:class:`hdplan.MujocoWorld`, :mod:`hdplan.native_checks`),
+  which the lazy A*/BF loops take: they classify the cells they meet without coming
+  back to Python.
 """
 
 from __future__ import annotations
 
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
 
 from hdplan.errors import InvalidProblem
+
+if TYPE_CHECKING:
+    from hdplan.native_checks import CompiledChecker
 
 
 @runtime_checkable
@@ -87,6 +94,20 @@ class UncheckedWorld(World, Protocol):
         Returns:
           (n,) bool, True where the cell is Obs.
         """
+        ...
+
+
+@runtime_checkable
+class CompiledWorld(World, Protocol):
+    """A world whose check compiled code can call itself."""
+
+    def compiled_checker(self) -> CompiledChecker | None:
+        """The check for compiled code (:class:`hdplan.native_checks.CompiledChecker`),
+        or None where this world cannot offer one now."""
+        ...
+
+    def count_compiled(self, n: int) -> None:
+        """Count n cells checked by compiled code through :meth:`compiled_checker`."""
         ...
 
 

@@ -26,6 +26,7 @@ import numpy as np
 
 from hdplan.cellstore import FREE, OBS, CellStore, find_slot, grown, reserve_one
 from hdplan.grid import LENGTH_TOL, Cell, neighbour_offsets_array, offset_costs
+from hdplan.native_checks import ENABLED, MAX_CELLS, NO_CHECKER, check_cells
 from hdplan.planners import _grid_kernels as G
 from hdplan.planners.base import Budget, Problem, Trace, cells_of
 from hdplan.result import Status
@@ -38,6 +39,8 @@ DONE, SENSE, ROOM, CLOCK = 0, 1, 2, 3
 # loops read the clock (Budget.EXPANSIONS_PER_CHECK); CLOCKED: the last such + 1.
 PHASE, NODE, HEAP, COUNTER, EXPANSIONS, VISITS, STATUS, PENDING_N, LIMIT = range(9)
 CLOCK_EVERY, CLOCKED = 9, 10
+# Cells the kernel checked itself (a world's compiled checker, hdplan.native_checks).
+CHECKED = 11
 NST = 16
 # Entries of the problem array: the goal's id, the corner rule, A* (else BF), m, then
 # the shape and the goal cell.
@@ -55,20 +58,23 @@ def search(planner: str, problem: Problem, sensor: Sensor) -> Trace:
         st[CLOCK_EVERY] = Budget.EXPANSIONS_PER_CHECK
     answers_for = sensor.answers_for
     stopped: Status | None = None
-    while True:
-        code = _search(*args)
-        if code == SENSE:  # the kernel stores the answers when it resumes
-            n = int(st[PENDING_N])
-            ans[:n] = answers_for(pend[:n], pcells[:n])
-        elif code == ROOM:
-            ws.make_room()
-            args = ws.args
-        elif code == CLOCK:
-            stopped = budget.exceeded(int(st[EXPANSIONS]))
-            if stopped is not None:
+    try:
+        while True:
+            code = _search(*args)
+            if code == SENSE:  # the kernel stores the answers when it resumes
+                n = int(st[PENDING_N])
+                ans[:n] = answers_for(pend[:n], pcells[:n])
+            elif code == ROOM:
+                ws.make_room()
+                args = ws.args
+            elif code == CLOCK:
+                stopped = budget.exceeded(int(st[EXPANSIONS]))
+                if stopped is not None:
+                    break
+            else:
                 break
-        else:
-            break
+    finally:  # the cells the kernel checked itself are in the store: count them
+        sensor.count_compiled(int(st[CHECKED]))
     n_vis = int(st[VISITS])
     keys = ws.nodes.keys
     visits = keys[ws.vis[:n_vis, 0]]
@@ -144,6 +150,8 @@ class _Workspace:
         self.st[HEAP], self.st[COUNTER] = 1, 1
         self.st[LIMIT] = -1 if problem.max_expansions is None else problem.max_expansions
         sensor.flat_store().reserve_room(k)
+        # The world's check for the kernel to call itself, else it returns SENSE.
+        self.checker = sensor.compiled_checker() or NO_CHECKER
         self._build()
 
     def make_room(self) -> None:
@@ -168,6 +176,7 @@ class _Workspace:
             self.work, self.table, self.prob, self.fl,
             s.slots, s.keys, s.states, s.count, nd.slots, nd.keys, nd.states, nd.count,
             self.g, self.link, self.vis, self.heap_f, self.heap_i,
+            self.checker.ints, self.checker.floats, self.checker.qpos,
         )  # fmt: skip
 
 
@@ -339,10 +348,12 @@ def _visit(node, st, link, vis):  # type: ignore[no-untyped-def]  # pragma: no c
 @numba.njit(cache=True, nogil=True)
 def _search(  # type: ignore[no-untyped-def]  # pragma: no cover
     work, table, prob, fl, s_slots, s_keys, s_states, s_count,
-    n_slots, n_keys, n_states, n_count, g, link, vis, heap_f, heap_i,
+    n_slots, n_keys, n_states, n_count, g, link, vis, heap_f, heap_i, ck_ints, ck_floats, qpos,
 ):  # fmt: skip
     """A* or BF (prob[ASTAR]) until it must sense (SENSE), needs room (ROOM) or ends
-    (DONE, st[STATUS]). BF: start != goal; on success the goal is its last visit."""
+    (DONE, st[STATUS]). BF: start != goal; on success the goal is its last visit.
+    With a compiled checker (ck_ints[ENABLED]) it checks up to ck_ints[MAX_CELLS]
+    unknown cells itself (st[CHECKED] counts them) and returns SENSE only for more."""
     st, nb, pend, obs, ans, rec, pcells, coords, offsets, boxes, box_n, shape, goal = _views(
         work, table, prob
     )
@@ -379,8 +390,12 @@ def _search(  # type: ignore[no-untyped-def]  # pragma: no cover
             st[NODE] = p
             if _neighbours(p, st, nb, rec, pend, pcells, coords, offsets, shape,
                            s_slots, s_keys, s_states, s_count, n_keys):  # fmt: skip
-                st[PHASE] = 1
-                return SENSE
+                n = st[PENDING_N]
+                if ck_ints[ENABLED] == 0 or n > ck_ints[MAX_CELLS]:
+                    st[PHASE] = 1
+                    return SENSE
+                check_cells(ck_ints, ck_floats, qpos, pcells, n, ans)
+                st[CHECKED] += n
         st[PHASE] = 0
         p = st[NODE]
         _classify(st, rec, obs, pend, ans, s_states)
