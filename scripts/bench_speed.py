@@ -69,9 +69,18 @@ def same(a: PlanResult, b: PlanResult) -> bool:
 
 
 def hdi_run(
-    world: Any, start: Any, goal: Any, *, plain: bool, corner_cutting: bool = True
+    world: Any,
+    start: Any,
+    goal: Any,
+    *,
+    plain: bool,
+    corner_cutting: bool = True,
+    checker: bool = True,
 ) -> tuple[PlanResult, Sensor]:
-    """HD-I lazy; ``plain``: the tuple loop with the NumPy selection (the baseline)."""
+    """HD-I lazy; ``plain``: the tuple loop with the NumPy selection (the baseline);
+    ``checker=False``: the flat path asking the world through Python at each expansion."""
+    if not checker:
+        world.compiled_checker = lambda: None
     shape = tuple(int(n) for n in world.shape)
     problem = Problem(shape=shape, start=start, goal=goal, corner_cutting=corner_cutting)
     sensor = Sensor(world)
@@ -86,7 +95,7 @@ def hdi_run(
 
 HDI_HEADER = (
     "    l  checks  compiled[s]  plain[s]  bare loop[s]  compiled/loop  plain/loop  same"
-    "   CPU[s]  loop CPU  CPU ratio"
+    "   CPU[s]  loop CPU  CPU ratio  py-world CPU[s]  ratio"
 )
 
 
@@ -94,6 +103,8 @@ def bench_hdi_scene(levels: list[int], repeat: int) -> None:
     say("[1] HD-I lazy, default scene: planning vs a bare MuJoCo loop over the same cells")
     say("    wall: best of --repeat; CPU: this process's CPU time (all its threads)")
     say("    plain: the tuple loop with the NumPy selection (the code before the kernels)")
+    say("    compiled: the kernel checking cells itself (hdplan.native_checks); py-world:")
+    say("    the kernel asking the world through Python at each expansion; same: all three")
     say(HDI_HEADER)
     for lev in levels:
         hdi_scene_row(None, lev, repeat)
@@ -113,15 +124,18 @@ def hdi_scene_row(spec: str | None, lev: int, repeat: int, *, plain: bool = True
     scene = target.scene
     assert scene is not None and scene.path is not None
 
-    def run(plain: bool) -> tuple[PlanResult, Sensor]:
-        return hdi_run(scene.world(lev), target.start, target.goal, plain=plain)
+    def run(plain: bool, checker: bool = True) -> tuple[PlanResult, Sensor]:
+        world = scene.world(lev)
+        return hdi_run(world, target.start, target.goal, plain=plain, checker=checker)
 
     t_fast, (r_fast, sensor) = best_of(repeat, lambda: run(False))
     c_fast, _ = cpu_best_of(repeat, lambda: run(False))
-    t_np, same_plain = math.nan, "-"
+    c_pyw, (r_pyw, s_pyw) = cpu_best_of(repeat, lambda: run(False, checker=False))
+    ok = same(r_fast, r_pyw) and s_pyw.sensed == sensor.sensed
+    t_np, same_plain = math.nan, str(ok)
     if plain:
         t_np, (r_np, _) = best_of(1, lambda: run(True))
-        same_plain = str(same(r_fast, r_np))
+        same_plain = str(ok and same(r_fast, r_np))
     q = scene.configs(np.asarray(sensor.sensed), lev)
     loop = bare_collision_loop(scene.path, scene.joint_names)
     t_loop, _ = best_of(repeat, lambda: loop(q))
@@ -130,6 +144,7 @@ def hdi_scene_row(spec: str | None, lev: int, repeat: int, *, plain: bool = True
         f"    {lev}  {r_fast.checks:6d}  {t_fast:11.3f}  {t_np:8.3f}  {t_loop:12.3f}"
         f"  {t_fast / t_loop:13.2f}  {t_np / t_loop:10.1f}  {same_plain:5s}"
         f"  {c_fast:8.3f}  {c_loop:8.3f}  {c_fast / c_loop:7.2f}"
+        f"  {c_pyw:15.3f}  {c_pyw / c_loop:5.2f}"
     )
 
 

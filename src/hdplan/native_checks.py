@@ -233,7 +233,7 @@ def load_int32(typingctx, address):  # type: ignore[no-untyped-def]  # pragma: n
 
 @numba.njit(cache=True, nogil=True)
 def check_cells(ints, floats, qpos, cells, n, out):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """out[i] = 1 if the arm collides at the centre of cells[i] (i < n), else 0:
+    """out[i] = whether the arm collides at the centre of cells[i] (i < n; out bool or int):
     :meth:`hdplan.Scene.in_collision` at :func:`hdplan.jointgrid.cell_centres`."""
     m = cells.shape[1]
     fk, fc, model, data = ints[KINEMATICS], ints[COLLISION], ints[MODEL], ints[DATA]
@@ -243,4 +243,4 @@ def check_cells(ints, floats, qpos, cells, n, out):  # type: ignore[no-untyped-d
             qpos[ints[QADR + a]] = floats[a] + (cells[i, a] + 0.5) * floats[m + a]
         call_model_data(fk, model, data)
         call_model_data(fc, model, data)
-        out[i] = 1 if load_int32(ncon) > 0 else 0
+        out[i] = load_int32(ncon) > 0

@@ -25,6 +25,7 @@ import numpy as np
 
 from hdplan.cellstore import FREE, OBS, find_slot, lookup_one, reserve_many
 from hdplan.grid import move_cost, neighbour_offsets
+from hdplan.native_checks import ENABLED, MAX_CELLS, check_cells
 from hdplan.planners._grid_kernels import _metric
 from hdplan.planners._select_kernel import select
 from hdplan.tree import _move_anchor
@@ -54,7 +55,15 @@ SEEDS = 14  # the selection's seeds
 CC = 15  # 1: corner cutting
 TOUCH = 16  # columns of the touch table in tab (after the m offset columns)
 MIN_H = 17  # the OPEN index of the lowest h (-1: to be found), the selection's seed
-STATE_SIZE = 18
+# With a compiled checker (hdplan.native_checks) advance() checks the neighbourhood
+# itself and goes on to the next expansion where the caller's Budget would not stop
+# it (below LIMIT, and not at a multiple of CLOCK_EVERY, where it reads the clock).
+EXPANSIONS = 18  # in: the caller's expansion count
+EXPANDED = 19  # out: expansions made and sensed inside the call (the caller adds them)
+LIMIT = 20  # the expansion limit (-1: none)
+CLOCK_EVERY = 21  # with a time limit, Budget.EXPANSIONS_PER_CHECK (0: none)
+CHECKED = 22  # out: cells checked by the compiled checker (the caller counts them)
+STATE_SIZE = 23
 
 
 @functools.cache
@@ -172,9 +181,15 @@ def advance(
     open_h: np.ndarray,
     motion: np.ndarray,
     targets: np.ndarray,
+    ck_ints: np.ndarray,
+    ck_floats: np.ndarray,
+    qpos: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
     """Finish the expansion of st[NODE] (its candidates, from st[J] on), then select
-    and expand the next node, up to the sensing of its neighbourhood.
+    and expand the next node, up to the sensing of its neighbourhood; with a
+    compiled checker (ck_ints, ck_floats, qpos: :class:`hdplan.native_checks.CompiledChecker`)
+    check it here and go on (see EXPANDED), returning SENSE with nothing reserved
+    (the answers to fill) where the caller's budget must be asked.
 
     The arrays are a :class:`Workspace`'s (wi, wc, wb, fl, tab, shape), the sensor's
     store (slots, keys, states, count), the tree's nodes' ids (tree_*), the
@@ -192,6 +207,23 @@ def advance(
     nb = wi[STATE_SIZE + m : STATE_SIZE + m + k_all]
     records = wi[STATE_SIZE + m + k_all :]
     answers = wb[2 * k_all :]
+    while not _step(
+        st, nb, records, answers, wi, wc, wb, fl, tab, shape, slots, keys, states, count,
+        tree_slots, tree_keys, tree_count, parent, depth, cost, jump, on_path, open_ids,
+        open_h, motion, targets, ck_ints, ck_floats, qpos,
+    ):  # fmt: skip
+        pass
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _step(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    st, nb, records, answers, wi, wc, wb, fl, tab, shape, slots, keys, states, count,
+    tree_slots, tree_keys, tree_count, parent, depth, cost, jump, on_path, open_ids,
+    open_h, motion, targets, ck_ints, ck_floats, qpos,
+):  # fmt: skip
+    """One pass of :func:`advance`: True when it returns to the caller (st[CODE])."""
+    k_all = tab.shape[0]
+    m = len(shape)
     for i in range(st[FILL]):
         states[records[i]] = OBS if answers[i] else FREE
     st[FILL] = 0
@@ -208,7 +240,7 @@ def advance(
         or st[TARGETS] + 1 > len(targets)
     ):
         st[CODE] = ROOM
-        return
+        return True
     nb_cells = wc[:k_all]
     d_touch = st[TOUCH]
     if st[NODE] >= 0:
@@ -220,15 +252,15 @@ def advance(
         )  # fmt: skip
         if code != _DONE:
             st[CODE] = code
-            return
+            return True
         st[NODE] = -1
     n = st[OPEN]
     if n == 0:
         st[CODE] = EMPTY
-        return
+        return True
     if st[STOP]:
         st[CODE] = STOPPED
-        return
+        return True
     anchor = st[ANCHOR]
     k = 0
     if n > 1:
@@ -290,6 +322,16 @@ def advance(
             x //= shape[a]
     st[RESERVED] = r
     st[CODE] = SENSE
+    if ck_ints[ENABLED] == 0 or r > ck_ints[MAX_CELLS]:
+        return True
+    check_cells(ck_ints, ck_floats, qpos, cells, r, answers)
+    st[CHECKED] += r
+    st[RESERVED], st[FILL] = 0, r
+    e = st[EXPANSIONS] + st[EXPANDED] + 1  # the caller's count after this expansion
+    if (st[LIMIT] >= 0 and e >= st[LIMIT]) or (st[CLOCK_EVERY] > 0 and e % st[CLOCK_EVERY] == 0):
+        return True  # the caller counts it and asks its budget
+    st[EXPANDED] += 1
+    return False
 
 
 @numba.njit(cache=True, nogil=True)

@@ -27,6 +27,7 @@ from hdplan.grid import (
     neighbour_offsets_array,
     neighbours,
 )
+from hdplan.native_checks import NO_CHECKER
 from hdplan.planners import _hdi_kernel, _select_kernel
 from hdplan.planners.base import Budget, Options, PlannerSpec, Problem, Trace, option
 from hdplan.planners.straight import go_straight, lookahead_free, straight_end
@@ -284,75 +285,88 @@ def _search_flat(
             store.slots, store.keys, store.states, store.count,
             nodes.slots, nodes.keys, nodes.count,
             tree.parent, tree.depth, tree.cost, tree.jump, tree.on_path,
-            open_ids, open_h, motion, target_ids,
+            open_ids, open_h, motion, target_ids, checker.ints, checker.floats, checker.qpos,
         )  # fmt: skip
 
+    # The world's check for the kernel to call itself: it then expands on until the
+    # budget must be asked (st[LIMIT], st[CLOCK_EVERY]: Budget.exceeded's rule).
+    checker = sensor.compiled_checker() or NO_CHECKER
+    st[K.LIMIT] = -1 if budget.max_expansions is None else budget.max_expansions
+    st[K.CLOCK_EVERY] = 0 if budget.deadline is None else Budget.EXPANSIONS_PER_CHECK
     args = arrays()
     advance, answers, records, cells = K.advance, ws.answers, ws.records, ws.cells
     limited = budget.max_expansions is not None or budget.deadline is not None
     limit: Status | None = None
     status: Status | None = None
-    while True:
-        if limited:
-            st[K.STOP] = (limit := budget.exceeded(expansions)) is not None
-        advance(*args)
-        code = st[K.CODE]
-        if code == K.SENSE:
-            expansions += 1
-            r = st[K.RESERVED]
-            if r:
-                answers[:r] = sensor.answers_for(records[:r], cells[:r])
-                st[K.FILL] = r
-            continue
-        if code == K.ROOM:
-            store.reserve_room(k_all)
-            nodes.reserve_room(k_all)
-            depth = int(st[K.MAX_DEPTH]) + 1
-            tree.reserve(len(nodes) + k_all)  # jump pointers, no lifting rows
-            n_open = int(st[K.OPEN])
-            if n_open + k_all > len(open_ids):
-                open_ids = grown(open_ids, 2 * (n_open + k_all))
-                open_h = grown(open_h, 2 * (n_open + k_all))
-            if st[K.MOTION] + 2 * depth + 2 > len(motion) or st[K.TARGETS] + 1 > len(target_ids):
-                flush()
-                if 2 * depth + 2 > len(motion):
-                    motion = np.zeros(4 * depth + 4, dtype=np.int64)
-            args = arrays()
-            continue
-        tree.anchor = int(st[K.ANCHOR])
-        flush()
-        c = float(ws.fl[0])
-        if code == K.EMPTY:
-            closest = int(st[K.CLOSEST])
-            if closest < 0:
-                return Status.NO_PATH, hit, c, expansions
-            # Every node closer than the hit had its way to the goal blocked:
-            # leave from the closest one all the same (see plan_hdi).
-            walk(cells_of(np.asarray(tree.move_anchor(closest)[1:], dtype=np.int64)))
-            cur = _cell(int(nodes.keys[closest]), shape)
-            targets.append(cur)
-            path += route_to(closest)
-            leaves.append(cur)
-            return None, cur, c, expansions
-        if code == K.STOPPED:
-            assert limit is not None
-            return limit, hit, c, expansions
-        node = int(st[K.NODE])
-        n = tuple(ws.nb_cells[int(st[K.J])].tolist())
-        if code == K.GOAL:
-            status = Status.SUCCESS
-        else:  # LOWERED
-            c = ws.fl[0] = float(ws.fl[1])
-            if not lookahead_free(sensor, n, goal, lookahead, cc):
-                st[K.MARK] = st[K.J]  # keep it as a node (the closest so far) and go on
-                args = arrays()  # the look-ahead may have grown the store
+    try:
+        while True:
+            if limited:
+                st[K.STOP] = (limit := budget.exceeded(expansions)) is not None
+                st[K.EXPANSIONS] = expansions
+            advance(*args)
+            expansions += int(st[K.EXPANDED])  # those the kernel went on past
+            st[K.EXPANDED] = 0
+            code = st[K.CODE]
+            if code == K.SENSE:
+                expansions += 1
+                r = st[K.RESERVED]
+                if r:
+                    answers[:r] = sensor.answers_for(records[:r], cells[:r])
+                    st[K.FILL] = r
                 continue
-        walk([n])
-        targets.append(n)
-        path += [*route_to(node), n]
-        if status is None:
-            leaves.append(n)
-        return status, n, c, expansions
+            if code == K.ROOM:
+                store.reserve_room(k_all)
+                nodes.reserve_room(k_all)
+                depth = int(st[K.MAX_DEPTH]) + 1
+                tree.reserve(len(nodes) + k_all)  # jump pointers, no lifting rows
+                n_open = int(st[K.OPEN])
+                if n_open + k_all > len(open_ids):
+                    open_ids = grown(open_ids, 2 * (n_open + k_all))
+                    open_h = grown(open_h, 2 * (n_open + k_all))
+                if st[K.MOTION] + 2 * depth + 2 > len(motion) or st[K.TARGETS] + 1 > len(
+                    target_ids
+                ):
+                    flush()
+                    if 2 * depth + 2 > len(motion):
+                        motion = np.zeros(4 * depth + 4, dtype=np.int64)
+                args = arrays()
+                continue
+            tree.anchor = int(st[K.ANCHOR])
+            flush()
+            c = float(ws.fl[0])
+            if code == K.EMPTY:
+                closest = int(st[K.CLOSEST])
+                if closest < 0:
+                    return Status.NO_PATH, hit, c, expansions
+                # Every node closer than the hit had its way to the goal blocked:
+                # leave from the closest one all the same (see plan_hdi).
+                walk(cells_of(np.asarray(tree.move_anchor(closest)[1:], dtype=np.int64)))
+                cur = _cell(int(nodes.keys[closest]), shape)
+                targets.append(cur)
+                path += route_to(closest)
+                leaves.append(cur)
+                return None, cur, c, expansions
+            if code == K.STOPPED:
+                assert limit is not None
+                return limit, hit, c, expansions
+            node = int(st[K.NODE])
+            n = tuple(ws.nb_cells[int(st[K.J])].tolist())
+            if code == K.GOAL:
+                status = Status.SUCCESS
+            else:  # LOWERED
+                c = ws.fl[0] = float(ws.fl[1])
+                if not lookahead_free(sensor, n, goal, lookahead, cc):
+                    st[K.MARK] = st[K.J]  # keep it as a node (the closest so far) and go on
+                    args = arrays()  # the look-ahead may have grown the store
+                    continue
+            walk([n])
+            targets.append(n)
+            path += [*route_to(node), n]
+            if status is None:
+                leaves.append(n)
+            return status, n, c, expansions
+    finally:  # the cells the kernel checked itself are in the store: count them
+        sensor.count_compiled(int(st[K.CHECKED]))
 
 
 def _cell(key: int, shape: tuple[int, ...]) -> Cell:
