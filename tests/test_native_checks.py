@@ -151,14 +151,21 @@ def test_lazy_kernel_checking_itself_matches_python_paths(
 
 
 def test_hdi_kernel_checking_itself_matches_python_paths(monkeypatch: pytest.MonkeyPatch) -> None:
-    """HD-I on the default scene (l = 5 and 6; an expansion limit that stops it inside a
-    run of kernel expansions; a generous time limit): the kernel checking cells itself
+    """HD-I on the default scene (l = 5 and 6; no corner cutting with another alpha and
+    look-ahead; an expansion limit that stops it inside a run of kernel expansions; a
+    generous time limit): the kernel checking cells itself
     and going on, the kernel asking the world through Python at each expansion, and
     the plain tuple loop give the same result, sensed cells in order and checks."""
     from hdplan.planners import hdi
 
-    cases = [(5, {}), (6, {}), (6, {"max_expansions": 37}), (6, {"time_limit": 600.0})]
-    for lev, limits in cases:
+    cases: list[tuple[int, dict[str, Any], dict[str, Any]]] = [
+        (5, {}, {}),
+        (6, {}, {}),
+        (6, {"corner_cutting": False}, {"alpha": 0.2, "lookahead": 3}),
+        (6, {"max_expansions": 37}, {}),
+        (6, {"time_limit": 600.0}, {}),
+    ]
+    for lev, limits, options in cases:
         target = load_target(None, resolution=lev)
         assert target.scene is not None
         problem = Problem(target.world.shape, target.start, target.goal, **limits)
@@ -171,7 +178,7 @@ def test_hdi_kernel_checking_itself_matches_python_paths(monkeypatch: pytest.Mon
                 if path == "plain":
                     m.setattr(hdi, "_flat_ok", lambda sensor, periods: False)
                 sensor = Sensor(world)
-                result = hdi.HDI.run(problem, sensor)
+                result = hdi.HDI.run(problem, sensor, **options)
             runs.append((_fields(result), sensor.sensed, sensor.checks, world.checks))
         assert runs[0] == runs[1] == runs[2], (lev, limits)
         assert runs[0][0]["status"].name == (
