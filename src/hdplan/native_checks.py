@@ -20,11 +20,11 @@ addresses as data the kernels stay cached.
 
 ``ncon`` is read from the mjData struct at a byte offset found once per process by
 probing (:func:`ncon_offset`: the one int32 word of a scratch mjData that
-``MjData.ncon`` reports when it is written), and every checker is validated when
-it is made: its answers and the word it reads against the scene's own check on
-seeded configurations. Anything that does not hold (no library, an offset that is
-not unique, a disagreement) means no checker, and the planners ask the world
-through Python as before.
+``MjData.ncon`` reports when it is written), and a scene's first checker is
+validated when it is made: its answers, and the word it reads, against the scene's
+own check on seeded cells. Anything that does not hold (no library, no offset, a
+disagreement) means no checker, and the planners ask the world through Python as
+before.
 """
 
 from __future__ import annotations
@@ -33,6 +33,7 @@ import ctypes
 import dataclasses
 import functools
 import os
+import weakref
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -157,7 +158,8 @@ def ncon_offset() -> int | None:
 
 def make_checker(scene: Scene, grid: JointGrid) -> CompiledChecker | None:
     """A checker for cells of ``grid`` (the scene's) on its own MjData at the scene's
-    hold pose, validated against the scene's check (None when anything does not hold)."""
+    hold pose, validated against the scene's check on the scene's first checker (None
+    when anything does not hold)."""
     lib, off = _library(), ncon_offset()
     if lib is None or off is None:
         return None
@@ -181,9 +183,17 @@ def make_checker(scene: Scene, grid: JointGrid) -> CompiledChecker | None:
         qpos=qpos,
         owner=(model, data),
     )
-    rng = np.random.default_rng(VALIDATE)
-    cells = rng.integers(0, grid.cells_per_axis, size=(VALIDATE, grid.ndim))
-    return checker if _agrees(checker, scene, data, cells) else None
+    ok = _VALIDATED.get(scene, {}).get(off)
+    if ok is None:  # once per scene: what it validates is the model's and the library's
+        rng = np.random.default_rng(VALIDATE)
+        cells = rng.integers(0, grid.cells_per_axis, size=(VALIDATE, grid.ndim))
+        ok = _agrees(checker, scene, data, cells)
+        _VALIDATED.setdefault(scene, {})[off] = ok
+    return checker if ok else None
+
+
+# Per scene: whether its checkers passed validation, per ncon offset (one per process).
+_VALIDATED: weakref.WeakKeyDictionary[Scene, dict[int, bool]] = weakref.WeakKeyDictionary()
 
 
 def _agrees(
