@@ -184,3 +184,16 @@ def test_hdi_kernel_checking_itself_matches_python_paths(monkeypatch: pytest.Mon
         assert runs[0][0]["status"].name == (
             "EXPANSION_LIMIT" if limits.get("max_expansions") else "SUCCESS"
         )
+
+
+def test_planners_do_not_import_mujoco() -> None:
+    """The kernels import hdplan.native_checks; it must not import mujoco (a renderer
+    chooses MUJOCO_GL before mujoco's first import)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, hdplan, hdplan.native_checks, hdplan.planners.astar, hdplan.planners.hdi;"
+        "assert 'mujoco' not in sys.modules"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)

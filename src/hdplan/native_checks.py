@@ -37,7 +37,6 @@ import weakref
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import mujoco
 import numba
 import numpy as np
 import numpy.typing as npt
@@ -49,6 +48,8 @@ from hdplan.batching import BATCH_THRESHOLD
 from hdplan.jointgrid import JointGrid, cell_centres
 
 if TYPE_CHECKING:
+    import mujoco
+
     from hdplan.scene import Scene
 
 # Entries of CompiledChecker.ints (after them: the planning joints' qpos addresses).
@@ -96,6 +97,8 @@ NO_CHECKER = CompiledChecker(
 @functools.cache
 def _library() -> ctypes.CDLL | None:
     """The libmujoco the bindings loaded, or None where it cannot be found."""
+    import mujoco  # here, not above: the planners import this module before a renderer
+
     folder = Path(mujoco.__file__).parent
     noload = getattr(os, "RTLD_NOLOAD", None)
     if noload is None:
@@ -130,6 +133,8 @@ def ncon_offset() -> int | None:
     the header is set to its own index + a tag, ``MjData.ncon`` read (it tells which
     word it reads), and the header restored. The word must then read back a second
     value written into it alone."""
+    import mujoco
+
     m = mujoco.MjModel.from_xml_string(_PROBE_XML)
     d = mujoco.MjData(m)
     base, qpos = int(d._address), int(d.qpos.ctypes.data)
@@ -160,6 +165,8 @@ def make_checker(scene: Scene, grid: JointGrid) -> CompiledChecker | None:
     """A checker for cells of ``grid`` (the scene's) on its own MjData at the scene's
     hold pose, validated against the scene's check on the scene's first checker (None
     when anything does not hold)."""
+    import mujoco
+
     lib, off = _library(), ncon_offset()
     if lib is None or off is None:
         return None
