@@ -11,13 +11,17 @@ loaded: compare the ratios, not the seconds, with other runs):
    (``mj_kinematics`` + ``mj_collision``) over exactly the cells the planner sensed;
    the same on the Moving AI maze (no MuJoCo) and on the shipped 6-joint arm
    (models/arm6, all six joints) at l = 6, 7. Results of the two paths are compared
-   field by field.
+   field by field. On MuJoCo worlds the compiled path checks cells itself
+   (:mod:`hdplan.native_checks`); "py-world" is the same path asking the world through
+   Python at each expansion instead.
 2. A* and BF on a known grid (the default scene's 2^7 grid classified, and
    ``maze512-1-1.map``): the numba kernel, the Python heap loop, and
    ``skimage.graph.MCP_Geometric``, with their path lengths; and A* / BF lazy on the
    default scene (the compiled loop of :mod:`hdplan.planners._lazy_kernels` and the
    Python heap loop, compared field by field and cell by cell sensed) against the bare
-   loop over their checks, with the share spent inside the world's calls.
+   loop over their checks: the compiled loop checking cells itself, those checks
+   alone, and the compiled loop asking the world through Python with the share spent
+   inside the world's calls.
 3. Scaling (one fresh process per row, peak RSS above the loaded scene): HD-I
    against l = 5..9 on the default scene (3 joints) and against joints 3..7 at
    l = 6 on capsule arms built here (the same arm cut into n links), plus the
