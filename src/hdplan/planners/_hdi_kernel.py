@@ -6,9 +6,12 @@ the corner rule, tree insertion and OPEN pushes as one loop.
 expanded node, selects the next one (:mod:`hdplan.planners._select_kernel`), moves
 the robot to it and reserves its unknown neighbours; Python
 (:func:`hdplan.planners.hdi._search_flat`) asks the world about those in one batch
-and calls again. It also returns at the events that need Python: a candidate is the
-goal, or a candidate lowers c (the look-ahead toward the goal senses cells off the
-neighbourhood, through the sensor); Python then resumes it at that candidate.
+and calls again. On a world with a compiled checker (:mod:`hdplan.native_checks`)
+it checks them itself and goes on to the next expansion, back to Python only where
+the search's budget must be asked (or at the events below). It also returns at the
+events that need Python: a candidate is the goal, or a candidate lowers c (the
+look-ahead toward the goal senses cells off the neighbourhood, through the sensor);
+Python then resumes it at that candidate.
 
 The operations are those of the plain loop (the tests compare the two): the same
 candidate order (neighbour offsets in lexicographic order), the same floats

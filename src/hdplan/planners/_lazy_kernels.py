@@ -7,8 +7,10 @@ neighbours the robot does not know: it reserves them in the sensor's store
 (:meth:`hdplan.Sensor.flat_store`) and returns; Python asks the world about them in
 one call (:meth:`hdplan.Sensor.answers_for`, one check each, in the order the plain
 loop's ``sensor.sense`` asks) and calls again, and the kernel resumes that
-expansion. It returns also when an array needs room, under a time limit before
-the expansions at which the Python loops read the clock, and at the end.
+expansion. On a world with a compiled checker (:mod:`hdplan.native_checks`, a lazy
+:class:`hdplan.MujocoWorld`) the kernel checks up to 64 such cells itself and goes on.
+It returns also when an array needs room, under a time limit before the expansions
+at which the Python loops read the clock, and at the end.
 
 The search's nodes are a second :class:`~hdplan.cellstore.CellStore` (record i:
 node i's cell id; its state byte: CLOSED) with g, parent and first-visit index per
