@@ -11,13 +11,17 @@ loaded: compare the ratios, not the seconds, with other runs):
    (``mj_kinematics`` + ``mj_collision``) over exactly the cells the planner sensed;
    the same on the Moving AI maze (no MuJoCo) and on the shipped 6-joint arm
    (models/arm6, all six joints) at l = 6, 7. Results of the two paths are compared
-   field by field.
+   field by field. On MuJoCo worlds the compiled path checks cells itself
+   (:mod:`hdplan.native_checks`); "py-world" is the same path asking the world through
+   Python at each expansion instead.
 2. A* and BF on a known grid (the default scene's 2^7 grid classified, and
    ``maze512-1-1.map``): the numba kernel, the Python heap loop, and
    ``skimage.graph.MCP_Geometric``, with their path lengths; and A* / BF lazy on the
    default scene (the compiled loop of :mod:`hdplan.planners._lazy_kernels` and the
    Python heap loop, compared field by field and cell by cell sensed) against the bare
-   loop over their checks, with the share spent inside the world's calls.
+   loop over their checks: the compiled loop checking cells itself, those checks
+   alone, and the compiled loop asking the world through Python with the share spent
+   inside the world's calls.
 3. Scaling (one fresh process per row, peak RSS above the loaded scene): HD-I
    against l = 5..9 on the default scene (3 joints) and against joints 3..7 at
    l = 6 on capsule arms built here (the same arm cut into n links), plus the
@@ -69,9 +73,18 @@ def same(a: PlanResult, b: PlanResult) -> bool:
 
 
 def hdi_run(
-    world: Any, start: Any, goal: Any, *, plain: bool, corner_cutting: bool = True
+    world: Any,
+    start: Any,
+    goal: Any,
+    *,
+    plain: bool,
+    corner_cutting: bool = True,
+    checker: bool = True,
 ) -> tuple[PlanResult, Sensor]:
-    """HD-I lazy; ``plain``: the tuple loop with the NumPy selection (the baseline)."""
+    """HD-I lazy; ``plain``: the tuple loop with the NumPy selection (the baseline);
+    ``checker=False``: the flat path asking the world through Python at each expansion."""
+    if not checker:
+        world.compiled_checker = lambda: None
     shape = tuple(int(n) for n in world.shape)
     problem = Problem(shape=shape, start=start, goal=goal, corner_cutting=corner_cutting)
     sensor = Sensor(world)
@@ -86,7 +99,7 @@ def hdi_run(
 
 HDI_HEADER = (
     "    l  checks  compiled[s]  plain[s]  bare loop[s]  compiled/loop  plain/loop  same"
-    "   CPU[s]  loop CPU  CPU ratio"
+    "   CPU[s]  loop CPU  CPU ratio  py-world CPU[s]  ratio"
 )
 
 
@@ -94,6 +107,8 @@ def bench_hdi_scene(levels: list[int], repeat: int) -> None:
     say("[1] HD-I lazy, default scene: planning vs a bare MuJoCo loop over the same cells")
     say("    wall: best of --repeat; CPU: this process's CPU time (all its threads)")
     say("    plain: the tuple loop with the NumPy selection (the code before the kernels)")
+    say("    compiled: the kernel checking cells itself (hdplan.native_checks); py-world:")
+    say("    the kernel asking the world through Python at each expansion; same: all three")
     say(HDI_HEADER)
     for lev in levels:
         hdi_scene_row(None, lev, repeat)
@@ -113,15 +128,18 @@ def hdi_scene_row(spec: str | None, lev: int, repeat: int, *, plain: bool = True
     scene = target.scene
     assert scene is not None and scene.path is not None
 
-    def run(plain: bool) -> tuple[PlanResult, Sensor]:
-        return hdi_run(scene.world(lev), target.start, target.goal, plain=plain)
+    def run(plain: bool, checker: bool = True) -> tuple[PlanResult, Sensor]:
+        world = scene.world(lev)
+        return hdi_run(world, target.start, target.goal, plain=plain, checker=checker)
 
     t_fast, (r_fast, sensor) = best_of(repeat, lambda: run(False))
     c_fast, _ = cpu_best_of(repeat, lambda: run(False))
-    t_np, same_plain = math.nan, "-"
+    c_pyw, (r_pyw, s_pyw) = cpu_best_of(repeat, lambda: run(False, checker=False))
+    ok = same(r_fast, r_pyw) and s_pyw.sensed == sensor.sensed
+    t_np, same_plain = math.nan, str(ok)
     if plain:
         t_np, (r_np, _) = best_of(1, lambda: run(True))
-        same_plain = str(same(r_fast, r_np))
+        same_plain = str(ok and same(r_fast, r_np))
     q = scene.configs(np.asarray(sensor.sensed), lev)
     loop = bare_collision_loop(scene.path, scene.joint_names)
     t_loop, _ = best_of(repeat, lambda: loop(q))
@@ -130,6 +148,7 @@ def hdi_scene_row(spec: str | None, lev: int, repeat: int, *, plain: bool = True
         f"    {lev}  {r_fast.checks:6d}  {t_fast:11.3f}  {t_np:8.3f}  {t_loop:12.3f}"
         f"  {t_fast / t_loop:13.2f}  {t_np / t_loop:10.1f}  {same_plain:5s}"
         f"  {c_fast:8.3f}  {c_loop:8.3f}  {c_fast / c_loop:7.2f}"
+        f"  {c_pyw:15.3f}  {c_pyw / c_loop:5.2f}"
     )
 
 
@@ -156,16 +175,24 @@ def bench_hdi_maze(repeat: int) -> None:
 def bench_lazy_grid(levels: list[int], repeat: int, plain: bool) -> None:
     """A* and BF lazy (the compiled loops of planners/_lazy_kernels.py, and the Python
     heap loops) on the default scene against the bare loop over their checks."""
-    say("[2b] A*/BF lazy, default scene: planning vs the bare loop over their checks, CPU;")
-    say("     world: the CPU spent inside world.is_obs_many (MuJoCo and its Python wrapper),")
-    say("     own: planning minus world (the planner and the sensor)")
-    say("    l  planner  checks  calls  plan[s]  world[s]  loop[s]  ratio  own/loop  plain[s] same")
+    say("[2b] A*/BF lazy, default scene: planning vs the bare loop over their checks, CPU.")
+    say("     plan: the compiled loop checking cells itself (hdplan.native_checks);")
+    say("     kernel checks: those checks alone, compiled; own: plan minus them, vs loop;")
+    say("     py-world: the compiled loop asking the world through Python instead (calls,")
+    say("     world: the CPU inside the world's calls); plain: the Python heap loop;")
+    say("     same: every PlanResult field and the sensed cells in order, all three paths")
+    say(
+        "    l  planner  checks  plan[s]  loop[s]  ratio  kernel checks[s]  own/loop"
+        "  py-world[s]  calls  world[s]  ratio  plain[s] same"
+    )
     for lev in levels:
         for planner in ("astar", "bf"):
             lazy_grid_row(lev, planner, repeat, plain)
 
 
 def lazy_grid_row(lev: int, planner: str, repeat: int, plain: bool) -> None:
+    from hdplan.native_checks import check_cells
+
     target = load_target(None, resolution=lev)
     scene = target.scene
     assert scene is not None and scene.path is not None
@@ -174,45 +201,64 @@ def lazy_grid_row(lev: int, planner: str, repeat: int, plain: bool) -> None:
     fn = {"astar": astar.plan_astar, "bf": bf.plan_bf}[planner]
     spent: list[float] = [0.0, 0]
 
-    def run(timed: bool = False) -> tuple[PlanResult, Sensor]:
+    def run(path: str = "compiled", timed: bool = False) -> tuple[PlanResult, Sensor]:
         world = scene.world(lev)
+        if path != "compiled":
+            world.compiled_checker = lambda: None  # type: ignore[method-assign]
         if timed:  # the world's share: its calls timed one by one
-            ask = world.is_obs_many
-
-            def is_obs_many(cells: Any) -> Any:
-                t = time.process_time()
-                out = ask(cells)
-                spent[0] += time.process_time() - t
-                spent[1] += 1
-                return out
-
-            world.is_obs_many = is_obs_many  # type: ignore[method-assign]
+            for name in ("is_obs_many", "is_obs_unchecked"):
+                setattr(world, name, timed_call(getattr(world, name), spent))
         sensor = Sensor(world)
         problem = Problem(shape=tuple(world.shape), start=target.start, goal=target.goal)
         return fn(problem, sensor), sensor
 
     c_plan, (r, sensor) = cpu_best_of(repeat, run)
+    c_pyw, (r_pyw, s_pyw) = cpu_best_of(repeat, lambda: run("python world"))
     c_world = math.inf
     for _ in range(repeat):  # the least of the world's share over as many runs
         spent[:] = [0.0, 0]
-        run(timed=True)
+        run("python world", timed=True)
         c_world = min(c_world, spent[0])
-    q = scene.configs(np.asarray(sensor.sensed), lev)
+    cells = np.asarray(sensor.sensed, dtype=np.int64)
+    q = scene.configs(cells, lev)
     c_loop, _ = cpu_best_of(repeat, lambda: loop(q))
+    checker = scene.world(lev).compiled_checker()
+    assert checker is not None
+    out = np.zeros(len(cells), dtype=np.int64)
+    c_checks, _ = cpu_best_of(
+        repeat,
+        lambda: check_cells(checker.ints, checker.floats, checker.qpos, cells, len(cells), out),
+    )
+    ok = same(r, r_pyw) and s_pyw.sensed == sensor.sensed
     c_py, same_py = math.nan, "-"
     if plain:
         saved = module.lazy_flat
         module.lazy_flat = lambda problem, sensor: False
         try:
-            c_py, (r_py, s_py) = cpu_best_of(1, run)
+            c_py, (r_py, s_py) = cpu_best_of(1, lambda: run("plain"))
         finally:
             module.lazy_flat = saved
-        same_py = str(same(r, r_py) and s_py.sensed == sensor.sensed)
+        ok = ok and same(r, r_py) and s_py.sensed == sensor.sensed
+    same_py = str(ok)
     say(
-        f"    {lev}  {planner:7s}  {r.checks:6d}  {spent[1]:5d}  {c_plan:7.3f}  {c_world:8.3f}"
-        f"  {c_loop:7.3f}  {c_plan / c_loop:5.2f}  {(c_plan - c_world) / c_loop:8.2f}"
-        f"  {c_py:8.3f} {same_py}"
+        f"    {lev}  {planner:7s}  {r.checks:6d}  {c_plan:7.3f}  {c_loop:7.3f}"
+        f"  {c_plan / c_loop:5.2f}  {c_checks:16.3f}  {(c_plan - c_checks) / c_loop:8.2f}"
+        f"  {c_pyw:11.3f}  {spent[1]:5d}"
+        f"  {c_world:8.3f}  {c_pyw / c_loop:5.2f}  {c_py:8.3f} {same_py}"
     )
+
+
+def timed_call(ask: Callable[[Any], Any], spent: list[float]) -> Callable[[Any], Any]:
+    """``ask`` adding its CPU time to spent[0] and its calls to spent[1]."""
+
+    def call(cells: Any) -> Any:
+        t = time.process_time()
+        out = ask(cells)
+        spent[0] += time.process_time() - t
+        spent[1] += 1
+        return out
+
+    return call
 
 
 def bench_grid(repeat: int, plain: bool) -> None:

@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Iterable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -25,7 +26,10 @@ from hdplan import cellstore
 from hdplan.cellstore import FREE, OBS, OUTSIDE, UNKNOWN, CellStore, flat_ids_fit
 from hdplan.errors import InvalidOption, InvalidProblem, TimeLimitReached
 from hdplan.grid import Cell, Periods, box_cells, in_grid, make_periods, wrap
-from hdplan.world import GridWorld, TimedGridWorld, World
+from hdplan.world import CompiledWorld, GridWorld, TimedGridWorld, UncheckedWorld, World
+
+if TYPE_CHECKING:
+    from hdplan.native_checks import CompiledChecker
 
 
 class Sensor:
@@ -69,6 +73,10 @@ class Sensor:
             [math.prod(self.shape[k + 1 :]) for k in range(self.ndim)], dtype=np.int64
         )
         self._checks = 0
+        # The flat path's cells come from in-grid ids: a world may skip checking them.
+        self._ask_unchecked = (
+            world.is_obs_unchecked if isinstance(world, UncheckedWorld) else world.is_obs_many
+        )
         self._dense: np.ndarray | None = None
         self.eager = eager
         if eager:
@@ -180,6 +188,23 @@ class Sensor:
         cellstore.unravel(np.asarray(ids, dtype=np.int64), self._shape_ids, out)
         return out
 
+    def compiled_checker(self) -> CompiledChecker | None:
+        """The world's collision check for compiled code on the flat path (a lazy
+        :class:`hdplan.world.CompiledWorld` that offers one), or None. Compiled code
+        that checks reserved records itself stores their answers and reports them
+        (:meth:`count_compiled`)."""
+        if self._dense is not None or not isinstance(self.world, CompiledWorld):
+            return None
+        return self.world.compiled_checker()
+
+    def count_compiled(self, n: int) -> None:
+        """Count n records of :attr:`store` that compiled code checked and filled through
+        :meth:`compiled_checker` (each a check, as :meth:`answers_for` counts them)."""
+        if n:
+            assert isinstance(self.world, CompiledWorld)
+            self._checks += n
+            self.world.count_compiled(n)
+
     def classify_reserved(self, records: np.ndarray) -> None:
         """Ask the world about records of :attr:`store` reserved (PENDING), in one call."""
         assert self.store is not None
@@ -193,7 +218,7 @@ class Sensor:
         raises, the records are given up (they stay unknown)."""
         assert self.store is not None
         try:
-            answers = self.world.is_obs_many(np.asarray(cells, dtype=np.intp))
+            answers = self._ask_unchecked(np.asarray(cells, dtype=np.intp))
         except BaseException:
             self.store.abandon(records)
             raise
