@@ -3,11 +3,18 @@ sensed as Free, checked against a Dijkstra on that known-Free subgraph."""
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
 import hdplan
+from hdplan.planners.base import Problem
+from hdplan.planners.hdi import plan_hdi
+from hdplan.refine import refine_path, with_refined_path
 from hdplan.result import PlanResult
+from hdplan.sensing import Sensor
+from hdplan.world import ArrayWorld
 from reference import pick_free, random_map
 from torus_reference import torus_length
 
@@ -119,3 +126,20 @@ def test_huge_grid_refines_through_the_fallback_index():
 
     r = hdplan.plan(Huge(), (2, 2, 2), (9, 2, 2), planner="hdi", refine=True)
     assert r.success and r.P_refined is not None and r.P_refined <= r.P + TOL
+
+
+def test_the_learned_path_stops_at_the_deadline():
+    """Under a time limit the learned path is looked for only until it: a deadline
+    already past leaves the result as it was (no learned path), none finds it."""
+    occ = np.zeros((40, 40), dtype=bool)
+    occ[5:35, 20] = True
+    problem = Problem(occ.shape, (20, 2), (20, 38), True)
+    sensor = Sensor(ArrayWorld(occ))
+    assert not sensor.is_obs(problem.start)  # as hdplan.plan checks it before planning
+    r = plan_hdi(problem, sensor)
+    assert r.success
+    assert refine_path(problem, sensor, deadline=time.perf_counter() - 1.0) == ()
+    assert with_refined_path(r, problem, sensor, deadline=time.perf_counter() - 1.0) == r
+    found = with_refined_path(r, problem, sensor, deadline=time.perf_counter() + 60.0)
+    assert found.P_refined is not None and found.P_refined <= r.P + TOL
+    assert refine_path(problem, sensor) == found.refined_path

@@ -64,7 +64,8 @@ def plan(
       refine: After a successful run, also find the learned path: the shortest
         path through the cells the robot sensed as Free, with no new check
         (:func:`hdplan.refine.refine_path`); it is the result's ``refined_path``
-        and ``P_refined``.
+        and ``P_refined``. Under a ``time_limit`` it is searched for only until
+        the limit; when that runs out first, both stay empty (``P_refined`` None).
       **options: The planner's options, the fields of its options class
         (``PLANNERS[planner].options``): ``alpha``, ``lookahead`` (hdi);
         ``direction``, ``lookahead`` (class1); ``lookahead`` (dstar_lite).
@@ -123,7 +124,7 @@ def plan(
     spec.check_dimension(problem, [n for n, o in PLANNERS.items() if o.applies_to(problem.ndim)
                                    and o.sensor_based == spec.sensor_based])  # fmt: skip
     if not eager:
-        return _refined(spec.run(problem, sensor, **options), problem, sensor, refine)
+        return _refined(spec.run(problem, sensor, **options), problem, sensor, refine, deadline)
     # Eager: the planner gets what is left of the time limit, and its wall time
     # includes the classification.
     before = time.perf_counter() - t0
@@ -134,15 +135,17 @@ def plan(
         problem = dataclasses.replace(problem, time_limit=left)
     result = spec.run(problem, sensor, **options)
     result = dataclasses.replace(result, wall_time=result.wall_time + before)
-    return _refined(result, problem, sensor, refine)
+    return _refined(result, problem, sensor, refine, deadline)
 
 
-def _refined(result: PlanResult, problem: Problem, sensor: Sensor, refine: bool) -> PlanResult:
-    """The result with its learned path when asked for and successful."""
+def _refined(
+    result: PlanResult, problem: Problem, sensor: Sensor, refine: bool, deadline: float | None
+) -> PlanResult:
+    """The result with its learned path when asked for and successful (and found before
+    the time limit's deadline, if any)."""
     if not (refine and result.success):
         return result
-
-    return with_refined_path(result, problem, sensor)
+    return with_refined_path(result, problem, sensor, deadline=deadline)
 
 
 def _check_flags(**flags: Any) -> None:

@@ -592,6 +592,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     print(result.summary())
     if not result.success:
         print(f"  {result.message}")
+    elif args.refine and result.P_refined is None:
+        print("  no learned path: --time-limit ran out before it was found")
     if "json" in outs:
         path = outs.pop("json")
         write_json(path, result_document(target, result, relative_to=path.parent))

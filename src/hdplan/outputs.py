@@ -480,7 +480,11 @@ def render_outputs(
     cells = {"path": result.path, "motion": result.motion, "refined": result.refined_path}[show]
     wants_arm = video is not None or strip is not None
     if wants_arm and not cells:
-        hint = " (plan with --refine / refine=True)" if show == "refined" and result.success else ""
+        hint = (
+            " (plan with --refine / refine=True; under a time limit it may run out first)"
+            if show == "refined" and result.success
+            else ""
+        )
         raise InvalidOption(
             f"the result has no {show} to replay (status {result.status.value}){hint}"
         )

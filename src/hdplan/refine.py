@@ -21,6 +21,7 @@ import dataclasses
 import heapq
 import itertools
 import math
+import time
 
 import numpy as np
 import numpy.typing as npt
@@ -40,8 +41,14 @@ from hdplan.sensing import Sensor
 
 IntArray = npt.NDArray[np.int64]
 
+# The learned path's search reads the clock every this many heap pops (a pop costs
+# some microseconds: the deadline is overrun by well under a millisecond).
+CLOCK_EVERY = 64
 
-def refine_path(problem: Problem, sensor: Sensor) -> tuple[Cell, ...]:
+
+def refine_path(
+    problem: Problem, sensor: Sensor, *, deadline: float | None = None
+) -> tuple[Cell, ...]:
     """The shortest path from start to goal through cells the sensor knows are Free.
 
     A* on the problem's grid (its movement rule and circular axes), where a cell
@@ -49,8 +56,13 @@ def refine_path(problem: Problem, sensor: Sensor) -> tuple[Cell, ...]:
     cutting the cells of a move's box must be known Free too. Nothing is sensed:
     ``sensor.checks`` is unchanged.
 
+    Args:
+      deadline: A ``time.perf_counter()`` time; the search gives up when it passes
+        (read every :data:`CLOCK_EVERY` expansions). None: no limit.
+
     Returns:
-      The path, start to goal; empty when the known Free cells do not connect them.
+      The path, start to goal; empty when the known Free cells do not connect them,
+      or when the deadline passed first.
     """
     start, goal, per = problem.start, problem.goal, problem.periods
     if sensor.known(start) is not False or sensor.known(goal) is not False:
@@ -81,7 +93,11 @@ def refine_path(problem: Problem, sensor: Sensor) -> tuple[Cell, ...]:
     h0 = float(distances(cells[[s]], goal, per)[0])
     counter = itertools.count()
     heap: list[tuple[float, float, int, int]] = [(h0, h0, next(counter), int(s))]
+    pops = 0
     while heap:
+        pops += 1
+        if deadline is not None and pops % CLOCK_EVERY == 0 and time.perf_counter() > deadline:
+            return ()
         f, h, _, i = heapq.heappop(heap)
         if closed[i] or f > g[i] + h + LENGTH_TOL:
             continue  # a stale heap entry
@@ -152,11 +168,18 @@ def _box_table(offs: IntArray) -> npt.NDArray[np.bool_]:
     return np.asarray(((b == 0) | (b == a)).all(axis=2), dtype=bool)
 
 
-def with_refined_path(result: PlanResult, problem: Problem, sensor: Sensor) -> PlanResult:
-    """The result with ``refined_path`` and ``P_refined`` set (unchanged unless successful)."""
+def with_refined_path(
+    result: PlanResult, problem: Problem, sensor: Sensor, *, deadline: float | None = None
+) -> PlanResult:
+    """The result with ``refined_path`` and ``P_refined`` set.
+
+    Unchanged unless successful, or when the ``deadline`` (as for
+    :func:`refine_path`) passes before the learned path is found: its fields then
+    stay empty (``P_refined`` None).
+    """
     if not result.success:
         return result
-    path = refine_path(problem, sensor)
-    if not path:  # cannot happen after a success: the selected path is known Free
+    path = refine_path(problem, sensor, deadline=deadline)
+    if not path:  # the deadline passed (after a success the selected path is known Free)
         return result
     return dataclasses.replace(result, refined_path=path, P_refined=path_length(path))
