@@ -406,7 +406,8 @@ def _refine_arg(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--refine", action="store_true",
         help="after a sensor-based planner reaches the goal, also report P_refined: the "
-        "shortest path through the cells the robot sensed as Free (no new checks)",
+        "shortest path through the cells the robot sensed as Free (no new checks; "
+        "within --time-limit, if given)",
     )  # fmt: skip
 
 
