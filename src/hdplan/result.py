@@ -4,7 +4,11 @@ from __future__ import annotations
 
 import dataclasses
 import enum
-from typing import Any
+from collections.abc import Iterator, Sequence
+from typing import Any, overload
+
+import numpy as np
+import numpy.typing as npt
 
 from hdplan.grid import Cell
 
@@ -49,6 +53,97 @@ class HasStatus:
         return self.status.message
 
 
+class FlatCells(Sequence[Cell]):
+    """Cells held as flat C-order ids of a grid and made tuples only when read: a
+    compiled search's visited cells (N of them: 126,636 on maze512 for A*), so that
+    a run pays nothing for them unless they are looked at.
+
+    It reads as the tuple of its cells: indexing, slicing (a tuple), iteration,
+    ``len``, ``in``, ``+``; it compares equal to that tuple (and to another
+    FlatCells of the same cells), hashes, prints and pickles as it, and
+    ``np.asarray`` gives the (n, m) int64 array of its cells.
+
+    Args:
+      ids: Flat C-order ids in a grid of this shape (copied, read-only).
+      shape: Cells per axis.
+    """
+
+    __slots__ = ("_cells", "_ids", "_shape")
+
+    def __init__(self, ids: npt.ArrayLike, shape: Sequence[int]) -> None:
+        self._ids = np.array(ids, dtype=np.int64)
+        self._ids.setflags(write=False)
+        self._shape = tuple(int(n) for n in shape)
+        self._cells: tuple[Cell, ...] | None = None
+
+    @property
+    def cells(self) -> tuple[Cell, ...]:
+        """The tuple of the cells (made on first use, then kept)."""
+        if self._cells is None:
+            axes = np.unravel_index(self._ids, self._shape)
+            self._cells = tuple(zip(*(a.tolist() for a in axes), strict=True))
+        return self._cells
+
+    @property
+    def ids(self) -> npt.NDArray[np.int64]:
+        """The flat ids (read-only)."""
+        return self._ids
+
+    def __len__(self) -> int:
+        return len(self._ids)
+
+    @overload
+    def __getitem__(self, i: int) -> Cell: ...
+    @overload
+    def __getitem__(self, i: slice) -> tuple[Cell, ...]: ...
+    def __getitem__(self, i: int | slice) -> Cell | tuple[Cell, ...]:
+        return self.cells[i]
+
+    def __iter__(self) -> Iterator[Cell]:
+        return iter(self.cells)
+
+    def __contains__(self, cell: object) -> bool:
+        return cell in self.cells
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, FlatCells):
+            if self._shape == other._shape:
+                return bool(np.array_equal(self._ids, other._ids))
+            return self.cells == other.cells
+        if isinstance(other, tuple):
+            return self.cells == other
+        return NotImplemented
+
+    def __hash__(self) -> int:
+        return hash(self.cells)
+
+    def __add__(self, other: object) -> tuple[Cell, ...]:
+        if isinstance(other, tuple | FlatCells):
+            return self.cells + tuple(other)
+        return NotImplemented
+
+    def __radd__(self, other: object) -> tuple[Cell, ...]:
+        if isinstance(other, tuple):
+            return other + self.cells
+        return NotImplemented
+
+    def __repr__(self) -> str:
+        return repr(self.cells)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (FlatCells, (self._ids, self._shape))
+
+    def __copy__(self) -> FlatCells:
+        return self  # immutable
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> FlatCells:
+        return self
+
+    def __array__(self, dtype: Any = None, copy: bool | None = None) -> npt.NDArray[Any]:
+        out = np.stack(np.unravel_index(self._ids, self._shape), axis=1).astype(np.int64)
+        return out if dtype is None else out.astype(dtype)
+
+
 @dataclasses.dataclass(frozen=True)
 class PlanResult(HasStatus):
     """What a planner returns, measured as the paper measures it (algorithms.md, 4).
@@ -63,7 +158,8 @@ class PlanResult(HasStatus):
         Sensor-based planners (Class1, HD-I): its real motion, backtracking
         included. Model-based planners (BF, A*): the path it executes after
         planning on the model; S measures the imagined visit of expanded nodes.
-      visited: The N visited cells, in first-visit order.
+      visited: The N visited cells, in first-visit order: a tuple, or for the
+        compiled A*/BF a :class:`FlatCells`, which reads and compares as that tuple.
       N: Visited nodes (algorithms.md, 4).
       S: Sum of moving distances [cells]: S_route for Class1 and HD-I (their
         real motion), S_lb for BF and A* (as the paper reports them).
@@ -91,7 +187,7 @@ class PlanResult(HasStatus):
     goal: Cell
     path: tuple[Cell, ...]
     motion: tuple[Cell, ...]
-    visited: tuple[Cell, ...]
+    visited: tuple[Cell, ...] | FlatCells
     N: int
     S: float
     S_lb: float

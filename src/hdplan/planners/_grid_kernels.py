@@ -37,8 +37,8 @@ _STATUS = {
     SUCCESS: Status.SUCCESS,
     EXPANSION_LIMIT: Status.EXPANSION_LIMIT,
 }
-# A* cell states (bits).
-_SEEN, _CLOSED = 1, 2
+# Cell states (bits; BF: SEEN only). VISITED: its first visit is recorded.
+_SEEN, _CLOSED, _VISITED = 1, 2, 4
 
 
 class GridSearch(NamedTuple):
@@ -51,6 +51,7 @@ class GridSearch(NamedTuple):
       expansions: Number of expansions.
       S_lb: Sum of d(v_i, v_i+1) over consecutive visits (math.fsum).
       S_route: Sum of the visit-tree routes between consecutive visits (math.fsum).
+      P: The path's length (:func:`hdplan.grid.path_length`; 0 without success).
     """
 
     status: Status
@@ -59,6 +60,7 @@ class GridSearch(NamedTuple):
     expansions: int
     S_lb: float
     S_route: float
+    P: float
 
 
 def search(planner: str, occ: npt.NDArray[np.bool_], problem: Problem) -> GridSearch:
@@ -68,13 +70,34 @@ def search(planner: str, occ: npt.NDArray[np.bool_], problem: Problem) -> GridSe
     g = _Geometry(occ, problem.start, problem.goal)
     cc, limit = problem.corner_cutting, problem.max_expansions
     limit = -1 if limit is None else limit
+    # Per padded cell (pages mapped when first written: a short search in a large grid
+    # touches little memory): the parent's visit index, the state bits and, for A*,
+    # g and the cell's own visit index. Visits: at most one per Free cell (+ start).
+    size = g.occ.shape[0]
+    index = np.int32 if size < 2**31 else np.int64
+    pvis = np.empty(size, dtype=index)
+    state = np.zeros(size, dtype=np.uint8)
+    visits = np.empty(size - int(np.count_nonzero(g.occ)) + 1, dtype=np.int64)
+    vpar = np.empty_like(visits)
+    geometry = (g.occ, g.shape, g.deltas, g.offsets, g.boxes, g.box_n, g.start, g.goal, g.goal_coords)
     if planner == "astar":
-        found = _astar(g.occ, g.shape, g.deltas, g.costs, g.boxes, g.box_n, g.start, g.goal,
-                       g.goal_coords, cc, limit, LENGTH_TOL, LENGTH_TOL * 1e-3)  # fmt: skip
+        found = _astar(*geometry, g.costs, cc, limit, LENGTH_TOL, LENGTH_TOL * 1e-3,
+                       np.empty(size), pvis, np.empty(size, dtype=index), state, visits, vpar)  # fmt: skip
     else:
-        found = _bf(g.occ, g.shape, g.deltas, g.boxes, g.box_n, g.start, g.goal,
-                    g.goal_coords, cc, limit)  # fmt: skip
-    return _finish(g, *found)
+        found = _bf(*geometry, cc, limit, pvis, state, visits, vpar)
+    status, n_visits, expansions = found
+    ids, path, s_lb, s_route, length = _finish(
+        status == SUCCESS, visits[:n_visits], vpar[:n_visits], pvis, g.goal, g.shape, g.sqrt
+    )
+    return GridSearch(
+        status=_STATUS[int(status)],
+        path=path,
+        visits=ids,
+        expansions=int(expansions),
+        S_lb=float(s_lb),
+        S_route=float(s_route),
+        P=float(length),
+    )
 
 
 class _Geometry:
@@ -86,14 +109,13 @@ class _Geometry:
         # of the padded grid, and the search needs no bounds tests (outside is Obs).
         padded = np.ones(tuple(n + 2 for n in occ.shape), dtype=np.bool_)
         padded[(slice(1, -1),) * m] = occ
-        self.padded_shape = padded.shape
         self.occ = padded.reshape(-1)
         self.shape = np.asarray(padded.shape, dtype=np.int64)
         strides = np.ones(m, dtype=np.int64)
         for k in range(m - 2, -1, -1):
             strides[k] = strides[k + 1] * self.shape[k + 1]
-        self.strides = strides
         offs = neighbour_offsets_array(m).astype(np.int64)
+        self.offsets = offs
         self.deltas = offs @ strides
         self.costs = np.asarray(offset_costs(m), dtype=np.float64)
         # The box cells of each move other than its two ends (the corner rule), as deltas.
@@ -116,31 +138,6 @@ class _Geometry:
         self.goal = int(np.ravel_multi_index(tuple(x + 1 for x in goal), padded.shape))
         self.goal_coords = np.asarray(goal, dtype=np.int64) + 1
         self.sqrt = np.sqrt(np.arange(m + 1, dtype=np.float64))
-
-    def unpad(self, flat: npt.NDArray[np.int64]) -> npt.NDArray[np.int64]:
-        """Padded flat ids as flat ids of the grid itself."""
-        coords = np.unravel_index(flat, self.padded_shape)
-        inner = tuple(n - 2 for n in self.padded_shape)
-        return np.asarray(np.ravel_multi_index(tuple(c - 1 for c in coords), inner), dtype=np.int64)
-
-
-def _finish(
-    g: _Geometry,
-    status: int,
-    path: npt.NDArray[np.int64],
-    visits: npt.NDArray[np.int64],
-    vpar: npt.NDArray[np.int64],
-    expansions: int,
-) -> GridSearch:
-    dist, route = _visit_metrics(visits, vpar, g.shape, g.sqrt)
-    return GridSearch(
-        status=_STATUS[int(status)],
-        path=g.unpad(path),
-        visits=g.unpad(visits),
-        expansions=int(expansions),
-        S_lb=math.fsum(dist.tolist()),
-        S_route=math.fsum(route.tolist()) if len(visits) >= 2 else 0.0,
-    )
 
 
 # -- compiled parts -------------------------------------------------------------------
@@ -226,39 +223,43 @@ def _grow_f(a: np.ndarray) -> np.ndarray:  # pragma: no cover
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _neighbour(p, k, deltas, occ, boxes, box_n, corner_cutting):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """Flat id of neighbour k of p if the robot may step there, else -1 (padded grid)."""
-    n = p + deltas[k]
-    if occ[n]:
-        return -1
-    if not corner_cutting:
-        for j in range(box_n[k]):
-            if occ[p + boxes[k, j]]:
-                return -1
-    return n
+def _cut(p, k, occ, boxes, box_n):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Whether the corner rule forbids move k from p: a cell of its box is Obs."""
+    for j in range(box_n[k]):
+        if occ[p + boxes[k, j]]:
+            return True
+    return False
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _h(n, shape, goal_coords, nc, diff):  # type: ignore[no-untyped-def]  # pragma: no cover
-    _decode(n, shape, nc)
-    for a in range(shape.shape[0]):
-        diff[a] = nc[a] - goal_coords[a]
+def _to_goal(p, shape, goal_coords, out):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """out = the cell of flat id p minus the goal cell."""
+    for k in range(shape.shape[0] - 1, -1, -1):
+        out[k] = p % shape[k] - goal_coords[k]
+        p //= shape[k]
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _h_step(dp, offsets, k, diff):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """d(n, goal) of the neighbour k of a cell that lies dp from the goal."""
+    for a in range(dp.shape[0]):
+        diff[a] = dp[a] + offsets[k, a]
     return _metric(diff)
 
 
 @numba.njit(cache=True, nogil=True)
-def _trace(parent: np.ndarray, goal: int) -> np.ndarray:  # pragma: no cover
-    n = 1
-    i = goal
-    while parent[i] > 0:
-        i = parent[i] - 1
-        n += 1
-    out = np.empty(n, dtype=np.int64)
-    i = goal
-    for k in range(n - 1, -1, -1):
-        out[k] = i
-        i = parent[i] - 1
-    return out
+def _start(start, shape, goal_coords):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """The heap (keys f, h, generation; cell) holding the start, f = d(start, goal) and
+    h = 0, two cell buffers, and d(start, goal)."""
+    m = shape.shape[0]
+    dp = np.empty(m, dtype=np.int64)
+    diff = np.empty(m, dtype=np.int64)
+    _to_goal(start, shape, goal_coords, diff)
+    h0 = _metric(diff)
+    hf, hh = np.empty(1024), np.zeros(1024)
+    hc, hv = np.empty(1024, dtype=np.int64), np.empty(1024, dtype=np.int64)
+    hf[0], hc[0], hv[0] = h0, 0, start
+    return hf, hh, hc, hv, dp, diff, h0
 
 
 @numba.njit(cache=True, nogil=True)
@@ -266,44 +267,36 @@ def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
     occ,
     shape,
     deltas,
-    costs,
+    offsets,
     boxes,
     box_n,
     start,
     goal,
     goal_coords,
+    costs,
     corner_cutting,
     max_expansions,
     tol,
     tol_improve,
+    g,
+    pvis,
+    vis,
+    state,
+    visits,
+    vpar,
 ):
-    size = occ.shape[0]
-    m = shape.shape[0]
-    # Zeroed (or unread) until a cell is reached, so the OS maps the pages lazily: a
-    # short search in a large grid touches little memory. Ids are stored plus one.
-    g = np.empty(size)  # read only where state has SEEN
-    parent = np.zeros(size, dtype=np.int64)  # parent + 1; 0: none
-    state = np.zeros(size, dtype=np.uint8)  # SEEN | CLOSED
-    visit_index = np.zeros(size, dtype=np.int64)  # visit + 1; 0: not visited
-    visits = np.empty(1024, dtype=np.int64)
-    vpar = np.empty(1024, dtype=np.int64)
-    n_visits = 0
-    hf = np.empty(1024)
-    hh = np.empty(1024)
-    hc = np.empty(1024, dtype=np.int64)
-    hv = np.empty(1024, dtype=np.int64)
-    nc = np.empty(m, dtype=np.int64)
-    diff = np.empty(m, dtype=np.int64)
-    counter = 0
-    h0 = _h(start, shape, goal_coords, nc, diff)
+    """A*; fills visits/vpar (flat ids, parent visit) and returns (status, visits,
+    expansions). g, pvis, vis: read only where state says SEEN / VISITED."""
+    hf, hh, hc, hv, dp, diff, h0 = _start(start, shape, goal_coords)
+    hh[0] = h0
     g[start] = 0.0
+    pvis[start] = -1
     state[start] = _SEEN
-    hf[0], hh[0], hc[0], hv[0] = h0, h0, counter, start
-    counter += 1
+    counter = 1
     n_heap = 1
+    n_visits = 0
     status = NO_PATH
     expansions = 0
-    path = np.empty(0, dtype=np.int64)
     while n_heap > 0:
         if max_expansions >= 0 and expansions >= max_expansions:
             status = EXPANSION_LIMIT
@@ -311,40 +304,44 @@ def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
         f, hp, p = hf[0], hh[0], hv[0]
         _pop(hf, hh, hc, hv, n_heap)
         n_heap -= 1
-        if state[p] & _CLOSED or f > g[p] + hp + tol:
+        sp = state[p]
+        if sp & _CLOSED or f > g[p] + hp + tol:
             continue
-        state[p] |= _CLOSED
         expansions += 1
-        if visit_index[p] == 0:
-            if n_visits == visits.shape[0]:
-                visits = _grow_f(visits)
-                vpar = _grow_f(vpar)
-            visit_index[p] = n_visits + 1
-            visits[n_visits] = p
-            vpar[n_visits] = visit_index[parent[p] - 1] - 1 if parent[p] > 0 else -1
+        if sp & _VISITED:
+            me = vis[p]
+        else:
+            me = n_visits
+            vis[p] = me
+            visits[me] = p
+            vpar[me] = pvis[p]
             n_visits += 1
+        state[p] = sp | _CLOSED | _VISITED
         if p == goal:
             status = SUCCESS
-            path = _trace(parent, goal)
             break
         gp = g[p]
+        _to_goal(p, shape, goal_coords, dp)
         for k in range(deltas.shape[0]):
-            n = _neighbour(p, k, deltas, occ, boxes, box_n, corner_cutting)
-            if n < 0:
+            n = p + deltas[k]
+            if occ[n]:
+                continue
+            if not corner_cutting and _cut(p, k, occ, boxes, box_n):
                 continue
             gn = gp + costs[k]
-            if state[n] & _SEEN and g[n] <= gn + tol_improve:
+            sn = state[n]
+            if sn & _SEEN and g[n] <= gn + tol_improve:
                 continue
             g[n] = gn
-            parent[n] = p + 1
-            state[n] = _SEEN  # re-opens an improved CLOSED cell
-            hn = _h(n, shape, goal_coords, nc, diff)
+            pvis[n] = me
+            state[n] = (sn & _VISITED) | _SEEN  # re-opens an improved CLOSED cell
+            hn = _h_step(dp, offsets, k, diff)
             if n_heap == hf.shape[0]:
                 hf, hh, hc, hv = _grow_f(hf), _grow_f(hh), _grow_f(hc), _grow_f(hv)
             _push(hf, hh, hc, hv, n_heap, gn + hn, hn, counter, n)
             counter += 1
             n_heap += 1
-    return status, path, visits[:n_visits].copy(), vpar[:n_visits].copy(), expansions
+    return status, n_visits, expansions
 
 
 @numba.njit(cache=True, nogil=True)
@@ -352,6 +349,7 @@ def _bf(  # type: ignore[no-untyped-def]  # pragma: no cover
     occ,
     shape,
     deltas,
+    offsets,
     boxes,
     box_n,
     start,
@@ -359,28 +357,19 @@ def _bf(  # type: ignore[no-untyped-def]  # pragma: no cover
     goal_coords,
     corner_cutting,
     max_expansions,
+    pvis,
+    state,
+    visits,
+    vpar,
 ):
-    size = occ.shape[0]
-    m = shape.shape[0]
-    parent = np.zeros(size, dtype=np.int64)  # parent + 1; 0: none (pages mapped lazily)
-    seen = np.zeros(size, dtype=np.bool_)
-    visit_index = np.zeros(size, dtype=np.int64)  # visit + 1
-    visits = np.empty(1024, dtype=np.int64)
-    vpar = np.empty(1024, dtype=np.int64)
-    n_visits = 0
-    hf = np.empty(1024)
-    hh = np.zeros(1024)
-    hc = np.empty(1024, dtype=np.int64)
-    hv = np.empty(1024, dtype=np.int64)
-    nc = np.empty(m, dtype=np.int64)
-    diff = np.empty(m, dtype=np.int64)
-    counter = 0
-    seen[start] = True
-    hf[0], hc[0], hv[0] = _h(start, shape, goal_coords, nc, diff), counter, start
-    counter += 1
+    """Best-first; as :func:`_astar` (state: SEEN only; the goal is the last visit)."""
+    hf, hh, hc, hv, dp, diff, _ = _start(start, shape, goal_coords)
+    pvis[start] = -1
+    state[start] = _SEEN
+    counter = 1
     n_heap = 1
+    n_visits = 0
     status = NO_PATH
-    path = np.empty(0, dtype=np.int64)
     while status == NO_PATH and n_heap > 0:
         if max_expansions >= 0 and n_visits >= max_expansions:
             status = EXPANSION_LIMIT
@@ -388,87 +377,187 @@ def _bf(  # type: ignore[no-untyped-def]  # pragma: no cover
         p = hv[0]
         _pop(hf, hh, hc, hv, n_heap)
         n_heap -= 1
-        if n_visits == visits.shape[0]:
-            visits = _grow_f(visits)
-            vpar = _grow_f(vpar)
-        visit_index[p] = n_visits + 1
-        visits[n_visits] = p
-        vpar[n_visits] = visit_index[parent[p] - 1] - 1 if parent[p] > 0 else -1
+        me = n_visits
+        visits[me] = p
+        vpar[me] = pvis[p]
         n_visits += 1
+        _to_goal(p, shape, goal_coords, dp)
         for k in range(deltas.shape[0]):
-            n = _neighbour(p, k, deltas, occ, boxes, box_n, corner_cutting)
-            if n < 0 or seen[n]:
+            n = p + deltas[k]
+            if occ[n] or state[n]:
                 continue
-            seen[n] = True
-            parent[n] = p + 1
+            if not corner_cutting and _cut(p, k, occ, boxes, box_n):
+                continue
+            state[n] = _SEEN
+            pvis[n] = me
             if n == goal:
                 status = SUCCESS
-                path = _trace(parent, goal)
                 break
             if n_heap == hf.shape[0]:
                 hf, hh, hc, hv = _grow_f(hf), _grow_f(hh), _grow_f(hc), _grow_f(hv)
-            _push(hf, hh, hc, hv, n_heap, _h(n, shape, goal_coords, nc, diff), 0.0, counter, n)
+            _push(hf, hh, hc, hv, n_heap, _h_step(dp, offsets, k, diff), 0.0, counter, n)
             counter += 1
             n_heap += 1
     expansions = n_visits
     if status == SUCCESS:  # the goal is the last visit
-        if n_visits == visits.shape[0]:
-            visits = _grow_f(visits)
-            vpar = _grow_f(vpar)
         visits[n_visits] = goal
-        vpar[n_visits] = visit_index[parent[goal] - 1] - 1
+        vpar[n_visits] = pvis[goal]
         n_visits += 1
-    return status, path, visits[:n_visits].copy(), vpar[:n_visits].copy(), expansions
+    return status, n_visits, expansions
+
+
+@numba.njit(cache=True, nogil=True)
+def _finish(success, visits, vpar, pvis, goal, shape, sqrt):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """From a search's visits (padded flat ids): their flat ids in the grid itself, the
+    path's (start..goal through the parents' visits; empty without success), S_lb,
+    S_route and the path's length, as hdplan computes them."""
+    co = _coords(visits, shape)
+    dist, route = _tree_metrics(co, vpar, sqrt)
+    ids = _unpadded(co, shape)
+    n = 0
+    if success:
+        n = 1
+        i = goal
+        while pvis[i] >= 0:
+            i = visits[pvis[i]]
+            n += 1
+    path = np.empty(n, dtype=np.int64)
+    i = goal
+    for k in range(n - 1, -1, -1):
+        path[k] = i
+        if k > 0:
+            i = visits[pvis[i]]
+    pco = _coords(path, shape)
+    steps = np.empty(max(0, n - 1))
+    for k in range(n - 1):
+        changed = 0
+        for a in range(pco.shape[1]):
+            if pco[k, a] != pco[k + 1, a]:
+                changed += 1
+        steps[k] = sqrt[changed]
+    return ids, _unpadded(pco, shape), _fsum(dist), _fsum(route), _fsum(steps)
+
+
+@numba.njit(cache=True, nogil=True)
+def _coords(ids, shape):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """(n, m) cells of flat C-order ids."""
+    m = shape.shape[0]
+    out = np.empty((ids.shape[0], m), dtype=np.int64)
+    for i in range(ids.shape[0]):
+        x = ids[i]
+        for k in range(m - 1, -1, -1):
+            out[i, k] = x % shape[k]
+            x //= shape[k]
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _unpadded(co, shape):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Flat ids in the grid inside the one-cell border of cells co of the padded grid."""
+    out = np.empty(co.shape[0], dtype=np.int64)
+    for i in range(co.shape[0]):
+        x = 0
+        for k in range(co.shape[1]):
+            x = x * (shape[k] - 2) + co[i, k] - 1
+        out[i] = x
+    return out
 
 
 @numba.njit(cache=True, nogil=True)
 def _visit_metrics(visits, vpar, shape, sqrt):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """d(v_i, v_i+1) and the visit-tree route v_i -> v_i+1, as hdplan computes them."""
-    n = visits.shape[0]
-    m = shape.shape[0]
+    """d(v_i, v_i+1) and the visit-tree route v_i -> v_i+1, as hdplan computes them.
+
+    visits: flat ids in a grid of this shape; vpar: each visit's parent visit (-1:
+    the root, visit 0)."""
+    return _tree_metrics(_coords(visits, shape), vpar, sqrt)
+
+
+@numba.njit(cache=True, nogil=True)
+def _tree_metrics(co, vpar, sqrt):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """:func:`_visit_metrics` of the visits' cells co (n, m)."""
+    n, m = co.shape
     cost = np.zeros(n)
-    depth = np.zeros(n, dtype=np.int64)
-    a = np.empty(m, dtype=np.int64)
-    b = np.empty(m, dtype=np.int64)
-    diff = np.empty(m, dtype=np.int64)
+    # Per visit: parent (the root its own), skew-binary jump pointer (Myers 1983),
+    # depth, in one row: the lca of two visits in O(log depth) steps without a
+    # lifting table, one cache line a step. A jump's depth depends on the depth
+    # alone, so two visits of equal depth jump to equal depths.
+    t = np.zeros((n, 4), dtype=np.int64)
     for i in range(1, n):
-        j = vpar[i]
-        _decode(visits[i], shape, a)
-        _decode(visits[j], shape, b)
+        p = vpar[i]
         changed = 0
         for k in range(m):
-            if a[k] != b[k]:
+            if co[i, k] != co[p, k]:
                 changed += 1
-        cost[i] = cost[j] + sqrt[changed]
-        depth[i] = depth[j] + 1
-    # Skew-binary jump pointers (Myers 1983), one per visit: the lca of two visits in
-    # O(log depth) steps without a lifting table. A jump's depth depends on the depth
-    # alone, so two visits of equal depth jump to equal depths.
-    par = vpar.copy()
-    jump = np.zeros(n, dtype=np.int64)
-    if n > 0:
-        par[0] = 0  # the root is its own parent and jump
-    for i in range(1, n):
-        p = par[i]
-        q = jump[p]
-        jump[i] = jump[q] if depth[p] - depth[q] == depth[q] - depth[jump[q]] else p
+        cost[i] = cost[p] + sqrt[changed]
+        q = t[p, 1]
+        t[i, 0] = p
+        t[i, 1] = t[q, 1] if t[p, 2] - t[q, 2] == t[q, 2] - t[t[q, 1], 2] else p
+        t[i, 2] = t[p, 2] + 1
+    diff = np.empty(m, dtype=np.int64)
     dist = np.empty(max(0, n - 1))
     route = np.empty(max(0, n - 1))
     for i in range(n - 1):
-        _decode(visits[i], shape, a)
-        _decode(visits[i + 1], shape, b)
         for k in range(m):
-            diff[k] = a[k] - b[k]
+            diff[k] = co[i, k] - co[i + 1, k]
         dist[i] = _metric(diff)
         x, y = i, i + 1
-        if depth[x] < depth[y]:
+        if t[x, 2] < t[y, 2]:
             x, y = y, x
-        while depth[x] > depth[y]:
-            x = jump[x] if depth[jump[x]] >= depth[y] else par[x]
+        dy = t[y, 2]
+        while t[x, 2] > dy:
+            j = t[x, 1]
+            x = j if t[j, 2] >= dy else t[x, 0]
         while x != y:
-            if jump[x] != jump[y]:
-                x, y = jump[x], jump[y]
+            if t[x, 1] != t[y, 1]:
+                x, y = t[x, 1], t[y, 1]
             else:
-                x, y = par[x], par[y]
+                x, y = t[x, 0], t[y, 0]
         route[i] = cost[i] + cost[i + 1] - 2.0 * cost[x]
     return dist, route
+
+
+@numba.njit(cache=True, nogil=True)
+def _fsum(xs):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """math.fsum of a float array: CPython's algorithm step for step (Shewchuk's exact
+    partials, then their sum from the top with the half-even fix-up), so the same
+    float. The values must be finite (every sum here is of finite lengths)."""
+    ps = np.empty(32)
+    n = 0
+    for idx in range(xs.shape[0]):
+        x = xs[idx]
+        i = 0
+        for j in range(n):
+            y = ps[j]
+            if abs(x) < abs(y):
+                x, y = y, x
+            hi = x + y
+            lo = y - (hi - x)
+            if lo != 0.0:
+                ps[i] = lo
+                i += 1
+            x = hi
+        n = i
+        if x != 0.0:
+            if n == ps.shape[0]:
+                ps = _grow_f(ps)
+            ps[n] = x
+            n += 1
+    hi = 0.0
+    if n > 0:
+        n -= 1
+        hi = ps[n]
+        lo = 0.0
+        while n > 0:
+            x = hi
+            n -= 1
+            y = ps[n]
+            hi = x + y
+            lo = y - (hi - x)
+            if lo != 0.0:
+                break
+        if n > 0 and ((lo < 0.0 and ps[n - 1] < 0.0) or (lo > 0.0 and ps[n - 1] > 0.0)):
+            y = lo * 2.0
+            x = hi + y
+            if y == x - hi:
+                hi = x
+    return hi

@@ -22,7 +22,7 @@ from hdplan.grid import (
     move_cost,
     path_length,
 )
-from hdplan.result import PlanResult, Status
+from hdplan.result import FlatCells, PlanResult, Status
 from hdplan.sensing import Sensor
 
 if TYPE_CHECKING:  # the kernels' module loads numba: only its result type is needed here
@@ -84,6 +84,8 @@ class Trace:
       S_lb, S_route: The two lengths of the search (algorithms.md, 9); None: the
         length of the motion.
       hit_nodes, leave_nodes: Where the robot met and left obstacles.
+      P: The length of the path when the search measured it (the compiled
+        searches); None: :meth:`PlannerSpec.result` measures it.
     """
 
     status: Status
@@ -95,6 +97,7 @@ class Trace:
     S_route: float | None = None
     hit_nodes: Sequence[Cell] = ()
     leave_nodes: Sequence[Cell] = ()
+    P: float | None = None
 
 
 def option(
@@ -278,7 +281,9 @@ class PlannerSpec:
         motion_length = math.nan if given else path_length(trace.motion)
         s_lb = motion_length if trace.S_lb is None else trace.S_lb
         s_route = motion_length if trace.S_route is None else trace.S_route
-        path = tuple(trace.path) if trace.status is Status.SUCCESS else ()
+        success = trace.status is Status.SUCCESS
+        path = tuple(trace.path) if success else ()
+        visited = trace.visited
         return PlanResult(
             planner=self.name,
             options=dict(options),
@@ -287,12 +292,12 @@ class PlannerSpec:
             goal=problem.goal,
             path=path,
             motion=tuple(trace.motion),
-            visited=tuple(trace.visited),
-            N=len(trace.visited),
+            visited=visited if isinstance(visited, FlatCells) else tuple(visited),
+            N=len(visited),
             S=s_route if self.sensor_based else s_lb,
             S_lb=s_lb,
             S_route=s_route,
-            P=path_length(path),
+            P=trace.P if success and trace.P is not None else path_length(path),
             checks=sensor.checks,
             hits=len(trace.hit_nodes),
             hit_nodes=tuple(trace.hit_nodes),
@@ -410,10 +415,11 @@ def known_grid_trace(found: GridSearch, visited: np.ndarray, shape: tuple[int, .
         status=found.status,
         path=path,
         motion=path,
-        visited=cells_of(visited, shape),
+        visited=FlatCells(visited, shape) if len(visited) else (),
         expansions=found.expansions,
         S_lb=found.S_lb,
         S_route=found.S_route,
+        P=found.P,
     )
 
 
