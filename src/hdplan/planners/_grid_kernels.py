@@ -79,10 +79,12 @@ def search(planner: str, occ: npt.NDArray[np.bool_], problem: Problem) -> GridSe
     state = np.zeros(size, dtype=np.uint8)
     visits = np.empty(size - int(np.count_nonzero(g.occ)) + 1, dtype=np.int64)
     vpar = np.empty_like(visits)
-    geometry = (g.occ, g.shape, g.deltas, g.offsets, g.boxes, g.box_n, g.start, g.goal, g.goal_coords)
+    geometry = (g.occ, g.shape, g.deltas, g.offsets, g.boxes, g.box_n, g.start, g.goal,
+                g.goal_coords)  # fmt: skip
     if planner == "astar":
+        g_cost, vis = np.empty(size), np.empty(size, dtype=index)
         found = _astar(*geometry, g.costs, cc, limit, LENGTH_TOL, LENGTH_TOL * 1e-3,
-                       np.empty(size), pvis, np.empty(size, dtype=index), state, visits, vpar)  # fmt: skip
+                       g_cost, pvis, vis, state, visits, vpar)  # fmt: skip
     else:
         found = _bf(*geometry, cc, limit, pvis, state, visits, vpar)
     status, n_visits, expansions = found
@@ -477,11 +479,6 @@ def _tree_metrics(co, vpar, sqrt):  # type: ignore[no-untyped-def]  # pragma: no
     """:func:`_visit_metrics` of the visits' cells co (n, m)."""
     n, m = co.shape
     cost = np.zeros(n)
-    # Per visit: parent (the root its own), skew-binary jump pointer (Myers 1983),
-    # depth, in one row: the lca of two visits in O(log depth) steps without a
-    # lifting table, one cache line a step. A jump's depth depends on the depth
-    # alone, so two visits of equal depth jump to equal depths.
-    t = np.zeros((n, 4), dtype=np.int64)
     for i in range(1, n):
         p = vpar[i]
         changed = 0
@@ -489,10 +486,7 @@ def _tree_metrics(co, vpar, sqrt):  # type: ignore[no-untyped-def]  # pragma: no
             if co[i, k] != co[p, k]:
                 changed += 1
         cost[i] = cost[p] + sqrt[changed]
-        q = t[p, 1]
-        t[i, 0] = p
-        t[i, 1] = t[q, 1] if t[p, 2] - t[q, 2] == t[q, 2] - t[t[q, 1], 2] else p
-        t[i, 2] = t[p, 2] + 1
+    lca = _consecutive_lcas(vpar)
     diff = np.empty(m, dtype=np.int64)
     dist = np.empty(max(0, n - 1))
     route = np.empty(max(0, n - 1))
@@ -500,64 +494,135 @@ def _tree_metrics(co, vpar, sqrt):  # type: ignore[no-untyped-def]  # pragma: no
         for k in range(m):
             diff[k] = co[i, k] - co[i + 1, k]
         dist[i] = _metric(diff)
-        x, y = i, i + 1
-        if t[x, 2] < t[y, 2]:
-            x, y = y, x
-        dy = t[y, 2]
-        while t[x, 2] > dy:
-            j = t[x, 1]
-            x = j if t[j, 2] >= dy else t[x, 0]
-        while x != y:
-            if t[x, 1] != t[y, 1]:
-                x, y = t[x, 1], t[y, 1]
-            else:
-                x, y = t[x, 0], t[y, 0]
-        route[i] = cost[i] + cost[i + 1] - 2.0 * cost[x]
+        route[i] = cost[i] + cost[i + 1] - 2.0 * cost[lca[i]]
     return dist, route
 
 
 @numba.njit(cache=True, nogil=True)
+def _consecutive_lcas(vpar):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """lca[i]: the lowest common ancestor of visits i and i + 1 in the visit tree
+    (vpar: each visit's parent, -1 for the root, visit 0; parents come first).
+
+    Tarjan's offline algorithm (1979) in one depth-first walk: a finished visit
+    points toward its parent (path halving), so it leads to its deepest unfinished
+    ancestor; when a visit finishes, the lca with an already finished neighbour in
+    visit order is where that neighbour leads. Near-linear time, no table per visit.
+    """
+    n = vpar.shape[0]
+    lca = np.empty(max(0, n - 1), dtype=np.int64)
+    if n < 2:
+        return lca
+    start = np.zeros(n + 1, dtype=np.int64)  # children of visit u: child[start[u]:start[u + 1]]
+    for i in range(1, n):
+        start[vpar[i] + 1] += 1
+    for i in range(n):
+        start[i + 1] += start[i]
+    nxt = start[:n].copy()
+    child = np.empty(n - 1, dtype=np.int64)
+    for i in range(1, n):
+        child[nxt[vpar[i]]] = i
+        nxt[vpar[i]] += 1
+    up = np.arange(n)  # itself while unfinished
+    stack = np.empty(n, dtype=np.int64)  # the walk's visits; nxt[level]: its next child
+    top = 0
+    stack[0] = 0
+    nxt[0] = start[0]
+    while top >= 0:
+        u = stack[top]
+        c = nxt[top]
+        if c < start[u + 1]:
+            nxt[top] = c + 1
+            top += 1
+            stack[top] = child[c]
+            nxt[top] = start[child[c]]
+            continue
+        for w in (u - 1, u + 1):
+            if 0 <= w < n and up[w] != w:  # w finished
+                r = w
+                while up[up[r]] != up[r]:
+                    up[r] = up[up[r]]
+                    r = up[r]
+                lca[min(u, w)] = up[r]
+        top -= 1
+        if top >= 0:
+            up[u] = stack[top]
+    return lca
+
+
+@numba.njit(cache=True, nogil=True)
 def _fsum(xs):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """math.fsum of a float array: CPython's algorithm step for step (Shewchuk's exact
-    partials, then their sum from the top with the half-even fix-up), so the same
-    float. The values must be finite (every sum here is of finite lengths)."""
-    ps = np.empty(32)
-    n = 0
-    for idx in range(xs.shape[0]):
-        x = xs[idx]
-        i = 0
-        for j in range(n):
-            y = ps[j]
-            if abs(x) < abs(y):
-                x, y = y, x
-            hi = x + y
-            lo = y - (hi - x)
-            if lo != 0.0:
-                ps[i] = lo
-                i += 1
-            x = hi
-        n = i
-        if x != 0.0:
-            if n == ps.shape[0]:
-                ps = _grow_f(ps)
-            ps[n] = x
-            n += 1
-    hi = 0.0
-    if n > 0:
-        n -= 1
-        hi = ps[n]
-        lo = 0.0
-        while n > 0:
-            x = hi
-            n -= 1
-            y = ps[n]
-            hi = x + y
-            lo = y - (hi - x)
-            if lo != 0.0:
-                break
-        if n > 0 and ((lo < 0.0 and ps[n - 1] < 0.0) or (lo > 0.0 and ps[n - 1] > 0.0)):
-            y = lo * 2.0
-            x = hi + y
-            if y == x - hi:
-                hi = x
-    return hi
+    """math.fsum of an array of finite floats: the exact sum, rounded once (half to
+    even), as math.fsum rounds it (tests compare the two on hard cases).
+
+    The sum is kept exact as an integer count of 2^-1074 (the least subnormal) in
+    32-bit limbs held in int64 (carries propagated every 2^28 terms): each term adds
+    its 53-bit mantissa, shifted by its exponent, to three limbs. NaN if a term is
+    not finite."""
+    bits = xs.view(np.int64)
+    acc = np.zeros(_LIMBS, dtype=np.int64)
+    for i in range(bits.shape[0]):
+        b = bits[i]
+        e = (b >> 52) & 0x7FF
+        mant = b & 0xFFFFFFFFFFFFF
+        if e == 0x7FF:
+            return np.nan
+        if e:  # normal: (2^52 + fraction) * 2^(e - 1075)
+            mant |= 1 << 52
+            e -= 1
+        k, r = e >> 5, e & 31
+        lo = (mant & 0xFFFFFFFF) << r
+        hi = (mant >> 32) << r
+        c0, c1, c2 = lo & 0xFFFFFFFF, (lo >> 32) + (hi & 0xFFFFFFFF), hi >> 32
+        if b < 0:
+            acc[k] -= c0
+            acc[k + 1] -= c1
+            acc[k + 2] -= c2
+        else:
+            acc[k] += c0
+            acc[k + 1] += c1
+            acc[k + 2] += c2
+        if (i & 0xFFFFFFF) == 0xFFFFFFF:
+            _carry(acc)
+    _carry(acc)
+    sign = 1.0
+    if acc[-1] < 0:
+        sign = -1.0
+        acc = -acc
+        _carry(acc)
+    t = _LIMBS - 1
+    while t >= 0 and acc[t] == 0:
+        t -= 1
+    if t < 0:
+        return 0.0
+    top = 31
+    while (acc[t] >> top) & 1 == 0:
+        top -= 1
+    high = 32 * t + top  # the highest bit set
+    if high <= 52:  # exact
+        v = 0
+        for k in range(t, -1, -1):
+            v = (v << 32) | acc[k]
+        return sign * math.ldexp(float(v), -1074)
+    mant = 0
+    for pos in range(high, high - 53, -1):
+        mant = (mant << 1) | ((acc[pos >> 5] >> (pos & 31)) & 1)
+    g = high - 53
+    guard = (acc[g >> 5] >> (g & 31)) & 1
+    sticky = (acc[g >> 5] & ((1 << (g & 31)) - 1)) != 0
+    for k in range(g >> 5):
+        sticky = sticky or acc[k] != 0
+    if guard and (sticky or mant & 1):
+        mant += 1
+    return sign * math.ldexp(float(mant), high - 52 - 1074)
+
+
+_LIMBS = 72  # 2^-1074 .. 2^1024 and room for the carries
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _carry(acc):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Limbs 0..-2 into [0, 2^32), the rest carried up (the last keeps the sign)."""
+    for k in range(acc.shape[0] - 1):
+        c = acc[k] >> 32
+        acc[k] -= c << 32
+        acc[k + 1] += c
