@@ -217,6 +217,61 @@ def _pop(f, h, c, v, n):  # type: ignore[no-untyped-def]  # pragma: no cover
     f[pos], h[pos], c[pos], v[pos] = fi, hi, ci, vi
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _row_less(H, i, j):  # type: ignore[no-untyped-def]  # pragma: no cover
+    if H[i, 0] != H[j, 0]:
+        return H[i, 0] < H[j, 0]
+    if H[i, 1] != H[j, 1]:
+        return H[i, 1] < H[j, 1]
+    return H[i, 2] < H[j, 2]
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _row_push(H, n, fi, hi, ci, vi):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """:func:`_push` on a heap of rows (f, h, generation, cell) of one float64 array,
+    one row a move (the known-grid kernels: 1.5x faster than four arrays on maze512).
+    Generations and cell ids are integers below 2^53, exact as floats."""
+    pos = n
+    while pos > 0:
+        up = (pos - 1) >> 1
+        fu = H[up, 0]
+        if fi < fu or (fi == fu and (hi < H[up, 1] or (hi == H[up, 1] and ci < H[up, 2]))):
+            H[pos, 0], H[pos, 1], H[pos, 2], H[pos, 3] = fu, H[up, 1], H[up, 2], H[up, 3]
+            pos = up
+        else:
+            break
+    H[pos, 0], H[pos, 1], H[pos, 2], H[pos, 3] = fi, hi, ci, vi
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _row_pop(H, n):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """:func:`_pop` on a heap of rows."""
+    n -= 1
+    if n == 0:
+        return
+    fi, hi, ci, vi = H[n, 0], H[n, 1], H[n, 2], H[n, 3]
+    pos = 0
+    while True:
+        a = 2 * pos + 1
+        if a >= n:
+            break
+        s = a + 1 if a + 1 < n and _row_less(H, a + 1, a) else a
+        fs = H[s, 0]
+        if fs < fi or (fs == fi and (H[s, 1] < hi or (H[s, 1] == hi and H[s, 2] < ci))):
+            H[pos, 0], H[pos, 1], H[pos, 2], H[pos, 3] = fs, H[s, 1], H[s, 2], H[s, 3]
+            pos = s
+        else:
+            break
+    H[pos, 0], H[pos, 1], H[pos, 2], H[pos, 3] = fi, hi, ci, vi
+
+
+@numba.njit(cache=True, nogil=True)
+def _grow_rows(a: np.ndarray) -> np.ndarray:  # pragma: no cover
+    out = np.empty((2 * a.shape[0], a.shape[1]), dtype=a.dtype)
+    out[: a.shape[0]] = a
+    return out
+
+
 @numba.njit(cache=True, nogil=True)
 def _grow_f(a: np.ndarray) -> np.ndarray:  # pragma: no cover
     out = np.empty(2 * a.shape[0], dtype=a.dtype)
@@ -250,18 +305,17 @@ def _h_step(dp, offsets, k, diff):  # type: ignore[no-untyped-def]  # pragma: no
 
 
 @numba.njit(cache=True, nogil=True)
-def _start(start, shape, goal_coords):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """The heap (keys f, h, generation; cell) holding the start, f = d(start, goal) and
-    h = 0, two cell buffers, and d(start, goal)."""
+def _start(start, shape, goal_coords, h_key):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """The heap of rows (key f, key h, generation; cell) holding the start with f =
+    d(start, goal) and h = that too (h_key) or 0, and two cell buffers."""
     m = shape.shape[0]
     dp = np.empty(m, dtype=np.int64)
     diff = np.empty(m, dtype=np.int64)
     _to_goal(start, shape, goal_coords, diff)
     h0 = _metric(diff)
-    hf, hh = np.empty(1024), np.zeros(1024)
-    hc, hv = np.empty(1024, dtype=np.int64), np.empty(1024, dtype=np.int64)
-    hf[0], hc[0], hv[0] = h0, 0, start
-    return hf, hh, hc, hv, dp, diff, h0
+    heap = np.empty((1024, 4))
+    heap[0, 0], heap[0, 1], heap[0, 2], heap[0, 3] = h0, h0 if h_key else 0.0, 0.0, start
+    return heap, dp, diff
 
 
 @numba.njit(cache=True, nogil=True)
@@ -289,8 +343,7 @@ def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
 ):
     """A*; fills visits/vpar (flat ids, parent visit) and returns (status, visits,
     expansions). g, pvis, vis: read only where state says SEEN / VISITED."""
-    hf, hh, hc, hv, dp, diff, h0 = _start(start, shape, goal_coords)
-    hh[0] = h0
+    heap, dp, diff = _start(start, shape, goal_coords, True)
     g[start] = 0.0
     pvis[start] = -1
     state[start] = _SEEN
@@ -303,8 +356,8 @@ def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
         if max_expansions >= 0 and expansions >= max_expansions:
             status = EXPANSION_LIMIT
             break
-        f, hp, p = hf[0], hh[0], hv[0]
-        _pop(hf, hh, hc, hv, n_heap)
+        f, hp, p = heap[0, 0], heap[0, 1], np.int64(heap[0, 3])
+        _row_pop(heap, n_heap)
         n_heap -= 1
         sp = state[p]
         if sp & _CLOSED or f > g[p] + hp + tol:
@@ -338,9 +391,9 @@ def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
             pvis[n] = me
             state[n] = (sn & _VISITED) | _SEEN  # re-opens an improved CLOSED cell
             hn = _h_step(dp, offsets, k, diff)
-            if n_heap == hf.shape[0]:
-                hf, hh, hc, hv = _grow_f(hf), _grow_f(hh), _grow_f(hc), _grow_f(hv)
-            _push(hf, hh, hc, hv, n_heap, gn + hn, hn, counter, n)
+            if n_heap == heap.shape[0]:
+                heap = _grow_rows(heap)
+            _row_push(heap, n_heap, gn + hn, hn, counter, n)
             counter += 1
             n_heap += 1
     return status, n_visits, expansions
@@ -365,7 +418,7 @@ def _bf(  # type: ignore[no-untyped-def]  # pragma: no cover
     vpar,
 ):
     """Best-first; as :func:`_astar` (state: SEEN only; the goal is the last visit)."""
-    hf, hh, hc, hv, dp, diff, _ = _start(start, shape, goal_coords)
+    heap, dp, diff = _start(start, shape, goal_coords, False)
     pvis[start] = -1
     state[start] = _SEEN
     counter = 1
@@ -376,8 +429,8 @@ def _bf(  # type: ignore[no-untyped-def]  # pragma: no cover
         if max_expansions >= 0 and n_visits >= max_expansions:
             status = EXPANSION_LIMIT
             break
-        p = hv[0]
-        _pop(hf, hh, hc, hv, n_heap)
+        p = np.int64(heap[0, 3])
+        _row_pop(heap, n_heap)
         n_heap -= 1
         me = n_visits
         visits[me] = p
@@ -395,9 +448,9 @@ def _bf(  # type: ignore[no-untyped-def]  # pragma: no cover
             if n == goal:
                 status = SUCCESS
                 break
-            if n_heap == hf.shape[0]:
-                hf, hh, hc, hv = _grow_f(hf), _grow_f(hh), _grow_f(hc), _grow_f(hv)
-            _push(hf, hh, hc, hv, n_heap, _h_step(dp, offsets, k, diff), 0.0, counter, n)
+            if n_heap == heap.shape[0]:
+                heap = _grow_rows(heap)
+            _row_push(heap, n_heap, _h_step(dp, offsets, k, diff), 0.0, counter, n)
             counter += 1
             n_heap += 1
     expansions = n_visits
