@@ -81,8 +81,11 @@ def test_consecutive_lcas_match_a_naive_walk(seed: int) -> None:
             parent = [-1] + [0] * (n - 1)
         else:
             parent = [-1] + [int(rng.integers(max(0, i - 20), i)) for i in range(1, n)]
-        got = gk._consecutive_lcas(np.asarray(parent, dtype=np.int64)).tolist()
-        assert got == [_naive_lca(parent, i, i + 1) for i in range(n - 1)], (seed, n)
+        want = [_naive_lca(parent, i, i + 1) for i in range(n - 1)]
+        for index in (np.int32, np.int64):
+            work = np.empty((3, n), dtype=index)
+            got = gk._consecutive_lcas(np.asarray(parent, dtype=np.int64), work).tolist()
+            assert got == want, (seed, n, index)
 
 
 def test_flat_cells_read_as_the_tuple_of_their_cells() -> None:

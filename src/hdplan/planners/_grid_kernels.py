@@ -18,7 +18,7 @@ Compiled once and cached on disk (``cache=True``).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numba
 import numpy as np
@@ -79,14 +79,13 @@ def search(planner: str, occ: npt.NDArray[np.bool_], problem: Problem) -> GridSe
     state = np.zeros(size, dtype=np.uint8)
     visits = np.empty(size - int(np.count_nonzero(g.occ)) + 1, dtype=np.int64)
     vpar = np.empty_like(visits)
-    geometry = (g.occ, g.shape, g.deltas, g.offsets, g.boxes, g.box_n, g.start, g.goal,
-                g.goal_coords)  # fmt: skip
+    geometry = g.packed
     if planner == "astar":
         g_cost, vis = np.empty(size), np.empty(size, dtype=index)
-        found = _astar(*geometry, g.costs, cc, limit, LENGTH_TOL, LENGTH_TOL * 1e-3,
+        found = _astar(geometry, g.costs, cc, limit, LENGTH_TOL, LENGTH_TOL * 1e-3,
                        g_cost, pvis, vis, state, visits, vpar)  # fmt: skip
     else:
-        found = _bf(*geometry, cc, limit, pvis, state, visits, vpar)
+        found = _bf(geometry, cc, limit, pvis, state, visits, vpar)
     status, n_visits, expansions = found
     ids, path, s_lb, s_route, length = _finish(
         status == SUCCESS, visits[:n_visits], vpar[:n_visits], pvis, g.goal, g.shape, g.sqrt
@@ -140,6 +139,14 @@ class _Geometry:
         self.goal = int(np.ravel_multi_index(tuple(x + 1 for x in goal), padded.shape))
         self.goal_coords = np.asarray(goal, dtype=np.int64) + 1
         self.sqrt = np.sqrt(np.arange(m + 1, dtype=np.float64))
+
+    @property
+    def packed(self) -> tuple[Any, ...]:
+        """The kernels' geometry argument: the padded grid (flat), its shape, the
+        neighbours' flat-id deltas and offsets, the corner rule's box deltas and their
+        number per move, start and goal (padded flat ids), the goal's padded cell."""
+        return (self.occ, self.shape, self.deltas, self.offsets, self.boxes, self.box_n,
+                self.start, self.goal, self.goal_coords)  # fmt: skip
 
 
 # -- compiled parts -------------------------------------------------------------------
@@ -320,15 +327,7 @@ def _start(start, shape, goal_coords, h_key):  # type: ignore[no-untyped-def]  #
 
 @numba.njit(cache=True, nogil=True)
 def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
-    occ,
-    shape,
-    deltas,
-    offsets,
-    boxes,
-    box_n,
-    start,
-    goal,
-    goal_coords,
+    geometry,
     costs,
     corner_cutting,
     max_expansions,
@@ -342,7 +341,9 @@ def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
     vpar,
 ):
     """A*; fills visits/vpar (flat ids, parent visit) and returns (status, visits,
-    expansions). g, pvis, vis: read only where state says SEEN / VISITED."""
+    expansions). geometry: :attr:`_Geometry.packed`; g, pvis, vis: read only where state
+    says SEEN / VISITED."""
+    occ, shape, deltas, offsets, boxes, box_n, start, goal, goal_coords = geometry
     heap, dp, diff = _start(start, shape, goal_coords, True)
     g[start] = 0.0
     pvis[start] = -1
@@ -400,24 +401,9 @@ def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
 
 
 @numba.njit(cache=True, nogil=True)
-def _bf(  # type: ignore[no-untyped-def]  # pragma: no cover
-    occ,
-    shape,
-    deltas,
-    offsets,
-    boxes,
-    box_n,
-    start,
-    goal,
-    goal_coords,
-    corner_cutting,
-    max_expansions,
-    pvis,
-    state,
-    visits,
-    vpar,
-):
+def _bf(geometry, corner_cutting, max_expansions, pvis, state, visits, vpar):  # type: ignore[no-untyped-def]  # pragma: no cover
     """Best-first; as :func:`_astar` (state: SEEN only; the goal is the last visit)."""
+    occ, shape, deltas, offsets, boxes, box_n, start, goal, goal_coords = geometry
     heap, dp, diff = _start(start, shape, goal_coords, False)
     pvis[start] = -1
     state[start] = _SEEN
@@ -467,7 +453,8 @@ def _finish(success, visits, vpar, pvis, goal, shape, sqrt):  # type: ignore[no-
     path's (start..goal through the parents' visits; empty without success), S_lb,
     S_route and the path's length, as hdplan computes them."""
     co = _coords(visits, shape)
-    dist, route = _tree_metrics(co, vpar, sqrt)
+    work = np.empty((3, visits.shape[0]), dtype=pvis.dtype)  # int32 below 2^31 cells
+    dist, route = _tree_metrics(co, vpar, sqrt, work)
     ids = _unpadded(co, shape)
     n = 0
     if success:
@@ -524,12 +511,14 @@ def _visit_metrics(visits, vpar, shape, sqrt):  # type: ignore[no-untyped-def]  
 
     visits: flat ids in a grid of this shape; vpar: each visit's parent visit (-1:
     the root, visit 0)."""
-    return _tree_metrics(_coords(visits, shape), vpar, sqrt)
+    work = np.empty((3, visits.shape[0]), dtype=np.int64)
+    return _tree_metrics(_coords(visits, shape), vpar, sqrt, work)
 
 
 @numba.njit(cache=True, nogil=True)
-def _tree_metrics(co, vpar, sqrt):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """:func:`_visit_metrics` of the visits' cells co (n, m)."""
+def _tree_metrics(co, vpar, sqrt, work):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """:func:`_visit_metrics` of the visits' cells co (n, m); work: as for
+    :func:`_consecutive_lcas`."""
     n, m = co.shape
     cost = np.zeros(n)
     for i in range(1, n):
@@ -539,7 +528,7 @@ def _tree_metrics(co, vpar, sqrt):  # type: ignore[no-untyped-def]  # pragma: no
             if co[i, k] != co[p, k]:
                 changed += 1
         cost[i] = cost[p] + sqrt[changed]
-    lca = _consecutive_lcas(vpar)
+    lca = _consecutive_lcas(vpar, work)
     diff = np.empty(m, dtype=np.int64)
     dist = np.empty(max(0, n - 1))
     route = np.empty(max(0, n - 1))
@@ -552,54 +541,49 @@ def _tree_metrics(co, vpar, sqrt):  # type: ignore[no-untyped-def]  # pragma: no
 
 
 @numba.njit(cache=True, nogil=True)
-def _consecutive_lcas(vpar):  # type: ignore[no-untyped-def]  # pragma: no cover
+def _consecutive_lcas(vpar, work):  # type: ignore[no-untyped-def]  # pragma: no cover
     """lca[i]: the lowest common ancestor of visits i and i + 1 in the visit tree
     (vpar: each visit's parent, -1 for the root, visit 0; parents come first).
 
-    Tarjan's offline algorithm (1979) in one depth-first walk: a finished visit
-    points toward its parent (path halving), so it leads to its deepest unfinished
-    ancestor; when a visit finishes, the lca with an already finished neighbour in
-    visit order is where that neighbour leads. Near-linear time, no table per visit.
+    Tarjan's offline algorithm (1979) in one depth-first walk along first-child /
+    next-sibling links: a finished visit points toward its parent (path halving),
+    so it leads to its deepest unfinished ancestor; when a visit finishes, its lca
+    with a finished neighbour in visit order is where that neighbour leads.
+    Near-linear time; work: (3, n) scratch of any integer type (int32 is faster).
     """
     n = vpar.shape[0]
     lca = np.empty(max(0, n - 1), dtype=np.int64)
     if n < 2:
         return lca
-    start = np.zeros(n + 1, dtype=np.int64)  # children of visit u: child[start[u]:start[u + 1]]
-    for i in range(1, n):
-        start[vpar[i] + 1] += 1
+    first, sib, up = work[0], work[1], work[2]
+    first[:n] = -1
+    for i in range(n - 1, 0, -1):
+        p = vpar[i]
+        sib[i] = first[p]
+        first[p] = i
     for i in range(n):
-        start[i + 1] += start[i]
-    nxt = start[:n].copy()
-    child = np.empty(n - 1, dtype=np.int64)
-    for i in range(1, n):
-        child[nxt[vpar[i]]] = i
-        nxt[vpar[i]] += 1
-    up = np.arange(n)  # itself while unfinished
-    stack = np.empty(n, dtype=np.int64)  # the walk's visits; nxt[level]: its next child
-    top = 0
-    stack[0] = 0
-    nxt[0] = start[0]
-    while top >= 0:
-        u = stack[top]
-        c = nxt[top]
-        if c < start[u + 1]:
-            nxt[top] = c + 1
-            top += 1
-            stack[top] = child[c]
-            nxt[top] = start[child[c]]
-            continue
+        up[i] = i  # itself while unfinished
+    u = 0
+    while first[u] >= 0:
+        u = first[u]
+    while True:  # u: finished
         for w in (u - 1, u + 1):
-            if 0 <= w < n and up[w] != w:  # w finished
+            if 0 <= w < n and up[w] != w:
                 r = w
                 while up[up[r]] != up[r]:
                     up[r] = up[up[r]]
                     r = up[r]
                 lca[min(u, w)] = up[r]
-        top -= 1
-        if top >= 0:
-            up[u] = stack[top]
-    return lca
+        if u == 0:
+            return lca
+        p = vpar[u]
+        up[u] = p
+        if sib[u] >= 0:
+            u = sib[u]
+            while first[u] >= 0:
+                u = first[u]
+        else:
+            u = p
 
 
 @numba.njit(cache=True, nogil=True)
