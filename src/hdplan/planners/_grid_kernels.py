@@ -6,13 +6,16 @@ to Python during the search, so :func:`hdplan.planners.astar.plan_astar` and
 stay for lazy sensing. Cells are flat C-order ids; the neighbours of a cell come in
 :func:`hdplan.grid.neighbour_offsets` order, the heap orders entries by the same
 keys as the Python tuples ((f, h, generation) for A*, (h, generation) for BF, all
-distinct), and every float is computed by the same operations in the same order
-(:func:`hdplan.grid.distance`, g + step, the route lengths of the visit tree), so
+distinct, so any heap pops them in the same order), and every float is computed by
+the same operations in the same order (:func:`hdplan.grid.distance`, g + step, the
+route lengths of the visit tree; S_lb, S_route and P rounded as ``math.fsum``), so
 the results are identical: the tests compare both paths on seeded maps.
 
-Memory: up to 26 bytes per grid cell reached (g, parent, flags; zeroed pages are
-mapped only when written) and a padded copy of the grid (1 byte per cell).
-Compiled once and cached on disk (``cache=True``).
+Memory: per grid cell reached 17 bytes for A* (g, the parent's visit index, the
+cell's own, state bits; 5 for BF; pages are mapped only when written, so a short
+search in a large grid touches little), 16 per visit (about 70 more while the
+metrics are computed), and a padded copy of the grid (1 byte per cell). Index arrays
+are int32 below 2^31 cells. Compiled once and cached on disk (``cache=True``).
 """
 
 from __future__ import annotations
