@@ -6,19 +6,22 @@ to Python during the search, so :func:`hdplan.planners.astar.plan_astar` and
 stay for lazy sensing. Cells are flat C-order ids; the neighbours of a cell come in
 :func:`hdplan.grid.neighbour_offsets` order, the heap orders entries by the same
 keys as the Python tuples ((f, h, generation) for A*, (h, generation) for BF, all
-distinct), and every float is computed by the same operations in the same order
-(:func:`hdplan.grid.distance`, g + step, the route lengths of the visit tree), so
+distinct, so any heap pops them in the same order), and every float is computed by
+the same operations in the same order (:func:`hdplan.grid.distance`, g + step, the
+route lengths of the visit tree; S_lb, S_route and P rounded as ``math.fsum``), so
 the results are identical: the tests compare both paths on seeded maps.
 
-Memory: up to 26 bytes per grid cell reached (g, parent, flags; zeroed pages are
-mapped only when written) and a padded copy of the grid (1 byte per cell).
-Compiled once and cached on disk (``cache=True``).
+Memory: per grid cell reached 17 bytes for A* (g, the parent's visit index, the
+cell's own, state bits; 5 for BF; pages are mapped only when written, so a short
+search in a large grid touches little), 16 per visit (about 70 more while the
+metrics are computed), and a padded copy of the grid (1 byte per cell). Index arrays
+are int32 below 2^31 cells. Compiled once and cached on disk (``cache=True``).
 """
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numba
 import numpy as np
@@ -37,8 +40,8 @@ _STATUS = {
     SUCCESS: Status.SUCCESS,
     EXPANSION_LIMIT: Status.EXPANSION_LIMIT,
 }
-# A* cell states (bits).
-_SEEN, _CLOSED = 1, 2
+# Cell states (bits; BF: SEEN only). VISITED: its first visit is recorded.
+_SEEN, _CLOSED, _VISITED = 1, 2, 4
 
 
 class GridSearch(NamedTuple):
@@ -51,6 +54,7 @@ class GridSearch(NamedTuple):
       expansions: Number of expansions.
       S_lb: Sum of d(v_i, v_i+1) over consecutive visits (math.fsum).
       S_route: Sum of the visit-tree routes between consecutive visits (math.fsum).
+      P: The path's length (:func:`hdplan.grid.path_length`; 0 without success).
     """
 
     status: Status
@@ -59,6 +63,7 @@ class GridSearch(NamedTuple):
     expansions: int
     S_lb: float
     S_route: float
+    P: float
 
 
 def search(planner: str, occ: npt.NDArray[np.bool_], problem: Problem) -> GridSearch:
@@ -68,13 +73,35 @@ def search(planner: str, occ: npt.NDArray[np.bool_], problem: Problem) -> GridSe
     g = _Geometry(occ, problem.start, problem.goal)
     cc, limit = problem.corner_cutting, problem.max_expansions
     limit = -1 if limit is None else limit
+    # Per padded cell (pages mapped when first written: a short search in a large grid
+    # touches little memory): the parent's visit index, the state bits and, for A*,
+    # g and the cell's own visit index. Visits: at most one per Free cell (+ start).
+    size = g.occ.shape[0]
+    index = np.int32 if size < 2**31 else np.int64
+    pvis = np.empty(size, dtype=index)
+    state = np.zeros(size, dtype=np.uint8)
+    visits = np.empty(size - int(np.count_nonzero(g.occ)) + 1, dtype=np.int64)
+    vpar = np.empty_like(visits)
+    geometry = g.packed
     if planner == "astar":
-        found = _astar(g.occ, g.shape, g.deltas, g.costs, g.boxes, g.box_n, g.start, g.goal,
-                       g.goal_coords, cc, limit, LENGTH_TOL, LENGTH_TOL * 1e-3)  # fmt: skip
+        g_cost, vis = np.empty(size), np.empty(size, dtype=index)
+        found = _astar(geometry, g.costs, cc, limit, LENGTH_TOL, LENGTH_TOL * 1e-3,
+                       g_cost, pvis, vis, state, visits, vpar)  # fmt: skip
     else:
-        found = _bf(g.occ, g.shape, g.deltas, g.boxes, g.box_n, g.start, g.goal,
-                    g.goal_coords, cc, limit)  # fmt: skip
-    return _finish(g, *found)
+        found = _bf(geometry, cc, limit, pvis, state, visits, vpar)
+    status, n_visits, expansions = found
+    ids, path, s_lb, s_route, length = _finish(
+        status == SUCCESS, visits[:n_visits], vpar[:n_visits], pvis, g.goal, g.shape, g.sqrt
+    )
+    return GridSearch(
+        status=_STATUS[int(status)],
+        path=path,
+        visits=ids,
+        expansions=int(expansions),
+        S_lb=float(s_lb),
+        S_route=float(s_route),
+        P=float(length),
+    )
 
 
 class _Geometry:
@@ -86,14 +113,13 @@ class _Geometry:
         # of the padded grid, and the search needs no bounds tests (outside is Obs).
         padded = np.ones(tuple(n + 2 for n in occ.shape), dtype=np.bool_)
         padded[(slice(1, -1),) * m] = occ
-        self.padded_shape = padded.shape
         self.occ = padded.reshape(-1)
         self.shape = np.asarray(padded.shape, dtype=np.int64)
         strides = np.ones(m, dtype=np.int64)
         for k in range(m - 2, -1, -1):
             strides[k] = strides[k + 1] * self.shape[k + 1]
-        self.strides = strides
         offs = neighbour_offsets_array(m).astype(np.int64)
+        self.offsets = offs
         self.deltas = offs @ strides
         self.costs = np.asarray(offset_costs(m), dtype=np.float64)
         # The box cells of each move other than its two ends (the corner rule), as deltas.
@@ -117,30 +143,13 @@ class _Geometry:
         self.goal_coords = np.asarray(goal, dtype=np.int64) + 1
         self.sqrt = np.sqrt(np.arange(m + 1, dtype=np.float64))
 
-    def unpad(self, flat: npt.NDArray[np.int64]) -> npt.NDArray[np.int64]:
-        """Padded flat ids as flat ids of the grid itself."""
-        coords = np.unravel_index(flat, self.padded_shape)
-        inner = tuple(n - 2 for n in self.padded_shape)
-        return np.asarray(np.ravel_multi_index(tuple(c - 1 for c in coords), inner), dtype=np.int64)
-
-
-def _finish(
-    g: _Geometry,
-    status: int,
-    path: npt.NDArray[np.int64],
-    visits: npt.NDArray[np.int64],
-    vpar: npt.NDArray[np.int64],
-    expansions: int,
-) -> GridSearch:
-    dist, route = _visit_metrics(visits, vpar, g.shape, g.sqrt)
-    return GridSearch(
-        status=_STATUS[int(status)],
-        path=g.unpad(path),
-        visits=g.unpad(visits),
-        expansions=int(expansions),
-        S_lb=math.fsum(dist.tolist()),
-        S_route=math.fsum(route.tolist()) if len(visits) >= 2 else 0.0,
-    )
+    @property
+    def packed(self) -> tuple[Any, ...]:
+        """The kernels' geometry argument: the padded grid (flat), its shape, the
+        neighbours' flat-id deltas and offsets, the corner rule's box deltas and their
+        number per move, start and goal (padded flat ids), the goal's padded cell."""
+        return (self.occ, self.shape, self.deltas, self.offsets, self.boxes, self.box_n,
+                self.start, self.goal, self.goal_coords)  # fmt: skip
 
 
 # -- compiled parts -------------------------------------------------------------------
@@ -218,6 +227,61 @@ def _pop(f, h, c, v, n):  # type: ignore[no-untyped-def]  # pragma: no cover
     f[pos], h[pos], c[pos], v[pos] = fi, hi, ci, vi
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _row_less(H, i, j):  # type: ignore[no-untyped-def]  # pragma: no cover
+    if H[i, 0] != H[j, 0]:
+        return H[i, 0] < H[j, 0]
+    if H[i, 1] != H[j, 1]:
+        return H[i, 1] < H[j, 1]
+    return H[i, 2] < H[j, 2]
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _row_push(H, n, fi, hi, ci, vi):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """:func:`_push` on a heap of rows (f, h, generation, cell) of one float64 array,
+    one row a move (the known-grid kernels: 1.5x faster than four arrays on maze512).
+    Generations and cell ids are integers below 2^53, exact as floats."""
+    pos = n
+    while pos > 0:
+        up = (pos - 1) >> 1
+        fu = H[up, 0]
+        if fi < fu or (fi == fu and (hi < H[up, 1] or (hi == H[up, 1] and ci < H[up, 2]))):
+            H[pos, 0], H[pos, 1], H[pos, 2], H[pos, 3] = fu, H[up, 1], H[up, 2], H[up, 3]
+            pos = up
+        else:
+            break
+    H[pos, 0], H[pos, 1], H[pos, 2], H[pos, 3] = fi, hi, ci, vi
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _row_pop(H, n):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """:func:`_pop` on a heap of rows."""
+    n -= 1
+    if n == 0:
+        return
+    fi, hi, ci, vi = H[n, 0], H[n, 1], H[n, 2], H[n, 3]
+    pos = 0
+    while True:
+        a = 2 * pos + 1
+        if a >= n:
+            break
+        s = a + 1 if a + 1 < n and _row_less(H, a + 1, a) else a
+        fs = H[s, 0]
+        if fs < fi or (fs == fi and (H[s, 1] < hi or (H[s, 1] == hi and H[s, 2] < ci))):
+            H[pos, 0], H[pos, 1], H[pos, 2], H[pos, 3] = fs, H[s, 1], H[s, 2], H[s, 3]
+            pos = s
+        else:
+            break
+    H[pos, 0], H[pos, 1], H[pos, 2], H[pos, 3] = fi, hi, ci, vi
+
+
+@numba.njit(cache=True, nogil=True)
+def _grow_rows(a: np.ndarray) -> np.ndarray:  # pragma: no cover
+    out = np.empty((2 * a.shape[0], a.shape[1]), dtype=a.dtype)
+    out[: a.shape[0]] = a
+    return out
+
+
 @numba.njit(cache=True, nogil=True)
 def _grow_f(a: np.ndarray) -> np.ndarray:  # pragma: no cover
     out = np.empty(2 * a.shape[0], dtype=a.dtype)
@@ -226,249 +290,379 @@ def _grow_f(a: np.ndarray) -> np.ndarray:  # pragma: no cover
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _neighbour(p, k, deltas, occ, boxes, box_n, corner_cutting):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """Flat id of neighbour k of p if the robot may step there, else -1 (padded grid)."""
-    n = p + deltas[k]
-    if occ[n]:
-        return -1
-    if not corner_cutting:
-        for j in range(box_n[k]):
-            if occ[p + boxes[k, j]]:
-                return -1
-    return n
+def _cut(p, k, occ, boxes, box_n):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Whether the corner rule forbids move k from p: a cell of its box is Obs."""
+    for j in range(box_n[k]):
+        if occ[p + boxes[k, j]]:
+            return True
+    return False
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _h(n, shape, goal_coords, nc, diff):  # type: ignore[no-untyped-def]  # pragma: no cover
-    _decode(n, shape, nc)
-    for a in range(shape.shape[0]):
-        diff[a] = nc[a] - goal_coords[a]
+def _to_goal(p, shape, goal_coords, out):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """out = the cell of flat id p minus the goal cell."""
+    for k in range(shape.shape[0] - 1, -1, -1):
+        out[k] = p % shape[k] - goal_coords[k]
+        p //= shape[k]
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _h_step(dp, offsets, k, diff):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """d(n, goal) of the neighbour k of a cell that lies dp from the goal."""
+    for a in range(dp.shape[0]):
+        diff[a] = dp[a] + offsets[k, a]
     return _metric(diff)
 
 
 @numba.njit(cache=True, nogil=True)
-def _trace(parent: np.ndarray, goal: int) -> np.ndarray:  # pragma: no cover
-    n = 1
-    i = goal
-    while parent[i] > 0:
-        i = parent[i] - 1
-        n += 1
-    out = np.empty(n, dtype=np.int64)
-    i = goal
-    for k in range(n - 1, -1, -1):
-        out[k] = i
-        i = parent[i] - 1
-    return out
+def _start(start, shape, goal_coords, h_key):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """The heap of rows (key f, key h, generation; cell) holding the start with f =
+    d(start, goal) and h = that too (h_key) or 0, and two cell buffers."""
+    m = shape.shape[0]
+    dp = np.empty(m, dtype=np.int64)
+    diff = np.empty(m, dtype=np.int64)
+    _to_goal(start, shape, goal_coords, diff)
+    h0 = _metric(diff)
+    heap = np.empty((1024, 4))
+    heap[0, 0], heap[0, 1], heap[0, 2], heap[0, 3] = h0, h0 if h_key else 0.0, 0.0, start
+    return heap, dp, diff
 
 
 @numba.njit(cache=True, nogil=True)
 def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
-    occ,
-    shape,
-    deltas,
+    geometry,
     costs,
-    boxes,
-    box_n,
-    start,
-    goal,
-    goal_coords,
     corner_cutting,
     max_expansions,
     tol,
     tol_improve,
+    g,
+    pvis,
+    vis,
+    state,
+    visits,
+    vpar,
 ):
-    size = occ.shape[0]
-    m = shape.shape[0]
-    # Zeroed (or unread) until a cell is reached, so the OS maps the pages lazily: a
-    # short search in a large grid touches little memory. Ids are stored plus one.
-    g = np.empty(size)  # read only where state has SEEN
-    parent = np.zeros(size, dtype=np.int64)  # parent + 1; 0: none
-    state = np.zeros(size, dtype=np.uint8)  # SEEN | CLOSED
-    visit_index = np.zeros(size, dtype=np.int64)  # visit + 1; 0: not visited
-    visits = np.empty(1024, dtype=np.int64)
-    vpar = np.empty(1024, dtype=np.int64)
-    n_visits = 0
-    hf = np.empty(1024)
-    hh = np.empty(1024)
-    hc = np.empty(1024, dtype=np.int64)
-    hv = np.empty(1024, dtype=np.int64)
-    nc = np.empty(m, dtype=np.int64)
-    diff = np.empty(m, dtype=np.int64)
-    counter = 0
-    h0 = _h(start, shape, goal_coords, nc, diff)
+    """A*; fills visits/vpar (flat ids, parent visit) and returns (status, visits,
+    expansions). geometry: :attr:`_Geometry.packed`; g, pvis, vis: read only where state
+    says SEEN / VISITED."""
+    occ, shape, deltas, offsets, boxes, box_n, start, goal, goal_coords = geometry
+    heap, dp, diff = _start(start, shape, goal_coords, True)
     g[start] = 0.0
+    pvis[start] = -1
     state[start] = _SEEN
-    hf[0], hh[0], hc[0], hv[0] = h0, h0, counter, start
-    counter += 1
+    counter = 1
     n_heap = 1
+    n_visits = 0
     status = NO_PATH
     expansions = 0
-    path = np.empty(0, dtype=np.int64)
     while n_heap > 0:
         if max_expansions >= 0 and expansions >= max_expansions:
             status = EXPANSION_LIMIT
             break
-        f, hp, p = hf[0], hh[0], hv[0]
-        _pop(hf, hh, hc, hv, n_heap)
+        f, hp, p = heap[0, 0], heap[0, 1], np.int64(heap[0, 3])
+        _row_pop(heap, n_heap)
         n_heap -= 1
-        if state[p] & _CLOSED or f > g[p] + hp + tol:
+        sp = state[p]
+        if sp & _CLOSED or f > g[p] + hp + tol:
             continue
-        state[p] |= _CLOSED
         expansions += 1
-        if visit_index[p] == 0:
-            if n_visits == visits.shape[0]:
-                visits = _grow_f(visits)
-                vpar = _grow_f(vpar)
-            visit_index[p] = n_visits + 1
-            visits[n_visits] = p
-            vpar[n_visits] = visit_index[parent[p] - 1] - 1 if parent[p] > 0 else -1
+        if sp & _VISITED:
+            me = vis[p]
+        else:
+            me = n_visits
+            vis[p] = me
+            visits[me] = p
+            vpar[me] = pvis[p]
             n_visits += 1
+        state[p] = sp | _CLOSED | _VISITED
         if p == goal:
             status = SUCCESS
-            path = _trace(parent, goal)
             break
         gp = g[p]
+        _to_goal(p, shape, goal_coords, dp)
         for k in range(deltas.shape[0]):
-            n = _neighbour(p, k, deltas, occ, boxes, box_n, corner_cutting)
-            if n < 0:
+            n = p + deltas[k]
+            if occ[n]:
+                continue
+            if not corner_cutting and _cut(p, k, occ, boxes, box_n):
                 continue
             gn = gp + costs[k]
-            if state[n] & _SEEN and g[n] <= gn + tol_improve:
+            sn = state[n]
+            if sn & _SEEN and g[n] <= gn + tol_improve:
                 continue
             g[n] = gn
-            parent[n] = p + 1
-            state[n] = _SEEN  # re-opens an improved CLOSED cell
-            hn = _h(n, shape, goal_coords, nc, diff)
-            if n_heap == hf.shape[0]:
-                hf, hh, hc, hv = _grow_f(hf), _grow_f(hh), _grow_f(hc), _grow_f(hv)
-            _push(hf, hh, hc, hv, n_heap, gn + hn, hn, counter, n)
+            pvis[n] = me
+            state[n] = (sn & _VISITED) | _SEEN  # re-opens an improved CLOSED cell
+            hn = _h_step(dp, offsets, k, diff)
+            if n_heap == heap.shape[0]:
+                heap = _grow_rows(heap)
+            _row_push(heap, n_heap, gn + hn, hn, counter, n)
             counter += 1
             n_heap += 1
-    return status, path, visits[:n_visits].copy(), vpar[:n_visits].copy(), expansions
+    return status, n_visits, expansions
 
 
 @numba.njit(cache=True, nogil=True)
-def _bf(  # type: ignore[no-untyped-def]  # pragma: no cover
-    occ,
-    shape,
-    deltas,
-    boxes,
-    box_n,
-    start,
-    goal,
-    goal_coords,
-    corner_cutting,
-    max_expansions,
-):
-    size = occ.shape[0]
-    m = shape.shape[0]
-    parent = np.zeros(size, dtype=np.int64)  # parent + 1; 0: none (pages mapped lazily)
-    seen = np.zeros(size, dtype=np.bool_)
-    visit_index = np.zeros(size, dtype=np.int64)  # visit + 1
-    visits = np.empty(1024, dtype=np.int64)
-    vpar = np.empty(1024, dtype=np.int64)
-    n_visits = 0
-    hf = np.empty(1024)
-    hh = np.zeros(1024)
-    hc = np.empty(1024, dtype=np.int64)
-    hv = np.empty(1024, dtype=np.int64)
-    nc = np.empty(m, dtype=np.int64)
-    diff = np.empty(m, dtype=np.int64)
-    counter = 0
-    seen[start] = True
-    hf[0], hc[0], hv[0] = _h(start, shape, goal_coords, nc, diff), counter, start
-    counter += 1
+def _bf(geometry, corner_cutting, max_expansions, pvis, state, visits, vpar):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Best-first; as :func:`_astar` (state: SEEN only; the goal is the last visit)."""
+    occ, shape, deltas, offsets, boxes, box_n, start, goal, goal_coords = geometry
+    heap, dp, diff = _start(start, shape, goal_coords, False)
+    pvis[start] = -1
+    state[start] = _SEEN
+    counter = 1
     n_heap = 1
+    n_visits = 0
     status = NO_PATH
-    path = np.empty(0, dtype=np.int64)
     while status == NO_PATH and n_heap > 0:
         if max_expansions >= 0 and n_visits >= max_expansions:
             status = EXPANSION_LIMIT
             break
-        p = hv[0]
-        _pop(hf, hh, hc, hv, n_heap)
+        p = np.int64(heap[0, 3])
+        _row_pop(heap, n_heap)
         n_heap -= 1
-        if n_visits == visits.shape[0]:
-            visits = _grow_f(visits)
-            vpar = _grow_f(vpar)
-        visit_index[p] = n_visits + 1
-        visits[n_visits] = p
-        vpar[n_visits] = visit_index[parent[p] - 1] - 1 if parent[p] > 0 else -1
+        me = n_visits
+        visits[me] = p
+        vpar[me] = pvis[p]
         n_visits += 1
+        _to_goal(p, shape, goal_coords, dp)
         for k in range(deltas.shape[0]):
-            n = _neighbour(p, k, deltas, occ, boxes, box_n, corner_cutting)
-            if n < 0 or seen[n]:
+            n = p + deltas[k]
+            if occ[n] or state[n]:
                 continue
-            seen[n] = True
-            parent[n] = p + 1
+            if not corner_cutting and _cut(p, k, occ, boxes, box_n):
+                continue
+            state[n] = _SEEN
+            pvis[n] = me
             if n == goal:
                 status = SUCCESS
-                path = _trace(parent, goal)
                 break
-            if n_heap == hf.shape[0]:
-                hf, hh, hc, hv = _grow_f(hf), _grow_f(hh), _grow_f(hc), _grow_f(hv)
-            _push(hf, hh, hc, hv, n_heap, _h(n, shape, goal_coords, nc, diff), 0.0, counter, n)
+            if n_heap == heap.shape[0]:
+                heap = _grow_rows(heap)
+            _row_push(heap, n_heap, _h_step(dp, offsets, k, diff), 0.0, counter, n)
             counter += 1
             n_heap += 1
     expansions = n_visits
     if status == SUCCESS:  # the goal is the last visit
-        if n_visits == visits.shape[0]:
-            visits = _grow_f(visits)
-            vpar = _grow_f(vpar)
         visits[n_visits] = goal
-        vpar[n_visits] = visit_index[parent[goal] - 1] - 1
+        vpar[n_visits] = pvis[goal]
         n_visits += 1
-    return status, path, visits[:n_visits].copy(), vpar[:n_visits].copy(), expansions
+    return status, n_visits, expansions
+
+
+@numba.njit(cache=True, nogil=True)
+def _finish(success, visits, vpar, pvis, goal, shape, sqrt):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """From a search's visits (padded flat ids): their flat ids in the grid itself, the
+    path's (start..goal through the parents' visits; empty without success), S_lb,
+    S_route and the path's length, as hdplan computes them."""
+    co = _coords(visits, shape)
+    work = np.empty((3, visits.shape[0]), dtype=pvis.dtype)  # int32 below 2^31 cells
+    dist, route = _tree_metrics(co, vpar, sqrt, work)
+    ids = _unpadded(co, shape)
+    n = 0
+    if success:
+        n = 1
+        i = goal
+        while pvis[i] >= 0:
+            i = visits[pvis[i]]
+            n += 1
+    path = np.empty(n, dtype=np.int64)
+    i = goal
+    for k in range(n - 1, -1, -1):
+        path[k] = i
+        if k > 0:
+            i = visits[pvis[i]]
+    pco = _coords(path, shape)
+    steps = np.empty(max(0, n - 1))
+    for k in range(n - 1):
+        changed = 0
+        for a in range(pco.shape[1]):
+            if pco[k, a] != pco[k + 1, a]:
+                changed += 1
+        steps[k] = sqrt[changed]
+    return ids, _unpadded(pco, shape), _fsum(dist), _fsum(route), _fsum(steps)
+
+
+@numba.njit(cache=True, nogil=True)
+def _coords(ids, shape):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """(n, m) cells of flat C-order ids."""
+    m = shape.shape[0]
+    out = np.empty((ids.shape[0], m), dtype=np.int64)
+    for i in range(ids.shape[0]):
+        x = ids[i]
+        for k in range(m - 1, -1, -1):
+            out[i, k] = x % shape[k]
+            x //= shape[k]
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _unpadded(co, shape):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Flat ids in the grid inside the one-cell border of cells co of the padded grid."""
+    out = np.empty(co.shape[0], dtype=np.int64)
+    for i in range(co.shape[0]):
+        x = 0
+        for k in range(co.shape[1]):
+            x = x * (shape[k] - 2) + co[i, k] - 1
+        out[i] = x
+    return out
 
 
 @numba.njit(cache=True, nogil=True)
 def _visit_metrics(visits, vpar, shape, sqrt):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """d(v_i, v_i+1) and the visit-tree route v_i -> v_i+1, as hdplan computes them."""
-    n = visits.shape[0]
-    m = shape.shape[0]
+    """d(v_i, v_i+1) and the visit-tree route v_i -> v_i+1, as hdplan computes them.
+
+    visits: flat ids in a grid of this shape; vpar: each visit's parent visit (-1:
+    the root, visit 0)."""
+    work = np.empty((3, visits.shape[0]), dtype=np.int64)
+    return _tree_metrics(_coords(visits, shape), vpar, sqrt, work)
+
+
+@numba.njit(cache=True, nogil=True)
+def _tree_metrics(co, vpar, sqrt, work):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """:func:`_visit_metrics` of the visits' cells co (n, m); work: as for
+    :func:`_consecutive_lcas`."""
+    n, m = co.shape
     cost = np.zeros(n)
-    depth = np.zeros(n, dtype=np.int64)
-    a = np.empty(m, dtype=np.int64)
-    b = np.empty(m, dtype=np.int64)
-    diff = np.empty(m, dtype=np.int64)
     for i in range(1, n):
-        j = vpar[i]
-        _decode(visits[i], shape, a)
-        _decode(visits[j], shape, b)
+        p = vpar[i]
         changed = 0
         for k in range(m):
-            if a[k] != b[k]:
+            if co[i, k] != co[p, k]:
                 changed += 1
-        cost[i] = cost[j] + sqrt[changed]
-        depth[i] = depth[j] + 1
-    # Skew-binary jump pointers (Myers 1983), one per visit: the lca of two visits in
-    # O(log depth) steps without a lifting table. A jump's depth depends on the depth
-    # alone, so two visits of equal depth jump to equal depths.
-    par = vpar.copy()
-    jump = np.zeros(n, dtype=np.int64)
-    if n > 0:
-        par[0] = 0  # the root is its own parent and jump
-    for i in range(1, n):
-        p = par[i]
-        q = jump[p]
-        jump[i] = jump[q] if depth[p] - depth[q] == depth[q] - depth[jump[q]] else p
+        cost[i] = cost[p] + sqrt[changed]
+    lca = _consecutive_lcas(vpar, work)
+    diff = np.empty(m, dtype=np.int64)
     dist = np.empty(max(0, n - 1))
     route = np.empty(max(0, n - 1))
     for i in range(n - 1):
-        _decode(visits[i], shape, a)
-        _decode(visits[i + 1], shape, b)
         for k in range(m):
-            diff[k] = a[k] - b[k]
+            diff[k] = co[i, k] - co[i + 1, k]
         dist[i] = _metric(diff)
-        x, y = i, i + 1
-        if depth[x] < depth[y]:
-            x, y = y, x
-        while depth[x] > depth[y]:
-            x = jump[x] if depth[jump[x]] >= depth[y] else par[x]
-        while x != y:
-            if jump[x] != jump[y]:
-                x, y = jump[x], jump[y]
-            else:
-                x, y = par[x], par[y]
-        route[i] = cost[i] + cost[i + 1] - 2.0 * cost[x]
+        route[i] = cost[i] + cost[i + 1] - 2.0 * cost[lca[i]]
     return dist, route
+
+
+@numba.njit(cache=True, nogil=True)
+def _consecutive_lcas(vpar, work):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """lca[i]: the lowest common ancestor of visits i and i + 1 in the visit tree
+    (vpar: each visit's parent, -1 for the root, visit 0; parents come first).
+
+    Tarjan's offline algorithm (1979) in one depth-first walk along first-child /
+    next-sibling links: a finished visit points toward its parent (path halving),
+    so it leads to its deepest unfinished ancestor; when a visit finishes, its lca
+    with a finished neighbour in visit order is where that neighbour leads.
+    Near-linear time; work: (3, n) scratch of any integer type (int32 is faster).
+    """
+    n = vpar.shape[0]
+    lca = np.empty(max(0, n - 1), dtype=np.int64)
+    if n < 2:
+        return lca
+    first, sib, up = work[0], work[1], work[2]
+    first[:n] = -1
+    for i in range(n - 1, 0, -1):
+        p = vpar[i]
+        sib[i] = first[p]
+        first[p] = i
+    for i in range(n):
+        up[i] = i  # itself while unfinished
+    u = 0
+    while first[u] >= 0:
+        u = first[u]
+    while True:  # u: finished
+        for w in (u - 1, u + 1):
+            if 0 <= w < n and up[w] != w:
+                r = w
+                while up[up[r]] != up[r]:
+                    up[r] = up[up[r]]
+                    r = up[r]
+                lca[min(u, w)] = up[r]
+        if u == 0:
+            return lca
+        p = vpar[u]
+        up[u] = p
+        if sib[u] >= 0:
+            u = sib[u]
+            while first[u] >= 0:
+                u = first[u]
+        else:
+            u = p
+
+
+@numba.njit(cache=True, nogil=True)
+def _fsum(xs):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """math.fsum of an array of finite floats: the exact sum, rounded once (half to
+    even), as math.fsum rounds it (tests compare the two on hard cases).
+
+    The sum is kept exact as an integer count of 2^-1074 (the least subnormal) in
+    32-bit limbs held in int64 (carries propagated every 2^28 terms): each term adds
+    its 53-bit mantissa, shifted by its exponent, to three limbs. NaN if a term is
+    not finite."""
+    bits = xs.view(np.int64)
+    acc = np.zeros(_LIMBS, dtype=np.int64)
+    for i in range(bits.shape[0]):
+        b = bits[i]
+        e = (b >> 52) & 0x7FF
+        mant = b & 0xFFFFFFFFFFFFF
+        if e == 0x7FF:
+            return np.nan
+        if e:  # normal: (2^52 + fraction) * 2^(e - 1075)
+            mant |= 1 << 52
+            e -= 1
+        k, r = e >> 5, e & 31
+        lo = (mant & 0xFFFFFFFF) << r
+        hi = (mant >> 32) << r
+        c0, c1, c2 = lo & 0xFFFFFFFF, (lo >> 32) + (hi & 0xFFFFFFFF), hi >> 32
+        if b < 0:
+            acc[k] -= c0
+            acc[k + 1] -= c1
+            acc[k + 2] -= c2
+        else:
+            acc[k] += c0
+            acc[k + 1] += c1
+            acc[k + 2] += c2
+        if (i & 0xFFFFFFF) == 0xFFFFFFF:
+            _carry(acc)
+    _carry(acc)
+    sign = 1.0
+    if acc[-1] < 0:
+        sign = -1.0
+        acc = -acc
+        _carry(acc)
+    t = _LIMBS - 1
+    while t >= 0 and acc[t] == 0:
+        t -= 1
+    if t < 0:
+        return 0.0
+    top = 31
+    while (acc[t] >> top) & 1 == 0:
+        top -= 1
+    high = 32 * t + top  # the highest bit set
+    if high <= 52:  # exact
+        v = 0
+        for k in range(t, -1, -1):
+            v = (v << 32) | acc[k]
+        return sign * math.ldexp(float(v), -1074)
+    mant = 0
+    for pos in range(high, high - 53, -1):
+        mant = (mant << 1) | ((acc[pos >> 5] >> (pos & 31)) & 1)
+    g = high - 53
+    guard = (acc[g >> 5] >> (g & 31)) & 1
+    sticky = (acc[g >> 5] & ((1 << (g & 31)) - 1)) != 0
+    for k in range(g >> 5):
+        sticky = sticky or acc[k] != 0
+    if guard and (sticky or mant & 1):
+        mant += 1
+    return sign * math.ldexp(float(mant), high - 52 - 1074)
+
+
+_LIMBS = 72  # 2^-1074 .. 2^1024 and room for the carries
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _carry(acc):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Limbs 0..-2 into [0, 2^32), the rest carried up (the last keeps the sign)."""
+    for k in range(acc.shape[0] - 1):
+        c = acc[k] >> 32
+        acc[k] -= c << 32
+        acc[k + 1] += c
