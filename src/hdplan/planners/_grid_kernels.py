@@ -183,51 +183,6 @@ def _metric(diff: np.ndarray) -> float:  # pragma: no cover
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _less(f: np.ndarray, h: np.ndarray, c: np.ndarray, i: int, j: int) -> bool:  # pragma: no cover
-    if f[i] != f[j]:
-        return f[i] < f[j]
-    if h[i] != h[j]:
-        return h[i] < h[j]
-    return c[i] < c[j]
-
-
-@numba.njit(cache=True, nogil=True, inline="always")
-def _push(f, h, c, v, n, fi, hi, ci, vi):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """Put entry (fi, hi, ci, vi) into the heap of n entries (room for n + 1)."""
-    pos = n
-    while pos > 0:
-        up = (pos - 1) >> 1
-        if fi < f[up] or (fi == f[up] and (hi < h[up] or (hi == h[up] and ci < c[up]))):
-            f[pos], h[pos], c[pos], v[pos] = f[up], h[up], c[up], v[up]
-            pos = up
-        else:
-            break
-    f[pos], h[pos], c[pos], v[pos] = fi, hi, ci, vi
-
-
-@numba.njit(cache=True, nogil=True, inline="always")
-def _pop(f, h, c, v, n):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """Remove the top of the heap of n entries (it is read before); n - 1 remain."""
-    n -= 1
-    if n == 0:
-        return
-    fi, hi, ci, vi = f[n], h[n], c[n], v[n]
-    pos = 0
-    while True:
-        a = 2 * pos + 1
-        if a >= n:
-            break
-        b = a + 1
-        s = b if b < n and _less(f, h, c, b, a) else a
-        if f[s] < fi or (f[s] == fi and (h[s] < hi or (h[s] == hi and c[s] < ci))):
-            f[pos], h[pos], c[pos], v[pos] = f[s], h[s], c[s], v[s]
-            pos = s
-        else:
-            break
-    f[pos], h[pos], c[pos], v[pos] = fi, hi, ci, vi
-
-
-@numba.njit(cache=True, nogil=True, inline="always")
 def _row_less(H, i, j):  # type: ignore[no-untyped-def]  # pragma: no cover
     if H[i, 0] != H[j, 0]:
         return H[i, 0] < H[j, 0]
@@ -238,9 +193,11 @@ def _row_less(H, i, j):  # type: ignore[no-untyped-def]  # pragma: no cover
 
 @numba.njit(cache=True, nogil=True, inline="always")
 def _row_push(H, n, fi, hi, ci, vi):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """:func:`_push` on a heap of rows (f, h, generation, cell) of one float64 array,
-    one row a move (the known-grid kernels: 1.5x faster than four arrays on maze512).
-    Generations and cell ids are integers below 2^53, exact as floats."""
+    """Put entry (fi, hi, ci, vi) into the heap of n rows (room for n + 1).
+
+    A row is (f, h, generation, cell) of one float64 array, one row a move (1.5x
+    faster than four arrays on maze512); rows are ordered by f, then h, then
+    generation. Generations and cell ids are integers below 2^53, exact as floats."""
     pos = n
     while pos > 0:
         up = (pos - 1) >> 1
@@ -255,7 +212,7 @@ def _row_push(H, n, fi, hi, ci, vi):  # type: ignore[no-untyped-def]  # pragma: 
 
 @numba.njit(cache=True, nogil=True, inline="always")
 def _row_pop(H, n):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """:func:`_pop` on a heap of rows."""
+    """Remove the top row of the heap of n rows (it is read before); n - 1 remain."""
     n -= 1
     if n == 0:
         return

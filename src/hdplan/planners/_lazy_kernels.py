@@ -111,7 +111,8 @@ class _Workspace:
       prob: int64: GOAL_ID, CORNER_CUTTING, ASTAR, NDIM, the shape, the goal cell.
       fl: float: the two tolerances, the move costs (K).
       g, link (parent node, first-visit index + 1), vis (node, visit index of its
-        parent), heap_f (f, h), heap_i (generation, node): per node, visit, entry.
+        parent), heap (rows f, h, generation, node; float64, :func:`G._row_push`): per
+        node, visit, entry.
     """
 
     def __init__(self, planner: str, problem: Problem, sensor: Sensor) -> None:
@@ -144,11 +145,11 @@ class _Workspace:
         self.link = np.zeros((n, 2), dtype=np.int64)
         self.link[0, 0] = -1  # the root has no parent
         self.vis = np.zeros((1024, 2), dtype=np.int64)
-        self.heap_f = np.zeros((1024, 2))
-        self.heap_i = np.zeros((1024, 2), dtype=np.int64)
+        self.heap = np.zeros((1024, 4))
         h0 = G._metric(np.subtract(problem.start, problem.goal, dtype=np.int64))
-        # The heap's keys: (f, h, generation) for A*, (h, 0, generation) for BF.
-        self.heap_f[0] = h0, h0 if planner == "astar" else 0.0
+        # The heap's keys: (f, h, generation) for A*, (h, 0, generation) for BF; the
+        # start is generation 0, node 0.
+        self.heap[0, :2] = h0, h0 if planner == "astar" else 0.0
         self.st[HEAP], self.st[COUNTER] = 1, 1
         self.st[LIMIT] = -1 if problem.max_expansions is None else problem.max_expansions
         sensor.flat_store().reserve_room(k)
@@ -164,10 +165,8 @@ class _Workspace:
         n = len(self.nodes.keys)
         if n > len(self.g):
             self.g, self.link = grown(self.g, n), _grown_rows(self.link, n)
-        if st[HEAP] + k > len(self.heap_f):
-            size = 2 * (int(st[HEAP]) + k)
-            self.heap_f = _grown_rows(self.heap_f, size)
-            self.heap_i = _grown_rows(self.heap_i, size)
+        if st[HEAP] + k > len(self.heap):
+            self.heap = _grown_rows(self.heap, 2 * (int(st[HEAP]) + k))
         if st[VISITS] + 2 > len(self.vis):
             self.vis = _grown_rows(self.vis, 2 * len(self.vis))
         self._build()
@@ -177,7 +176,7 @@ class _Workspace:
         self.args = (
             self.work, self.table, self.prob, self.fl,
             s.slots, s.keys, s.states, s.count, nd.slots, nd.keys, nd.states, nd.count,
-            self.g, self.link, self.vis, self.heap_f, self.heap_i,
+            self.g, self.link, self.vis, self.heap,
             self.checker.ints, self.checker.floats, self.checker.qpos,
         )  # fmt: skip
 
@@ -245,13 +244,13 @@ def _views(work, table, prob):  # type: ignore[no-untyped-def]  # pragma: no cov
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _room(st, k, s_keys, s_slots, s_count, n_slots, n_count, g, heap_f, vis):  # type: ignore[no-untyped-def]  # pragma: no cover
+def _room(st, k, s_keys, s_slots, s_count, n_slots, n_count, g, heap, vis):  # type: ignore[no-untyped-def]  # pragma: no cover
     """Whether every array has room for one more expansion."""
     if s_count[0] + k > s_keys.shape[0] or 2 * (s_count[0] + k) > s_slots.shape[0]:
         return False
     if n_count[0] + k > g.shape[0] or 2 * (n_count[0] + k) > n_slots.shape[0]:
         return False
-    return st[HEAP] + k <= heap_f.shape[0] and st[VISITS] + 2 <= vis.shape[0]
+    return st[HEAP] + k <= heap.shape[0] and st[VISITS] + 2 <= vis.shape[0]
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -350,7 +349,7 @@ def _visit(node, st, link, vis):  # type: ignore[no-untyped-def]  # pragma: no c
 @numba.njit(cache=True, nogil=True)
 def _search(  # type: ignore[no-untyped-def]  # pragma: no cover
     work, table, prob, fl, s_slots, s_keys, s_states, s_count,
-    n_slots, n_keys, n_states, n_count, g, link, vis, heap_f, heap_i, ck_ints, ck_floats, qpos,
+    n_slots, n_keys, n_states, n_count, g, link, vis, heap, ck_ints, ck_floats, qpos,
 ):  # fmt: skip
     """A* or BF (prob[ASTAR]) until it must sense (SENSE), needs room (ROOM) or ends
     (DONE, st[STATUS]). BF: start != goal; on success the goal is its last visit.
@@ -359,7 +358,6 @@ def _search(  # type: ignore[no-untyped-def]  # pragma: no cover
     st, nb, pend, obs, ans, rec, pcells, coords, offsets, boxes, box_n, shape, goal = _views(
         work, table, prob
     )
-    hf, hh, hc, hv = heap_f[:, 0], heap_f[:, 1], heap_i[:, 0], heap_i[:, 1]
     k_all, goal_id, cc = offsets.shape[0], prob[GOAL_ID], prob[CORNER_CUTTING] != 0
     astar = prob[ASTAR] != 0
     tol, tol_improve, costs = fl[0], fl[1], fl[2:]
@@ -375,10 +373,10 @@ def _search(  # type: ignore[no-untyped-def]  # pragma: no cover
             if st[CLOCK_EVERY] > 0 and e % st[CLOCK_EVERY] == 0 and st[CLOCKED] != e + 1:
                 st[CLOCKED] = e + 1
                 return CLOCK  # Python reads the clock, then calls again
-            if not _room(st, k_all, s_keys, s_slots, s_count, n_slots, n_count, g, heap_f, vis):
+            if not _room(st, k_all, s_keys, s_slots, s_count, n_slots, n_count, g, heap, vis):
                 return ROOM
-            f, hp, p = hf[0], hh[0], hv[0]
-            G._pop(hf, hh, hc, hv, st[HEAP])
+            f, hp, p = heap[0, 0], heap[0, 1], int(heap[0, 3])
+            G._row_pop(heap, st[HEAP])
             st[HEAP] -= 1
             if astar and (n_states[p] & _CLOSED or f > g[p] + hp + tol):
                 continue  # a stale heap entry
@@ -425,8 +423,8 @@ def _search(  # type: ignore[no-untyped-def]  # pragma: no cover
             if astar:
                 g[j] = gn
                 n_states[j] = 0  # re-opens an improved CLOSED node
-                G._push(hf, hh, hc, hv, st[HEAP], gn + hn, hn, st[COUNTER], j)
+                G._row_push(heap, st[HEAP], gn + hn, hn, st[COUNTER], j)
             else:
-                G._push(hf, hh, hc, hv, st[HEAP], hn, 0.0, st[COUNTER], j)
+                G._row_push(heap, st[HEAP], hn, 0.0, st[COUNTER], j)
             st[COUNTER] += 1
             st[HEAP] += 1
