@@ -46,7 +46,7 @@ import numpy as np
 
 from hdplan.api import plan
 from hdplan.grid import path_length
-from hdplan.planners import astar, bf, hdi
+from hdplan.planners import astar, bf, compiled, hdi
 from hdplan.planners.base import Problem
 from hdplan.reproduce.bench import bare_collision_loop, best_of
 from hdplan.reproduce.maze import load_maze
@@ -197,7 +197,6 @@ def lazy_grid_row(lev: int, planner: str, repeat: int, plain: bool) -> None:
     scene = target.scene
     assert scene is not None and scene.path is not None
     loop = bare_collision_loop(scene.path, scene.joint_names)
-    module = {"astar": astar, "bf": bf}[planner]
     fn = {"astar": astar.plan_astar, "bf": bf.plan_bf}[planner]
     spent: list[float] = [0.0, 0]
 
@@ -232,12 +231,12 @@ def lazy_grid_row(lev: int, planner: str, repeat: int, plain: bool) -> None:
     ok = same(r, r_pyw) and s_pyw.sensed == sensor.sensed
     c_py, same_py = math.nan, "-"
     if plain:
-        saved = module.lazy_flat
-        module.lazy_flat = lambda problem, sensor: False
+        saved = compiled.lazy_flat
+        compiled.lazy_flat = lambda problem, sensor: False
         try:
             c_py, (r_py, s_py) = cpu_best_of(1, lambda: run("plain"))
         finally:
-            module.lazy_flat = saved
+            compiled.lazy_flat = saved
         ok = ok and same(r, r_py) and s_py.sensed == sensor.sensed
     same_py = str(ok)
     say(
@@ -288,7 +287,7 @@ def bench_grid(repeat: int, plain: bool) -> None:
             return path_length([tuple(int(x) for x in c) for c in m.traceback(g)])
 
         t_mcp, p_mcp = cpu_best_of(repeat, mcp)
-        for planner, module in (("astar", astar), ("bf", bf)):
+        for planner in ("astar", "bf"):
 
             def run(planner: str = planner, grid: Any = grid, s: Any = s, g: Any = g) -> PlanResult:
                 return plan(grid, s, g, planner=planner, eager=True)
@@ -296,12 +295,12 @@ def bench_grid(repeat: int, plain: bool) -> None:
             t_k, r_k = cpu_best_of(repeat, run)
             t_py, same_py = math.nan, "-"
             if plain:
-                saved = module.known_grid
-                module.known_grid = lambda problem, sensor: None
+                saved = compiled.known_grid
+                compiled.known_grid = lambda problem, sensor: None
                 try:
                     t_py, r_py = cpu_best_of(1, run)
                 finally:
-                    module.known_grid = saved
+                    compiled.known_grid = saved
                 same_py = str(same(r_k, r_py))
             say(
                 f"    {name:15s} {planner:7s} {t_k:9.3f}  {t_py:14.3f}  {t_mcp:6.3f}"

@@ -21,7 +21,7 @@ import pytest
 
 from hdplan import native_checks
 from hdplan.jointgrid import cell_centres
-from hdplan.planners import astar, bf
+from hdplan.planners import astar, bf, compiled
 from hdplan.planners.base import Problem
 from hdplan.scene import Scene
 from hdplan.sensing import Sensor
@@ -122,7 +122,7 @@ def test_lazy_kernel_checking_itself_matches_python_paths(
     the kernel checking cells itself, the kernel asking the world through Python,
     and the plain Python loop give the same result, the same sensed cells in the
     same order and the same check counts (the sensor's and the world's)."""
-    module, spec = (astar, astar.ASTAR) if planner == "astar" else (bf, bf.BF)
+    spec = astar.ASTAR if planner == "astar" else bf.BF
     target = load_target(None, resolution=5)
     problems = [
         Problem(target.world.shape, target.start, target.goal),
@@ -141,7 +141,7 @@ def test_lazy_kernel_checking_itself_matches_python_paths(
                 else:
                     m.setattr(world, "compiled_checker", lambda: None)
                 if path == "plain":
-                    m.setattr(module, "lazy_flat", lambda problem, sensor: False)
+                    m.setattr(compiled, "lazy_flat", lambda problem, sensor: False)
                 sensor = Sensor(world)
                 result = spec.run(problem, sensor)
             assert (sensor.store is not None) == (path != "plain")

@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 import hdplan
-from hdplan.planners import hdi
+from hdplan.planners import compiled, hdi
 from hdplan.result import PlanResult, Status
 
 SHAPES = [(32, 32), (14, 14, 14), (6, 6, 6, 6)]
@@ -83,9 +83,7 @@ def test_known_grid_kernel_matches_python_loop(
     planner: str, shape: tuple[int, ...], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """A*/BF on a known grid through numba: the same result as the Python heap loop."""
-    from hdplan.planners import astar, bf
 
-    module = astar if planner == "astar" else bf
     statuses = set()
     for seed in range(SEEDS):
         occ, start, goal = _problem(seed, shape)
@@ -93,7 +91,7 @@ def test_known_grid_kernel_matches_python_loop(
         kw = dict(planner=planner, eager=True, corner_cutting=seed % 2 == 0, max_expansions=limit)
         fast = hdplan.plan(occ, start, goal, **kw)
         with monkeypatch.context() as m:
-            m.setattr(module, "known_grid", lambda problem, sensor: None)
+            m.setattr(compiled, "known_grid", lambda problem, sensor: None)
             plain = hdplan.plan(occ, start, goal, **kw)
         assert _fields(fast) == _fields(plain), (seed, kw)
         statuses.add(fast.status)
@@ -113,7 +111,7 @@ def test_lazy_kernel_matches_python_loop(
     from hdplan.planners.base import Problem
     from hdplan.sensing import Sensor
 
-    module, spec = (astar, astar.ASTAR) if planner == "astar" else (bf, bf.BF)
+    spec = astar.ASTAR if planner == "astar" else bf.BF
     statuses = set()
     for seed in range(SEEDS):
         occ, start, goal = _problem(seed, shape)
@@ -125,7 +123,7 @@ def test_lazy_kernel_matches_python_loop(
             sensor = Sensor(world)
             with monkeypatch.context() as m:
                 if not flat:
-                    m.setattr(module, "lazy_flat", lambda problem, sensor: False)
+                    m.setattr(compiled, "lazy_flat", lambda problem, sensor: False)
                 result = spec.run(problem, sensor)
             assert (sensor.store is not None) == flat  # the flat path ran, or did not
             runs.append((_fields(result), world.asked, world.calls, sensor.sensed))
@@ -149,13 +147,13 @@ def test_lazy_kernel_on_a_sensor_that_knows_cells(monkeypatch: pytest.MonkeyPatc
         Problem(occ.shape, goal, goal),
         Problem(occ.shape, start, goal, max_expansions=0),
     ]
-    for module, spec in ((astar, astar.ASTAR), (bf, bf.BF)):
+    for spec in (astar.ASTAR, bf.BF):
         runs = []
         for flat in (True, False):
             sensor = Sensor(ArrayWorld(occ))
             with monkeypatch.context() as m:
                 if not flat:
-                    m.setattr(module, "lazy_flat", lambda problem, sensor: False)
+                    m.setattr(compiled, "lazy_flat", lambda problem, sensor: False)
                 results = [_fields(spec.run(p, sensor)) for p in problems]
             runs.append((results, sensor.sensed, sensor.checks))
         assert runs[0] == runs[1], spec.name
@@ -172,7 +170,7 @@ def test_lazy_kernel_time_limit(planner: str, monkeypatch: pytest.MonkeyPatch) -
     from hdplan.sensing import Sensor
     from hdplan.world import ArrayWorld
 
-    module, spec = (astar, astar.ASTAR) if planner == "astar" else (bf, bf.BF)
+    spec = astar.ASTAR if planner == "astar" else bf.BF
     occ, start, goal = _problem(2, (20, 20, 20))
     free = Problem(occ.shape, start, goal)
     past = dataclasses.replace(free, time_limit=1e-9)
@@ -180,7 +178,7 @@ def test_lazy_kernel_time_limit(planner: str, monkeypatch: pytest.MonkeyPatch) -
     for flat in (True, False):
         with monkeypatch.context() as m:
             if not flat:
-                m.setattr(module, "lazy_flat", lambda problem, sensor: False)
+                m.setattr(compiled, "lazy_flat", lambda problem, sensor: False)
             sensor = Sensor(ArrayWorld(occ))
             runs.append((_fields(spec.run(past, sensor)), sensor.checks))
     assert runs[0] == runs[1]

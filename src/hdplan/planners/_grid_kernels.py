@@ -272,9 +272,12 @@ def _h_step(dp, offsets, k, diff):  # type: ignore[no-untyped-def]  # pragma: no
 
 
 @numba.njit(cache=True, nogil=True)
-def _start(start, shape, goal_coords, h_key):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """The heap of rows (key f, key h, generation; cell) holding the start with f =
-    d(start, goal) and h = that too (h_key) or 0, and two cell buffers."""
+def _start(start, shape, goal_coords, h_key, pvis, state):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """The start seen, with no parent, and the heap of rows (key f, key h, generation;
+    cell) holding it with f = d(start, goal) and h = that too (h_key) or 0; and two
+    cell buffers."""
+    pvis[start] = -1
+    state[start] = _SEEN
     m = shape.shape[0]
     dp = np.empty(m, dtype=np.int64)
     diff = np.empty(m, dtype=np.int64)
@@ -304,10 +307,8 @@ def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
     expansions). geometry: :attr:`_Geometry.packed`; g, pvis, vis: read only where state
     says SEEN / VISITED."""
     occ, shape, deltas, offsets, boxes, box_n, start, goal, goal_coords = geometry
-    heap, dp, diff = _start(start, shape, goal_coords, True)
+    heap, dp, diff = _start(start, shape, goal_coords, True, pvis, state)
     g[start] = 0.0
-    pvis[start] = -1
-    state[start] = _SEEN
     counter = 1
     n_heap = 1
     n_visits = 0
@@ -364,9 +365,7 @@ def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
 def _bf(geometry, corner_cutting, max_expansions, pvis, state, visits, vpar):  # type: ignore[no-untyped-def]  # pragma: no cover
     """Best-first; as :func:`_astar` (state: SEEN only; the goal is the last visit)."""
     occ, shape, deltas, offsets, boxes, box_n, start, goal, goal_coords = geometry
-    heap, dp, diff = _start(start, shape, goal_coords, False)
-    pvis[start] = -1
-    state[start] = _SEEN
+    heap, dp, diff = _start(start, shape, goal_coords, False, pvis, state)
     counter = 1
     n_heap = 1
     n_visits = 0

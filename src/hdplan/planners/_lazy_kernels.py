@@ -52,7 +52,7 @@ _CLOSED = 1
 
 def search(planner: str, problem: Problem, sensor: Sensor) -> Trace:
     """A* (``planner="astar"``) or BF (``"bf"``, start != goal) on a lazy sensor whose
-    cells have flat ids (:func:`hdplan.planners.base.lazy_flat` says when)."""
+    cells have flat ids (:func:`hdplan.planners.compiled.lazy_flat` says when)."""
     budget = Budget(problem, wrap_up=0.2)  # as the Python loops
     ws = _Workspace(planner, problem, sensor)
     st, pend, ans, pcells, args = ws.st, ws.pend, ws.ans, ws.pcells, ws.args

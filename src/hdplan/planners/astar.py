@@ -7,20 +7,17 @@ import itertools
 from typing import Any
 
 from hdplan.grid import LENGTH_TOL, Cell, distance, neighbour_steps
-from hdplan.planners import _grid_kernels, _lazy_kernels
 from hdplan.planners.base import (
     Budget,
     Options,
     PlannerSpec,
     Problem,
     Trace,
-    known_grid,
-    known_grid_trace,
-    lazy_flat,
     straight_lower_bound,
     trace_back,
     tree_route_total,
 )
+from hdplan.planners.compiled import compiled_search
 from hdplan.result import PlanResult, Status
 from hdplan.sensing import Sensor
 
@@ -38,13 +35,10 @@ def search_astar(problem: Problem, sensor: Sensor, options: Options) -> Trace:
     rule is kept). Ties in f prefer the lower h (deeper node), then generation order.
     Cells are sensed when generated (lazily) unless the sensor is eager.
     """
+    compiled = compiled_search("astar", problem, sensor)  # the same search, compiled
+    if compiled is not None:
+        return compiled
     start, goal = problem.start, problem.goal
-    occ = known_grid(problem, sensor)
-    if occ is not None:  # the whole grid is known: the compiled loop, the same search
-        k = _grid_kernels.search("astar", occ, problem)
-        return known_grid_trace(k, k.visits, problem.shape)
-    if lazy_flat(problem, sensor):  # lazy, on flat ids: compiled, back to Python to sense
-        return _lazy_kernels.search("astar", problem, sensor)
     per = problem.periods  # () unless an axis is circular (hdplan.grid)
     budget = Budget(problem, wrap_up=0.2)  # S_route: the tree of every visit
     counter = itertools.count()

@@ -9,7 +9,7 @@ import numbers
 import operator
 import time
 from collections.abc import Callable, Mapping, Sequence
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -24,9 +24,6 @@ from hdplan.grid import (
 )
 from hdplan.result import FlatCells, PlanResult, Status
 from hdplan.sensing import Sensor
-
-if TYPE_CHECKING:  # the kernels' module loads numba: only its result type is needed here
-    from hdplan.planners._grid_kernels import GridSearch
 
 
 @dataclasses.dataclass(frozen=True)
@@ -365,62 +362,6 @@ class Budget:
             self.stopped = Status.TIME_LIMIT
             return True
         return False
-
-
-def known_grid(problem: Problem, sensor: Sensor) -> np.ndarray | None:
-    """The occupancy grid a compiled known-grid search may run on, else None.
-
-    The kernels (:mod:`hdplan.planners._grid_kernels`) need the whole grid known
-    (an eager sensor), no time limit (they do not look at the clock) and no circular
-    axis (their neighbours do not wrap); a Problem
-    field they do not know (a movement rule added later) sends the search to the
-    Python loop, which always applies.
-    """
-    occ = sensor.occupancy
-    if occ is None or problem.time_limit is not None or any(problem.periodic):
-        return None
-    if {f.name for f in dataclasses.fields(problem)} != _KERNEL_FIELDS:
-        return None
-    return occ
-
-
-def lazy_flat(problem: Problem, sensor: Sensor) -> bool:
-    """Whether the compiled lazy A*/BF (:mod:`hdplan.planners._lazy_kernels`) applies.
-
-    It needs a lazy sensor whose cells have int64 ids (:attr:`hdplan.Sensor.can_go_flat`)
-    and no circular axis (its neighbours do not wrap), and knows the Problem fields of
-    :func:`known_grid`; anything else goes to the Python loop.
-    """
-    return (
-        sensor.occupancy is None
-        and sensor.can_go_flat
-        and not any(problem.periodic)
-        and not sensor.periods
-        and {f.name for f in dataclasses.fields(problem)} == _KERNEL_FIELDS
-    )
-
-
-_KERNEL_FIELDS = {
-    "shape", "start", "goal", "corner_cutting", "max_expansions", "time_limit", "periodic"
-}  # fmt: skip
-
-
-def known_grid_trace(found: GridSearch, visited: np.ndarray, shape: tuple[int, ...]) -> Trace:
-    """The trace of a compiled known-grid search (:mod:`hdplan.planners._grid_kernels`).
-
-    Its path is also its motion. visited: flat ids of the expanded nodes.
-    """
-    path = cells_of(found.path, shape)
-    return Trace(
-        status=found.status,
-        path=path,
-        motion=path,
-        visited=FlatCells(visited, shape) if len(visited) else (),
-        expansions=found.expansions,
-        S_lb=found.S_lb,
-        S_route=found.S_route,
-        P=found.P,
-    )
 
 
 def cells_of(flat: np.ndarray, shape: tuple[int, ...]) -> list[Cell]:

@@ -7,20 +7,17 @@ import itertools
 from typing import Any
 
 from hdplan.grid import Cell, distance, neighbours
-from hdplan.planners import _grid_kernels, _lazy_kernels
 from hdplan.planners.base import (
     Budget,
     Options,
     PlannerSpec,
     Problem,
     Trace,
-    known_grid,
-    known_grid_trace,
-    lazy_flat,
     straight_lower_bound,
     trace_back,
     tree_route_total,
 )
+from hdplan.planners.compiled import compiled_search
 from hdplan.result import PlanResult, Status
 from hdplan.sensing import Sensor
 
@@ -36,13 +33,10 @@ def search_bf(problem: Problem, sensor: Sensor, options: Options) -> Trace:
     Cells are sensed when generated (lazily) unless the sensor is eager.
     Ties in h are broken by generation order.
     """
+    compiled = compiled_search("bf", problem, sensor)  # the same search, compiled
+    if compiled is not None:
+        return compiled
     start, goal = problem.start, problem.goal
-    occ = known_grid(problem, sensor)
-    if occ is not None and start != goal:  # the whole grid known: the compiled loop
-        k = _grid_kernels.search("bf", occ, problem)
-        return known_grid_trace(k, k.visits[: k.expansions], problem.shape)
-    if start != goal and lazy_flat(problem, sensor):  # compiled, back to Python to sense
-        return _lazy_kernels.search("bf", problem, sensor)
     per = problem.periods  # () unless an axis is circular (hdplan.grid)
     budget = Budget(problem, wrap_up=0.2)  # S_route: the tree of every visit
     counter = itertools.count()
