@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import pickle
 import shutil
 from pathlib import Path
 
@@ -79,6 +80,10 @@ def test_batch_equals_plain_loop(path: Path) -> None:
     small = q[:BATCH_THRESHOLD]
     np.testing.assert_array_equal(scene.in_collision_many(small), expected[:BATCH_THRESHOLD])
     np.testing.assert_array_equal([scene.in_collision(x) for x in q[:50]], expected[:50])
+    # A scene that has built its batch still pickles (Dask ships worlds to workers); the
+    # copy builds its own and answers the same.
+    copy = pickle.loads(pickle.dumps(scene))
+    np.testing.assert_array_equal(copy.in_collision_many(q), expected)
 
 
 def test_batch_handles_more_than_one_chunk(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

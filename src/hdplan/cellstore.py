@@ -19,6 +19,10 @@ import numba
 import numpy as np
 import numpy.typing as npt
 
+from hdplan import kernel_cache
+
+kernel_cache.install()  # numba's cache keyed on every kernel source (hdplan.kernel_cache)
+
 IdArray = npt.NDArray[np.int64]
 
 # States. Below PENDING: known. PENDING: reserved by the running reserve() call, its

@@ -44,8 +44,11 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
+from hdplan import kernel_cache
 from hdplan.batching import BATCH_THRESHOLD
 from hdplan.jointgrid import JointGrid, cell_centres
+
+kernel_cache.install()  # numba's cache keyed on every kernel source (hdplan.kernel_cache)
 
 if TYPE_CHECKING:
     import mujoco

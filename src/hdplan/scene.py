@@ -685,6 +685,13 @@ class Scene:
         mujoco.mj_collision(m, d)
         return bool(d.ncon > 0)
 
+    def __getstate__(self) -> dict[str, object]:
+        # MuJoCo's batch cannot be pickled: a copy (a Dask worker's, a deepcopy) builds
+        # its own on first use.
+        state = self.__dict__.copy()
+        state["_batch"] = state["_batch_qpos"] = state["_batch_ncon"] = None
+        return state
+
     def _batch_arrays(
         self, n: int = BATCH_SIZE
     ) -> tuple[mujoco.batch.Batch, RealArray, npt.NDArray[np.int32]]:

@@ -12,8 +12,11 @@ import numba
 import numpy as np
 import numpy.typing as npt
 
+from hdplan import kernel_cache
 from hdplan.cellstore import grown
 from hdplan.grid import Cell
+
+kernel_cache.install()  # numba's cache keyed on every kernel source (hdplan.kernel_cache)
 
 IntArray = npt.NDArray[np.intp]
 NodeArray = npt.NDArray[np.int32]

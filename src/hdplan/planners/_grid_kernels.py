@@ -27,8 +27,11 @@ import numba
 import numpy as np
 import numpy.typing as npt
 
+from hdplan import kernel_cache
 from hdplan.grid import LENGTH_TOL, neighbour_offsets_array, offset_costs
 from hdplan.result import Status
+
+kernel_cache.install()  # numba's cache keyed on every kernel source (hdplan.kernel_cache)
 
 if TYPE_CHECKING:  # base imports this module's result type the same way
     from hdplan.planners.base import Problem

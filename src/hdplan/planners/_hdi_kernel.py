@@ -26,12 +26,15 @@ import functools
 import numba
 import numpy as np
 
+from hdplan import kernel_cache
 from hdplan.cellstore import FREE, OBS, find_slot, lookup_one, reserve_many
 from hdplan.grid import move_cost, neighbour_offsets
 from hdplan.native_checks import ENABLED, MAX_CELLS, check_cells
 from hdplan.planners._grid_kernels import _metric
 from hdplan.planners._select_kernel import select
 from hdplan.tree import _move_anchor
+
+kernel_cache.install()  # numba's cache keyed on every kernel source (hdplan.kernel_cache)
 
 # What advance() stopped at (st[CODE]): an expansion made, its unknown neighbours
 # reserved (SENSE); a candidate is the goal (GOAL) or lowers c (LOWERED); OPEN is

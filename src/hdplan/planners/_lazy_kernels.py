@@ -26,6 +26,7 @@ import math
 import numba
 import numpy as np
 
+from hdplan import kernel_cache
 from hdplan.cellstore import FREE, OBS, CellStore, find_slot, grown, reserve_one
 from hdplan.grid import LENGTH_TOL, Cell, neighbour_offsets_array, offset_costs
 from hdplan.native_checks import ENABLED, MAX_CELLS, NO_CHECKER, check_cells
@@ -33,6 +34,8 @@ from hdplan.planners import _grid_kernels as G
 from hdplan.planners.base import Budget, Problem, Trace, cells_of
 from hdplan.result import Status
 from hdplan.sensing import Sensor
+
+kernel_cache.install()  # numba's cache keyed on every kernel source (hdplan.kernel_cache)
 
 # What a call returns.
 DONE, SENSE, ROOM, CLOCK = 0, 1, 2, 3

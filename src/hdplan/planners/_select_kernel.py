@@ -18,6 +18,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from hdplan import kernel_cache
+
+kernel_cache.install()  # numba's cache keyed on every kernel source (hdplan.kernel_cache)
+
 # Far above the rounding of route bounds (costs < 1e6 cells: rounding < 1e-9).
 _MARGIN = 1e-6
 # Parent steps tried before binary lifting in _route.
