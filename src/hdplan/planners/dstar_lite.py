@@ -36,6 +36,8 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
+import numpy as np
+
 from hdplan.errors import InvalidOption
 from hdplan.grid import (
     Cell,
@@ -46,6 +48,7 @@ from hdplan.grid import (
     offset_costs,
     segment_cells,
 )
+from hdplan.planners import _dstar_kernel as K
 from hdplan.planners.base import Budget, Options, PlannerSpec, Problem, Trace, option
 from hdplan.planners.straight import lookahead_free
 from hdplan.result import PlanResult, Status
@@ -102,14 +105,15 @@ def search_dstar_lite(problem: Problem, sensor: Sensor, options: DStarLiteOption
     Ties between successors of equal cost go to the first in
     :func:`hdplan.grid.neighbour_offsets` order; queue ties to the lower cell id.
     """
-    run = _DStarLite(problem, sensor, lookahead=options.lookahead, on_step=options.on_step)
+    kind = _CompiledDStarLite if compiled_applies(problem, sensor, options) else _DStarLite
+    run = kind(problem, sensor, lookahead=options.lookahead, on_step=options.on_step)
     status = run.drive()
     motion = [run.cell(i) for i in run.motion]
     return Trace(
         status=status,
         path=remove_loops(motion),
         motion=motion,
-        visited=[run.cell(i) for i in run.visited],
+        visited=[run.cell(i) for i in run.visited_ids()],
         expansions=run.expansions,
         hit_nodes=[run.cell(i) for i in run.hits],
     )
@@ -374,15 +378,14 @@ class _DStarLite:
     def drive(self) -> Status:
         """Sense, plan, step, until the goal, no path, or a limit."""
         self.sense_at(self.start)
-        self.rhs[self.goal] = 0
-        self.push(self.goal)
+        self.seed()
         self.compute()
         while True:
             if self.limit is not None:
                 return self.limit
             # The optimised loop may leave the start overconsistent: rhs(start) is
             # its cost (Fig. 4: no known path when rhs(s_start) is infinite).
-            cost = self.rhs.get(self.start, INF)
+            cost = self.start_cost()
             if self.on_step is not None:
                 self.on_step(self.start_cell, cost / SCALE)
             if cost == INF:
@@ -395,7 +398,7 @@ class _DStarLite:
             self.start = nxt
             self.start_cell = self.cell(nxt)
             self.motion.append(nxt)
-            self.visited[nxt] = None
+            self.visit(nxt)
             changed = self.sense_at(nxt)
             if changed:
                 # Fig. 4: k_m grows by h(s_last, s_start); s_last = s_start.
@@ -405,10 +408,27 @@ class _DStarLite:
                     self.hits.append(nxt)
                 self.compute()
 
+    def seed(self) -> None:
+        """rhs(goal) = 0, the goal queued (Fig. 4, Initialize)."""
+        self.rhs[self.goal] = 0
+        self.push(self.goal)
+
+    def start_cost(self) -> float:
+        """rhs of the robot's cell: its plan's cost (INF: none)."""
+        return self.rhs.get(self.start, INF)
+
+    def visit(self, i: int) -> None:
+        """Record cell i in N (first visits, in order)."""
+        self.visited[i] = None
+
+    def visited_ids(self) -> list[int]:
+        """The cells of N, in the order of their first visit."""
+        return list(self.visited)
+
     def sense_at(self, i: int) -> list[int]:
         """Sense around cell i; the cells believed Free until now that are Obs."""
         c = self.cell(i)
-        sensor, blocked = self.sensor, self.blocked
+        sensor = self.sensor
         nbrs = neighbours(c, self.per)
         sensor.sense(nbrs)
         pairs = list(zip([i + d for d, _, _ in self.moves_at(i)], nbrs, strict=True))
@@ -421,6 +441,12 @@ class _DStarLite:
                 pairs.append((self.id(s), s))
                 pairs += [(self.id(b), b) for b in box_cells(prev, s)] if not self.cc else []
                 prev = s
+        return self.learn(pairs)
+
+    def learn(self, pairs: list[tuple[int, Cell]]) -> list[int]:
+        """The cells of pairs (id, cell) believed Free until now that the sensor knows
+        are Obs, now believed Obs (in order, each once)."""
+        sensor, blocked = self.sensor, self.blocked
         changed = []
         for j, cj in pairs:
             if blocked.get(j) is False and sensor.known(cj) is True:
@@ -613,3 +639,169 @@ class _DStarLite:
                     rhs[s2] = self.min_rhs(s2)
                     self.update_vertex(s2)
                 self.update_vertex(u)
+
+
+def compiled_applies(problem: Problem, sensor: Sensor, options: DStarLiteOptions) -> bool:
+    """Whether the run takes the compiled search (:mod:`hdplan.planners._dstar_kernel`).
+
+    It needs no circular axis (its moves do not cross seams), no ``on_step`` hook
+    (which may look at or change the sensor between steps), a padded grid of at most
+    :data:`~hdplan.planners._dstar_kernel.MAX_CELLS` cells, and knows the Problem
+    fields of the A*/BF kernels (:mod:`hdplan.planners.compiled`); anything else runs
+    on the Python dicts, which always apply.
+    """
+    return (
+        options.on_step is None
+        and not problem.periods
+        and not sensor.periods
+        and math.prod(n + 2 for n in problem.shape) <= K.MAX_CELLS
+        and {f.name for f in dataclasses.fields(problem)} == _KERNEL_FIELDS
+    )
+
+
+_KERNEL_FIELDS = {
+    "shape", "start", "goal", "corner_cutting", "max_expansions", "time_limit", "periodic"
+}  # fmt: skip
+
+
+class _CompiledDStarLite(_DStarLite):
+    """The same run with g, rhs, the live keys and the belief in dense arrays over the
+    padded grid, and the search, the edge updates and the robot's next cell compiled
+    (:mod:`hdplan.planners._dstar_kernel`); the robot's loop and sensing as above.
+
+    ``bel`` is the flags array's buffer: the belief of a cell is its low two bits.
+    """
+
+    def __init__(
+        self, problem: Problem, sensor: Sensor, *, lookahead: int, on_step: StepHook | None
+    ) -> None:
+        super().__init__(problem, sensor, lookahead=lookahead, on_step=on_step)
+        m = problem.ndim
+        size = math.prod(self.padded)
+        self.vert = np.empty((size, 4), dtype=np.int64)
+        self.vert[:, K.G : K.RHS + 1] = K.INF
+        self.vert[:, K.K1] = -1
+        self.bel = bytearray(size)
+        flags = np.frombuffer(self.bel, dtype=np.uint8)
+        grid = flags.reshape(self.padded)
+        grid[...] = K.OBS  # outside the grid: Obs
+        inside = grid[tuple(slice(1, -1) for _ in range(m))]
+        occ = sensor.occupancy
+        inside[...] = K.UNKNOWN if occ is None else np.where(occ, K.OBS, K.UNKNOWN)
+        if occ is None:  # what the sensor knows already: read on first use
+            for c in sensor.sensed:
+                if sensor.known(c) is True:
+                    self.bel[self.id(c)] = K.OBS
+        self.flags = flags
+        width = max(1, max(map(len, self.boxes)))
+        self.table = np.zeros((len(self.delta), K.BOX + width), dtype=np.int64)
+        for k, (d, wk, box) in enumerate(self.moves):
+            self.table[k, : K.BOX + len(box)] = d, wk, len(box), *box
+        self.through_table = np.zeros((len(self.delta), 1 + len(self.delta)), dtype=np.int64)
+        for k, t in enumerate(self.through):
+            self.through_table[k, : 1 + len(t)] = len(t), *t
+        hw = [0, *(round(math.sqrt(k) * SCALE) for k in range(1, m + 1))]
+        self.geo = np.asarray(
+            [m, self.cc, max(self.w), *self.strides, *self.padded, *hw], dtype=np.int64
+        )
+        self.st = np.zeros(K.SC + 2 * m + 1, dtype=np.int64)
+        st = self.st
+        st[K.GOAL] = self.goal
+        st[K.LIMIT] = -1 if problem.max_expansions is None else problem.max_expansions
+        if self.budget.deadline is not None:
+            st[K.CLOCK_EVERY] = Budget.EXPANSIONS_PER_CHECK
+        self.heap = np.zeros((1024, 3), dtype=np.int64)
+        self.visits = np.zeros(size, dtype=np.int64)
+        self.visits[0] = self.start
+        st[K.N_VISITS] = 1
+        self.bel[self.start] |= K.VISITED
+
+    def _sync(self) -> None:
+        """The robot's cell and k_m into the kernels' state."""
+        st = self.st
+        if self.km >= 2**61:
+            raise OverflowError("D* Lite's k_m left the compiled search's integer range")
+        st[K.START], st[K.KM] = self.start, self.km
+        st[K.SC : K.SC + len(self.start_cell)] = self.start_cell
+
+    def _room(self, rows: int) -> None:
+        """Room for ``rows`` more heap rows (doubling)."""
+        n = int(self.st[K.HEAP_N])
+        if n + rows > len(self.heap):
+            heap = np.zeros((2 * (n + rows), 3), dtype=np.int64)
+            heap[:n] = self.heap[:n]
+            self.heap = heap
+
+    def seed(self) -> None:
+        self._sync()
+        self.vert[self.goal, K.RHS] = 0
+        self._room(1)
+        n = int(self.st[K.HEAP_N])
+        # g(goal) is INF and rhs(goal) 0: the key is (h + k_m, 0), as push().
+        k1 = self.h(self.start_cell, self.cell(self.goal)) + self.km
+        self.vert[self.goal, K.K1 :] = k1, 0
+        self.heap[n] = k1, 0, self.goal
+        self.st[K.HEAP_N] = n + 1
+
+    def start_cost(self) -> float:
+        r = int(self.vert[self.start, K.RHS])
+        return INF if r == K.INF else r
+
+    def visit(self, i: int) -> None:
+        if not self.bel[i] & K.VISITED:
+            self.bel[i] |= K.VISITED
+            n = int(self.st[K.N_VISITS])
+            self.visits[n] = i
+            self.st[K.N_VISITS] = n + 1
+
+    def visited_ids(self) -> list[int]:
+        return self.visits[: int(self.st[K.N_VISITS])].tolist()
+
+    def learn(self, pairs: list[tuple[int, Cell]]) -> list[int]:
+        # Python's belief reads the sensor for a cell not read yet; here the sensor's
+        # Obs cells are written as OBS when it learns them (it learns only cells of
+        # pairs), so that a first read in the kernels finds them.
+        bel, known = self.bel, self.sensor.known
+        changed = []
+        for j, cj in pairs:
+            b = bel[j] & K.BELIEF
+            if b != K.OBS and known(cj) is True:
+                bel[j] = (bel[j] & ~K.BELIEF) | K.OBS
+                if b == K.FREE:
+                    changed.append(j)
+        return changed
+
+    def best_successor(self, s: int) -> int:
+        best, _, _ = K.best_move(self.vert, self.flags, self.table, s)
+        assert best >= 0, "a finite g has a successor of finite g"
+        return int(best)
+
+    def update_edges(self, changed: list[int]) -> bool:
+        self._sync()
+        self._room(len(changed) * (len(self.delta) + 1))
+        hit = K.update_edges(
+            self.st, self.vert, self.flags, self.heap, self.table, self.through_table,
+            self.geo, np.asarray(changed, dtype=np.int64),
+        )  # fmt: skip
+        assert hit >= 0, "a finite g has a successor of finite g"
+        return bool(hit)
+
+    def compute(self) -> None:
+        self._sync()
+        st, budget = self.st, self.budget
+        while True:
+            code = K.compute(
+                st, self.vert, self.flags, self.heap, self.visits, self.table, self.geo
+            )
+            self.expansions = int(st[K.EXPANSIONS])
+            if code == K.ROOM:
+                self._room(len(self.delta) + 1)
+            elif code == K.CLOCK:
+                self.limit = budget.exceeded(self.expansions)
+                if self.limit is not None:
+                    return
+            elif code == K.LIMIT:
+                self.limit = Status.EXPANSION_LIMIT
+                return
+            else:
+                return
