@@ -8,6 +8,7 @@ rebuilt from it in ``reference.py`` (numpy and scipy only).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -19,6 +20,7 @@ import torus_reference as torus
 from conftest import BENCHMARKS
 from hdplan import Status, maps
 from hdplan.planners.base import Problem
+from hdplan.planners import dstar_lite
 from hdplan.planners.dstar_lite import plan_dstar_lite, remove_loops
 from hdplan.result import PlanResult
 from hdplan.sensing import Sensor
@@ -299,3 +301,102 @@ def test_on_circular_axes_every_plan_cost_equals_dijkstra_on_the_torus_belief(
             seams += any(abs(x - y) > 1 for x, y in zip(a, b, strict=True))
         outcomes.add(r.success)
     assert outcomes == {True, False} and seams > 0  # both outcomes, and seam crossings
+
+
+# -- the compiled search (planners/_dstar_kernel.py) is the Python one -------------------
+
+
+def _identity_problem(
+    seed: int, shape: tuple[int, ...]
+) -> tuple[np.ndarray, tuple[int, ...], tuple[int, ...]]:
+    """A seeded random map with Free start and goal far apart; every 5th walled across."""
+    rng = np.random.default_rng(seed)
+    occ = rng.random(shape) < rng.choice([0.15, 0.3, 0.45])
+    if seed % 5 == 0:  # a wall across the middle: no path
+        wall = [slice(None)] * len(shape)
+        wall[0] = slice(shape[0] // 2, shape[0] // 2 + 1)
+        occ[tuple(wall)] = True
+    start = tuple(int(rng.integers(0, n // 4 + 1)) for n in shape)
+    goal = tuple(int(n - 1 - rng.integers(0, n // 4 + 1)) for n in shape)
+    occ[start] = occ[goal] = False
+    return occ, start, goal
+
+
+def _fields(r: PlanResult) -> dict[str, object]:
+    d = dataclasses.asdict(r)
+    d.pop("wall_time")
+    return d
+
+
+@pytest.mark.parametrize("shape", [(32, 32), (14, 14, 14), (6, 6, 6, 6)], ids=["2d", "3d", "4d"])
+def test_compiled_search_matches_the_python_dicts(
+    shape: tuple[int, ...], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The compiled D* Lite against the Python one (``compiled_applies`` patched off):
+    the same result field by field (status, motion, path, visited in order,
+    expansions, hits, N, S, P, checks), the world asked about the same cells in the
+    same batches, the same cells sensed in order; both corner rules, lookahead 0/1/3,
+    expansion limits, eager and lazy sensors, maps without a path, a tiny first heap
+    (it grows) and a time limit far off (the kernel comes back to ask the clock)."""
+    statuses = set()
+    for seed in range(12):
+        occ, start, goal = _identity_problem(seed, shape)
+        problem = Problem(
+            shape, start, goal, corner_cutting=seed % 2 == 0,
+            max_expansions=[None, None, 40, None, 3, None][seed % 6],
+            time_limit=60.0 if seed % 4 == 1 else None,
+        )  # fmt: skip
+        eager, look = seed % 7 == 3, [0, 1, 3][seed % 3]
+        runs = []
+        for fast in (True, False):
+            world = ref.RecordingWorld(occ)
+            sensor = Sensor(world, eager=eager)
+            assert dstar_lite.compiled_applies(
+                problem, sensor, dstar_lite.DStarLiteOptions(lookahead=look)
+            )
+            with monkeypatch.context() as m:
+                if fast:
+                    m.setattr(dstar_lite._CompiledDStarLite, "HEAP_ROWS", 1 + seed % 3 * 40)
+                else:
+                    m.setattr(dstar_lite, "compiled_applies", lambda *a: False)
+                r = plan_dstar_lite(problem, sensor, lookahead=look)
+            runs.append((_fields(r), world.asked, world.calls, sensor.sensed))
+        assert runs[0] == runs[1], (seed, problem, look, eager)
+        statuses.add(runs[0][0]["status"])
+    assert {Status.SUCCESS, Status.NO_PATH, Status.EXPANSION_LIMIT} <= statuses
+
+
+def test_compiled_search_on_a_sensor_that_knows_cells(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A second run on a sensor that already knows cells (from a run with the other
+    corner rule), and a run from the goal: as the Python dicts."""
+    for seed in (1, 2, 3):
+        occ, start, goal = _identity_problem(seed, (20, 20, 20))
+        runs = []
+        for fast in (True, False):
+            sensor = Sensor(ArrayWorld(occ))
+            with monkeypatch.context() as m:
+                if not fast:
+                    m.setattr(dstar_lite, "compiled_applies", lambda *a: False)
+                first = plan_dstar_lite(Problem(occ.shape, start, goal, True), sensor)
+                again = plan_dstar_lite(Problem(occ.shape, goal, start, False), sensor)
+                home = plan_dstar_lite(Problem(occ.shape, goal, goal, False), sensor)
+            runs.append([_fields(r) for r in (first, again, home)] + [sensor.sensed])
+        assert runs[0] == runs[1], seed
+        assert runs[0][2]["status"] is Status.SUCCESS
+
+
+def test_the_python_dicts_run_where_the_kernel_does_not_apply() -> None:
+    """Circular axes, an on_step hook and grids beyond the dense arrays' bound take
+    the Python D* Lite (the kernel's moves do not cross seams, the hook may change
+    the sensor between steps)."""
+    occ = np.zeros((12, 12), dtype=bool)
+    opts = dstar_lite.DStarLiteOptions()
+    plain = Problem(occ.shape, (0, 0), (11, 11))
+    assert dstar_lite.compiled_applies(plain, Sensor(ArrayWorld(occ)), opts)
+    wrapped = Problem(occ.shape, (0, 0), (11, 11), periodic=(True, False))
+    sensor = Sensor(ArrayWorld(occ), periodic=(True, False))
+    assert not dstar_lite.compiled_applies(wrapped, sensor, opts)
+    hooked = dstar_lite.DStarLiteOptions(on_step=lambda cell, cost: None)
+    assert not dstar_lite.compiled_applies(plain, Sensor(ArrayWorld(occ)), hooked)
+    big = Problem((4096, 4096), (0, 0), (1, 1))
+    assert not dstar_lite.compiled_applies(big, Sensor(ArrayWorld(np.zeros((1, 1), bool))), opts)

@@ -51,7 +51,7 @@ from hdplan.grid import (
 from hdplan.planners import _dstar_kernel as K
 from hdplan.planners.base import Budget, Options, PlannerSpec, Problem, Trace, option
 from hdplan.planners.straight import lookahead_free
-from hdplan.result import PlanResult, Status
+from hdplan.result import FlatCells, PlanResult, Status
 from hdplan.sensing import Sensor
 
 INF = math.inf
@@ -113,7 +113,7 @@ def search_dstar_lite(problem: Problem, sensor: Sensor, options: DStarLiteOption
         status=status,
         path=remove_loops(motion),
         motion=motion,
-        visited=[run.cell(i) for i in run.visited_ids()],
+        visited=run.visited_cells(),
         expansions=run.expansions,
         hit_nodes=[run.cell(i) for i in run.hits],
     )
@@ -421,9 +421,9 @@ class _DStarLite:
         """Record cell i in N (first visits, in order)."""
         self.visited[i] = None
 
-    def visited_ids(self) -> list[int]:
+    def visited_cells(self) -> Sequence[Cell]:
         """The cells of N, in the order of their first visit."""
-        return list(self.visited)
+        return [self.cell(i) for i in self.visited]
 
     def sense_at(self, i: int) -> list[int]:
         """Sense around cell i; the cells believed Free until now that are Obs."""
@@ -672,6 +672,9 @@ class _CompiledDStarLite(_DStarLite):
     ``bel`` is the flags array's buffer: the belief of a cell is its low two bits.
     """
 
+    #: The heap's first room in rows (it doubles when short).
+    HEAP_ROWS = 1024
+
     def __init__(
         self, problem: Problem, sensor: Sensor, *, lookahead: int, on_step: StepHook | None
     ) -> None:
@@ -710,7 +713,7 @@ class _CompiledDStarLite(_DStarLite):
         st[K.LIMIT] = -1 if problem.max_expansions is None else problem.max_expansions
         if self.budget.deadline is not None:
             st[K.CLOCK_EVERY] = Budget.EXPANSIONS_PER_CHECK
-        self.heap = np.zeros((1024, 3), dtype=np.int64)
+        self.heap = np.zeros((self.HEAP_ROWS, 3), dtype=np.int64)
         self.visits = np.zeros(size, dtype=np.int64)
         self.visits[0] = self.start
         st[K.N_VISITS] = 1
@@ -754,8 +757,11 @@ class _CompiledDStarLite(_DStarLite):
             self.visits[n] = i
             self.st[K.N_VISITS] = n + 1
 
-    def visited_ids(self) -> list[int]:
-        return self.visits[: int(self.st[K.N_VISITS])].tolist()
+    def visited_cells(self) -> Sequence[Cell]:
+        # Padded ids to the grid's flat C-order ids, made tuples only when read.
+        ids = self.visits[: int(self.st[K.N_VISITS])]
+        coords = [(ids // s) % n - 1 for s, n in zip(self.strides, self.padded, strict=True)]
+        return FlatCells(np.ravel_multi_index(coords, self.problem.shape), self.problem.shape)
 
     def learn(self, pairs: list[tuple[int, Cell]]) -> list[int]:
         # Python's belief reads the sensor for a cell not read yet; here the sensor's
