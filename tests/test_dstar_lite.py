@@ -19,8 +19,8 @@ import reference as ref
 import torus_reference as torus
 from conftest import BENCHMARKS
 from hdplan import Status, maps
-from hdplan.planners.base import Problem
 from hdplan.planners import dstar_lite
+from hdplan.planners.base import Problem
 from hdplan.planners.dstar_lite import plan_dstar_lite, remove_loops
 from hdplan.result import PlanResult
 from hdplan.sensing import Sensor
@@ -398,5 +398,5 @@ def test_the_python_dicts_run_where_the_kernel_does_not_apply() -> None:
     assert not dstar_lite.compiled_applies(wrapped, sensor, opts)
     hooked = dstar_lite.DStarLiteOptions(on_step=lambda cell, cost: None)
     assert not dstar_lite.compiled_applies(plain, Sensor(ArrayWorld(occ)), hooked)
-    big = Problem((4096, 4096), (0, 0), (1, 1))
+    big = Problem((8192, 8192), (0, 0), (1, 1))  # 2^26 cells, padded more
     assert not dstar_lite.compiled_applies(big, Sensor(ArrayWorld(np.zeros((1, 1), bool))), opts)

@@ -11,7 +11,7 @@ sensing (:func:`update_edges`, with the plan test :meth:`blocks_plan
 Every cost is an integer (units of 2^-32 cell) in both, so the keys are the same
 numbers; infinity is :data:`INF`, and a sum with it stays :data:`INF` where the Python
 sum with ``math.inf`` does. The queue is a binary heap of rows (k1, k2, vertex);
-a row is live when it equals the vertex's live key (``vert[u, K1:]``), where the
+a row is live when it equals the vertex's live key (``vert[u, K1] - 1, vert[u, K2]``), where the
 Python loop asks for the very tuple stored in ``entry``. The two agree: a live key
 is always in the heap, and rows with the same values belong to one vertex and are
 interchangeable, so whichever of them comes first is processed with the same values
@@ -34,14 +34,17 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-#: The padded grids that get dense arrays (41 bytes a padded cell); larger ones run
+#: The padded grids that get dense arrays (41 bytes a padded cell, zeroed memory mapped
+#: where written: a short run in a large grid touches little); larger ones run
 #: on the Python dicts.
-MAX_CELLS = 2**23
+MAX_CELLS = 2**26
 #: Infinity of g, rhs and keys; finite values stay below 2^61.
 INF = 2**62
 # What compute() returns.
 DONE, ROOM, CLOCK, LIMIT = 0, 1, 2, 3
-# Columns of vert: g, rhs, the live key (K1 = -1: none).
+# Columns of vert: g and rhs (stored as INF - value: zeroed rows are INF), the live
+# key (stored as k1 + 1, k2; K1 = 0: none), so that the arrays start as zeroed
+# memory, mapped only where written.
 G, RHS, K1, K2 = range(4)
 # Belief (the low two bits of flags) and the other flag bits.
 UNKNOWN, FREE, OBS, BELIEF = 0, 1, 2, 3
@@ -59,6 +62,17 @@ DELTA, COST, NBOX, BOX = range(4)
 # geo: m, corner cutting, the largest move cost, then the padded strides (m), the
 # padded shape (m) and the metric's weights round(sqrt(k) * 2^32), k = 0..m.
 NDIM, CC, WMAX, STRIDES = range(4)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _get(vert, u, col):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """g (col G) or rhs (RHS) of u: stored as INF - value, so that zeroed memory is INF."""
+    return INF - vert[u, col]
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _put(vert, u, col, x):  # type: ignore[no-untyped-def]  # pragma: no cover
+    vert[u, col] = INF - x
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -152,14 +166,14 @@ def _pop(heap, n):  # type: ignore[no-untyped-def]  # pragma: no cover
 @numba.njit(cache=True, nogil=True)
 def _update_vertex(st, vert, heap, n, geo, u):  # type: ignore[no-untyped-def]  # pragma: no cover
     """UpdateVertex(u): its live key (pushed) when g != rhs, none otherwise; the new n."""
-    gu, ru = vert[u, G], vert[u, RHS]
+    gu, ru = _get(vert, u, G), _get(vert, u, RHS)
     if gu != ru:
         mu = gu if gu < ru else ru
         k1 = mu + _h(st, geo, u) + st[KM]
-        vert[u, K1], vert[u, K2] = k1, mu
+        vert[u, K1], vert[u, K2] = k1 + 1, mu
         _push(heap, n, k1, mu, u)
         return n + 1
-    vert[u, K1] = -1
+    vert[u, K1] = 0
     return n
 
 
@@ -170,7 +184,7 @@ def best_move(vert, flags, moves, s):  # type: ignore[no-untyped-def]  # pragma:
     best, best_v, best_k = -1, INF, -1
     for k in range(moves.shape[0]):
         t = s + moves[k, DELTA]
-        gt = vert[t, G]
+        gt = _get(vert, t, G)
         if gt == INF or _blocked(flags, t) or _box_blocked(flags, moves, k, s):
             continue
         v = moves[k, COST] + gt
@@ -192,20 +206,20 @@ def compute(st, vert, flags, heap, visits, moves, geo):  # type: ignore[no-untyp
             code = ROOM
             break
         t1, t2, u = heap[0, 0], heap[0, 1], heap[0, 2]
-        if vert[u, K1] != t1 or vert[u, K2] != t2:
+        if vert[u, K1] != t1 + 1 or vert[u, K2] != t2:
             _pop(heap, n)  # stale
             n -= 1
             continue
-        gs, rs = vert[s, G], vert[s, RHS]
+        gs, rs = _get(vert, s, G), _get(vert, s, RHS)
         ms = gs if gs < rs else rs
         mk = INF if ms == INF else ms + km
         if not (t1 < mk or (t1 == mk and t2 < ms) or rs > gs):
             break
-        gu, ru = vert[u, G], vert[u, RHS]
+        gu, ru = _get(vert, u, G), _get(vert, u, RHS)
         mu = gu if gu < ru else ru
         k1 = INF if mu == INF else mu + _h(st, geo, u) + km
         if t1 < k1 or (t1 == k1 and t2 < mu):  # k_old < k_new: U.Update(u, k_new)
-            vert[u, K1], vert[u, K2] = k1, mu
+            vert[u, K1], vert[u, K2] = k1 + 1, mu
             _sift_down(heap, n, k1, mu, u)
             continue
         e = st[EXPANSIONS]
@@ -227,35 +241,35 @@ def compute(st, vert, flags, heap, visits, moves, geo):  # type: ignore[no-untyp
         flags[u] = f | VISITED | G_SET
         _pop(heap, n)
         n -= 1
-        vert[u, K1] = -1
+        vert[u, K1] = 0
         if gu > ru:  # overconsistent: g(u) = rhs(u), relax the predecessors
-            vert[u, G] = ru
+            _put(vert, u, G, ru)
             for k in range(n_moves):
                 s2 = u + moves[k, DELTA]
                 v = moves[k, COST] + ru
-                if v >= vert[s2, RHS] or s2 == goal or _blocked(flags, s2):
+                if v >= _get(vert, s2, RHS) or s2 == goal or _blocked(flags, s2):
                     continue
                 if _box_blocked(flags, moves, k, u):
                     continue
-                vert[s2, RHS] = v
-                g2 = vert[s2, G]
+                _put(vert, s2, RHS, v)
+                g2 = _get(vert, s2, G)
                 if g2 != v:
                     m2 = g2 if g2 < v else v
                     k2 = m2 + _h(st, geo, s2) + km
-                    vert[s2, K1], vert[s2, K2] = k2, m2
+                    vert[s2, K1], vert[s2, K2] = k2 + 1, m2
                     _push(heap, n, k2, m2, s2)
                     n += 1
                 else:
-                    vert[s2, K1] = -1
+                    vert[s2, K1] = 0
         else:  # underconsistent: g(u) = inf, repair what came through u
-            vert[u, G] = INF
+            _put(vert, u, G, INF)
             for k in range(n_moves):
                 s2 = u + moves[k, DELTA]
-                if vert[s2, RHS] != moves[k, COST] + gu or s2 == goal or _blocked(flags, s2):
+                if _get(vert, s2, RHS) != moves[k, COST] + gu or s2 == goal or _blocked(flags, s2):
                     continue
                 if _box_blocked(flags, moves, k, u):
                     continue
-                vert[s2, RHS] = best_move(vert, flags, moves, s2)[1]
+                _put(vert, s2, RHS, best_move(vert, flags, moves, s2)[1])
                 n = _update_vertex(st, vert, heap, n, geo, s2)
             n = _update_vertex(st, vert, heap, n, geo, u)
     st[HEAP_N] = n
@@ -269,12 +283,12 @@ def _blocks_plan(st, vert, flags, moves, geo, changed):  # type: ignore[no-untyp
     loop's assertion)."""
     floor = INF
     for x in changed:
-        if vert[x, G] < floor:
-            floor = vert[x, G]
+        if _get(vert, x, G) < floor:
+            floor = _get(vert, x, G)
     if floor < INF:
         floor -= geo[WMAX]
     s, goal = st[START], st[GOAL]
-    v, n = vert[s, RHS], st[G_COUNT]
+    v, n = _get(vert, s, RHS), st[G_COUNT]
     while s != goal and v >= floor and n > 0:
         t, _, k = best_move(vert, flags, moves, s)
         if t < 0:
@@ -285,7 +299,7 @@ def _blocks_plan(st, vert, flags, moves, geo, changed):  # type: ignore[no-untyp
             for b in range(moves[k, NBOX]):
                 if flags[s + moves[k, BOX + b]] & IN_XS:
                     return 1
-        s, v, n = t, vert[t, G], n - 1
+        s, v, n = t, _get(vert, t, G), n - 1
     return 0
 
 
@@ -312,7 +326,7 @@ def update_edges(st, vert, flags, heap, moves, through, geo, changed):  # type: 
             u = x + moves[last - k, DELTA]
             if flags[u] & IN_RECOMPUTE or _blocked(flags, u):
                 continue
-            ru = vert[u, RHS]
+            ru = _get(vert, u, RHS)
             if ru == INF:
                 continue
             for j in range(through[k, 0] + 1):
@@ -320,7 +334,7 @@ def update_edges(st, vert, flags, heap, moves, through, geo, changed):  # type: 
                 v = u + moves[k2, DELTA]
                 if _blocked(flags, v) or _box_blocked(flags, moves, k2, u):
                     continue
-                gv = vert[v, G]
+                gv = _get(vert, v, G)
                 if gv != INF and ru == moves[k2, COST] + gv:
                     flags[u] |= IN_RECOMPUTE
                     recompute[n_re] = u
@@ -331,13 +345,13 @@ def update_edges(st, vert, flags, heap, moves, through, geo, changed):  # type: 
     n = st[HEAP_N]
     for x in changed:
         if x != goal:
-            vert[x, RHS] = INF
+            _put(vert, x, RHS, INF)
         n = _update_vertex(st, vert, heap, n, geo, x)
     for i in range(n_re):
         u = recompute[i]
         flags[u] &= ~IN_RECOMPUTE
         if u != goal and not _blocked(flags, u):
-            vert[u, RHS] = best_move(vert, flags, moves, u)[1]
+            _put(vert, u, RHS, best_move(vert, flags, moves, u)[1])
         n = _update_vertex(st, vert, heap, n, geo, u)
     st[HEAP_N] = n
     return hit

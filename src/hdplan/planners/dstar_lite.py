@@ -681,17 +681,19 @@ class _CompiledDStarLite(_DStarLite):
         super().__init__(problem, sensor, lookahead=lookahead, on_step=on_step)
         m = problem.ndim
         size = math.prod(self.padded)
-        self.vert = np.empty((size, 4), dtype=np.int64)
-        self.vert[:, K.G : K.RHS + 1] = K.INF
-        self.vert[:, K.K1] = -1
+        # Zeroed memory (g = rhs = INF, no key, belief UNKNOWN, nothing visited) is
+        # mapped only where written: a short run in a large grid touches little.
+        self.vert = np.zeros((size, 4), dtype=np.int64)
         self.bel = bytearray(size)
         flags = np.frombuffer(self.bel, dtype=np.uint8)
         grid = flags.reshape(self.padded)
-        grid[...] = K.OBS  # outside the grid: Obs
-        inside = grid[tuple(slice(1, -1) for _ in range(m))]
+        for j in range(m):  # outside the grid: Obs
+            grid[(slice(None),) * j + (0,)] = grid[(slice(None),) * j + (-1,)] = K.OBS
         occ = sensor.occupancy
-        inside[...] = K.UNKNOWN if occ is None else np.where(occ, K.OBS, K.UNKNOWN)
-        if occ is None:  # what the sensor knows already: read on first use
+        if occ is not None:
+            inside = grid[tuple(slice(1, -1) for _ in range(m))]
+            inside[occ] = K.OBS
+        else:  # what the sensor knows already: read on first use
             for c in sensor.sensed:
                 if sensor.known(c) is True:
                     self.bel[self.id(c)] = K.OBS
@@ -713,7 +715,7 @@ class _CompiledDStarLite(_DStarLite):
         st[K.LIMIT] = -1 if problem.max_expansions is None else problem.max_expansions
         if self.budget.deadline is not None:
             st[K.CLOCK_EVERY] = Budget.EXPANSIONS_PER_CHECK
-        self.heap = np.zeros((self.HEAP_ROWS, 3), dtype=np.int64)
+        self.rows = np.zeros((self.HEAP_ROWS, 3), dtype=np.int64)
         self.visits = np.zeros(size, dtype=np.int64)
         self.visits[0] = self.start
         st[K.N_VISITS] = 1
@@ -727,27 +729,27 @@ class _CompiledDStarLite(_DStarLite):
         st[K.START], st[K.KM] = self.start, self.km
         st[K.SC : K.SC + len(self.start_cell)] = self.start_cell
 
-    def _room(self, rows: int) -> None:
-        """Room for ``rows`` more heap rows (doubling)."""
+    def _room(self, more: int) -> None:
+        """Room for ``more`` rows in the heap (``rows``; doubling)."""
         n = int(self.st[K.HEAP_N])
-        if n + rows > len(self.heap):
-            heap = np.zeros((2 * (n + rows), 3), dtype=np.int64)
-            heap[:n] = self.heap[:n]
-            self.heap = heap
+        if n + more > len(self.rows):
+            rows = np.zeros((2 * (n + more), 3), dtype=np.int64)
+            rows[:n] = self.rows[:n]
+            self.rows = rows
 
     def seed(self) -> None:
         self._sync()
-        self.vert[self.goal, K.RHS] = 0
+        self.vert[self.goal, K.RHS] = K.INF  # rhs(goal) = 0, stored as INF - 0
         self._room(1)
         n = int(self.st[K.HEAP_N])
         # g(goal) is INF and rhs(goal) 0: the key is (h + k_m, 0), as push().
         k1 = self.h(self.start_cell, self.cell(self.goal)) + self.km
-        self.vert[self.goal, K.K1 :] = k1, 0
-        self.heap[n] = k1, 0, self.goal
+        self.vert[self.goal, K.K1 :] = k1 + 1, 0
+        self.rows[n] = k1, 0, self.goal
         self.st[K.HEAP_N] = n + 1
 
     def start_cost(self) -> float:
-        r = int(self.vert[self.start, K.RHS])
+        r = K.INF - int(self.vert[self.start, K.RHS])
         return INF if r == K.INF else r
 
     def visit(self, i: int) -> None:
@@ -786,7 +788,7 @@ class _CompiledDStarLite(_DStarLite):
         self._sync()
         self._room(len(changed) * (len(self.delta) + 1))
         hit = K.update_edges(
-            self.st, self.vert, self.flags, self.heap, self.table, self.through_table,
+            self.st, self.vert, self.flags, self.rows, self.table, self.through_table,
             self.geo, np.asarray(changed, dtype=np.int64),
         )  # fmt: skip
         assert hit >= 0, "a finite g has a successor of finite g"
@@ -797,7 +799,7 @@ class _CompiledDStarLite(_DStarLite):
         st, budget = self.st, self.budget
         while True:
             code = K.compute(
-                st, self.vert, self.flags, self.heap, self.visits, self.table, self.geo
+                st, self.vert, self.flags, self.rows, self.visits, self.table, self.geo
             )
             self.expansions = int(st[K.EXPANSIONS])
             if code == K.ROOM:
