@@ -23,6 +23,12 @@ to the cell on the other side (:class:`_Seams`), and the heuristic takes each
 circular axis's difference the short way round; nothing else changes. The queue is
 a binary heap with lazy deletion: a vertex's live entry is the one object stored for
 it in ``entry``, every other heap item for it is stale and skipped.
+
+Where it applies (:func:`compiled_applies`: no circular axis, no ``on_step`` hook, a
+padded grid that fits dense arrays) the run keeps g, rhs, the live keys and the
+belief in arrays and runs the search, the edge updates and the robot's next cell
+compiled (:class:`_CompiledDStarLite`, :mod:`hdplan.planners._dstar_kernel`), with
+the same results field by field; the dicts above are the reference and the fallback.
 """
 
 from __future__ import annotations
