@@ -52,7 +52,7 @@ G_SET, VISITED, IN_XS, IN_RECOMPUTE = 4, 8, 16, 32
 # Fields of st: the robot's cell id, the goal's, k_m, expansions, heap rows, cells
 # with a g (the Python dict's length), visits recorded, the expansion limit (-1:
 # none), the clock period (0: no time limit), the last clocked expansion + 1; from
-# SC: the robot's cell (m), then m + 1 scratch entries.
+# SC: the robot's cell (m), m + 1 scratch entries, the CU cell (m, :func:`_h_near`).
 START, GOAL, KM, EXPANSIONS, HEAP_N, G_COUNT, N_VISITS, LIMIT, CLOCK_EVERY, CLOCKED = range(10)
 SC = 16
 # Columns of moves (one row per neighbour offset, neighbour_offsets order): flat
@@ -95,13 +95,25 @@ def _box_blocked(flags, moves, k, u):  # type: ignore[no-untyped-def]  # pragma:
     return False
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _set_cell(st, geo, u):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Cell u's coordinates into st's CU entries (the cell :func:`_h_near` measures from)."""
+    m = geo[NDIM]
+    cu = SC + 2 * m + 1
+    for j in range(m):
+        st[cu + j] = (u // geo[STRIDES + j]) % geo[STRIDES + m + j] - 1
+
+
 @numba.njit(cache=True, nogil=True)
-def _h(st, geo, u):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """The metric from the robot's cell to cell u (``dstar_lite._metric``)."""
+def _h_near(st, geo, offs, k):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """The metric (``dstar_lite._metric``) from the robot's cell to the cell at offset
+    ``offs[k]`` from the CU cell (:func:`_set_cell`; k = -1: that cell itself), without
+    a division: the neighbours of an expanded cell are measured from its coordinates."""
     m = geo[NDIM]
     d = st[SC + m : SC + 2 * m + 1]
+    cu = SC + 2 * m + 1
     for j in range(m):
-        x = (u // geo[STRIDES + j]) % geo[STRIDES + m + j] - 1
+        x = st[cu + j] + (offs[k, j] if k >= 0 else 0)
         v = abs(x - st[SC + j])
         i = j
         while i > 0 and d[i - 1] < v:  # descending
@@ -111,8 +123,8 @@ def _h(st, geo, u):  # type: ignore[no-untyped-def]  # pragma: no cover
     d[m] = 0
     w = STRIDES + 2 * m
     total = 0
-    for k in range(m):
-        total += geo[w + k + 1] * (d[k] - d[k + 1])
+    for i in range(m):
+        total += geo[w + i + 1] * (d[i] - d[i + 1])
     return total
 
 
@@ -164,12 +176,13 @@ def _pop(heap, n):  # type: ignore[no-untyped-def]  # pragma: no cover
 
 
 @numba.njit(cache=True, nogil=True)
-def _update_vertex(st, vert, heap, n, geo, u):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """UpdateVertex(u): its live key (pushed) when g != rhs, none otherwise; the new n."""
+def _update_vertex(st, vert, heap, n, geo, offs, u, k):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """UpdateVertex(u): its live key (pushed) when g != rhs, none otherwise; the new n.
+    u is the cell at offset k from the CU cell (:func:`_h_near`)."""
     gu, ru = _get(vert, u, G), _get(vert, u, RHS)
     if gu != ru:
         mu = gu if gu < ru else ru
-        k1 = mu + _h(st, geo, u) + st[KM]
+        k1 = mu + _h_near(st, geo, offs, k) + st[KM]
         vert[u, K1], vert[u, K2] = k1 + 1, mu
         _push(heap, n, k1, mu, u)
         return n + 1
@@ -194,7 +207,7 @@ def best_move(vert, flags, moves, s):  # type: ignore[no-untyped-def]  # pragma:
 
 
 @numba.njit(cache=True, nogil=True)
-def compute(st, vert, flags, heap, visits, moves, geo):  # type: ignore[no-untyped-def]  # pragma: no cover
+def compute(st, vert, flags, heap, visits, moves, offs, geo):  # type: ignore[no-untyped-def]  # pragma: no cover
     """ComputeShortestPath (``_DStarLite.compute``) until done or a return code."""
     n_moves = moves.shape[0]
     s, goal, km = st[START], st[GOAL], st[KM]
@@ -217,7 +230,8 @@ def compute(st, vert, flags, heap, visits, moves, geo):  # type: ignore[no-untyp
             break
         gu, ru = _get(vert, u, G), _get(vert, u, RHS)
         mu = gu if gu < ru else ru
-        k1 = INF if mu == INF else mu + _h(st, geo, u) + km
+        _set_cell(st, geo, u)
+        k1 = INF if mu == INF else mu + _h_near(st, geo, offs, -1) + km
         if t1 < k1 or (t1 == k1 and t2 < mu):  # k_old < k_new: U.Update(u, k_new)
             vert[u, K1], vert[u, K2] = k1 + 1, mu
             _sift_down(heap, n, k1, mu, u)
@@ -255,7 +269,7 @@ def compute(st, vert, flags, heap, visits, moves, geo):  # type: ignore[no-untyp
                 g2 = _get(vert, s2, G)
                 if g2 != v:
                     m2 = g2 if g2 < v else v
-                    k2 = m2 + _h(st, geo, s2) + km
+                    k2 = m2 + _h_near(st, geo, offs, k) + km
                     vert[s2, K1], vert[s2, K2] = k2 + 1, m2
                     _push(heap, n, k2, m2, s2)
                     n += 1
@@ -270,8 +284,8 @@ def compute(st, vert, flags, heap, visits, moves, geo):  # type: ignore[no-untyp
                 if _box_blocked(flags, moves, k, u):
                     continue
                 _put(vert, s2, RHS, best_move(vert, flags, moves, s2)[1])
-                n = _update_vertex(st, vert, heap, n, geo, s2)
-            n = _update_vertex(st, vert, heap, n, geo, u)
+                n = _update_vertex(st, vert, heap, n, geo, offs, s2, k)
+            n = _update_vertex(st, vert, heap, n, geo, offs, u, -1)
     st[HEAP_N] = n
     return code
 
@@ -304,7 +318,7 @@ def _blocks_plan(st, vert, flags, moves, geo, changed):  # type: ignore[no-untyp
 
 
 @numba.njit(cache=True, nogil=True)
-def update_edges(st, vert, flags, heap, moves, through, geo, changed):  # type: ignore[no-untyped-def]  # pragma: no cover
+def update_edges(st, vert, flags, heap, moves, offs, through, geo, changed):  # type: ignore[no-untyped-def]  # pragma: no cover
     """``_DStarLite.update_edges`` for the cells of changed (believed OBS now, no
     repeats; heap room for len(changed) * (moves + 1) rows): 1 when one blocked the
     plan, else 0; -1 as :func:`_blocks_plan`."""
@@ -346,12 +360,14 @@ def update_edges(st, vert, flags, heap, moves, through, geo, changed):  # type: 
     for x in changed:
         if x != goal:
             _put(vert, x, RHS, INF)
-        n = _update_vertex(st, vert, heap, n, geo, x)
+        _set_cell(st, geo, x)
+        n = _update_vertex(st, vert, heap, n, geo, offs, x, -1)
     for i in range(n_re):
         u = recompute[i]
         flags[u] &= ~IN_RECOMPUTE
         if u != goal and not _blocked(flags, u):
             _put(vert, u, RHS, best_move(vert, flags, moves, u)[1])
-        n = _update_vertex(st, vert, heap, n, geo, u)
+        _set_cell(st, geo, u)
+        n = _update_vertex(st, vert, heap, n, geo, offs, u, -1)
     st[HEAP_N] = n
     return hit

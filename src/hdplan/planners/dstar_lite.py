@@ -715,7 +715,8 @@ class _CompiledDStarLite(_DStarLite):
         self.geo = np.asarray(
             [m, self.cc, max(self.w), *self.strides, *self.padded, *hw], dtype=np.int64
         )
-        self.st = np.zeros(K.SC + 2 * m + 1, dtype=np.int64)
+        self.offs = np.asarray(neighbour_offsets(m), dtype=np.int64).reshape(-1, m)
+        self.st = np.zeros(K.SC + 3 * m + 1, dtype=np.int64)
         st = self.st
         st[K.GOAL] = self.goal
         st[K.LIMIT] = -1 if problem.max_expansions is None else problem.max_expansions
@@ -794,7 +795,7 @@ class _CompiledDStarLite(_DStarLite):
         self._sync()
         self._room(len(changed) * (len(self.delta) + 1))
         hit = K.update_edges(
-            self.st, self.vert, self.flags, self.rows, self.table, self.through_table,
+            self.st, self.vert, self.flags, self.rows, self.table, self.offs, self.through_table,
             self.geo, np.asarray(changed, dtype=np.int64),
         )  # fmt: skip
         assert hit >= 0, "a finite g has a successor of finite g"
@@ -805,7 +806,7 @@ class _CompiledDStarLite(_DStarLite):
         st, budget = self.st, self.budget
         while True:
             code = K.compute(
-                st, self.vert, self.flags, self.rows, self.visits, self.table, self.geo
+                st, self.vert, self.flags, self.rows, self.visits, self.table, self.offs, self.geo
             )
             self.expansions = int(st[K.EXPANSIONS])
             if code == K.ROOM:
