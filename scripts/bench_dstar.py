@@ -14,9 +14,9 @@ as ``hdplan.plan`` picks it) for scale. Problems:
    its time includes sensing and moving, A*'s its lazy sensing.
 3. The 128^3 random-box map of ``scripts/bench_planners.py`` (seed 7), eager.
 4. The no-path scene ``scene_ring`` at l = 5, 6 (32^3, 64^3) and, compiled only
-   unless ``--python-128``, l = 7 (128^3; the Python loop needs minutes), as
+   unless ``--python-128``, l = 7 (128^3; the Python loop needs about 2 minutes), as
    ``hdplan compare scene_ring --planners hdi,dstar_lite --resolution l
-   --time-limit 120`` runs it (lazy, corner cutting, lookahead 1).
+   --time-limit 600`` runs it (lazy, corner cutting, lookahead 1).
 
 Expansions: A* counts nodes moved to CLOSED, D* Lite its vertex expansions (over-
 and under-consistent). Usage: python scripts/bench_dstar.py [--repeat 1] [--python-128]
@@ -74,11 +74,15 @@ def on_map(
     return run
 
 
+def rate(r: hdplan.PlanResult) -> float:
+    """Vertex expansions per second."""
+    return r.expansions / r.wall_time if r.wall_time > 0 else float("inf")
+
+
 def line(name: str, r: hdplan.PlanResult) -> str:
-    rate = r.expansions / r.wall_time if r.wall_time > 0 else float("inf")
     return (
         f"  {name:<17} {r.status.value:<8} P = {r.P:9.3f}  N {r.N:>8d}  expansions "
-        f"{r.expansions:>8d}  time {r.wall_time:7.3f} s  {rate:>11,.0f} expansions/s"
+        f"{r.expansions:>8d}  time {r.wall_time:7.3f} s  {rate(r):>11,.0f} expansions/s"
     )
 
 
@@ -99,7 +103,7 @@ def dstar_pair(title: str, run: Callable[[], Run], k: int, python: bool = True) 
         with python_loop():
             slow = best_of(k, run)
         print(line("D* Lite Python", slow[0]))
-        speed_up = slow[0].wall_time / fast[0].wall_time
+        speed_up = rate(fast[0]) / rate(slow[0])
         print(f"  compiled / Python expansions per second: {speed_up:.1f}x, "
               f"same result: {same(fast, slow)}")  # fmt: skip
     return fast
@@ -114,7 +118,7 @@ def on_map_problem(
     a = best_of(k, on_map(occ, start, goal, "astar", eager))[0]
     print(line("A*", a))
     print(f"  D* Lite compiled / A* expansions per second: "
-          f"{(d.expansions / d.wall_time) / (a.expansions / a.wall_time):.2f}")  # fmt: skip
+          f"{rate(d) / rate(a):.2f}")  # fmt: skip
 
 
 def on_scene(level: int) -> Callable[[], Run]:
@@ -122,8 +126,9 @@ def on_scene(level: int) -> Callable[[], Run]:
 
     def run() -> Run:
         sensor = Sensor(target.world)
+        # A time limit as hdplan compare's, far enough for the Python loop (2 min at 128^3).
         problem = Problem(tuple(target.world.shape), target.start, target.goal, True,
-                          time_limit=120.0)  # fmt: skip
+                          time_limit=600.0)  # fmt: skip
         return dstar_lite.DSTAR_LITE.run(problem, sensor), sensor.sensed
 
     return run
