@@ -38,6 +38,7 @@ KERNEL_SOURCES = (
     "native_checks.py",
     "result.py",
     "tree.py",
+    "planners/_dstar_kernel.py",
     "planners/_grid_kernels.py",
     "planners/_hdi_kernel.py",
     "planners/_lazy_kernels.py",

@@ -34,6 +34,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from hdplan import kernel_cache
+
+kernel_cache.install()  # numba's cache keyed on every kernel source (hdplan.kernel_cache)
+
 #: The padded grids that get dense arrays (41 bytes a padded cell, zeroed memory mapped
 #: where written: a short run in a large grid touches little); larger ones run
 #: on the Python dicts.
