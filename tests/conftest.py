@@ -8,8 +8,10 @@ any test module imports mujoco, so that in-process rendering tests can run.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -89,3 +91,28 @@ def fresh_contacts(
         mujoco.mj_collision(m, d)
         out.append(d.ncon > 0)
     return np.array(out, dtype=bool)
+
+
+def result_fields(r: Any) -> dict[str, Any]:
+    """Every field of a PlanResult but its wall time: what identical runs share."""
+    d = dataclasses.asdict(r)
+    d.pop("wall_time")
+    return d
+
+
+def identity_problem(
+    seed: int, shape: tuple[int, ...]
+) -> tuple[npt.NDArray[np.bool_], tuple[int, ...], tuple[int, ...]]:
+    """A seeded random map with Free start and goal far apart; every 5th is walled
+    across the middle (no path). For the tests that compare two paths of one planner."""
+    rng = np.random.default_rng(seed)
+    density = rng.choice([0.15, 0.3, 0.45])
+    occ = rng.random(shape) < density
+    if seed % 5 == 0:
+        wall = [slice(None)] * len(shape)
+        wall[0] = slice(shape[0] // 2, shape[0] // 2 + 1)
+        occ[tuple(wall)] = True
+    start = tuple(int(rng.integers(0, n // 4 + 1)) for n in shape)
+    goal = tuple(int(n - 1 - rng.integers(0, n // 4 + 1)) for n in shape)
+    occ[start] = occ[goal] = False
+    return occ, start, goal

@@ -8,7 +8,6 @@ rebuilt from it in ``reference.py`` (numpy and scipy only).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -17,7 +16,7 @@ import pytest
 import hdplan
 import reference as ref
 import torus_reference as torus
-from conftest import BENCHMARKS
+from conftest import BENCHMARKS, identity_problem, result_fields
 from hdplan import Status, maps
 from hdplan.planners import dstar_lite
 from hdplan.planners.base import Problem
@@ -306,28 +305,6 @@ def test_on_circular_axes_every_plan_cost_equals_dijkstra_on_the_torus_belief(
 # -- the compiled search (planners/_dstar_kernel.py) is the Python one -------------------
 
 
-def _identity_problem(
-    seed: int, shape: tuple[int, ...]
-) -> tuple[np.ndarray, tuple[int, ...], tuple[int, ...]]:
-    """A seeded random map with Free start and goal far apart; every 5th walled across."""
-    rng = np.random.default_rng(seed)
-    occ = rng.random(shape) < rng.choice([0.15, 0.3, 0.45])
-    if seed % 5 == 0:  # a wall across the middle: no path
-        wall = [slice(None)] * len(shape)
-        wall[0] = slice(shape[0] // 2, shape[0] // 2 + 1)
-        occ[tuple(wall)] = True
-    start = tuple(int(rng.integers(0, n // 4 + 1)) for n in shape)
-    goal = tuple(int(n - 1 - rng.integers(0, n // 4 + 1)) for n in shape)
-    occ[start] = occ[goal] = False
-    return occ, start, goal
-
-
-def _fields(r: PlanResult) -> dict[str, object]:
-    d = dataclasses.asdict(r)
-    d.pop("wall_time")
-    return d
-
-
 @pytest.mark.parametrize("shape", [(32, 32), (14, 14, 14), (6, 6, 6, 6)], ids=["2d", "3d", "4d"])
 def test_compiled_search_matches_the_python_dicts(
     shape: tuple[int, ...], monkeypatch: pytest.MonkeyPatch
@@ -340,7 +317,7 @@ def test_compiled_search_matches_the_python_dicts(
     (it grows) and a time limit far off (the kernel comes back to ask the clock)."""
     statuses = set()
     for seed in range(12):
-        occ, start, goal = _identity_problem(seed, shape)
+        occ, start, goal = identity_problem(seed, shape)
         problem = Problem(
             shape, start, goal, corner_cutting=seed % 2 == 0,
             max_expansions=[None, None, 40, None, 3, None][seed % 6],
@@ -360,7 +337,7 @@ def test_compiled_search_matches_the_python_dicts(
                 else:
                     m.setattr(dstar_lite, "compiled_applies", lambda *a: False)
                 r = plan_dstar_lite(problem, sensor, lookahead=look)
-            runs.append((_fields(r), world.asked, world.calls, sensor.sensed))
+            runs.append((result_fields(r), world.asked, world.calls, sensor.sensed))
         assert runs[0] == runs[1], (seed, problem, look, eager)
         statuses.add(runs[0][0]["status"])
     assert {Status.SUCCESS, Status.NO_PATH, Status.EXPANSION_LIMIT} <= statuses
@@ -370,7 +347,7 @@ def test_compiled_search_on_a_sensor_that_knows_cells(monkeypatch: pytest.Monkey
     """A second run on a sensor that already knows cells (from a run with the other
     corner rule), and a run from the goal: as the Python dicts."""
     for seed in (1, 2, 3):
-        occ, start, goal = _identity_problem(seed, (20, 20, 20))
+        occ, start, goal = identity_problem(seed, (20, 20, 20))
         runs = []
         for fast in (True, False):
             sensor = Sensor(ArrayWorld(occ))
@@ -380,7 +357,7 @@ def test_compiled_search_on_a_sensor_that_knows_cells(monkeypatch: pytest.Monkey
                 first = plan_dstar_lite(Problem(occ.shape, start, goal, True), sensor)
                 again = plan_dstar_lite(Problem(occ.shape, goal, start, False), sensor)
                 home = plan_dstar_lite(Problem(occ.shape, goal, goal, False), sensor)
-            runs.append([_fields(r) for r in (first, again, home)] + [sensor.sensed])
+            runs.append([result_fields(r) for r in (first, again, home)] + [sensor.sensed])
         assert runs[0] == runs[1], seed
         assert runs[0][2]["status"] is Status.SUCCESS
 

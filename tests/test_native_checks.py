@@ -10,7 +10,6 @@ the plain Python loops. A checker that cannot be validated is not used.
 from __future__ import annotations
 
 import ctypes
-import dataclasses
 import pickle
 from pathlib import Path
 from typing import Any
@@ -19,6 +18,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from conftest import result_fields
 from hdplan import native_checks
 from hdplan.jointgrid import cell_centres
 from hdplan.planners import astar, bf, compiled
@@ -37,12 +37,6 @@ SCENES = [
     ("hd_arm/scene.xml", {"margin": 0.03}),
     ("arm6/scene.xml", {"joints": "all"}),
 ]
-
-
-def _fields(r: Any) -> dict[str, Any]:
-    d = dataclasses.asdict(r)
-    d.pop("wall_time")
-    return d
 
 
 def _no_python_check(cells: Any) -> Any:
@@ -145,7 +139,7 @@ def test_lazy_kernel_checking_itself_matches_python_paths(
                 sensor = Sensor(world)
                 result = spec.run(problem, sensor)
             assert (sensor.store is not None) == (path != "plain")
-            runs.append((_fields(result), sensor.sensed, sensor.checks, world.checks))
+            runs.append((result_fields(result), sensor.sensed, sensor.checks, world.checks))
         assert runs[0] == runs[1] == runs[2], problem
         assert runs[0][2] == len(runs[0][1]) > 0
 
@@ -179,7 +173,7 @@ def test_hdi_kernel_checking_itself_matches_python_paths(monkeypatch: pytest.Mon
                     m.setattr(hdi, "_flat_ok", lambda sensor, periods: False)
                 sensor = Sensor(world)
                 result = hdi.HDI.run(problem, sensor, **options)
-            runs.append((_fields(result), sensor.sensed, sensor.checks, world.checks))
+            runs.append((result_fields(result), sensor.sensed, sensor.checks, world.checks))
         assert runs[0] == runs[1] == runs[2], (lev, limits)
         assert runs[0][0]["status"].name == (
             "EXPANSION_LIMIT" if limits.get("max_expansions") else "SUCCESS"

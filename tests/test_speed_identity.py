@@ -14,41 +14,18 @@ from __future__ import annotations
 
 import dataclasses
 import os
-from typing import Any
 
 import numpy as np
 import pytest
 
 import hdplan
+from conftest import identity_problem, result_fields
 from hdplan.planners import compiled, hdi
-from hdplan.result import PlanResult, Status
+from hdplan.result import Status
 
 SHAPES = [(32, 32), (14, 14, 14), (6, 6, 6, 6)]
 # Seeds per shape; HDPLAN_IDENTITY_SEEDS=200 for the long check (scripts/bench_speed.py).
 SEEDS = int(os.environ.get("HDPLAN_IDENTITY_SEEDS", "10"))
-
-
-def _fields(r: PlanResult) -> dict[str, Any]:
-    d = dataclasses.asdict(r)
-    d.pop("wall_time")
-    return d
-
-
-def _problem(
-    seed: int, shape: tuple[int, ...]
-) -> tuple[np.ndarray, tuple[int, ...], tuple[int, ...]]:
-    """A seeded random map with Free start and goal far apart (some have no path)."""
-    rng = np.random.default_rng(seed)
-    density = rng.choice([0.15, 0.3, 0.45])
-    occ = rng.random(shape) < density
-    if seed % 5 == 0:  # a wall across the middle: no path
-        wall = [slice(None)] * len(shape)
-        wall[0] = slice(shape[0] // 2, shape[0] // 2 + 1)
-        occ[tuple(wall)] = True
-    start = tuple(int(rng.integers(0, n // 4 + 1)) for n in shape)
-    goal = tuple(int(n - 1 - rng.integers(0, n // 4 + 1)) for n in shape)
-    occ[start] = occ[goal] = False
-    return occ, start, goal
 
 
 @pytest.mark.parametrize("shape", SHAPES, ids=lambda s: f"{len(s)}d")
@@ -59,7 +36,7 @@ def test_hdi_compiled_selection_matches_numpy(
     NumPy selection: same status, motion, path, N, S, P, checks."""
     statuses = set()
     for seed in range(SEEDS):
-        occ, start, goal = _problem(seed, shape)
+        occ, start, goal = identity_problem(seed, shape)
         alpha = [0.03, 0.2, 0.5, 0.9][seed % 4]
         look = [0, 1, 3][seed % 3]
         cc = seed % 2 == 0
@@ -69,7 +46,7 @@ def test_hdi_compiled_selection_matches_numpy(
             m.setattr(hdi, "_select", hdi._select_numpy)
             m.setattr(hdi, "_flat_ok", lambda sensor, periods: False)
             plain = hdplan.plan(occ, start, goal, **kw)
-        assert _fields(fast) == _fields(plain), (seed, kw)
+        assert result_fields(fast) == result_fields(plain), (seed, kw)
         statuses.add(fast.status)
     assert Status.SUCCESS in statuses and Status.NO_PATH in statuses
 
@@ -86,14 +63,14 @@ def test_known_grid_kernel_matches_python_loop(
 
     statuses = set()
     for seed in range(SEEDS):
-        occ, start, goal = _problem(seed, shape)
+        occ, start, goal = identity_problem(seed, shape)
         limit = 3 if seed % 7 == 3 else None
         kw = dict(planner=planner, eager=True, corner_cutting=seed % 2 == 0, max_expansions=limit)
         fast = hdplan.plan(occ, start, goal, **kw)
         with monkeypatch.context() as m:
             m.setattr(compiled, "known_grid", lambda problem, sensor: None)
             plain = hdplan.plan(occ, start, goal, **kw)
-        assert _fields(fast) == _fields(plain), (seed, kw)
+        assert result_fields(fast) == result_fields(plain), (seed, kw)
         statuses.add(fast.status)
     assert {Status.SUCCESS, Status.NO_PATH, Status.EXPANSION_LIMIT} <= statuses
 
@@ -114,7 +91,7 @@ def test_lazy_kernel_matches_python_loop(
     spec = astar.ASTAR if planner == "astar" else bf.BF
     statuses = set()
     for seed in range(SEEDS):
-        occ, start, goal = _problem(seed, shape)
+        occ, start, goal = identity_problem(seed, shape)
         limit = 3 if seed % 7 == 3 else None
         problem = Problem(shape, start, goal, corner_cutting=seed % 2 == 0, max_expansions=limit)
         runs = []
@@ -126,7 +103,7 @@ def test_lazy_kernel_matches_python_loop(
                     m.setattr(compiled, "lazy_flat", lambda problem, sensor: False)
                 result = spec.run(problem, sensor)
             assert (sensor.store is not None) == flat  # the flat path ran, or did not
-            runs.append((_fields(result), world.asked, world.calls, sensor.sensed))
+            runs.append((result_fields(result), world.asked, world.calls, sensor.sensed))
         assert runs[0] == runs[1], (seed, problem)
         statuses.add(runs[0][0]["status"])
     assert {Status.SUCCESS, Status.NO_PATH, Status.EXPANSION_LIMIT} <= statuses
@@ -140,7 +117,7 @@ def test_lazy_kernel_on_a_sensor_that_knows_cells(monkeypatch: pytest.MonkeyPatc
     from hdplan.sensing import Sensor
     from hdplan.world import ArrayWorld
 
-    occ, start, goal = _problem(1, (12, 12, 12))
+    occ, start, goal = identity_problem(1, (12, 12, 12))
     problems = [
         Problem(occ.shape, start, goal),
         Problem(occ.shape, goal, start, corner_cutting=False),
@@ -154,7 +131,7 @@ def test_lazy_kernel_on_a_sensor_that_knows_cells(monkeypatch: pytest.MonkeyPatc
             with monkeypatch.context() as m:
                 if not flat:
                     m.setattr(compiled, "lazy_flat", lambda problem, sensor: False)
-                results = [_fields(spec.run(p, sensor)) for p in problems]
+                results = [result_fields(spec.run(p, sensor)) for p in problems]
             runs.append((results, sensor.sensed, sensor.checks))
         assert runs[0] == runs[1], spec.name
         assert runs[0][0][0]["status"] is Status.SUCCESS
@@ -171,7 +148,7 @@ def test_lazy_kernel_time_limit(planner: str, monkeypatch: pytest.MonkeyPatch) -
     from hdplan.world import ArrayWorld
 
     spec = astar.ASTAR if planner == "astar" else bf.BF
-    occ, start, goal = _problem(2, (20, 20, 20))
+    occ, start, goal = identity_problem(2, (20, 20, 20))
     free = Problem(occ.shape, start, goal)
     past = dataclasses.replace(free, time_limit=1e-9)
     runs = []
@@ -180,13 +157,13 @@ def test_lazy_kernel_time_limit(planner: str, monkeypatch: pytest.MonkeyPatch) -
             if not flat:
                 m.setattr(compiled, "lazy_flat", lambda problem, sensor: False)
             sensor = Sensor(ArrayWorld(occ))
-            runs.append((_fields(spec.run(past, sensor)), sensor.checks))
+            runs.append((result_fields(spec.run(past, sensor)), sensor.checks))
     assert runs[0] == runs[1]
     assert runs[0][0]["status"] is Status.TIME_LIMIT and runs[0][0]["N"] == runs[0][1] == 0
     sensor = Sensor(ArrayWorld(occ))
     timed = spec.run(dataclasses.replace(free, time_limit=600.0), sensor)
     assert sensor.store is not None  # the kernel ran
-    assert _fields(timed) == _fields(spec.run(free, Sensor(ArrayWorld(occ))))
+    assert result_fields(timed) == result_fields(spec.run(free, Sensor(ArrayWorld(occ))))
 
 
 def test_known_grid_kernel_start_is_goal() -> None:
