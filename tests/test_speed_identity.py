@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+from typing import Any
 
 import numpy as np
 import pytest
@@ -164,6 +165,55 @@ def test_lazy_kernel_time_limit(planner: str, monkeypatch: pytest.MonkeyPatch) -
     timed = spec.run(dataclasses.replace(free, time_limit=600.0), sensor)
     assert sensor.store is not None  # the kernel ran
     assert result_fields(timed) == result_fields(spec.run(free, Sensor(ArrayWorld(occ))))
+
+
+@pytest.mark.parametrize("planner", ["astar", "bf"])
+def test_known_grid_kernel_time_limit(planner: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A*/BF on a known grid under a time limit run compiled too: a limit already past
+    stops the kernel and the Python loop at the first clock read (TIME_LIMIT, nothing
+    visited); a generous one changes nothing, alone or with an expansion limit (that
+    is not a multiple of the clock's 8 expansions), against the loop and against no
+    limit."""
+    from hdplan.planners import astar, bf
+    from hdplan.planners.base import Problem
+    from hdplan.sensing import Sensor
+    from hdplan.world import ArrayWorld
+
+    spec = astar.ASTAR if planner == "astar" else bf.BF
+    calls = []
+    real = compiled._grid_kernels.search
+
+    def counted(*args: Any) -> Any:
+        calls.append(1)
+        return real(*args)
+
+    monkeypatch.setattr(compiled._grid_kernels, "search", counted)
+    for seed, shape in ((4, (40, 40)), (6, (14, 14, 14))):
+        occ, start, goal = identity_problem(seed, shape)
+        free = Problem(occ.shape, start, goal, corner_cutting=seed % 4 == 0)
+        for problem in (
+            dataclasses.replace(free, time_limit=1e-9),
+            dataclasses.replace(free, time_limit=600.0),
+            dataclasses.replace(free, time_limit=600.0, max_expansions=21),
+        ):
+            runs = []
+            for kernel in (True, False):
+                with monkeypatch.context() as m:
+                    if not kernel:
+                        m.setattr(compiled, "known_grid", lambda problem, sensor: None)
+                    before = len(calls)
+                    r = spec.run(problem, Sensor(ArrayWorld(occ), eager=True))
+                    assert (len(calls) > before) == kernel  # the kernel ran, or did not
+                runs.append(result_fields(r))
+            assert runs[0] == runs[1], (seed, problem)
+            if problem.time_limit == 1e-9:
+                assert runs[0]["status"] is Status.TIME_LIMIT and runs[0]["N"] == 0
+            elif problem.max_expansions is None:
+                untimed = spec.run(free, Sensor(ArrayWorld(occ), eager=True))
+                assert runs[0] == result_fields(untimed)
+            else:
+                assert runs[0]["status"] is Status.EXPANSION_LIMIT
+                assert runs[0]["expansions"] == 21
 
 
 def test_known_grid_kernel_start_is_goal() -> None:

@@ -21,7 +21,7 @@ are int32 below 2^31 cells. Compiled once and cached on disk (``cache=True``).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import Any, NamedTuple
 
 import numba
 import numpy as np
@@ -29,12 +29,10 @@ import numpy.typing as npt
 
 from hdplan import kernel_cache
 from hdplan.grid import LENGTH_TOL, neighbour_offsets_array, offset_costs
+from hdplan.planners.base import Budget, Problem
 from hdplan.result import Status
 
 kernel_cache.install()  # numba's cache keyed on every kernel source (hdplan.kernel_cache)
-
-if TYPE_CHECKING:  # base imports this module's result type the same way
-    from hdplan.planners.base import Problem
 
 # Status codes the kernels return.
 NO_PATH, SUCCESS, EXPANSION_LIMIT = 0, 1, 2
@@ -45,6 +43,9 @@ _STATUS = {
 }
 # Cell states (bits; BF: SEEN only). VISITED: its first visit is recorded.
 _SEEN, _CLOSED, _VISITED = 1, 2, 4
+# A search's state between calls (int64, zeros: not started): the next generation, the
+# heap's size, the visits and (A*) the expansions made.
+_COUNTER, _HEAP, _VISITS, _EXPANDED = range(4)
 
 
 class GridSearch(NamedTuple):
@@ -72,10 +73,16 @@ class GridSearch(NamedTuple):
 def search(planner: str, occ: npt.NDArray[np.bool_], problem: Problem) -> GridSearch:
     """A* (``planner="astar"``, see :func:`hdplan.planners.astar.search_astar`) or
     best-first (``"bf"``, start != goal, see :func:`hdplan.planners.bf.search_bf`) on
-    a known grid, True = Obs."""
+    a known grid, True = Obs.
+
+    Under a time limit the kernel stops before each expansion at which the Python
+    loops read the clock (every ``Budget.EXPANSIONS_PER_CHECK``), Python asks the same
+    :class:`hdplan.planners.base.Budget`, and the kernel goes on where it stopped.
+    """
     g = _Geometry(occ, problem.start, problem.goal)
     cc, limit = problem.corner_cutting, problem.max_expansions
     limit = -1 if limit is None else limit
+    budget = None if problem.time_limit is None else Budget(problem, wrap_up=0.2)
     # Per padded cell (pages mapped when first written: a short search in a large grid
     # touches little memory): the parent's visit index, the state bits and, for A*,
     # g and the cell's own visit index. Visits: at most one per Free cell (+ start).
@@ -86,18 +93,37 @@ def search(planner: str, occ: npt.NDArray[np.bool_], problem: Problem) -> GridSe
     visits = np.empty(size - int(np.count_nonzero(g.occ)) + 1, dtype=np.int64)
     vpar = np.empty_like(visits)
     geometry = g.packed
+    heap, st = np.empty((1024, 4)), np.zeros(4, dtype=np.int64)
     if planner == "astar":
         g_cost, vis = np.empty(size), np.empty(size, dtype=index)
-        found = _astar(geometry, g.costs, cc, limit, LENGTH_TOL, LENGTH_TOL * 1e-3,
-                       g_cost, pvis, vis, state, visits, vpar)  # fmt: skip
-    else:
-        found = _bf(geometry, cc, limit, pvis, state, visits, vpar)
-    status, n_visits, expansions = found
+    stopped: Status | None = None
+    while True:
+        stop_at = limit
+        if budget is not None:  # as the Python loops: the budget before an expansion
+            done = int(st[_EXPANDED] if planner == "astar" else st[_VISITS])
+            stopped = budget.exceeded(done)
+            if stopped is not None:
+                break
+            every = Budget.EXPANSIONS_PER_CHECK
+            clock = (done // every + 1) * every  # the next expansion count read
+            stop_at = clock if limit < 0 else min(limit, clock)
+        if planner == "astar":
+            found = _astar(geometry, g.costs, cc, stop_at, LENGTH_TOL, LENGTH_TOL * 1e-3,
+                           g_cost, pvis, vis, state, visits, vpar, heap, st)  # fmt: skip
+        else:
+            found = _bf(geometry, cc, stop_at, pvis, state, visits, vpar, heap, st)
+        status, n_visits, expansions, heap = found
+        if budget is None or status != EXPANSION_LIMIT:
+            break
+    if stopped is not None:  # the budget stopped it between two calls
+        status = NO_PATH
+        n_visits = int(st[_VISITS])
+        expansions = int(st[_EXPANDED] if planner == "astar" else st[_VISITS])
     ids, path, s_lb, s_route, length = _finish(
         status == SUCCESS, visits[:n_visits], vpar[:n_visits], pvis, g.goal, g.shape, g.sqrt
     )
     return GridSearch(
-        status=_STATUS[int(status)],
+        status=stopped or _STATUS[int(status)],
         path=path,
         visits=ids,
         expansions=int(expansions),
@@ -275,20 +301,21 @@ def _h_step(dp, offsets, k, diff):  # type: ignore[no-untyped-def]  # pragma: no
 
 
 @numba.njit(cache=True, nogil=True)
-def _start(start, shape, goal_coords, h_key, pvis, state):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """The start seen, with no parent, and the heap of rows (key f, key h, generation;
-    cell) holding it with f = d(start, goal) and h = that too (h_key) or 0; and two
-    cell buffers."""
-    pvis[start] = -1
-    state[start] = _SEEN
+def _start(start, shape, goal_coords, h_key, pvis, state, heap, st):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Two cell buffers; on a fresh state st (nothing run yet) also the start seen, with
+    no parent, as the heap's one row (key f, key h, generation; cell), f = d(start,
+    goal) and h = that too (h_key) or 0."""
     m = shape.shape[0]
     dp = np.empty(m, dtype=np.int64)
     diff = np.empty(m, dtype=np.int64)
-    _to_goal(start, shape, goal_coords, diff)
-    h0 = _metric(diff)
-    heap = np.empty((1024, 4))
-    heap[0, 0], heap[0, 1], heap[0, 2], heap[0, 3] = h0, h0 if h_key else 0.0, 0.0, start
-    return heap, dp, diff
+    if st[_COUNTER] == 0:
+        pvis[start] = -1
+        state[start] = _SEEN
+        _to_goal(start, shape, goal_coords, diff)
+        h0 = _metric(diff)
+        heap[0, 0], heap[0, 1], heap[0, 2], heap[0, 3] = h0, h0 if h_key else 0.0, 0.0, start
+        st[_COUNTER], st[_HEAP] = 1, 1
+    return dp, diff
 
 
 @numba.njit(cache=True, nogil=True)
@@ -296,7 +323,7 @@ def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
     geometry,
     costs,
     corner_cutting,
-    max_expansions,
+    stop_at,
     tol,
     tol_improve,
     g,
@@ -305,20 +332,23 @@ def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
     state,
     visits,
     vpar,
+    heap,
+    st,
 ):
-    """A*; fills visits/vpar (flat ids, parent visit) and returns (status, visits,
-    expansions). geometry: :attr:`_Geometry.packed`; g, pvis, vis: read only where state
-    says SEEN / VISITED."""
+    """A* from the state st (a fresh one: from the start) until it ends or has made
+    stop_at expansions in all (EXPANSION_LIMIT; -1: no stop), when a call with the same
+    arrays goes on; fills visits/vpar (flat ids, parent visit) and returns (status,
+    visits, expansions, heap). geometry: :attr:`_Geometry.packed`; g, pvis, vis: read
+    only where state says SEEN / VISITED; st: :data:`_COUNTER`, ... (int64)."""
     occ, shape, deltas, offsets, boxes, box_n, start, goal, goal_coords = geometry
-    heap, dp, diff = _start(start, shape, goal_coords, True, pvis, state)
-    g[start] = 0.0
-    counter = 1
-    n_heap = 1
-    n_visits = 0
+    fresh = st[_COUNTER] == 0
+    dp, diff = _start(start, shape, goal_coords, True, pvis, state, heap, st)
+    if fresh:
+        g[start] = 0.0
+    counter, n_heap, n_visits, expansions = st[_COUNTER], st[_HEAP], st[_VISITS], st[_EXPANDED]
     status = NO_PATH
-    expansions = 0
     while n_heap > 0:
-        if max_expansions >= 0 and expansions >= max_expansions:
+        if stop_at >= 0 and expansions >= stop_at:
             status = EXPANSION_LIMIT
             break
         f, hp, p = heap[0, 0], heap[0, 1], np.int64(heap[0, 3])
@@ -361,20 +391,19 @@ def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
             _row_push(heap, n_heap, gn + hn, hn, counter, n)
             counter += 1
             n_heap += 1
-    return status, n_visits, expansions
+    st[_COUNTER], st[_HEAP], st[_VISITS], st[_EXPANDED] = counter, n_heap, n_visits, expansions
+    return status, n_visits, expansions, heap
 
 
 @numba.njit(cache=True, nogil=True)
-def _bf(geometry, corner_cutting, max_expansions, pvis, state, visits, vpar):  # type: ignore[no-untyped-def]  # pragma: no cover
+def _bf(geometry, corner_cutting, stop_at, pvis, state, visits, vpar, heap, st):  # type: ignore[no-untyped-def]  # pragma: no cover
     """Best-first; as :func:`_astar` (state: SEEN only; the goal is the last visit)."""
     occ, shape, deltas, offsets, boxes, box_n, start, goal, goal_coords = geometry
-    heap, dp, diff = _start(start, shape, goal_coords, False, pvis, state)
-    counter = 1
-    n_heap = 1
-    n_visits = 0
+    dp, diff = _start(start, shape, goal_coords, False, pvis, state, heap, st)
+    counter, n_heap, n_visits = st[_COUNTER], st[_HEAP], st[_VISITS]
     status = NO_PATH
     while status == NO_PATH and n_heap > 0:
-        if max_expansions >= 0 and n_visits >= max_expansions:
+        if stop_at >= 0 and n_visits >= stop_at:
             status = EXPANSION_LIMIT
             break
         p = np.int64(heap[0, 3])
@@ -401,12 +430,13 @@ def _bf(geometry, corner_cutting, max_expansions, pvis, state, visits, vpar):  #
             _row_push(heap, n_heap, _h_step(dp, offsets, k, diff), 0.0, counter, n)
             counter += 1
             n_heap += 1
+    st[_COUNTER], st[_HEAP], st[_VISITS] = counter, n_heap, n_visits
     expansions = n_visits
     if status == SUCCESS:  # the goal is the last visit
         visits[n_visits] = goal
         vpar[n_visits] = pvis[goal]
         n_visits += 1
-    return status, n_visits, expansions
+    return status, n_visits, expansions, heap
 
 
 @numba.njit(cache=True, nogil=True)

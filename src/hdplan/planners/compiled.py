@@ -44,13 +44,13 @@ def known_grid(problem: Problem, sensor: Sensor) -> np.ndarray | None:
     """The occupancy grid a compiled known-grid search may run on, else None.
 
     The kernels (:mod:`hdplan.planners._grid_kernels`) need the whole grid known
-    (an eager sensor), no time limit (they do not look at the clock) and no circular
-    axis (their neighbours do not wrap); a Problem
-    field they do not know (a movement rule added later) sends the search to the
-    Python loop, which always applies.
+    (an eager sensor) and no circular axis (their neighbours do not wrap); under a
+    time limit they stop where the Python loops read the clock. A Problem field they
+    do not know (a movement rule added later) sends the search to the Python loop,
+    which always applies.
     """
     occ = sensor.occupancy
-    if occ is None or problem.time_limit is not None or any(problem.periodic):
+    if occ is None or any(problem.periodic):
         return None
     if {f.name for f in dataclasses.fields(problem)} != _KERNEL_FIELDS:
         return None
