@@ -885,10 +885,9 @@ def model_bytes_without_paths(model: mujoco.MjModel) -> bytes:
     scene's bytes depend on where its files are).
     Models that record no path get their plain MJB, byte for byte.
     """
-    raw = _mjb(model)
     paths = bytes(model.paths)
     if not paths.strip(b"\0"):
-        return raw
+        return _mjb(model)
     fields = list(model._all_fields)
     model = copy.copy(model)  # deep: the caller's model keeps its addresses
     for name in fields:

@@ -96,11 +96,12 @@ def search(planner: str, occ: npt.NDArray[np.bool_], problem: Problem) -> GridSe
     heap, st = np.empty((1024, 4)), np.zeros(4, dtype=np.int64)
     if planner == "astar":
         g_cost, vis = np.empty(size), np.empty(size, dtype=index)
+    counted = _EXPANDED if planner == "astar" else _VISITS  # what the limits count
     stopped: Status | None = None
     while True:
         stop_at = limit
         if budget is not None:  # as the Python loops: the budget before an expansion
-            done = int(st[_EXPANDED] if planner == "astar" else st[_VISITS])
+            done = int(st[counted])
             stopped = budget.exceeded(done)
             if stopped is not None:
                 break
@@ -117,8 +118,7 @@ def search(planner: str, occ: npt.NDArray[np.bool_], problem: Problem) -> GridSe
             break
     if stopped is not None:  # the budget stopped it between two calls
         status = NO_PATH
-        n_visits = int(st[_VISITS])
-        expansions = int(st[_EXPANDED] if planner == "astar" else st[_VISITS])
+        n_visits, expansions = int(st[_VISITS]), int(st[counted])
     ids, path, s_lb, s_route, length = _finish(
         status == SUCCESS, visits[:n_visits], vpar[:n_visits], pvis, g.goal, g.shape, g.sqrt
     )

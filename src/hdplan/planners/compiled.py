@@ -50,9 +50,7 @@ def known_grid(problem: Problem, sensor: Sensor) -> np.ndarray | None:
     which always applies.
     """
     occ = sensor.occupancy
-    if occ is None or any(problem.periodic):
-        return None
-    if {f.name for f in dataclasses.fields(problem)} != _KERNEL_FIELDS:
+    if occ is None or any(problem.periodic) or not kernel_knows(problem):
         return None
     return occ
 
@@ -69,8 +67,14 @@ def lazy_flat(problem: Problem, sensor: Sensor) -> bool:
         and sensor.can_go_flat
         and not any(problem.periodic)
         and not sensor.periods
-        and {f.name for f in dataclasses.fields(problem)} == _KERNEL_FIELDS
+        and kernel_knows(problem)
     )
+
+
+def kernel_knows(problem: Problem) -> bool:
+    """Whether every field of the problem is one the compiled searches know (A*, BF,
+    D* Lite); a field added later (a new movement rule) sends them to Python."""
+    return {f.name for f in dataclasses.fields(problem)} == _KERNEL_FIELDS
 
 
 _KERNEL_FIELDS = {

@@ -56,6 +56,7 @@ from hdplan.grid import (
 )
 from hdplan.planners import _dstar_kernel as K
 from hdplan.planners.base import Budget, Options, PlannerSpec, Problem, Trace, option
+from hdplan.planners.compiled import kernel_knows
 from hdplan.planners.straight import lookahead_free
 from hdplan.result import FlatCells, PlanResult, Status
 from hdplan.sensing import Sensor
@@ -661,13 +662,8 @@ def compiled_applies(problem: Problem, sensor: Sensor, options: DStarLiteOptions
         and not problem.periods
         and not sensor.periods
         and math.prod(n + 2 for n in problem.shape) <= K.MAX_CELLS
-        and {f.name for f in dataclasses.fields(problem)} == _KERNEL_FIELDS
+        and kernel_knows(problem)
     )
-
-
-_KERNEL_FIELDS = {
-    "shape", "start", "goal", "corner_cutting", "max_expansions", "time_limit", "periodic"
-}  # fmt: skip
 
 
 class _CompiledDStarLite(_DStarLite):
