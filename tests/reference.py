@@ -2,7 +2,7 @@
 
 Nothing here imports hdplan's geometry or planners: the graphs, distances, digital
 segments, connectivity and sensing rules are rebuilt from the design page
-(/work/shared/design/algorithms.md) and the Moving AI rules
+(docs/design.md) and the Moving AI rules
 (/work/shared/benchmarks/README.md) with numpy and scipy only.
 """
 
@@ -156,7 +156,7 @@ def allowed_sensing(
     lookahead: int,
     corner_cutting: bool,
 ) -> set[Cell]:
-    """The cells a sensor-based planner may sense (algorithms.md, 2).
+    """The cells a sensor-based planner may sense (docs/design.md, 2).
 
     The 3^m - 1 neighbours of every cell the robot stood on; the next ``lookahead``
     cells of the digital segment toward the goal from any such cell or neighbour

@@ -1,10 +1,10 @@
 """HD-I written for clarity, not speed: the reference that ``plan_hdi`` is compared with.
 
-It follows /work/shared/design/algorithms.md, 8 literally: after every expansion every
+It follows docs/design.md, 8 literally: after every expansion every
 OPEN node is re-scored with q = alpha * m + h, where m is found by walking both parent
 chains back to the hit node, dropping the common part and adding up the step costs
 of the rest (paper Fig. 8); the robot walks the tree route to every node it expands.
-It also makes the choices that README.md ("Decisions beyond the design page") and
+It also makes the choices that docs/design.md (section 12, "Decisions beyond") and
 ``plan_hdi``'s docstring document:
 
 - candidates of an expanded node p: Free neighbours of p that the robot may step to

@@ -1,4 +1,4 @@
-"""The digital map's geometry (algorithms.md 1 and 3) against independent references."""
+"""The digital map's geometry (docs/design.md 1 and 3) against independent references."""
 
 from __future__ import annotations
 

@@ -2,7 +2,7 @@
 
 Derandomized (the same examples on every run) with bounded example counts, so the
 default test run stays fast and reproducible. The references are rebuilt from the
-design page (algorithms.md, 1 and 3): Dijkstra on the empty grid, the Euclidean
+design page (docs/design.md, 1 and 3): Dijkstra on the empty grid, the Euclidean
 length of an offset, Chebyshev adjacency.
 """
 

@@ -3,7 +3,7 @@
 Maps are drawn as rows (row 0 at the top), cells are (row, column), '#' is Obs, and
 cells outside the map are Obs. d is the piecewise L2 distance to the goal:
 d = (big - small) + sqrt(2) * small in 2-D. Each expected expansion sequence was worked
-out by hand from algorithms.md 8 (the key steps are in the comments); both plan_hdi
+out by hand from docs/design.md 8 (the key steps are in the comments); both plan_hdi
 and the reference HD-I (tests/reference_hdi.py) must produce it.
 """
 

@@ -1,4 +1,4 @@
-"""The metrics of BF, A* and Class1 recomputed by references (algorithms.md, 4).
+"""The metrics of BF, A* and Class1 recomputed by references (docs/design.md, 4).
 
 S_lb and S_route are recomputed from the expansion order by walking parent chains
 (the parents rebuilt independently: a reference BF; for A*, the earliest-expanded
@@ -33,7 +33,7 @@ def problems(seed: int, shape: tuple[int, ...], n: int) -> list[tuple[np.ndarray
 
 
 def reference_bf(occ: np.ndarray, s: Cell, g: Cell, cc: bool) -> tuple[str, list, dict]:
-    """Greedy best-first (algorithms.md 5): pop the lowest h, ties to the earliest
+    """Greedy best-first (docs/design.md 5): pop the lowest h, ties to the earliest
     generated; neighbours generated in lexicographic order; goal test at generation."""
     world = rh.Knowledge(occ)
     parents: dict[Cell, Cell | None] = {s: None}

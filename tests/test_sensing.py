@@ -1,4 +1,4 @@
-"""Lazy sensing (algorithms.md 2): caching, counting, the movement rules, and what
+"""Lazy sensing (docs/design.md 2): caching, counting, the movement rules, and what
 each planner is allowed to sense, checked through a world that records every query.
 """
 

@@ -1,7 +1,7 @@
 """An independent move graph on grids with circular axes, for the wrap tests.
 
 Nothing here imports hdplan: the graph is built from the design page's rules
-(algorithms.md, 1) with the seam made explicit: on a circular axis of n cells,
+(docs/design.md, 1) with the seam made explicit: on a circular axis of n cells,
 index n - 1 and index 0 are neighbours; on a line, cells outside are Obs.
 """
 

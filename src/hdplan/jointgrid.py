@@ -1,7 +1,7 @@
 """The digital map's grid over joint space: cells <-> joint values.
 
 A :class:`JointGrid` is m joint ranges [rad] cut into 2**l cells per axis
-(algorithms.md, section 1). Cell k of an axis covers
+(docs/design.md, section 1). Cell k of an axis covers
 [θmin + k·Δ, θmin + (k + 1)·Δ), Δ = (θmax - θmin) / 2**l, and its centre, the
 configuration the planners stand for it, is θ = θmin + (k + 0.5)·Δ
 (:func:`cell_centres`, the one place that formula is written). A value on the

@@ -146,7 +146,7 @@ class FlatCells(Sequence[Cell]):
 
 @dataclasses.dataclass(frozen=True)
 class PlanResult(HasStatus):
-    """What a planner returns, measured as the paper measures it (algorithms.md, 4).
+    """What a planner returns, measured as the paper measures it (docs/design.md, 4).
 
     Attributes:
       planner: Registry name of the planner ("bf", "astar", "class1", "hdi").
@@ -160,7 +160,7 @@ class PlanResult(HasStatus):
         planning on the model; S measures the imagined visit of expanded nodes.
       visited: The N visited cells, in first-visit order: a tuple, or for the
         compiled A*/BF a :class:`FlatCells`, which reads and compares as that tuple.
-      N: Visited nodes (algorithms.md, 4).
+      N: Visited nodes (docs/design.md, 4).
       S: Sum of moving distances [cells]: S_route for Class1 and HD-I (their
         real motion), S_lb for BF and A* (as the paper reports them).
       S_lb: Straight-segment lower bound: sum of d(v_i, v_i+1) over the visits.

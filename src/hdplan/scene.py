@@ -3,7 +3,7 @@
 A :class:`Scene` is an MJCF model plus a choice of m planning joints (hinges), their
 ranges [rad], and a pose that holds every other joint. It hands out the grid over
 those ranges (:meth:`Scene.grid`, a :class:`hdplan.jointgrid.JointGrid`: cells of
-the digital map <-> joint values, algorithms.md section 1), and it answers "does
+the digital map <-> joint values, docs/design.md section 1), and it answers "does
 the arm collide here?".
 
 What counts as a collision

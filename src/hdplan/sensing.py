@@ -3,7 +3,7 @@
 A :class:`Sensor` stands between a planner and a :class:`hdplan.World`. It caches
 every answer, so a cell is never checked twice, and counts the distinct in-grid
 cells it asked about: each is one collision check. Cells outside the grid are Obs
-(algorithms.md, section 1) and cost nothing. What it knows grows with what was
+(docs/design.md, section 1) and cost nothing. What it knows grows with what was
 sensed, never with the grid: a dict of tuples for the planners that ask cell by
 cell, or, once a planner on flat cell ids takes it (:meth:`Sensor.flat_store`, HD-I),
 a :class:`hdplan.cellstore.CellStore` of about 20 bytes per cell.

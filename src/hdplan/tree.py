@@ -1,7 +1,7 @@
 """A growing search tree with vectorised tree-route lengths.
 
 HD-I re-scores every OPEN node at every expansion by the length of the tree route
-between the robot's node and that node (algorithms.md, 8d). The route between a and
+between the robot's node and that node (docs/design.md, 8d). The route between a and
 b is cost(a) + cost(b) - 2 cost(lca(a, b)); the lowest common ancestors of one node
 with thousands of others are found at once by binary lifting over numpy arrays.
 """

@@ -1,4 +1,4 @@
-"""A* search (paper 3.2, algorithms.md 6)."""
+"""A* search (paper 3.2, docs/design.md 6)."""
 
 from __future__ import annotations
 

@@ -78,7 +78,7 @@ class Trace:
       motion: The cells the robot stood on, in order (a model-based search: its path).
       visited: N's cells, in the order of their first visit.
       expansions: Node expansions (tracing steps for Class1).
-      S_lb, S_route: The two lengths of the search (algorithms.md, 9); None: the
+      S_lb, S_route: The two lengths of the search (docs/design.md, 4); None: the
         length of the motion.
       hit_nodes, leave_nodes: Where the robot met and left obstacles.
       P: The length of the path when the search measured it (the compiled
@@ -271,7 +271,7 @@ class PlannerSpec:
         """The :class:`PlanResult` of a trace: N, S, S_lb, S_route and P computed here.
 
         S is S_lb for a model-based planner and S_route, the robot's motion, for a
-        sensor-based one (algorithms.md, 9); P is the length of the path, which is
+        sensor-based one (docs/design.md, 4); P is the length of the path, which is
         kept only on success.
         """
         given = trace.S_lb is not None and trace.S_route is not None

@@ -1,4 +1,4 @@
-"""Greedy best-first search (paper 3.1, algorithms.md 5)."""
+"""Greedy best-first search (paper 3.1, docs/design.md 5)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Class1 (paper 3.3, algorithms.md 7): go straight, trace the obstacle boundary by
+"""Class1 (paper 3.3, docs/design.md 7): go straight, trace the obstacle boundary by
 chain coding, leave at a closer node whose direction to the goal is free. 2-D only.
 
 Orientation: a 2-D map is indexed [row, column] with rows drawn downward, as in an
@@ -60,7 +60,7 @@ def search_class1(problem: Problem, sensor: Sensor, options: Class1Options) -> T
     no traced node came closer to the goal than the hit node; otherwise it goes
     round once more to the closest node and leaves there, free direction or not
     (as Bug1 does). Without this, a closest node whose direction is blocked by a
-    neighbouring obstacle ends the search with a false "no path" (algorithms.md, 7).
+    neighbouring obstacle ends the search with a false "no path" (docs/design.md, 7).
     """
     lookahead = options.lookahead
     tracer = _Tracer(sensor, options.direction, problem.corner_cutting, problem.periods)

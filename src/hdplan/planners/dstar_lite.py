@@ -9,7 +9,7 @@ the robot moves). It stops at the goal, or with "no path" when the start's g
 becomes infinite: no path through the believed map, and so none in the true map.
 
 Sensing, at every cell the robot stands on (the start included): its 3^m - 1
-neighbours (the skin of algorithms.md, 2), and, with ``lookahead`` k >= 1, the next
+neighbours (the skin of docs/design.md, 2), and, with ``lookahead`` k >= 1, the next
 k cells of the digital segment toward the goal, stopping at the first blocked one,
 exactly as HD-I's look-ahead test senses them (:func:`lookahead_free`). Without
 corner cutting the box cells of every move to a neighbour are neighbours
@@ -103,7 +103,7 @@ def plan_dstar_lite(problem: Problem, sensor: Sensor, **options: Any) -> PlanRes
 def search_dstar_lite(problem: Problem, sensor: Sensor, options: DStarLiteOptions) -> Trace:
     """D* Lite with the free-space assumption in an m-dimensional unknown map.
 
-    Metrics (README, "D* Lite"): N counts the distinct cells the robot stood on
+    Metrics (docs/design.md, 10): N counts the distinct cells the robot stood on
     or the search expanded; ``expansions`` the vertex expansions (over- and
     under-consistent, every repeat counted); S the robot's motion; P its motion with
     loops removed (a cell met again cuts the walk back to its first visit); hits

@@ -1,4 +1,4 @@
-"""HD-I (paper 3.4, algorithms.md 8): Class1's straight motion, with the boundary of
+"""HD-I (paper 3.4, docs/design.md 8): Class1's straight motion, with the boundary of
 each obstacle searched by a modified best-first in any dimension m >= 2.
 
 After a hit, OPEN nodes are scored q = alpha * m + h, where m is the length of the
@@ -47,7 +47,7 @@ def search_hdi(problem: Problem, sensor: Sensor, options: HdiOptions) -> Trace:
     When OPEN empties after c fell below the hit node's distance at a node whose
     way to the goal was blocked (lookahead), the robot leaves from that closest
     node all the same instead of reporting no path; a neighbouring obstacle, not
-    the traced one, blocked it (algorithms.md, 8). "No path" is reported only when
+    the traced one, blocked it (docs/design.md, 8). "No path" is reported only when
     the whole boundary was searched and nothing came closer than the hit node.
     """
     alpha, lookahead = options.alpha, options.lookahead

@@ -1,7 +1,7 @@
 """Replay: a sequence of cells becomes a timed joint trajectory through the cell centres.
 
 A cell's joint value is its centre, θ = θmin + (k + 0.5)·Δ with Δ = (θmax - θmin)/2^l
-(algorithms.md, 1; :func:`hdplan.jointgrid.cell_centres`). The robot moves between
+(docs/design.md, 1; :func:`hdplan.jointgrid.cell_centres`). The robot moves between
 consecutive waypoints along a straight line in joint space (linear interpolation),
 each segment taking as long as its largest joint displacement needs at the given
 joint speed (max-joint-displacement timing: the slowest joint sets the pace, the

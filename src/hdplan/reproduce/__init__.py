@@ -3,7 +3,7 @@
 Noborio, Maeda, Urakawa (IROS 1999) compare BF, A*, Class1 and HD-I by the number
 N of visited nodes, the sum S of moving distances and the path length P, on a 2-D
 512 x 512 map (Table 1) and on the 128^3 C-space of a 3-DOF arm (Table 2), and state
-relations between them (algorithms.md, section 9). This package runs the same
+relations between them (docs/design.md, section 9). This package runs the same
 comparisons on
 
 - Table 1: the shipped 2-D map ``models/maps/paper512.png`` (drawn by

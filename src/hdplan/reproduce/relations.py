@@ -2,7 +2,7 @@
 
 Noborio, Maeda, Urakawa (IROS 1999) compare BF, A*, Class1 and HD-I by the number
 N of visited nodes, the sum S of moving distances and the path length P, and state
-relations between them (algorithms.md, section 9). :func:`check_relations`
+relations between them (docs/design.md, section 9). :func:`check_relations`
 evaluates them on one table's numbers ("≫" means a ratio of at least :data:`MUCH`).
 """
 
@@ -18,7 +18,7 @@ from hdplan.reproduce._common import _num, _value
 from hdplan.result import PlanResult
 
 # ---------------------------------------------------------------------------------
-# What the paper reports (algorithms.md, section 9)
+# What the paper reports (docs/design.md, section 9)
 # ---------------------------------------------------------------------------------
 
 #: "A ≫ B" holds when A / B is at least this ratio.
