@@ -46,6 +46,7 @@ markdown_extensions:
   - tables
   - toc:
       permalink: true
+  - pymdownx.betterem
   - pymdownx.highlight
   - pymdownx.superfences
 

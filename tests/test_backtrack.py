@@ -63,7 +63,7 @@ def test_hdi_on_the_paper_map_walks_back_only_over_cells_it_stood_on(alpha: floa
 
 
 def test_at_the_papers_alpha_front_switches_carry_most_of_hdis_s_on_the_paper_map() -> None:
-    """The worked example of the README: at alpha = 0.03 on paper512, walks back longer
+    """The worked example of docs/results.md: at alpha = 0.03 on paper512, walks back longer
     than STEP_BACK make up most of S; at alpha = 0.5 they make up far less."""
     occ = maps.load(PAPER_MAP)
     share = {}

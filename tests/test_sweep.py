@@ -337,12 +337,12 @@ def test_cli_sweep_writes_rows_and_summary(
 
 @pytest.mark.skipif(not (BENCHMARKS / "arena.map.scen").is_file(), reason="no Moving AI maps")
 def test_readme_sweep_example_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    """The README's hdplan.sweep example, run in this process (workers=0) in a temp folder."""
+    """docs/sweeps.md's hdplan.sweep example, run in this process (workers=0) in a temp folder."""
     import re
 
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    readme = (Path(__file__).resolve().parents[1] / "docs" / "sweeps.md").read_text()
     m = re.search(r"From Python \(a script that starts.*?```python\n(.*?)```", readme, re.S)
-    assert m is not None, "the README lost its sweep example"
+    assert m is not None, "docs/sweeps.md lost its sweep example"
     code = m.group(1).replace("workers=2", "workers=0")
     code = code.replace("models/maps/movingai/arena.map", str(BENCHMARKS / "arena.map"))
     monkeypatch.chdir(tmp_path)
