@@ -29,6 +29,9 @@ theme:
         icon: material/brightness-4
         name: light mode
 
+extra_css:
+  - stylesheets/extra.css
+
 # Pictures and videos come from renders/ and models/ where they are; result tables
 # are included from renders/tables/ (scripts/mkdocs_hooks.py says how).
 hooks:
