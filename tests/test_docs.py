@@ -101,3 +101,25 @@ def test_guide_python_example_runs(monkeypatch: pytest.MonkeyPatch, tmp_path: Pa
     namespace: dict = {}
     exec(code.group(1).replace(GUIDE_MAZE, str(MAZE)), namespace)
     assert namespace["result"].success
+
+
+def test_options_the_guides_name_are_the_parsers() -> None:
+    """Every ``--option`` the hand-written pages name is one of hdplan's (so the
+    guide's words cannot keep an option the parser has dropped or renamed)."""
+    from hdplan.cli import _parser
+
+    parser = _parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    known = {
+        s for p in (parser, *sub.choices.values()) for a in p._actions for s in a.option_strings
+    }
+    for name in ("guide.md", "own-scene.md", "certified.md"):
+        named: set[str] = set()
+        for line in (DOCS / name).read_text().splitlines():
+            if "scripts/" in line or "pip install" in line:
+                continue  # a script's or pip's own options
+            for span in re.findall(r"`([^`]*)`", line):
+                named |= set(re.findall(r"(?<![\w-])--[a-z][a-z0-9-]*", span))
+        assert len(named) >= 3 or name == "certified.md"
+        unknown = sorted(named - known)
+        assert not unknown, f"docs/{name} names options hdplan does not have: {unknown}"
