@@ -226,7 +226,9 @@ def lazy_grid_row(lev: int, planner: str, repeat: int, plain: bool) -> None:
     out = np.zeros(len(cells), dtype=np.int64)
     c_checks, _ = cpu_best_of(
         repeat,
-        lambda: check_cells(checker.ints, checker.floats, checker.qpos, cells, len(cells), out),
+        lambda: check_cells(
+            checker.ints, checker.floats, checker.qpos, checker.occ, cells, len(cells), out
+        ),
     )
     ok = same(r, r_pyw) and s_pyw.sensed == sensor.sensed
     c_py, same_py = math.nan, "-"
@@ -306,6 +308,33 @@ def bench_grid(repeat: int, plain: bool) -> None:
                 f"    {name:15s} {planner:7s} {t_k:9.3f}  {t_py:14.3f}  {t_mcp:6.3f}"
                 f"  {t_k / t_mcp:10.2f}  {r_k.P:.2f}  {p_mcp:.2f}  same as loop: {same_py}"
             )
+        bench_array_lazy(name, grid, s, g, t_mcp, repeat)
+
+
+class _PythonArray:
+    """An occupancy array as a plain :class:`hdplan.World` (no compiled checker): the
+    lazy loops come back to Python to sense each expansion's unknown cells, as they
+    did before array worlds were read by the kernels."""
+
+    def __init__(self, occ: Any) -> None:
+        self._w = ArrayWorld(occ)
+        self.shape = self._w.shape
+
+    def is_obs_many(self, cells: Any) -> Any:
+        return self._w.is_obs_many(cells)
+
+
+def bench_array_lazy(name: str, grid: Any, s: Any, g: Any, t_mcp: float, repeat: int) -> None:
+    """[2a] hdplan.plan(occupancy, ...) as the README shows it: lazy, the kernels reading
+    the array themselves, against the same array sensed through Python and MCP."""
+    for planner in ("astar", "bf", "hdi"):
+        t_arr, r_arr = cpu_best_of(repeat, lambda p=planner: plan(grid, s, g, planner=p))
+        t_py, r_py = cpu_best_of(1, lambda p=planner: plan(_PythonArray(grid), s, g, planner=p))
+        say(
+            f"    {name:15s} {planner:7s} lazy on the array {t_arr:7.3f} s"
+            f"  (through Python {t_py:7.3f} s, {t_py / t_arr:5.1f}x)"
+            f"  /MCP {t_arr / t_mcp:5.2f}  checks {r_arr.checks}  same: {same(r_arr, r_py)}"
+        )
 
 
 def cpu_best_of(repeat: int, fn: Callable[[], Any]) -> tuple[float, Any]:

@@ -72,7 +72,9 @@ def test_compiled_checker_matches_scene_in_collision(path: str, kw: dict[str, An
     rng = np.random.default_rng(len(path) + scene.ndim)
     cells = rng.integers(0, grid.cells_per_axis, size=(2000, scene.ndim))
     out = np.full(len(cells), -1, dtype=np.int64)
-    native_checks.check_cells(checker.ints, checker.floats, checker.qpos, cells, len(cells), out)
+    native_checks.check_cells(
+        checker.ints, checker.floats, checker.qpos, checker.occ, cells, len(cells), out
+    )
     q = cell_centres(grid.ranges[:, 0], grid.cell_size, cells)
     want = [scene.in_collision(x) for x in q]
     assert (out != 0).tolist() == want
@@ -81,16 +83,18 @@ def test_compiled_checker_matches_scene_in_collision(path: str, kw: dict[str, An
 
 def test_checker_is_offered_only_where_it_holds(monkeypatch: pytest.MonkeyPatch) -> None:
     """A lazy centre-mode MujocoWorld offers a checker (one, kept; a pickled copy of
-    the world makes its own); certified cells, an eager world and an array world do
-    not; a checker whose ncon word disagrees with MjData.ncon fails validation and is
-    not made."""
+    the world makes its own); certified cells and an eager world do not; an array
+    world offers a lookup in its array, to a lazy sensor only; a checker whose ncon
+    word disagrees with MjData.ncon fails validation and is not made."""
     scene = Scene.from_file(MODELS / "hd_arm/scene.xml")
     world = scene.world(5)
     assert world.compiled_checker() is not None
     assert world.compiled_checker() is world.compiled_checker()
     assert Sensor(world).compiled_checker() is world.compiled_checker()
     assert scene.world(5, cells="certified").compiled_checker() is None
-    assert Sensor(ArrayWorld(np.zeros((4, 4), dtype=bool))).compiled_checker() is None
+    array = ArrayWorld(np.zeros((4, 4), dtype=bool))
+    assert Sensor(array).compiled_checker().ints[native_checks.ENABLED] == native_checks.ARRAY
+    assert Sensor(array, eager=True).compiled_checker() is None
     eager = scene.world(4, lazy=False, progress=False)
     assert eager.compiled_checker() is None and Sensor(eager).compiled_checker() is None
     copied = pickle.loads(pickle.dumps(world))  # its own checker, on its own MjData

@@ -388,7 +388,8 @@ def _long_maze() -> tuple[np.ndarray, tuple[int, int], tuple[int, int]]:
 
 @functools.cache
 def _big_maze() -> np.ndarray:
-    # 301 x 301 cells; unlimited, each planner needs 0.3 s (BF) to 2 s (HD-I) here.
+    # 301 x 301 cells; unlimited, each planner needs 15 ms (BF, compiled) to 2 s
+    # (Class1) here: at least 5x the 3 ms limit below.
     return ref.dfs_maze(np.random.default_rng(2), 150, 150, extra_openings=200)
 
 
@@ -412,7 +413,7 @@ def test_max_expansions_stops_with_an_empty_path(planner: str, options: dict) ->
 def test_time_limit_stops_a_big_problem(planner: str, options: dict) -> None:
     occ = _big_maze()
     s, g = (1, 1), (occ.shape[0] - 2, occ.shape[1] - 2)
-    r = hdplan.plan(occ, s, g, planner=planner, time_limit=0.05, **options)
+    r = hdplan.plan(occ, s, g, planner=planner, time_limit=0.003, **options)
     assert r.status is Status.TIME_LIMIT, r.summary()
     assert r.path == () and r.P == 0.0
     assert r.wall_time < 3.0

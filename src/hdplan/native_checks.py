@@ -55,8 +55,11 @@ if TYPE_CHECKING:
 
     from hdplan.scene import Scene
 
-# Entries of CompiledChecker.ints (after them: the planning joints' qpos addresses).
+# Entries of CompiledChecker.ints (after them: the planning joints' qpos addresses, or
+# an array checker's strides).
 ENABLED, KINEMATICS, COLLISION, MODEL, DATA, NCON, MAX_CELLS, QADR = range(8)
+# What ints[ENABLED] says: no checker, MuJoCo's check, a lookup in an occupancy array.
+OFF, MUJOCO, ARRAY = 0, 1, 2
 
 # Seeded cells each new checker is validated on.
 VALIDATE = 64
@@ -76,12 +79,15 @@ class CompiledChecker:
       floats: float64: the grid's lows, then its cell sizes [rad] (a cell's centre
         is lows + (k + 0.5)·size, :func:`hdplan.jointgrid.cell_centres`).
       qpos: The data's qpos (a view into the mjData struct the kernel writes).
+      occ: uint8, an array world's occupancy in C order (1 = Obs) for an ARRAY
+        checker (:func:`array_checker`); one unused byte for MuJoCo's.
       owner: The MjModel and MjData the addresses point into (kept alive here).
     """
 
     ints: npt.NDArray[np.int64]
     floats: npt.NDArray[np.float64]
     qpos: npt.NDArray[np.float64]
+    occ: npt.NDArray[np.uint8]
     owner: tuple[object, ...] = dataclasses.field(repr=False)
 
     def __reduce_ex__(self, protocol: object) -> Any:
@@ -93,8 +99,34 @@ class CompiledChecker:
 
 # A kernel without a checker takes these (ENABLED = 0).
 NO_CHECKER = CompiledChecker(
-    ints=np.zeros(QADR, dtype=np.int64), floats=np.zeros(1), qpos=np.zeros(1), owner=()
+    ints=np.zeros(QADR, dtype=np.int64),
+    floats=np.zeros(1),
+    qpos=np.zeros(1),
+    occ=np.zeros(1, dtype=np.uint8),
+    owner=(),
 )
+
+
+def array_checker(occupancy: npt.NDArray[np.bool_]) -> CompiledChecker:
+    """A checker that looks cells up in a boolean occupancy array (True = Obs), for the
+    compiled loops on an array world (:class:`hdplan.world.ArrayWorld`): they then
+    sense its cells without coming back to Python, one check each, as they would
+    through :meth:`hdplan.world.World.is_obs_many`.
+
+    Args:
+      occupancy: (n1, ..., nm) bool; a C-contiguous array is read in place, any other
+        is copied once.
+    """
+    occ = np.ascontiguousarray(occupancy, dtype=np.bool_)
+    strides = np.cumprod((1, *occ.shape[:0:-1]), dtype=np.int64)[::-1]
+    ints = np.zeros(QADR + occ.ndim, dtype=np.int64)
+    ints[ENABLED] = ARRAY
+    ints[MAX_CELLS] = np.iinfo(np.int64).max  # a lookup needs no batch
+    ints[QADR:] = strides
+    return CompiledChecker(
+        ints=ints, floats=np.zeros(1), qpos=np.zeros(1), occ=occ.reshape(-1).view(np.uint8),
+        owner=(occ,),
+    )  # fmt: skip
 
 
 @functools.cache
@@ -183,7 +215,7 @@ def make_checker(scene: Scene, grid: JointGrid) -> CompiledChecker | None:
     if not (qpos.flags.c_contiguous and qpos.flags.writeable and qpos.dtype == np.float64):
         return None
     ints = np.asarray(
-        [1, _address(lib.mj_kinematics), _address(lib.mj_collision), model._address,
+        [MUJOCO, _address(lib.mj_kinematics), _address(lib.mj_collision), model._address,
          data._address, off, BATCH_THRESHOLD, *scene.qpos_adr.tolist()], dtype=np.int64,
     )  # fmt: skip
     lows, size = grid.ranges[:, 0], grid.cell_size
@@ -191,6 +223,7 @@ def make_checker(scene: Scene, grid: JointGrid) -> CompiledChecker | None:
         ints=ints,
         floats=np.ascontiguousarray(np.concatenate([lows, size]), dtype=np.float64),
         qpos=qpos,
+        occ=NO_CHECKER.occ,
         owner=(model, data),
     )
     ok = _VALIDATED.get(scene, {}).get(off)
@@ -215,7 +248,9 @@ def _agrees(
     out = np.zeros(n, dtype=np.int64)
     address = int(checker.ints[DATA] + checker.ints[NCON])
     for i in range(n):
-        check_cells(checker.ints, checker.floats, checker.qpos, cells[i : i + 1], 1, out[i:])
+        check_cells(
+            checker.ints, checker.floats, checker.qpos, checker.occ, cells[i : i + 1], 1, out[i:]
+        )
         if ctypes.c_int32.from_address(address).value != data.ncon:
             return False
     want = scene.in_collision_unchecked(cell_centres(checker.floats[:m], checker.floats[m:], cells))
@@ -252,10 +287,18 @@ def load_int32(typingctx, address):  # type: ignore[no-untyped-def]  # pragma: n
 
 
 @numba.njit(cache=True, nogil=True)
-def check_cells(ints, floats, qpos, cells, n, out):  # type: ignore[no-untyped-def]  # pragma: no cover
+def check_cells(ints, floats, qpos, occ, cells, n, out):  # type: ignore[no-untyped-def]  # pragma: no cover
     """out[i] = whether the arm collides at the centre of cells[i] (i < n; out bool or int):
-    :meth:`hdplan.Scene.in_collision` at :func:`hdplan.jointgrid.cell_centres`."""
+    :meth:`hdplan.Scene.in_collision` at :func:`hdplan.jointgrid.cell_centres`; for an
+    ARRAY checker, whether cells[i] is Obs in ``occ``."""
     m = cells.shape[1]
+    if ints[ENABLED] == ARRAY:
+        for i in range(n):
+            key = 0
+            for a in range(m):
+                key += cells[i, a] * ints[QADR + a]
+            out[i] = occ[key] != 0
+        return
     fk, fc, model, data = ints[KINEMATICS], ints[COLLISION], ints[MODEL], ints[DATA]
     ncon = data + ints[NCON]
     for i in range(n):

@@ -17,9 +17,10 @@ Three protocols, each a capability a sensor asks for by ``isinstance``:
   which a sensor on flat cell ids takes: its cells come from in-grid ids, and a
   lazy planner asks about one or two cells a call, so the checks of
   ``is_obs_many`` would cost more than the cells' collision checks;
-- :class:`CompiledWorld`: a collision check that compiled code calls itself,
-  ``compiled_checker()`` (:class:`hdplan.MujocoWorld`, :mod:`hdplan.native_checks`),
-  which the lazy A*/BF loops take: they classify the cells they meet without coming
+- :class:`CompiledWorld`: a check that compiled code calls itself,
+  ``compiled_checker()`` (:class:`hdplan.MujocoWorld`: MuJoCo's collision check;
+  :class:`ArrayWorld`: a lookup in its array; :mod:`hdplan.native_checks`), which the
+  lazy A*, BF and HD-I loops take: they classify the cells they meet without coming
   back to Python.
 """
 
@@ -133,6 +134,7 @@ class ArrayWorld:
         if min(occ.shape) < 1:
             raise InvalidProblem(f"occupancy has an empty axis: shape {occ.shape}")
         self._occ: npt.NDArray[np.bool_] = occ
+        self._checker: CompiledChecker | None = None
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -147,6 +149,23 @@ class ArrayWorld:
     def is_obs_many(self, cells: npt.NDArray[np.intp]) -> npt.NDArray[np.bool_]:
         cells = np.asarray(cells, dtype=np.intp).reshape(-1, self._occ.ndim)
         return np.asarray(self._occ[tuple(cells.T)], dtype=bool)
+
+    def compiled_checker(self) -> CompiledChecker:
+        """The lookup of this world's cells for compiled code (the
+        :class:`CompiledWorld` protocol): the lazy loops read the array themselves,
+        each cell one check, in the order they would ask :meth:`is_obs_many`. A
+        C-contiguous array is read in place; any other is copied once."""
+        if self._checker is None:
+            from hdplan.native_checks import array_checker  # numba: only when planning
+
+            self._checker = array_checker(self._occ)
+        return self._checker
+
+    def count_compiled(self, n: int) -> None:
+        """Nothing to count: an array world keeps no statistics (the sensor counts)."""
+
+    def __getstate__(self) -> dict[str, object]:
+        return {**self.__dict__, "_checker": None}  # rebuilt by the copy when asked
 
     def __repr__(self) -> str:
         return f"ArrayWorld(shape={self.shape}, obs={int(self._occ.sum())})"

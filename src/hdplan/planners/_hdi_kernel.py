@@ -190,10 +190,12 @@ def advance(
     ck_ints: np.ndarray,
     ck_floats: np.ndarray,
     qpos: np.ndarray,
+    ck_occ: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
     """Finish the expansion of st[NODE] (its candidates, from st[J] on), then select
     and expand the next node, up to the sensing of its neighbourhood; with a
-    compiled checker (ck_ints, ck_floats, qpos: :class:`hdplan.native_checks.CompiledChecker`)
+    compiled checker (ck_ints, ck_floats, qpos, ck_occ:
+    :class:`hdplan.native_checks.CompiledChecker`)
     check it here and go on (see EXPANDED), returning SENSE with nothing reserved
     (the answers to fill) where the caller's budget must be asked.
 
@@ -216,7 +218,7 @@ def advance(
     while not _step(
         st, nb, records, answers, wi, wc, wb, fl, tab, shape, slots, keys, states, count,
         tree_slots, tree_keys, tree_count, parent, depth, cost, jump, on_path, open_ids,
-        open_h, motion, targets, ck_ints, ck_floats, qpos,
+        open_h, motion, targets, ck_ints, ck_floats, qpos, ck_occ,
     ):  # fmt: skip
         pass
 
@@ -225,7 +227,7 @@ def advance(
 def _step(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     st, nb, records, answers, wi, wc, wb, fl, tab, shape, slots, keys, states, count,
     tree_slots, tree_keys, tree_count, parent, depth, cost, jump, on_path, open_ids,
-    open_h, motion, targets, ck_ints, ck_floats, qpos,
+    open_h, motion, targets, ck_ints, ck_floats, qpos, ck_occ,
 ):  # fmt: skip
     """One pass of :func:`advance`: True when it returns to the caller (st[CODE])."""
     k_all = tab.shape[0]
@@ -330,7 +332,7 @@ def _step(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     st[CODE] = SENSE
     if ck_ints[ENABLED] == 0 or r > ck_ints[MAX_CELLS]:
         return True
-    check_cells(ck_ints, ck_floats, qpos, cells, r, answers)
+    check_cells(ck_ints, ck_floats, qpos, ck_occ, cells, r, answers)
     st[CHECKED] += r
     st[RESERVED], st[FILL] = 0, r
     e = st[EXPANSIONS] + st[EXPANDED] + 1  # the caller's count after this expansion

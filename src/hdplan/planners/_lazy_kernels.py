@@ -180,7 +180,7 @@ class _Workspace:
             self.work, self.table, self.prob, self.fl,
             s.slots, s.keys, s.states, s.count, nd.slots, nd.keys, nd.states, nd.count,
             self.g, self.link, self.vis, self.heap,
-            self.checker.ints, self.checker.floats, self.checker.qpos,
+            self.checker.ints, self.checker.floats, self.checker.qpos, self.checker.occ,
         )  # fmt: skip
 
 
@@ -352,7 +352,7 @@ def _visit(node, st, link, vis):  # type: ignore[no-untyped-def]  # pragma: no c
 @numba.njit(cache=True, nogil=True)
 def _search(  # type: ignore[no-untyped-def]  # pragma: no cover
     work, table, prob, fl, s_slots, s_keys, s_states, s_count,
-    n_slots, n_keys, n_states, n_count, g, link, vis, heap, ck_ints, ck_floats, qpos,
+    n_slots, n_keys, n_states, n_count, g, link, vis, heap, ck_ints, ck_floats, qpos, ck_occ,
 ):  # fmt: skip
     """A* or BF (prob[ASTAR]) until it must sense (SENSE), needs room (ROOM) or ends
     (DONE, st[STATUS]). BF: start != goal; on success the goal is its last visit.
@@ -397,7 +397,7 @@ def _search(  # type: ignore[no-untyped-def]  # pragma: no cover
                 if ck_ints[ENABLED] == 0 or n > ck_ints[MAX_CELLS]:
                     st[PHASE] = 1
                     return SENSE
-                check_cells(ck_ints, ck_floats, qpos, pcells, n, ans)
+                check_cells(ck_ints, ck_floats, qpos, ck_occ, pcells, n, ans)
                 st[CHECKED] += n
         st[PHASE] = 0
         p = st[NODE]

@@ -285,7 +285,8 @@ def _search_flat(
             store.slots, store.keys, store.states, store.count,
             nodes.slots, nodes.keys, nodes.count,
             tree.parent, tree.depth, tree.cost, tree.jump, tree.on_path,
-            open_ids, open_h, motion, target_ids, checker.ints, checker.floats, checker.qpos,
+            open_ids, open_h, motion, target_ids,
+            checker.ints, checker.floats, checker.qpos, checker.occ,
         )  # fmt: skip
 
     # The world's check for the kernel to call itself: it then expands on until the
