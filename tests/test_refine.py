@@ -143,3 +143,48 @@ def test_the_learned_path_stops_at_the_deadline():
     found = with_refined_path(r, problem, sensor, deadline=time.perf_counter() + 60.0)
     assert found.P_refined is not None and found.P_refined <= r.P + TOL
     assert refine_path(problem, sensor) == found.refined_path
+
+
+@pytest.mark.parametrize(
+    ("shape", "periodic", "cc"),
+    [
+        ((40, 40), (False, False), True),
+        ((40, 40), (False, False), False),
+        ((24, 24), (True, True), True),
+        ((15, 3, 9), (False, True, False), False),
+        ((12, 12, 12), (False, False, False), True),
+        ((7, 6, 7, 6), (True, False, False, True), True),
+        ((5, 5, 5, 5, 5), (False,) * 5, False),
+    ],
+)
+def test_compiled_learned_path_is_the_python_loops(shape, periodic, cc):
+    """refine_path(compiled=True) against its Python twin (compiled=False): the same
+    path, cell for cell, on seeded maps; with a deadline generous and one past (both
+    loops read the clock first at pop CLOCK_EVERY: a shorter search still ends)."""
+    from hdplan.planners.base import Problem
+    from hdplan.sensing import Sensor
+
+    rng = np.random.default_rng(11)
+    compared = 0
+    for _ in range(10):
+        occ = random_map(rng, shape, 0.25)
+        s, g = pick_free(rng, occ)
+        problem = Problem(
+            shape=shape, start=s, goal=g, corner_cutting=cc,
+            periodic=periodic if any(periodic) else (),
+        )  # fmt: skip
+        sensor = Sensor(hdplan.ArrayWorld(occ), periodic=problem.periodic)
+        assert not sensor.is_obs(s) and not sensor.is_obs(g)  # as plan() checks them
+        r = hdplan.PLANNERS["hdi"].run(problem, sensor)
+        if not r.success:
+            continue
+        compared += 1
+        want = refine_path(problem, sensor, compiled=False)
+        assert want and refine_path(problem, sensor) == want
+        later = time.perf_counter() + 60.0
+        assert refine_path(problem, sensor, deadline=later) == want
+        past = time.perf_counter() - 1.0
+        gave_up = refine_path(problem, sensor, deadline=past)
+        assert gave_up == refine_path(problem, sensor, deadline=past, compiled=False)
+        assert gave_up in ((), want)
+    assert compared >= 5

@@ -42,6 +42,7 @@ KERNEL_SOURCES = (
     "planners/_grid_kernels.py",
     "planners/_hdi_kernel.py",
     "planners/_lazy_kernels.py",
+    "planners/_refine_kernel.py",
     "planners/_select_kernel.py",
 )
 

@@ -11,8 +11,10 @@ The selected path's cells are all known Free (the robot stood on them), so the
 learned path is never longer than it: P_refined <= P.
 
 The known Free cells are indexed once (sorted linear indices); each expansion
-finds which of its 3^m - 1 neighbours are known Free with one vectorised search,
-so that a 6-D shell of tens of thousands of cells refines in about a second.
+finds which of its 3^m - 1 neighbours are known Free by binary search. The search
+runs compiled (:mod:`hdplan.planners._refine_kernel`, the same pops, keys and floats)
+wherever it can, and as the Python loop below otherwise (``compiled=False``, grids
+of 2^62 cells or more, m > 8, a circular axis of fewer than 3 cells).
 """
 
 from __future__ import annotations
@@ -47,7 +49,7 @@ CLOCK_EVERY = 64
 
 
 def refine_path(
-    problem: Problem, sensor: Sensor, *, deadline: float | None = None
+    problem: Problem, sensor: Sensor, *, deadline: float | None = None, compiled: bool = True
 ) -> tuple[Cell, ...]:
     """The shortest path from start to goal through cells the sensor knows are Free.
 
@@ -59,6 +61,8 @@ def refine_path(
     Args:
       deadline: A ``time.perf_counter()`` time; the search gives up when it passes
         (read every :data:`CLOCK_EVERY` expansions). None: no limit.
+      compiled: Search with the compiled loop where it applies (the same path), or
+        always with the Python loop (False).
 
     Returns:
       The path, start to goal; empty when the known Free cells do not connect them,
@@ -85,6 +89,13 @@ def refine_path(
     box = None if problem.corner_cutting else _box_table(offs)
 
     s, t = index.find(np.asarray([start]))[0], index.find(np.asarray([goal]))[0]
+    if (
+        compiled
+        and isinstance(index, _Index)
+        and m <= MAX_COMPILED_DIM
+        and all(p == 0 or p >= 3 for p in per)
+    ):
+        return _compiled(index, cells, problem, offs, costs, box, int(s), int(t), deadline)
     n = len(cells)
     g = np.full(n, np.inf)
     parent = np.full(n, -1, dtype=np.int64)
@@ -123,6 +134,64 @@ def refine_path(
         for jj, gg, hh in zip(j.tolist(), gn.tolist(), hs.tolist(), strict=True):
             heapq.heappush(heap, (gg + hh, hh, next(counter), jj))
     return ()
+
+
+# The compiled loop's h is numpy's sum of m terms, added in order, for m <= 8 only.
+MAX_COMPILED_DIM = 8
+
+
+def _compiled(
+    index: _Index,
+    cells: IntArray,
+    problem: Problem,
+    offs: IntArray,
+    costs: npt.NDArray[np.float64],
+    box: npt.NDArray[np.bool_] | None,
+    s: int,
+    t: int,
+    deadline: float | None,
+) -> tuple[Cell, ...]:
+    """:func:`refine_path`'s loop, compiled (:mod:`hdplan.planners._refine_kernel`)."""
+    from hdplan.planners import _refine_kernel as K
+
+    n, m, k = len(cells), problem.ndim, len(offs)
+    goal = np.asarray(problem.goal, dtype=np.int64)
+    periods = np.zeros(m, dtype=np.int64)
+    if problem.periods:
+        periods[:] = problem.periods
+    g = np.full(n, np.inf)
+    parent = np.full(n, -1, dtype=np.int64)
+    closed = np.zeros(n, dtype=bool)
+    g[s] = 0.0
+    h0 = float(distances(cells[[s]], problem.goal, problem.periods)[0])
+    heap = np.zeros((max(1024, 2 * k), 4))
+    heap[0] = h0, h0, 0.0, float(s)
+    st = np.zeros(K.STATE, dtype=np.int64)
+    st[K.HEAP], st[K.COUNTER], st[K.GOAL] = 1, 1, t
+    st[K.CLOCK_EVERY] = 0 if deadline is None else CLOCK_EVERY
+    box_t = np.zeros((0, 0), dtype=np.bool_) if box is None else box
+    tols = np.asarray([LENGTH_TOL, IMPROVEMENT_TOL])
+    scratch = (np.empty(k, dtype=np.int64), np.empty(k, dtype=np.bool_),
+               np.empty(m, dtype=np.int64), np.empty(m, dtype=np.int64))  # fmt: skip
+    cells = np.ascontiguousarray(cells, dtype=np.int64)
+    while True:
+        K.search(
+            st, index.keys, cells, index.shape, index.strides, periods, goal, offs, costs,
+            box_t, tols, g, parent, closed, heap, *scratch,
+        )  # fmt: skip
+        code = st[K.CODE]
+        if code == K.CLOCK:
+            assert deadline is not None
+            if time.perf_counter() > deadline:
+                return ()
+        elif code == K.ROOM:
+            grown = np.zeros((2 * len(heap), 4))
+            grown[: len(heap)] = heap
+            heap = grown
+        elif code == K.FOUND:
+            return tuple(tuple(int(x) for x in cells[i]) for i in K.trace(parent, t))
+        else:
+            return ()
 
 
 class _Index:

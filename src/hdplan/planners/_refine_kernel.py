@@ -1,0 +1,134 @@
+"""The learned path's A* (:func:`hdplan.refine.refine_path`) as a compiled loop.
+
+The search of the Python loop, pop for pop: the same heap keys (f, h, a counter),
+the same stale-entry and improvement tests, the same float operations (h is
+:func:`hdplan.grid.distances` computed as :func:`hdplan.planners._grid_kernels._metric`
+computes it), on the same index of the known Free cells (sorted linear ids, found by
+binary search). It returns to Python every :data:`hdplan.refine.CLOCK_EVERY` pops
+when there is a deadline (the Python loop reads the clock there), when the heap
+needs room, and at the end; the state lives in arrays, so a call resumes the last.
+``tests/test_refine.py`` compares the two paths, which are the same cell for cell.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from hdplan import kernel_cache
+from hdplan.planners import _grid_kernels as G
+
+kernel_cache.install()  # numba's cache keyed on every kernel source (hdplan.kernel_cache)
+
+# What a call returns (st[CODE]).
+RUNNING, FOUND, NONE, CLOCK, ROOM = 0, 1, 2, 3, 4
+# Fields of st: the code, the heap's rows, the counter, the pops, the clock's period
+# (0: no deadline), the goal's position, the node to expand next (-1: pop one).
+CODE, HEAP, COUNTER, POPS, CLOCK_EVERY, GOAL, NEXT = range(7)
+STATE = 8
+
+
+@numba.njit(cache=True, nogil=True)
+def search(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    st, keys, cells, shape, strides, periods, goal, offs, costs, box, tols,
+    g, parent, closed, heap, pos, free, diff, nc,
+):  # fmt: skip
+    """Run the learned path's A* until it ends (FOUND, NONE), must ask the clock
+    (CLOCK) or needs heap room for one more expansion (ROOM); st[CODE] says which.
+
+    keys: (n,) int64 sorted linear ids of the known Free cells, cells their (n, m)
+    cells; periods: (m,) the period of a circular axis, 0 elsewhere; box: (K, K) the
+    box table (:func:`hdplan.refine._box_table`), (0, 0) with corner cutting; tols:
+    LENGTH_TOL, IMPROVEMENT_TOL; g, parent, closed per cell; heap: rows (f, h,
+    counter, cell) of :func:`hdplan.planners._grid_kernels._row_push`; pos, free, diff,
+    nc: scratch of K, K, m, m entries.
+    """
+    n, m, k_all = len(keys), len(shape), len(costs)
+    corner_cutting = box.shape[0] == 0
+    length_tol, improvement_tol = tols[0], tols[1]
+    while True:
+        if st[HEAP] == 0:
+            st[CODE] = NONE
+            return
+        if st[HEAP] + k_all > len(heap):
+            st[CODE] = ROOM
+            return
+        if st[CLOCK_EVERY] > 0 and (st[POPS] + 1) % st[CLOCK_EVERY] == 0 and st[CODE] != CLOCK:
+            st[CODE] = CLOCK  # the Python loop reads the clock before this pop
+            return
+        st[CODE] = RUNNING
+        st[POPS] += 1
+        f, h, i = heap[0, 0], heap[0, 1], int(heap[0, 3])
+        G._row_pop(heap, st[HEAP])
+        st[HEAP] -= 1
+        if closed[i] or f > g[i] + h + length_tol:
+            continue  # a stale heap entry
+        if i == st[GOAL]:
+            st[CODE] = FOUND
+            return
+        closed[i] = True
+        for k in range(k_all):  # each neighbour's position among the known Free, or -1
+            lin = 0
+            inside = True
+            for a in range(m):
+                v = cells[i, a] + offs[k, a]
+                if periods[a] > 0:
+                    v %= periods[a]
+                if v < 0 or v >= shape[a]:
+                    inside = False
+                lin += v * strides[a]
+            p = -1
+            if inside:
+                lo, hi = 0, n
+                while lo < hi:
+                    mid = (lo + hi) >> 1
+                    if keys[mid] < lin:
+                        lo = mid + 1
+                    else:
+                        hi = mid
+                if lo < n and keys[lo] == lin:
+                    p = lo
+            pos[k] = p
+        for k in range(k_all):
+            ok = pos[k] >= 0
+            if ok and not corner_cutting:
+                for j in range(k_all):
+                    if box[k, j] and pos[j] < 0:
+                        ok = False
+                        break
+            free[k] = ok
+        gi = g[i]
+        for k in range(k_all):
+            if not free[k]:
+                continue
+            j = pos[k]
+            gn = gi + costs[k]
+            if not (gn < g[j] - improvement_tol) or closed[j]:
+                continue
+            for a in range(m):
+                d = abs(cells[j, a] - goal[a])
+                if periods[a] > 0 and periods[a] - d < d:
+                    d = periods[a] - d
+                diff[a] = d
+            hh = G._metric(diff)
+            g[j] = gn
+            parent[j] = i
+            G._row_push(heap, st[HEAP], gn + hh, hh, float(st[COUNTER]), float(j))
+            st[HEAP] += 1
+            st[COUNTER] += 1
+
+
+@numba.njit(cache=True, nogil=True)
+def trace(parent, goal):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The positions from the start to goal, following parent (-1 at the start)."""
+    n = 1
+    x = goal
+    while parent[x] >= 0:
+        x = parent[x]
+        n += 1
+    out = np.empty(n, dtype=np.int64)
+    x = goal
+    for k in range(n - 1, -1, -1):
+        out[k] = x
+        x = parent[x]
+    return out
