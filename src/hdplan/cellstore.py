@@ -94,6 +94,12 @@ class CellStore:
         lookup_many(self.slots, self.keys, self.states, ids, out)
         return out
 
+    def record(self, key: int) -> int:
+        """The record of an id (its index in :attr:`keys`), or -1 where it has none."""
+        if key < 0:
+            return -1
+        return int(self.slots[find_slot(self.slots, self.keys, key)])
+
     def state(self, key: int) -> int:
         """FREE, OBS or UNKNOWN for one id (OBS for an id < 0)."""
         return int(lookup_one(self.slots, self.keys, self.states, key))

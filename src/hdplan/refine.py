@@ -28,6 +28,7 @@ import time
 import numpy as np
 import numpy.typing as npt
 
+from hdplan.cellstore import CellStore
 from hdplan.grid import (
     IMPROVEMENT_TOL,
     LENGTH_TOL,
@@ -71,31 +72,26 @@ def refine_path(
     start, goal, per = problem.start, problem.goal, problem.periods
     if sensor.known(start) is not False or sensor.known(goal) is not False:
         return ()
+    m = problem.ndim
+    offs = neighbour_offsets_array(m).astype(np.int64)
+    costs = offset_costs(m)
+    # box[k, j]: offset j is a corner of offset k's box (k itself included).
+    box = None if problem.corner_cutting else _box_table(offs)
+    fits = math.prod(problem.shape) < 2**62
+    if compiled and fits and m <= MAX_COMPILED_DIM and all(p == 0 or p >= 3 for p in per):
+        return _compiled(sensor, problem, offs, costs, box, deadline)
+
     cells = sensor.known_free_cells()
     shape = np.asarray(problem.shape, dtype=np.int64)
     index: _Index | _DictIndex
-    if math.prod(problem.shape) < 2**62:
+    if fits:
         lin = np.ravel_multi_index(tuple(cells.T), problem.shape)
         order = np.argsort(lin)
         cells = cells[order]
         index = _Index(lin[order], shape, per)
     else:  # linear indices would overflow int64: look cells up one by one
         index = _DictIndex(cells, shape, per)
-
-    m = problem.ndim
-    offs = neighbour_offsets_array(m).astype(np.int64)
-    costs = offset_costs(m)
-    # box[k, j]: offset j is a corner of offset k's box (k itself included).
-    box = None if problem.corner_cutting else _box_table(offs)
-
     s, t = index.find(np.asarray([start]))[0], index.find(np.asarray([goal]))[0]
-    if (
-        compiled
-        and isinstance(index, _Index)
-        and m <= MAX_COMPILED_DIM
-        and all(p == 0 or p >= 3 for p in per)
-    ):
-        return _compiled(index, cells, problem, offs, costs, box, int(s), int(t), deadline)
     n = len(cells)
     g = np.full(n, np.inf)
     parent = np.full(n, -1, dtype=np.int64)
@@ -141,20 +137,26 @@ MAX_COMPILED_DIM = 8
 
 
 def _compiled(
-    index: _Index,
-    cells: IntArray,
+    sensor: Sensor,
     problem: Problem,
     offs: IntArray,
     costs: npt.NDArray[np.float64],
     box: npt.NDArray[np.bool_] | None,
-    s: int,
-    t: int,
     deadline: float | None,
 ) -> tuple[Cell, ...]:
-    """:func:`refine_path`'s loop, compiled (:mod:`hdplan.planners._refine_kernel`)."""
+    """:func:`refine_path`'s loop, compiled (:mod:`hdplan.planners._refine_kernel`), on
+    the records of the sensor's store (a store of the known Free cells where the
+    sensor keeps a dict)."""
     from hdplan.planners import _refine_kernel as K
 
-    n, m, k = len(cells), problem.ndim, len(offs)
+    store = sensor.store
+    if store is None:  # a sensor on a dict: its Free cells in a store of their own
+        cells = sensor.known_free_cells()
+        store = CellStore(len(cells))
+        store.fill(store.reserve(sensor.flat_ids(cells)), np.zeros(len(cells), dtype=bool))
+    shape = np.asarray(problem.shape, dtype=np.int64)
+    n, m, k = len(store), problem.ndim, len(offs)
+    s, t = (store.record(sensor.flat_id(c)) for c in (problem.start, problem.goal))
     goal = np.asarray(problem.goal, dtype=np.int64)
     periods = np.zeros(m, dtype=np.int64)
     if problem.periods:
@@ -163,21 +165,22 @@ def _compiled(
     parent = np.full(n, -1, dtype=np.int64)
     closed = np.zeros(n, dtype=bool)
     g[s] = 0.0
-    h0 = float(distances(cells[[s]], problem.goal, problem.periods)[0])
+    h0 = float(distances(np.asarray([problem.start]), problem.goal, problem.periods)[0])
     heap = np.zeros((max(1024, 2 * k), 4))
     heap[0] = h0, h0, 0.0, float(s)
     st = np.zeros(K.STATE, dtype=np.int64)
     st[K.HEAP], st[K.COUNTER], st[K.GOAL] = 1, 1, t
     st[K.CLOCK_EVERY] = 0 if deadline is None else CLOCK_EVERY
     box_t = np.zeros((0, 0), dtype=np.bool_) if box is None else box
+    strides = np.cumprod((1, *problem.shape[:0:-1]), dtype=np.int64)[::-1]
+    deltas = np.ascontiguousarray(offs @ strides, dtype=np.int64)
     tols = np.asarray([LENGTH_TOL, IMPROVEMENT_TOL])
     scratch = (np.empty(k, dtype=np.int64), np.empty(k, dtype=np.bool_),
                np.empty(m, dtype=np.int64), np.empty(m, dtype=np.int64))  # fmt: skip
-    cells = np.ascontiguousarray(cells, dtype=np.int64)
     while True:
         K.search(
-            st, index.keys, cells, index.shape, index.strides, periods, goal, offs, costs,
-            box_t, tols, g, parent, closed, heap, *scratch,
+            st, store.slots, store.keys, store.states, shape, periods, goal, offs, deltas,
+            costs, box_t, tols, g, parent, closed, heap, *scratch,
         )  # fmt: skip
         code = st[K.CODE]
         if code == K.CLOCK:
@@ -189,7 +192,8 @@ def _compiled(
             grown[: len(heap)] = heap
             heap = grown
         elif code == K.FOUND:
-            return tuple(tuple(int(x) for x in cells[i]) for i in K.trace(parent, t))
+            ids = store.keys[K.trace(parent, t)]
+            return tuple(tuple(int(x) for x in c) for c in sensor.cells_of(ids))
         else:
             return ()
 

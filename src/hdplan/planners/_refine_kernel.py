@@ -3,11 +3,15 @@
 The search of the Python loop, pop for pop: the same heap keys (f, h, a counter),
 the same stale-entry and improvement tests, the same float operations (h is
 :func:`hdplan.grid.distances` computed as :func:`hdplan.planners._grid_kernels._metric`
-computes it), on the same index of the known Free cells (sorted linear ids, found by
-binary search). It returns to Python every :data:`hdplan.refine.CLOCK_EVERY` pops
-when there is a deadline (the Python loop reads the clock there), when the heap
-needs room, and at the end; the state lives in arrays, so a call resumes the last.
-``tests/test_refine.py`` compares the two paths, which are the same cell for cell.
+computes it). Its nodes are the records of the sensor's own
+:class:`~hdplan.cellstore.CellStore` (found through its hash table: a probe a
+neighbour, where the Python loop searches a sorted index); the records that are not
+Free are never entered. Node numbers never order the heap (the counter does), so the
+path is the Python loop's, cell for cell. It returns to Python every
+:data:`hdplan.refine.CLOCK_EVERY` pops when there is a deadline (the Python loop
+reads the clock there), when the heap needs room, and at the end; the state lives
+in arrays, so a call resumes the last. ``tests/test_refine.py`` compares the two
+paths.
 """
 
 from __future__ import annotations
@@ -16,6 +20,7 @@ import numba
 import numpy as np
 
 from hdplan import kernel_cache
+from hdplan.cellstore import FREE, find_slot
 from hdplan.planners import _grid_kernels as G
 
 kernel_cache.install()  # numba's cache keyed on every kernel source (hdplan.kernel_cache)
@@ -30,20 +35,22 @@ STATE = 8
 
 @numba.njit(cache=True, nogil=True)
 def search(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    st, keys, cells, shape, strides, periods, goal, offs, costs, box, tols,
-    g, parent, closed, heap, pos, free, diff, nc,
+    st, slots, keys, states, shape, periods, goal, offs, deltas, costs, box, tols,
+    g, parent, closed, heap, pos, free, diff, cell,
 ):  # fmt: skip
     """Run the learned path's A* until it ends (FOUND, NONE), must ask the clock
     (CLOCK) or needs heap room for one more expansion (ROOM); st[CODE] says which.
 
-    keys: (n,) int64 sorted linear ids of the known Free cells, cells their (n, m)
-    cells; periods: (m,) the period of a circular axis, 0 elsewhere; box: (K, K) the
-    box table (:func:`hdplan.refine._box_table`), (0, 0) with corner cutting; tols:
-    LENGTH_TOL, IMPROVEMENT_TOL; g, parent, closed per cell; heap: rows (f, h,
-    counter, cell) of :func:`hdplan.planners._grid_kernels._row_push`; pos, free, diff,
-    nc: scratch of K, K, m, m entries.
+    slots, keys, states: the store (:class:`hdplan.cellstore.CellStore`), whose FREE
+    records are the nodes; periods: (m,) the period of a circular axis, 0 elsewhere;
+    deltas: (K,) each offset's change of the id (for a cell whose neighbours are all
+    inside the grid);
+    box: (K, K) the box table (:func:`hdplan.refine._box_table`), (0, 0) with corner
+    cutting; tols: LENGTH_TOL, IMPROVEMENT_TOL; g, parent, closed per record; heap:
+    rows (f, h, counter, record) of :func:`hdplan.planners._grid_kernels._row_push`;
+    pos, free, diff, cell: scratch of K, K, m, m entries.
     """
-    n, m, k_all = len(keys), len(shape), len(costs)
+    m, k_all = len(shape), len(costs)
     corner_cutting = box.shape[0] == 0
     length_tol, improvement_tol = tols[0], tols[1]
     while True:
@@ -67,27 +74,29 @@ def search(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
             st[CODE] = FOUND
             return
         closed[i] = True
-        for k in range(k_all):  # each neighbour's position among the known Free, or -1
-            lin = 0
+        G._decode(keys[i], shape, cell)
+        interior = True  # every neighbour inside the grid, none wrapped
+        for a in range(m):
+            if cell[a] == 0 or cell[a] == shape[a] - 1:
+                interior = False
+        for k in range(k_all):  # each neighbour's record if it is known Free, else -1
             inside = True
-            for a in range(m):
-                v = cells[i, a] + offs[k, a]
-                if periods[a] > 0:
-                    v %= periods[a]
-                if v < 0 or v >= shape[a]:
-                    inside = False
-                lin += v * strides[a]
+            if interior:
+                lin = keys[i] + deltas[k]
+            else:
+                lin = 0
+                for a in range(m):
+                    v = cell[a] + offs[k, a]
+                    if periods[a] > 0:
+                        v %= periods[a]
+                    if v < 0 or v >= shape[a]:
+                        inside = False
+                    lin = lin * shape[a] + v
             p = -1
             if inside:
-                lo, hi = 0, n
-                while lo < hi:
-                    mid = (lo + hi) >> 1
-                    if keys[mid] < lin:
-                        lo = mid + 1
-                    else:
-                        hi = mid
-                if lo < n and keys[lo] == lin:
-                    p = lo
+                j = slots[find_slot(slots, keys, lin)]
+                if j >= 0 and states[j] == FREE:
+                    p = j
             pos[k] = p
         for k in range(k_all):
             ok = pos[k] >= 0
@@ -105,8 +114,9 @@ def search(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
             gn = gi + costs[k]
             if not (gn < g[j] - improvement_tol) or closed[j]:
                 continue
+            G._decode(keys[j], shape, diff)
             for a in range(m):
-                d = abs(cells[j, a] - goal[a])
+                d = abs(diff[a] - goal[a])
                 if periods[a] > 0 and periods[a] - d < d:
                     d = periods[a] - d
                 diff[a] = d
