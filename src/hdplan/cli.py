@@ -7,6 +7,7 @@ without a traceback (``--debug`` shows one).
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 import time
@@ -147,6 +148,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     _view_args(plan)
     _refine_arg(plan)
+    _sim_args(plan)
     plan.set_defaults(run=_cmd_plan)
 
     cmp_ = sub.add_parser("compare", help="run every applicable planner and print the table")
@@ -160,6 +162,7 @@ def _parser() -> argparse.ArgumentParser:
     cmp_.add_argument("--csv", metavar="PATH", help="also write the table as CSV")
     _peer_args(cmp_)
     _refine_arg(cmp_)
+    _sim_args(cmp_, what="add the simulated execution times T_motion_s and T_path_s")
     cmp_.set_defaults(run=_cmd_compare)
 
     sample = sub.add_parser("sample", help="classify a scene's whole grid into the cache")
@@ -187,11 +190,30 @@ def _parser() -> argparse.ArgumentParser:
         "view", help="replay a saved result in MuJoCo Studio's web viewer (a browser)"
     )
     view.add_argument("result", help="a JSON written by 'hdplan plan --json'")
-    view.add_argument("--show", choices=("path", "motion", "refined"), default="path",
-                      help="what to replay in a loop (default path)")  # fmt: skip
+    view.add_argument("--show", choices=("path", "motion", "refined", "simulation"),
+                      default="path", help="what to replay in a loop (default path; "
+                      "simulation: the rollout 'hdplan simulate' recorded)")  # fmt: skip
     view.add_argument("--joint-speed", type=float, default=90.0, help="replay speed [deg/s]")
     _view_args(view)
     view.set_defaults(run=_cmd_view)
+
+    simulate = sub.add_parser(
+        "simulate", help="execute a saved result with MuJoCo's physics (docs/simulation.md)"
+    )
+    simulate.add_argument("result", help="a JSON written by 'hdplan plan --json'")
+    simulate.add_argument("--show", choices=("path", "motion"), default="path",
+                          help="the shortcut path (default) or the sensing motion")  # fmt: skip
+    _sim_args(simulate, flag=False)
+    _add_output_flag(simulate, "--video", "MP4 or GIF of the physics rollout, in real time")
+    _add_output_flag(simulate, "--plot", "joint angles, velocities, tracking error against time")
+    for flag, kind, what in (("--width", int, "video width [px] (default 640)"),
+                             ("--height", int, "video height [px] (default 480)"),
+                             ("--fps", float, "video frame rate [1/s] (default 30)")):  # fmt: skip
+        simulate.add_argument(flag, type=kind, help=what)
+    simulate.add_argument("--camera", help="a camera of the scene (default: free camera)")
+    simulate.add_argument("--quality", action="store_true", help="shadows, multisampling")
+    simulate.add_argument("--gl", choices=("egl", "osmesa"), help="OpenGL back end")
+    simulate.set_defaults(run=_cmd_simulate)
 
     scenes = sub.add_parser(
         "scenes",
@@ -207,7 +229,7 @@ def _parser() -> argparse.ArgumentParser:
     scenes.add_argument("--wrap", type=_names, help="joints of range 360 deg: continuous")
     scenes.set_defaults(run=_cmd_scenes)
 
-    for sp in (plan, cmp_, sample, sweep, render, view, scenes):
+    for sp in (plan, cmp_, sample, sweep, render, view, simulate, scenes):
         sp.add_argument(
             "--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks"
         )
@@ -238,7 +260,7 @@ _RENDER_DEFAULTS: dict[str, Any] = {
     "show": "path", "width": 640, "height": 480, "fps": 30.0, "joint_speed": 90.0,
 }  # fmt: skip
 _RENDER_USERS = {
-    "show": ("video", "strip", "view"), "width": ("video",), "height": ("video",),
+    "show": ("video", "strip", "view", "simulate"), "width": ("video",), "height": ("video",),
     "fps": ("video",), "joint_speed": ("video", "strip", "view"), "camera": ("video", "strip"),
     "azimuth": ("video", "strip"), "elevation": ("video", "strip"),
     "distance": ("video", "strip"), "lookat": ("video", "strip"), "quality": ("video",),
@@ -570,11 +592,17 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     _check_view_args(args)
     if args.show == "refined" and not args.refine:
         raise InvalidOption("--show refined replays the learned path: add --refine")
+    _check_sim_args(args)
     target = _load(args)
     _warn(args, target)
     stem = default_output_dir(target.source, RENDERS) / args.planner
+    if args.simulate and args.json is None:
+        args.json = _DEFAULT  # the simulation is recorded in the result JSON
     outs = _chosen_outputs(args, stem, ("json", "video", "strip", "cspace", "picture"))
     _check_outputs(args, target, outs, target.inputs)
+    sim_video = outs.pop("video", None) if args.simulate else None
+    if args.simulate:
+        _check_sim_outputs(outs["json"], sim_video, target.inputs)
     if args.view and isinstance(target, MapTarget):
         raise InvalidOption("--view replays an arm: it needs an MJCF scene, not a map")
     result = plan(
@@ -597,8 +625,11 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         print("  no learned path: --time-limit ran out before it was found")
     if "json" in outs:
         path = outs.pop("json")
-        write_json(path, result_document(target, result, relative_to=path.parent))
+        doc = result_document(target, result, relative_to=path.parent)
+        write_json(path, doc)
         print(f"wrote {path}")
+        if args.simulate:
+            _simulate(args, target, result, path, doc, sim_video, camera)
     for p in _render(args, target, result, outs, camera):
         print(f"wrote {p}")
     if args.view:
@@ -662,6 +693,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
             "--peers plans with OMPL in an MJCF scene's joint space; "
             f"{target.source.name} is a map file"
         )
+    _check_sim_args(args)
     outs = {k: Path(getattr(args, k)) for k in ("markdown", "json", "csv") if getattr(args, k)}
     check_output_paths(outs, target.inputs)
     entries = (
@@ -691,6 +723,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
             target.scene, target.resolution, start_rad=target.q_start_rad,
             goal_rad=target.q_goal_rad,
         )  # fmt: skip
+    if args.simulate:
+        extra = _with_sim_columns(args, target, extra)
     print(target.describe())
     print(tables.format_text(results, extra=extra))
     for flag, fmt in (("markdown", tables.format_markdown), ("json", tables.format_json),
@@ -1011,14 +1045,21 @@ def _cmd_view(args: argparse.Namespace) -> int:
     saved = load_result(args.result, scene_only="view replays an arm in a scene")
     for warning in saved.warnings:
         print(f"hdplan view: warning: {warning}", file=sys.stderr)
-    _view(args, saved.target, saved.result)
+    playback = None
+    if args.show == "simulation":
+        from hdplan import simulate as sim
+
+        data = sim.load_simulation_npz(sim.npz_path_for(args.result))
+        playback = sim.playback_from_npz(data)
+    _view(args, saved.target, saved.result, playback)
     return 0
 
 
-def _view(args: argparse.Namespace, target: Target, result: Any) -> None:
-    """Replay in the web viewer until Ctrl-C."""
+def _view(args: argparse.Namespace, target: Target, result: Any, playback: Any = None) -> None:
+    """Replay in the web viewer until Ctrl-C (``playback``: a simulated rollout's)."""
     show, joint_speed = _render_option(args, "show"), _render_option(args, "joint_speed")
-    playback = view.playback_from_result(target, result, show=show, joint_speed_deg=joint_speed)
+    if playback is None:
+        playback = view.playback_from_result(target, result, show=show, joint_speed_deg=joint_speed)
     model = view.viewer_model(target, playback, reached_goal=result.success)
     host = view.check_address(args.host or view.LOOPBACK, args.port or 0)
 
@@ -1046,6 +1087,151 @@ def _view(args: argparse.Namespace, target: Target, result: Any) -> None:
         on_ready=ready,
     )
     print("hdplan view: stopped", flush=True)
+
+
+# -- simulation (hdplan.simulate, docs/simulation.md) ---------------------------------------
+
+
+def _sim_args(p: argparse.ArgumentParser, *, flag: bool = True, what: str = "") -> None:
+    if flag:
+        p.add_argument(
+            "--simulate", action="store_true",
+            help=what or "scenes: then execute the path with MuJoCo's physics (the arm's "
+            "actuators, gravity on): writes 'simulation' into the result JSON and "
+            "<stem>.sim.npz beside it; with --video, the video and a time plot show the rollout",
+        )  # fmt: skip
+    p.add_argument("--vmax", type=float, help="simulation: joint speed limit [deg/s] (default 90)")
+    p.add_argument(
+        "--amax", type=float, help="simulation: joint acceleration limit [deg/s^2] (default 180)"
+    )
+    p.add_argument("--tracking-tol", type=float,
+                   help="simulation: stop when a joint is this far from its reference [deg] "
+                   "(default 5)")  # fmt: skip
+
+
+def _sim_values(args: argparse.Namespace) -> tuple[float, float, float]:
+    from hdplan.trajectory import DEFAULT_AMAX_DEG_S2, DEFAULT_VMAX_DEG_S
+
+    vmax = DEFAULT_VMAX_DEG_S if args.vmax is None else args.vmax
+    amax = DEFAULT_AMAX_DEG_S2 if args.amax is None else args.amax
+    tol = 5.0 if args.tracking_tol is None else args.tracking_tol
+    return vmax, amax, tol
+
+
+def _check_sim_args(args: argparse.Namespace) -> None:
+    """The simulation's options, before any work."""
+    from hdplan.trajectory import check_limit_options
+
+    simulating = getattr(args, "simulate", True)
+    given = [f"--{k.replace('_', '-')}" for k in ("vmax", "amax", "tracking_tol")
+             if getattr(args, k, None) is not None]  # fmt: skip
+    if given and not simulating:
+        raise InvalidOption(f"{', '.join(given)} shape the simulation: add --simulate")
+    if not simulating:
+        return
+    vmax, amax, tol = _sim_values(args)
+    check_limit_options(vmax, amax)
+    if not (math.isfinite(tol) and tol > 0):
+        raise InvalidOption(f"--tracking-tol must be a number > 0 [deg], got {tol}")
+    target = getattr(args, "target", None)
+    if maps.is_map_file(resolve(target)) if hasattr(args, "target") else False:
+        raise InvalidOption(
+            f"--simulate executes an arm with MuJoCo's physics: it needs an MJCF scene, "
+            f"not the map {resolve(target).name}"
+        )
+    if getattr(args, "show", None) == "refined":
+        raise InvalidOption("--simulate follows the path or the motion, not --show refined")
+
+
+def _check_sim_outputs(json_path: Path, video: Path | None, inputs: Sequence[Path]) -> None:
+    from hdplan.simulate import check_simulation_output, npz_path_for, plot_path_for
+
+    npz = npz_path_for(json_path)
+    check_simulation_output(npz)
+    outs: dict[str, Path] = {"json": json_path}
+    if video is not None:
+        outs["video"] = video
+        outs["strip"] = plot_path_for(video)  # the time plot (a picture), beside the video
+    check_output_paths(outs, [*inputs, npz])
+
+
+def _simulate(
+    args: argparse.Namespace, target: Target, result: Any, json_path: Path,
+    doc: dict[str, Any], video: Path | None, camera: Any,
+) -> Any:  # fmt: skip
+    """Simulate, record (npz, JSON), render the rollout; print what was written."""
+    from hdplan import simulate as sim
+
+    assert isinstance(target, SceneTarget)  # _check_sim_args refused maps
+    vmax, amax, tol = _sim_values(args)
+    show = "motion" if getattr(args, "show", None) == "motion" else "path"
+    run = sim.simulate(target, result, show=show, vmax_deg_s=vmax, amax_deg_s2=amax,
+                       tracking_tol_deg=tol)  # fmt: skip
+    print(run.summary())
+    if not run.success:
+        print(f"  {run.info['message']}")
+    for p in sim.record_simulation(target, run, json_path=json_path, doc=doc):
+        print(f"wrote {p}")
+    plot = getattr(args, "plot", None)
+    plot_path = (
+        Path(plot) if plot else (json_path.with_name(json_path.stem + "_sim.png")
+                                 if plot is not None else None)
+    )  # fmt: skip
+    if video is not None and plot_path is None:
+        plot_path = sim.plot_path_for(video)
+    written = sim.render_simulation(
+        target, run, video=video, plot=plot_path, fps=_render_option(args, "fps"),
+        width=_render_option(args, "width"), height=_render_option(args, "height"),
+        camera=camera, quality=True if getattr(args, "quality", False) else None,
+        gl=getattr(args, "gl", None),
+    )  # fmt: skip
+    for p in written:
+        print(f"wrote {p}")
+    return run
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    _check_positive(args)
+    _check_sim_args(args)
+    result_path = Path(args.result)
+    video = None
+    if args.video is not None:
+        video = (
+            result_path.with_name(result_path.stem + "_sim.mp4")
+            if args.video == _DEFAULT else Path(args.video)
+        )  # fmt: skip
+        hr.select_backend(args.gl)  # before loading the scene imports mujoco
+    elif any(getattr(args, k) is not None for k in ("width", "height", "fps", "camera", "gl")) \
+            or args.quality:  # fmt: skip
+        raise InvalidOption("--width, --height, --fps, --camera, --quality and --gl shape "
+                            "--video, which this command was not asked to write")  # fmt: skip
+    saved = load_result(args.result, scene_only="simulate runs an arm in a scene")
+    for warning in saved.warnings:
+        print(f"hdplan simulate: warning: {warning}", file=sys.stderr)
+    plot = None if args.plot is None else (
+        result_path.with_name(result_path.stem + "_sim.png") if args.plot == _DEFAULT
+        else Path(args.plot)
+    )  # fmt: skip
+    _check_sim_outputs(result_path, video, saved.target.inputs)
+    if plot is not None:
+        check_output_paths({"strip": plot}, [*saved.target.inputs, result_path])
+    doc = json.loads(result_path.read_text())
+    args.plot = None if plot is None else str(plot)
+    run = _simulate(args, saved.target, saved.result, result_path, doc, video, args.camera)
+    return 0 if run.success else EXIT_NO_PATH
+
+
+def _with_sim_columns(args: argparse.Namespace, target: Target, extra: Any) -> Any:
+    from hdplan.simulate import simulation_columns
+
+    assert isinstance(target, SceneTarget)  # _check_sim_args refused maps
+    vmax, amax, _ = _sim_values(args)
+    sim_cols = simulation_columns(target, vmax_deg_s=vmax, amax_deg_s2=amax)
+
+    def columns(result: Any) -> dict[str, Any]:
+        return {**(extra(result) if extra is not None else {}), **sim_cols(result)}
+
+    return columns
 
 
 def _cmd_scenes(args: argparse.Namespace) -> int:
