@@ -219,7 +219,10 @@ def _joint_inertia(model: mujoco.MjModel, target: SceneTarget) -> FloatArray:
     d.qpos[:] = target.scene.qpos(target.q_start_rad)
     mujoco.mj_forward(model, d)
     full = np.zeros((model.nv, model.nv))
-    mujoco.mj_fullM(model, full, d.qM)
+    try:
+        mujoco.mj_fullM(model, d, full)  # MuJoCo 4
+    except TypeError:
+        mujoco.mj_fullM(model, full, d.qM)  # MuJoCo 3
     return np.asarray(np.diag(full), dtype=np.float64)
 
 
