@@ -3,6 +3,7 @@ held joints, the shortcut's cells, the CLI's options and files."""
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 from pathlib import Path
@@ -33,7 +34,7 @@ def _scene(name: str = "scene", **kw: object) -> SceneTarget:
 
 def _dense_free(target: SceneTarget, wp: np.ndarray, spacing_deg: float = 0.25) -> bool:
     """Reference: plain MuJoCo collision, one configuration at a time."""
-    for a, b in zip(wp[:-1], wp[1:], strict=True):
+    for a, b in itertools.pairwise(wp):
         n = max(1, math.ceil(np.degrees(np.abs(b - a)).max() / spacing_deg))
         for s in np.linspace(0, 1, n + 1):
             if target.scene.in_collision(a + s * (b - a)):

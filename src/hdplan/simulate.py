@@ -11,7 +11,8 @@ with TOPP-RA under joint velocity, acceleration and torque limits) and runs it w
   w = 2 pi :data:`SERVO_HZ` and zeta = :data:`SERVO_DAMPING`, M_jj the joint-space
   inertia (armature included) at the start pose.
 - Every step, the inverse dynamics of the reference (``mj_inverse`` at the reference
-  position, velocity and acceleration: gravity, Coriolis, joint damping and inertia)
+  position and velocity and the reference's mean acceleration over the step: gravity,
+  Coriolis, joint damping and inertia, in discrete time, ``mjENBL_INVDISCRETE``)
   is the actuators' feed-forward, given through their own control input: for an
   actuator of force gain g and bias b0 + b1 l + b2 v (a position servo: g = kp,
   b1 = -kp, b2 = -kv), ctrl = (f - b0 - b1 l_ref - b2 v_ref) / g, so that the
@@ -198,6 +199,9 @@ def sim_model(target: SceneTarget) -> SimModel:
         acts = _joint_actuators(model)
     else:
         model = _copy(base)
+    # Inverse dynamics in discrete time: mj_inverse then inverts the integrator's own
+    # step (implicit joint damping included), so the feed-forward lands on the reference.
+    model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_INVDISCRETE)
     ids = np.array([acts[j] for j in joints], dtype=np.intp)
     for j, a in zip(joints, ids, strict=True):
         _check_actuator(model, int(a), model.joint(j).name)
@@ -430,6 +434,8 @@ def simulate(
         path_length_cells=float(result.P) if show == "path" else None,
         trajectory_length_cells=(sc.length_cells if sc is not None else _polyline_cells(wp, size)),
         unsafe_segments=0 if sc is None else sc.unsafe_segments,
+        repaired_segments=0 if sc is None else sc.repaired_segments,
+        cells_classified=0 if sc is None else sc.cells_classified,
         wall_time_s=time.perf_counter() - t0,
     )
     return dataclasses.replace(sim, info=info)
@@ -472,7 +478,11 @@ def execute(
     n_traj = math.ceil(timed.duration / dt - 1e-9)
     n_steps = n_traj + math.ceil(settle_s / dt)
     times = np.arange(n_steps + 1) * dt
-    q_ref, qd_ref, qdd_ref = timed.sample(times)
+    q_ref, qd_ref, _ = timed.sample(times)
+    # The feed-forward acceleration of step k is the reference's mean acceleration
+    # over it, (qd_ref[k+1] - qd_ref[k]) / dt: the integrator then lands on the
+    # reference velocity (a sampled instantaneous value misses where it jumps).
+    qdd_ref = np.vstack([np.diff(qd_ref, axis=0) / dt, np.zeros((1, qd_ref.shape[1]))])
 
     d = mujoco.MjData(model)
     if scene.hold_key >= 0:

@@ -18,8 +18,10 @@ it stays in what the planner knows is Free:
 - with ``centre`` cells (only the centre was checked) every segment, the ones the
   path already had included, is also checked with plain MuJoCo collision detection
   at dense samples, at most :data:`SAMPLE_SPACING_DEG` apart on every joint. A
-  segment of the original path that fails this check is kept (there is nothing
-  better) and counted in :attr:`Shortcut.unsafe_segments`.
+  step of the original path that fails this check (it grazes an obstacle between
+  two Free centres) is replaced by two checked segments through the nearest
+  neighbouring Free cell that has them (:attr:`Shortcut.repaired_segments`);
+  where none has, it is kept and counted in :attr:`Shortcut.unsafe_segments`.
 
 Time parameterization
 ---------------------
@@ -106,6 +108,8 @@ class Shortcut:
       unsafe_segments: Original segments that failed the dense check (kept anyway).
       cells_classified: Cells the shortcut classified that the planner had not
         reported (its path, motion and visited cells are Free already).
+      repaired_segments: Original steps that collide between the cells' centres,
+        replaced by two checked segments through a neighbouring Free cell.
     """
 
     waypoints_rad: FloatArray
@@ -114,6 +118,7 @@ class Shortcut:
     samples_checked: int = 0
     unsafe_segments: int = 0
     cells_classified: int = 0
+    repaired_segments: int = 0
 
 
 def merge_collinear(waypoints_rad: npt.ArrayLike) -> FloatArray:
@@ -206,6 +211,7 @@ def shortcut(
     size = np.asarray(grid.cell_size, dtype=np.float64)
     centre = target.settings.get("cells", "centre") != "certified"
     step = math.radians(spacing_deg)
+    per = np.asarray(periodic, dtype=np.bool_)
     samples = 0
 
     def dense_free(a: FloatArray, b: FloatArray) -> bool:
@@ -223,8 +229,31 @@ def shortcut(
             return False
         return dense_free(a, b) if centre else True
 
-    kept = [0]
-    unsafe = 0
+    centres = np.asarray(grid.centres(path.astype(np.intp)), dtype=np.float64)
+    if len(centres) > 1:  # the path's cells' centres, unwrapped as the waypoints are
+        centres = wp + np.where(per[None, :], 0.0, centres - wp) + _seam(wp, centres, per)
+    offsets = (
+        np.array(
+            [o for o in np.ndindex(*(3,) * len(shape)) if any(x != 1 for x in o)], dtype=np.float64
+        )
+        - 1.0
+    )
+    hi_cell = np.asarray(shape, dtype=np.float64)
+
+    def detour(i: int, j: int) -> FloatArray | None:
+        """A neighbour cell's centre c of path cell i with i -> c -> j both checked."""
+        cand = centres[i][None, :] + offsets * size[None, :]
+        u = (cand - lo) / size
+        inside = np.all(per[None, :] | ((u >= 0) & (u < hi_cell)), axis=1)
+        cand = cand[inside]
+        cost = np.linalg.norm(cand - wp[i], axis=1) + np.linalg.norm(wp[j] - cand, axis=1)
+        for c in cand[np.argsort(cost, kind="stable")]:
+            if reaches(wp[i], c) and reaches(c, wp[j]):
+                return np.asarray(c, dtype=np.float64)
+        return None
+
+    kept = [wp[0]]
+    unsafe = repaired = 0
     i = 0
     last = len(wp) - 1
     while i < last:
@@ -232,10 +261,17 @@ def shortcut(
         while j < last and reaches(wp[i], wp[j + 1]):
             j += 1
         if j == i + 1 and centre and not dense_free(wp[i], wp[j]):
-            unsafe += 1
-        kept.append(j)
+            # The path's own step collides between the cells' centres: go round
+            # through a neighbouring Free cell where one is checked free.
+            via = detour(i, j)
+            if via is None:
+                unsafe += 1
+            else:
+                kept.append(via)
+                repaired += 1
+        kept.append(wp[j])
         i = j
-    out = merge_collinear(wp[kept])
+    out = merge_collinear(np.asarray(kept))
     return Shortcut(
         waypoints_rad=out,
         length_cells=_length_cells(out, size),
@@ -243,7 +279,17 @@ def shortcut(
         samples_checked=samples,
         unsafe_segments=unsafe,
         cells_classified=free.classified,
+        repaired_segments=repaired,
     )
+
+
+def _seam(wp: FloatArray, centres: FloatArray, per: npt.NDArray[np.bool_]) -> FloatArray:
+    """On circular axes: the centres moved by whole turns next to the unwrapped waypoints."""
+    out = np.zeros_like(wp)
+    if per.any():
+        turns = np.round((wp[:, per] - centres[:, per]) / (2 * np.pi))
+        out[:, per] = centres[:, per] + turns * 2 * np.pi - wp[:, per]
+    return out
 
 
 def _unwrapped_centres(
