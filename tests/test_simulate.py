@@ -188,3 +188,82 @@ def test_plan_simulate_writes_the_record_and_simulate_reruns_it(
     text = capsys.readouterr().out
     assert "simulation:" in text and (tmp_path / "r_sim.png").is_file()
     assert json.loads(out.read_text())["simulation"]["show"] == "motion"
+
+
+_LIMITED = """
+<mujoco model="two-link with force limits">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="0.002"/>
+  <worldbody>
+    <body name="l1" pos="0 0 0.5">
+      <joint name="j1" axis="0 1 0" range="-2 2" damping="0.5"/>
+      <geom name="g1" type="capsule" fromto="0 0 0 0.4 0 0" size="0.03" mass="2"/>
+      <body name="l2" pos="0.4 0 0">
+        <joint name="j2" axis="0 1 0" range="-2 2" damping="0.5"/>
+        <geom name="g2" type="capsule" fromto="0 0 0 0.3 0 0" size="0.03" mass="1"/>
+      </body>
+    </body>
+  </worldbody>
+  <actuator>
+    <position name="a1" joint="j1" kp="400" kv="20" forcerange="-14 14"/>
+    <position name="a2" joint="j2" kp="200" kv="10" forcerange="-5 5"/>
+  </actuator>
+  <keyframe>
+    <key name="start" qpos="-1 0"/>
+    <key name="goal" qpos="1 0.5"/>
+  </keyframe>
+</mujoco>
+"""
+
+
+def test_force_limits_of_the_model_shape_the_timing(tmp_path: Path) -> None:
+    """forcerange bounds the torque; TOPP-RA's timing respects it: the recorded actuator
+    forces stay within the limits, which a plain kinematic timing would break."""
+    path = tmp_path / "limited.xml"
+    path.write_text(_LIMITED)
+    target = load_target(str(path), resolution=4, joints=["j1", "j2"])
+    assert isinstance(target, SceneTarget)
+    sm = sim_model(target)
+    assert not sm.added.any()
+    wp = np.array([target.q_start_rad, target.q_goal_rad])
+    sim = execute(target, sm, wp, vmax_deg_s=400.0, amax_deg_s2=2000.0)
+    i = sim.info
+    assert i["torque_limits_nm"] == [[-14.0, 14.0], [-5.0, 5.0]]
+    assert i["torque_limit_sources"] == ["forcerange", "forcerange"]
+    assert sim.status is SimStatus.SUCCESS, i["message"]
+    assert i["max_force_ratio"] is not None and i["max_force_ratio"] <= 1.0
+    assert np.all(np.abs(sim.force) <= np.array([14.0, 5.0]) + 1e-9)
+    # The kinematic limits alone would allow a much shorter motion (the torque binds).
+    d = math.degrees(float(np.abs(wp[1] - wp[0]).max()))
+    assert i["duration_s"] > 1.5 * _rest_to_rest(d, 400.0, 2000.0)
+
+
+def test_rollout_video_plot_and_viewer_playback(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "r.json"
+    assert cli.main(["plan", "scene", "-l", "5", f"--json={out}"]) == 0
+    video = tmp_path / "roll.mp4"
+    code = cli.main(["simulate", str(out), f"--video={video}", "--width", "64",
+                     "--height", "48", "--fps", "5"])  # fmt: skip
+    assert code == 0, capsys.readouterr()
+    plot = tmp_path / "roll_plot.png"
+    assert video.stat().st_size > 0 and plot.stat().st_size > 0
+    import imageio.v3 as iio
+
+    frames = iio.imread(video)
+    data = load_simulation_npz(npz_path_for(out))
+    # Real time: one frame per 1/fps of the record, its end included.
+    assert len(frames) == math.floor(data["t"][-1] * 5 + 1e-9) + 1 + (data["t"][-1] * 5 % 1 > 1e-6)
+    from hdplan.simulate import playback_from_npz
+
+    pb = playback_from_npz(data, fps=20.0)
+    assert pb.duration == pytest.approx(float(data["t"][-1]))
+    np.testing.assert_allclose(pb.qpos_at(pb.duration), data["qpos_full"][-1])
+
+
+def test_compare_gains_the_execution_time_columns(capsys: pytest.CaptureFixture[str]) -> None:
+    code = cli.main(["compare", "scene", "-l", "5", "--planners", "astar,hdi", "--simulate"])
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "T_motion_s" in text and "T_path_s" in text

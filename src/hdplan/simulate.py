@@ -59,7 +59,6 @@ from hdplan.trajectory import (
     Shortcut,
     TimedPath,
     check_limit_options,
-    merge_collinear,
     shortcut,
     time_parameterize,
 )
@@ -286,8 +285,9 @@ def sim_path(
 
     Args:
       show: "path" (the selected path, shortcut through the cells the planner knows
-        Free) or "motion" (everything the robot did, straight runs merged, not
-        shortcut: its back-and-forth is the point).
+        Free) or "motion" (everything the robot did, straight runs merged, its steps
+        checked and repaired as the path's are, not shortcut: its back-and-forth is
+        the point).
 
     Raises:
       InvalidOption: The result has no such cells.
@@ -306,14 +306,10 @@ def sim_path(
         sc = shortcut(target, list(cells), known_free=known, q_start_rad=target.q_start_rad,
                       q_goal_rad=goal)  # fmt: skip
         return sc.waypoints_rad, sc
-    wp = target.grid.centres(np.asarray(cells, dtype=np.intp)).copy()
-    wp[0] = target.q_start_rad
-    if goal is not None and len(wp) > 1 and tuple(cells[-1]) == tuple(result.goal):
-        wp[-1] = goal
-    per = np.asarray(target.grid.periodic, dtype=bool)
-    if per.any():
-        wp[:, per] = np.unwrap(wp[:, per], period=2 * np.pi, axis=0)
-    return merge_collinear(wp), None
+    reached = goal is not None and tuple(cells[-1]) == tuple(result.goal)
+    sc = shortcut(target, list(cells), q_start_rad=target.q_start_rad,
+                  q_goal_rad=goal if reached else None, shorten=False)  # fmt: skip
+    return sc.waypoints_rad, sc
 
 
 def limits_for(sm: SimModel, *, vmax_deg_s: float, amax_deg_s2: float) -> Limits:
@@ -329,8 +325,29 @@ def limits_for(sm: SimModel, *, vmax_deg_s: float, amax_deg_s2: float) -> Limits
     )
 
 
+def _timing_limits(sm: SimModel, limits: Limits) -> Limits:
+    """The torque limits TOPP-RA gets: less the joint damping at the speed limit.
+
+    TOPP-RA's torque model is A(q) qdd + qd' B(q) qd + C(q): a force linear in the
+    velocity (joint damping) has no place in it. The inverse dynamics it calls leaves
+    damping out (:func:`_inverse_dynamics`), and each limit is narrowed by the most
+    damping can take, damping x vmax, instead (conservative).
+    """
+    if limits.torque_nm is None:
+        return limits
+    damp = np.asarray(sm.model.dof_damping[sm.dof_ids[: sm.planned]], dtype=np.float64)
+    take = damp * limits.vmax_rad_s
+    tau = limits.torque_nm.copy()
+    tau[:, 0] = np.minimum(tau[:, 0] + take, 0.0)
+    tau[:, 1] = np.maximum(tau[:, 1] - take, 0.0)
+    return dataclasses.replace(limits, torque_nm=tau)
+
+
 def _inverse_dynamics(sm: SimModel, hold_qpos: FloatArray) -> Any:
-    m = sm.model
+    """(q, qd, qdd) -> the planned joints' generalized forces [N m], joint damping
+    left out (see :func:`_timing_limits`)."""
+    m = _copy(sm.model)
+    m.dof_damping[:] = 0.0
     d = mujoco.MjData(m)
     q_ids, dofs = sm.qpos_ids[: sm.planned], sm.dof_ids[: sm.planned]
 
@@ -472,7 +489,9 @@ def execute(
     hold = np.asarray(scene.hold_qpos, dtype=np.float64)
     limits = limits_for(sm, vmax_deg_s=vmax_deg_s, amax_deg_s2=amax_deg_s2)
     timed: TimedPath = time_parameterize(
-        wp, limits, inverse_dynamics=_inverse_dynamics(sm, hold) if limits.has_torque else None
+        wp,
+        _timing_limits(sm, limits),
+        inverse_dynamics=_inverse_dynamics(sm, hold) if limits.has_torque else None,
     )
     dt = float(model.opt.timestep)
     n_traj = math.ceil(timed.duration / dt - 1e-9)

@@ -128,6 +128,9 @@ PEER_COLUMNS = (*COLUMNS, "checks_simplify", "P_rad", "dense_ok")
 # A row of a comparison: an hdplan planner's result, or an OMPL peer's.
 Result: TypeAlias = "PlanResult | PeerResult"
 
+#: compare --simulate: the simulated execution time of the motion and of the path [s].
+SIM_COLUMNS = ("T_motion_s", "T_path_s")
+
 # Extra columns for an hdplan result (e.g. its path re-checked in joint space).
 Extra = Callable[[PlanResult], Mapping[str, Any]]
 
@@ -165,6 +168,8 @@ def _columns(table: Sequence[Mapping[str, Any]]) -> tuple[str, ...]:
     if any("P_refined" in r for r in table):  # learned paths (compare(refine=True))
         i = cols.index("P") + 1
         cols = (*cols[:i], "P_refined", *cols[i:])
+    # The simulated execution times (compare --simulate, hdplan.simulate).
+    cols += tuple(c for c in SIM_COLUMNS if any(c in r for r in table))
     return cols
 
 

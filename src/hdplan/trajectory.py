@@ -183,6 +183,7 @@ def shortcut(
     q_start_rad: npt.ArrayLike | None = None,
     q_goal_rad: npt.ArrayLike | None = None,
     spacing_deg: float = SAMPLE_SPACING_DEG,
+    shorten: bool = True,
 ) -> Shortcut:
     """Shortcut a path of cells without leaving the cells the planner knows Free.
 
@@ -195,6 +196,8 @@ def shortcut(
       q_start_rad, q_goal_rad: (m,) the exact ends [rad], replacing the first and
         last cells' centres (they lie in those cells).
       spacing_deg: Centre cells: the most a joint moves between dense samples [deg].
+      shorten: False: keep every step (a motion's back-and-forth), only check and
+        repair them; straight runs are still merged.
 
     Returns:
       The shortcut path (see the module docstring for what is checked).
@@ -258,7 +261,7 @@ def shortcut(
     last = len(wp) - 1
     while i < last:
         j = i + 1
-        while j < last and reaches(wp[i], wp[j + 1]):
+        while shorten and j < last and reaches(wp[i], wp[j + 1]):
             j += 1
         if j == i + 1 and centre and not dense_free(wp[i], wp[j]):
             # The path's own step collides between the cells' centres: go round
