@@ -628,8 +628,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         doc = result_document(target, result, relative_to=path.parent)
         write_json(path, doc)
         print(f"wrote {path}")
-        if args.simulate:
+        if args.simulate and (result.success or args.show == "motion") and result.motion:
             _simulate(args, target, result, path, doc, sim_video, camera)
+        elif args.simulate:
+            print("  not simulated: the result has no path (--show motion simulates the motion)")
     for p in _render(args, target, result, outs, camera):
         print(f"wrote {p}")
     if args.view:
@@ -1071,9 +1073,10 @@ def _view(args: argparse.Namespace, target: Target, result: Any, playback: Any =
                 file=sys.stderr,
             )
         where = "this machine only" if view.is_loopback(address) else f"all of {address}"
+        pace = "in real time" if show == "simulation" else f"at {joint_speed:g} deg/s"
         print(
             f"hdplan view: {target.source.name}, {result.planner} {show} "
-            f"({playback.duration:.1f} s at {joint_speed:g} deg/s) at "
+            f"({playback.duration:.1f} s {pace}) at "
             f"{view.url_for(address, port)} ({where}; Ctrl-C stops)",
             flush=True,
         )
