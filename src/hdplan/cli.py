@@ -1155,7 +1155,15 @@ def _check_sim_outputs(json_path: Path, video: Path | None, inputs: Sequence[Pat
     if video is not None:
         outs["video"] = video
         outs["strip"] = plot_path_for(video)  # the time plot (a picture), beside the video
-    check_output_paths(outs, [*inputs, npz])
+    _check_plot_paths(outs, [*inputs, npz])
+
+
+def _check_plot_paths(outs: dict[str, Path], inputs: Sequence[Path]) -> None:
+    """check_output_paths, the time plot (checked as a picture, kind "strip") named so."""
+    try:
+        check_output_paths(outs, inputs)
+    except InvalidOption as e:
+        raise InvalidOption(str(e).replace("--strip", "--plot")) from None
 
 
 def _simulate(
@@ -1217,7 +1225,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     )  # fmt: skip
     _check_sim_outputs(result_path, video, saved.target.inputs)
     if plot is not None:
-        check_output_paths({"strip": plot}, [*saved.target.inputs, result_path])
+        _check_plot_paths({"strip": plot}, [*saved.target.inputs, result_path])
     doc = json.loads(result_path.read_text())
     args.plot = None if plot is None else str(plot)
     run = _simulate(args, saved.target, saved.result, result_path, doc, video, args.camera)
