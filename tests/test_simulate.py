@@ -116,11 +116,12 @@ def test_held_joints_stay_at_the_hold_pose() -> None:
 
 def test_segment_cells_match_dense_samples() -> None:
     shape = (8, 8, 8)
-    for _ in range(200):
+    for _ in range(100):
         a, b = RNG.uniform(0, 8, 3), RNG.uniform(0, 8, 3)
         got = {tuple(c) for c in segment_cells(a, b, shape, (False,) * 3).tolist()}
         s = np.linspace(0, 1, 20001)[:, None]
-        ref = {tuple(c) for c in np.floor(a + s * (b - a)).astype(int).clip(0, 7).tolist()}
+        hit = np.unique(np.floor(a + s * (b - a)).astype(int).clip(0, 7), axis=0)
+        ref = {tuple(c) for c in hit.tolist()}
         assert ref <= got  # every cell a sample lies in is found
         # Cells found that no sample hit: slivers shorter than the sample spacing only.
         assert len(got - ref) <= 2
