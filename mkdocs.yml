@@ -59,7 +59,7 @@ nav:
   - CLI reference: cli.md
   - Bring your own scene: own-scene.md
   - Certified cells: certified.md
-  # - Simulation: simulation.md   (the "sim" branch's page: the lead adds it at merge)
+  - Simulation: simulation.md
   - Sweeps: sweeps.md
   - Results: results.md
   - Design: design.md
