@@ -368,8 +368,9 @@ def test_invalid_mjcf(tmp_path: Path) -> None:
     with pytest.raises(SceneError, match=r"MuJoCo cannot load the MJCF file .*broken\.xml.*XML"):
         Scene.from_file(path)
     path = write_mjcf(tmp_path, "<mujoco><bogus/></mujoco>", "bogus.xml")
-    with pytest.raises(SceneError, match=r"(?s)bogus.*Fix the XML"):
+    with pytest.raises(SceneError, match=r"element 'bogus', line 1\); fix the XML") as e:
         Scene.from_file(path)
+    assert "\n" not in str(e.value)  # MuJoCo's lines, joined into one
 
 
 def test_missing_include(tmp_path: Path) -> None:
@@ -379,9 +380,14 @@ def test_missing_include(tmp_path: Path) -> None:
 
 
 def test_too_few_hinges(tmp_path: Path) -> None:
+    """The default is the first min(3, number of hinges) hinges; fewer than 2 is refused."""
     path = write_mjcf(tmp_path, SPHERE_NEAR_BOX.format(x=0.1, box_attrs=""))
+    assert Scene.from_file(path).joint_names == ("a", "b")
     with pytest.raises(SceneError, match=r"has 2 hinge joint\(s\) \('a', 'b'\) but 3 are asked"):
-        Scene.from_file(path)
+        Scene.from_file(path, joints=3)
+    one = SPHERE_NEAR_BOX.format(x=0.1, box_attrs="").replace('name="a"', 'name="a" type="slide"')
+    with pytest.raises(SceneError, match=r"has 1 hinge joint\(s\) \('b'\); planning needs"):
+        Scene.from_file(write_mjcf(tmp_path, one, "one.xml"))
     with pytest.raises(SceneError, match="but 7 are asked"):
         Scene.from_file(write_mjcf(tmp_path, SIX_HINGES, "six.xml"), joints=7)
 
@@ -390,14 +396,14 @@ def test_unknown_joint(tmp_path: Path) -> None:
     path = write_mjcf(tmp_path, SIX_HINGES)
     with pytest.raises(UnknownName, match=r"unknown joint 'elbow'; known joints: 'j1', 'j2', 'j3'"):
         Scene.from_file(path, joints=["j1", "elbow"])
-    with pytest.raises(SceneError, match="lists a joint twice"):
+    with pytest.raises(SceneError, match="--joints names a joint twice: j1,j1"):
         Scene.from_file(path, joints=["j1", "j1"])
     with pytest.raises(SceneError, match="sequence of joint names"):
         Scene.from_file(path, joints="j1")
     # A single misspelt joint: its name is the error, not the count.
     with pytest.raises(UnknownName, match=r"unknown joint 'nope'; known joints: 'j1'"):
         Scene.from_file(path, joints=["nope"])
-    with pytest.raises(SceneError, match=r"at least 2 joints, got joints=\['j2'\]; the hinges"):
+    with pytest.raises(SceneError, match=r"at least 2 joints, got --joints j2; the hinges"):
         Scene.from_file(path, joints=["j2"])
 
 

@@ -21,6 +21,7 @@ from hdplan.cluster import classify_on_cluster, dask_client
 from hdplan.errors import HdplanError, InvalidOption, UnknownName
 from hdplan.files import write_text
 from hdplan.grid import difference, make_periods
+from hdplan.numtext import parse_float, parse_int
 from hdplan.outputs import (
     check_output_paths,
     check_outputs,
@@ -164,10 +165,10 @@ def _parser() -> argparse.ArgumentParser:
 
     sample = sub.add_parser("sample", help="classify a scene's whole grid into the cache")
     sample.add_argument("scene", nargs="?", help="MJCF scene or shipped scene name")
-    sample.add_argument("--resolution", "-l", type=int, default=DEFAULT_RESOLUTION)
+    sample.add_argument("--resolution", "-l", type=_int, default=DEFAULT_RESOLUTION)
     sample.add_argument("--joints", type=_names, help="planning joints, comma-separated, or 'all'")
     sample.add_argument("--hold", help="keyframe holding the other joints (default start)")
-    sample.add_argument("--margin", type=float, default=0.0, help="clearance margin [m]")
+    sample.add_argument("--margin", type=_float, default=0.0, help="clearance margin [m]")
     sample.add_argument(
         "--cells", choices=("centre", "certified"), default="centre",
         help="centre: classify cell centres; certified: also whole cells, both counts shown",
@@ -189,7 +190,7 @@ def _parser() -> argparse.ArgumentParser:
     view.add_argument("result", help="a JSON written by 'hdplan plan --json'")
     view.add_argument("--show", choices=("path", "motion", "refined"), default="path",
                       help="what to replay in a loop (default path)")  # fmt: skip
-    view.add_argument("--joint-speed", type=float, default=90.0, help="replay speed [deg/s]")
+    view.add_argument("--joint-speed", type=_float, default=90.0, help="replay speed [deg/s]")
     _view_args(view)
     view.set_defaults(run=_cmd_view)
 
@@ -214,9 +215,21 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _int(text: str) -> int:
+    return parse_int(text)
+
+
+def _float(text: str) -> float:
+    return parse_float(text)
+
+
+# argparse names the type in its message: "invalid int value: '٣'".
+_int.__name__, _float.__name__ = "int", "float"
+
+
 def _point(text: str) -> tuple[float, float, float]:
     try:
-        x, y, z = (float(v) for v in text.split(","))
+        x, y, z = (parse_float(v) for v in text.split(","))
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected 'x,y,z' in metres, got {text!r}") from None
     return (x, y, z)
@@ -264,7 +277,7 @@ def _target_args(p: argparse.ArgumentParser) -> None:
         "(default: the shipped default scene)",
     )
     p.add_argument(
-        "--resolution", "-l", type=int,
+        "--resolution", "-l", type=_int,
         help=f"scenes: 2^l cells per joint (default {DEFAULT_RESOLUTION})",
     )  # fmt: skip
     p.add_argument(
@@ -284,8 +297,8 @@ def _target_args(p: argparse.ArgumentParser) -> None:
         "maps: cell indices in array order (2-D: row,col)",
     )
     p.add_argument("--goal", help="as --start (default keyframe goal)")
-    p.add_argument("--scenario", type=int, help="maps: problem N of the .scen/.3dscen beside it")
-    p.add_argument("--margin", type=float, help="scenes: clearance margin [m] (default 0)")
+    p.add_argument("--scenario", type=_int, help="maps: problem N of the .scen/.3dscen beside it")
+    p.add_argument("--margin", type=_float, help="scenes: clearance margin [m] (default 0)")
     p.add_argument(
         "--cells", choices=("centre", "certified"),
         help="scenes: a cell is Free when its centre is (centre, default) or when the "
@@ -306,8 +319,8 @@ def _planner_args(p: argparse.ArgumentParser, *, compare: bool = False) -> None:
     p.add_argument(
         "--eager", action="store_true", help=f"{'/'.join(_model_based())}: classify the grid first"
     )
-    p.add_argument("--max-expansions", type=int, help="stop after this many expansions")
-    p.add_argument("--time-limit", type=float, help="stop after this many seconds")
+    p.add_argument("--max-expansions", type=_int, help="stop after this many expansions")
+    p.add_argument("--time-limit", type=_float, help="stop after this many seconds")
 
 
 def _option_flags(*, compare: bool = False) -> dict[str, list[tuple[PlannerSpec, Any]]]:
@@ -342,9 +355,8 @@ def _option_args(p: argparse.ArgumentParser, *, compare: bool = False, lists: bo
         if first.default is not None and len(defaults) == 1:
             text += f" (default {first.default})"
         choices = first.metadata["choices"] or None
-        p.add_argument(
-            _flag(name), dest=name, type=first.metadata["type"], choices=choices, help=text
-        )
+        kind1 = {int: _int, float: _float}.get(first.metadata["type"], first.metadata["type"])
+        p.add_argument(_flag(name), dest=name, type=kind1, choices=choices, help=text)
 
 
 def _flag(option: str) -> str:
@@ -370,9 +382,9 @@ def _peer_args(p: argparse.ArgumentParser) -> None:
         "--peer-planners", type=_names,
         help=f"OMPL planners for --peers, comma-separated (default all: {','.join(PEER_NAMES)})",
     )  # fmt: skip
-    p.add_argument("--peer-time", type=float, default=DEFAULT_TIME_LIMIT,
+    p.add_argument("--peer-time", type=_float, default=DEFAULT_TIME_LIMIT,
                    help=f"OMPL planning budget [s] (default {DEFAULT_TIME_LIMIT:g})")  # fmt: skip
-    p.add_argument("--peer-seed", type=int, default=DEFAULT_SEED,
+    p.add_argument("--peer-seed", type=_int, default=DEFAULT_SEED,
                    help=f"OMPL random seed >= 1 (default {DEFAULT_SEED})")  # fmt: skip
     p.add_argument(
         "--peer-simplify", action=argparse.BooleanOptionalAction, default=True,
@@ -423,16 +435,16 @@ def _output_args(p: argparse.ArgumentParser) -> None:
                    help="what the video and strip replay: the selected path (default), the "
                    "whole motion, or the learned path (plan: needs --refine)")  # fmt: skip
     p.add_argument(
-        "--width", type=int, help=f"video width [px] (default {_RENDER_DEFAULTS['width']})"
+        "--width", type=_int, help=f"video width [px] (default {_RENDER_DEFAULTS['width']})"
     )
-    p.add_argument("--height", type=int,
+    p.add_argument("--height", type=_int,
                    help=f"video height [px] (default {_RENDER_DEFAULTS['height']})")  # fmt: skip
-    p.add_argument("--fps", type=float, help="video frame rate [1/s] (default 30)")
-    p.add_argument("--joint-speed", type=float, help="replay speed [deg/s] (default 90)")
+    p.add_argument("--fps", type=_float, help="video frame rate [1/s] (default 30)")
+    p.add_argument("--joint-speed", type=_float, help="replay speed [deg/s] (default 90)")
     p.add_argument("--camera", help="a camera of the scene (default: free camera on the arm)")
-    p.add_argument("--azimuth", type=float, help="free camera: azimuth [deg]")
-    p.add_argument("--elevation", type=float, help="free camera: elevation [deg], < 0 looks down")
-    p.add_argument("--distance", type=float, help="free camera: distance to the look-at point [m]")
+    p.add_argument("--azimuth", type=_float, help="free camera: azimuth [deg]")
+    p.add_argument("--elevation", type=_float, help="free camera: elevation [deg], < 0 looks down")
+    p.add_argument("--distance", type=_float, help="free camera: distance to the look-at point [m]")
     p.add_argument("--lookat", type=_point, help="free camera: look-at point 'x,y,z' [m]")
     p.add_argument("--quality", action="store_true", help="shadows, reflections, multisampling")
     p.add_argument("--gl", choices=("egl", "osmesa"), help="OpenGL back end (default auto)")
@@ -787,7 +799,7 @@ def _cluster_args(p: argparse.ArgumentParser, *, default: str) -> None:
     )
     g.add_argument(
         "--workers",
-        type=int,
+        type=_int,
         metavar="N",
         help=f"a local Dask cluster of N worker processes (default: {default})",
     )
@@ -804,7 +816,7 @@ def _check_cluster_args(args: argparse.Namespace) -> None:
 
 def _floats(text: str) -> list[float]:
     try:
-        return [float(v) for v in _names(text)]
+        return [parse_float(v) for v in _names(text)]
     except ValueError:
         raise argparse.ArgumentTypeError(
             f"expected comma-separated numbers, got {text!r}"
@@ -813,7 +825,7 @@ def _floats(text: str) -> list[float]:
 
 def _ints(text: str) -> list[int]:
     try:
-        return [int(v) for v in _names(text)]
+        return [parse_int(v) for v in _names(text)]
     except ValueError:
         raise argparse.ArgumentTypeError(
             f"expected comma-separated integers, got {text!r}"
@@ -849,22 +861,22 @@ def _sweep_parser(sub: Any) -> argparse.ArgumentParser:
     )
     sw.add_argument(
         "--pairs",
-        type=int,
+        type=_int,
         default=0,
         metavar="N",
         help="N seeded random collision-free start/goal pairs per target",
     )
-    sw.add_argument("--seed", type=int, default=0, help="seed of --pairs and of a sample")
+    sw.add_argument("--seed", type=_int, default=0, help="seed of --pairs and of a sample")
     sw.add_argument(
         "--min-distance",
-        type=float,
+        type=_float,
         default=0.0,
         metavar="D",
         help="pairs: least start-goal distance [cells]",
     )
     sw.add_argument(
         "--min-hits",
-        type=int,
+        type=_int,
         default=0,
         metavar="K",
         help="pairs: the straight start-goal segment enters Obs at least K times",
@@ -891,21 +903,21 @@ def _sweep_parser(sub: Any) -> argparse.ArgumentParser:
     sw.add_argument(
         "--resolution",
         "-l",
-        type=int,
+        type=_int,
         default=DEFAULT_RESOLUTION,
         help=f"scenes: 2^l cells per joint (default {DEFAULT_RESOLUTION})",
     )
     sw.add_argument("--joints", type=_names, help="scenes: planning joints, comma-separated")
     sw.add_argument("--hold", help="scenes: keyframe that holds the other joints")
-    sw.add_argument("--margin", type=float, default=0.0, help="scenes: clearance margin [m]")
+    sw.add_argument("--margin", type=_float, default=0.0, help="scenes: clearance margin [m]")
     sw.add_argument(
         "--eager", action="store_true", help=f"{'/'.join(_model_based())}: classify the grid first"
     )
-    sw.add_argument("--max-expansions", type=int, help="stop a run after this many expansions")
-    sw.add_argument("--time-limit", type=float, help="stop a run after this many seconds")
+    sw.add_argument("--max-expansions", type=_int, help="stop a run after this many expansions")
+    sw.add_argument("--time-limit", type=_float, help="stop a run after this many seconds")
     sw.add_argument("--cache-dir", help="scenes: cache of classified grids")
     sw.add_argument(
-        "--batch", type=int, metavar="K", help="runs per Dask task (default: sized to ~0.5 s)"
+        "--batch", type=_int, metavar="K", help="runs per Dask task (default: sized to ~0.5 s)"
     )
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
     _cluster_args(sw, default="one per usable core; 0: in this process, without Dask")

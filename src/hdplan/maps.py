@@ -8,6 +8,7 @@ array (so a 2-D problem's (x, y) becomes (y, x)).
 from __future__ import annotations
 
 import dataclasses
+import io
 import os
 from pathlib import Path
 from typing import Any
@@ -17,6 +18,7 @@ import numpy.typing as npt
 
 from hdplan.errors import MapFormatError
 from hdplan.grid import Cell
+from hdplan.numtext import parse_float, parse_int
 
 # The largest map read [cells]: a bool array of this size takes 1 GiB.
 MAX_CELLS = 1 << 30
@@ -83,7 +85,7 @@ def load_scenarios(path: str | os.PathLike[str]) -> list[Scenario]:
     p = Path(path)
     if not p.is_file():
         raise MapFormatError(f"scenario file not found: {p}")
-    lines = p.read_text().splitlines()
+    lines = _read_lines(p)
     if not lines or not lines[0].strip().lower().startswith("version"):
         raise MapFormatError(f"{p}: a scenario file starts with a 'version' line")
     if p.suffix.lower() == ".3dscen":
@@ -95,32 +97,52 @@ def _fail(p: Path, lineno: int, what: str) -> MapFormatError:
     return MapFormatError(f"{p}:{lineno}: {what}")
 
 
+def _read_lines(p: Path) -> list[str]:
+    """The file's lines; a map or scenario file is ASCII text (UTF-8 is accepted)."""
+    try:
+        return p.read_bytes().decode("utf-8").splitlines()
+    except UnicodeDecodeError as e:
+        line = p.read_bytes()[: e.start].count(b"\n") + 1
+        raise _fail(
+            p, line, f"byte 0x{e.object[e.start]:02x} is not text (UTF-8); is this a map file?"
+        ) from None
+
+
 def _load_map(p: Path) -> npt.NDArray[np.bool_]:
-    lines = p.read_text().splitlines()
+    lines = _read_lines(p)
     header: dict[str, str] = {}
     i = 0
     while i < len(lines) and lines[i].strip().lower() != "map":
         parts = lines[i].split()
         if len(parts) == 2:
-            header[parts[0].lower()] = parts[1]
+            key = parts[0].lower()
+            if key in header:
+                raise _fail(p, i + 1, f"a second {parts[0]!r} line; the header gives it once")
+            header[key] = parts[1]
         elif parts:
             raise _fail(p, i + 1, f"expected a header line 'key value' or 'map', got {lines[i]!r}")
         i += 1
     if i == len(lines):
         raise MapFormatError(f"{p}: no 'map' line; is this a Moving AI .map file?")
     try:
-        height, width = int(header["height"]), int(header["width"])
+        height, width = parse_int(header["height"]), parse_int(header["width"])
     except (KeyError, ValueError):
         raise MapFormatError(f"{p}: the header needs integer 'height' and 'width'") from None
     _check_size(p, (height, width))
     rows = lines[i + 1 : i + 1 + height]
     if len(rows) != height:
         raise MapFormatError(f"{p}: header says height {height}, found {len(rows)} rows")
+    after = enumerate(lines[i + 1 + height :], start=i + 2 + height)
+    extra = [n for n, row in after if row.strip()]
+    if extra:
+        raise _fail(
+            p, extra[0], f"more rows than the header's height {height}; fix the height or the rows"
+        )
     occ = np.zeros((height, width), dtype=bool)
     for y, row in enumerate(rows):
-        if len(row) < width:
-            raise _fail(p, i + 2 + y, f"row has {len(row)} characters, header says {width}")
-        for x, ch in enumerate(row[:width]):
+        if len(row) != width:
+            raise _fail(p, i + 2 + y, f"row has {len(row)} characters, header says width {width}")
+        for x, ch in enumerate(row):
             if ch in BLOCKED:
                 occ[y, x] = True
             elif ch not in PASSABLE:
@@ -129,19 +151,27 @@ def _load_map(p: Path) -> npt.NDArray[np.bool_]:
 
 
 def _load_3dmap(p: Path) -> npt.NDArray[np.bool_]:
-    with p.open() as f:
-        first = f.readline().split()
-        if len(first) != 4 or first[0].lower() != "voxel":
-            raise MapFormatError(f"{p}: a .3dmap starts with 'voxel X Y Z'")
-        try:
-            shape = tuple(int(v) for v in first[1:])
-        except ValueError:
-            raise MapFormatError(f"{p}: a .3dmap starts with 'voxel X Y Z' (integers)") from None
-        _check_size(p, shape)
-        try:
-            coords = np.loadtxt(f, dtype=np.int64, ndmin=2)
-        except ValueError as e:
-            raise MapFormatError(f"{p}: expected lines of 'x y z' integers ({e})") from None
+    lines = _read_lines(p)
+    first = lines[0].split() if lines else []
+    if len(first) != 4 or first[0].lower() != "voxel":
+        raise MapFormatError(f"{p}: a .3dmap starts with 'voxel X Y Z'")
+    try:
+        shape = tuple(parse_int(v) for v in first[1:])
+    except ValueError:
+        raise MapFormatError(f"{p}: a .3dmap starts with 'voxel X Y Z' (integers)") from None
+    _check_size(p, shape)
+    body = "\n".join(lines[1:])
+    if not body.isascii():  # np.loadtxt would read Unicode digits as numbers
+        n = next(k for k, line in enumerate(lines[1:], start=2) if not line.isascii())
+        raise _fail(p, n, "expected 'x y z' integers in ASCII digits")
+    try:
+        coords = (
+            np.loadtxt(io.StringIO(body), dtype=np.int64, ndmin=2)
+            if body.strip()
+            else np.zeros((0, 3), dtype=np.int64)
+        )
+    except ValueError as e:
+        raise MapFormatError(f"{p}: expected lines of 'x y z' integers ({e})") from None
     occ = np.zeros(shape, dtype=bool)
     if coords.size:
         if coords.shape[1] != 3:
@@ -213,8 +243,8 @@ def _parse_scen(p: Path, lines: list[str]) -> list[Scenario]:
         if len(f) < 9:
             raise _fail(p, n, f"expected 9 fields, got {len(f)}")
         try:
-            sx, sy, gx, gy = (int(v) for v in f[4:8])
-            out.append(Scenario((sy, sx), (gy, gx), float(f[8]), int(f[0])))
+            sx, sy, gx, gy = (parse_int(v) for v in f[4:8])
+            out.append(Scenario((sy, sx), (gy, gx), parse_float(f[8]), parse_int(f[0])))
         except ValueError:
             raise _fail(p, n, f"cannot read the numbers in {line!r}") from None
     return out
@@ -229,8 +259,8 @@ def _parse_3dscen(p: Path, lines: list[str]) -> list[Scenario]:
         if len(f) < 7:
             raise _fail(p, n, f"expected 8 fields, got {len(f)}")
         try:
-            v = [int(x) for x in f[:6]]
-            out.append(Scenario(tuple(v[:3]), tuple(v[3:6]), float(f[6])))
+            v = [parse_int(x) for x in f[:6]]
+            out.append(Scenario(tuple(v[:3]), tuple(v[3:6]), parse_float(f[6])))
         except ValueError:
             raise _fail(p, n, f"cannot read the numbers in {line!r}") from None
     return out

@@ -44,11 +44,13 @@ A Scene owns MuJoCo state and is not thread-safe.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import math
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
+from xml.etree import ElementTree
 
 import mujoco
 import mujoco.batch
@@ -60,7 +62,13 @@ from hdplan.batching import BATCH_SIZE, BATCH_THRESHOLD, MIN_BATCH, usable_cpus
 from hdplan.certify import Certifier
 from hdplan.errors import InvalidOption, InvalidProblem, SceneError, UnknownName
 from hdplan.grid import Cell
-from hdplan.jointgrid import RANGE_TOL, JointGrid, check_resolution, wrap_periodic
+from hdplan.jointgrid import (
+    MAX_RESOLUTION,
+    RANGE_TOL,
+    JointGrid,
+    check_resolution,
+    wrap_periodic,
+)
 from hdplan.mujoco_world import MujocoWorld
 
 __all__ = ["BATCH_SIZE", "BATCH_THRESHOLD", "DEFAULT_NUM_JOINTS", "Scene", "hinge_ids", "wrap_deg"]
@@ -70,6 +78,15 @@ DEFAULT_NUM_JOINTS = 3
 
 # A range this close to 2 pi [rad] is one full turn (``wrap=`` accepts it).
 TURN_TOL = 1e-3
+
+# The farthest a planning hinge's range may reach from 0 [rad] (about 1,600 turns):
+# beyond it a cell's centre has no meaningful angle.
+MAX_HINGE_RAD = 1e4
+
+# Start and goal in one cell (Scene.check_one_cell): their motion is sampled at most
+# this far apart on every axis [rad], with at most this many samples.
+ONE_CELL_STEP_RAD = math.radians(0.25)
+MAX_ONE_CELL_SAMPLES = 1_000_000
 
 RealArray = npt.NDArray[np.float64]
 
@@ -123,6 +140,8 @@ class Scene:
         self.path: Path | None = None if path is None else Path(path)
         self.model = model
         self._where = f"scene {name!r}" + ("" if path is None else f" ({self.path})")
+        # What MuJoCo warned about while compiling the file (see from_file).
+        self.load_warnings: tuple[str, ...] = ()
 
         joint_ids = self._select_joints(joints)
         self.joint_names: tuple[str, ...] = tuple(_joint_name(model, j) for j in joint_ids)
@@ -195,16 +214,19 @@ class Scene:
                 f"{Path.cwd()}), e.g. models/hd_arm/scene.xml"
             )
             raise SceneError(f"scene file {str(p)!r} does not exist: {hint}")
+        check_mjcf_suffix(p)
         try:
-            model = mujoco.MjModel.from_xml_path(str(p))
+            with _mujoco_warnings() as caught:
+                model = mujoco.MjModel.from_xml_path(str(p))
         except ValueError as exc:
             raise SceneError(
-                f"MuJoCo cannot load the MJCF file {str(p)!r}: {str(exc).strip()}\n"
-                "Fix the XML (the message gives the element and line), or check that "
-                "every included file and mesh exists relative to the scene file."
+                f"MuJoCo cannot load the MJCF file {str(p)!r}: {mujoco_message(exc)}; fix "
+                "the XML there, or check that every included file and mesh exists relative "
+                "to the scene file"
             ) from exc
-        _check_keyframe_sizes(p, model)
-        return cls(
+        with _mujoco_warnings():  # the NaN warning again, for the spec
+            _check_keyframe_sizes(p, model)
+        scene = cls(
             model,
             name=p.stem,
             path=p,
@@ -214,6 +236,8 @@ class Scene:
             margin=margin,
             wrap=wrap,
         )
+        scene.load_warnings = tuple(f"MuJoCo: {w.strip()}" for w in dict.fromkeys(caught))
+        return scene
 
     def _select_joints(self, joints: Sequence[str] | int | str | None) -> list[int]:
         m = self.model
@@ -223,21 +247,26 @@ class Scene:
                 raise SceneError(f"{self._where} has {len(hinges)} hinge joint(s); plan at least 2")
             return hinges
         if joints is None or isinstance(joints, int):
-            want = DEFAULT_NUM_JOINTS if joints is None else int(joints)
+            want = min(DEFAULT_NUM_JOINTS, len(hinges)) if joints is None else int(joints)
+            listing = ", ".join(repr(_joint_name(m, j)) for j in hinges) or "none"
+            if joints is None and want < 2:
+                raise SceneError(
+                    f"{self._where} has {len(hinges)} hinge joint(s) ({listing}); planning "
+                    "needs at least 2: add hinge joints to the model"
+                )
             if want < 2:
-                raise SceneError(f"plan at least 2 joints, got joints={want}")
+                raise SceneError(f"plan at least 2 joints, got {want}")
             if len(hinges) < want:
-                listing = ", ".join(repr(_joint_name(m, j)) for j in hinges) or "none"
                 raise SceneError(
                     f"{self._where} has {len(hinges)} hinge joint(s) ({listing}) but "
-                    f"{want} are asked for; add hinge joints to the model, or pass "
-                    "joints=[...] naming 2 or more hinge joints to plan"
+                    f"{want} are asked for; add hinge joints to the model, or name 2 or "
+                    "more of its hinges to plan (--joints a,b)"
                 )
             return hinges[:want]
         if isinstance(joints, str):
             raise SceneError(
                 f"joints must be a sequence of joint names or 'all', got the string "
-                f"{joints!r}; write joints=[{joints!r}, ...]"
+                f"{joints!r}; in Python write joints=[{joints!r}, ...] (CLI: --joints a,b)"
             )
         names = list(joints)
         known = [_joint_name(m, j) for j in range(m.njnt)]
@@ -255,12 +284,12 @@ class Scene:
                 )
             ids.append(j)
         if len(set(names)) != len(names):
-            raise SceneError(f"joints lists a joint twice: {names!r}")
+            raise SceneError(f"--joints names a joint twice: {','.join(names)}")
         if len(names) < 2:
             hinge_names = ", ".join(repr(_joint_name(m, h)) for h in hinges) or "none"
             raise SceneError(
-                f"plan at least 2 joints, got joints={names!r}; the hinges of "
-                f"{self._where}: {hinge_names} (or joints='all')"
+                f"plan at least 2 joints, got --joints {','.join(names)}; the hinges of "
+                f"{self._where}: {hinge_names} (or --joints all)"
             )
         return ids
 
@@ -272,7 +301,13 @@ class Scene:
         m = self.model
         mdim = len(joint_ids)
         ranges = np.full((mdim, 2), np.nan)
+        overridden = (
+            set(override) if isinstance(override, Mapping)
+            else set(self.joint_names) if override is not None else set()
+        )  # fmt: skip
         for i, j in enumerate(joint_ids):
+            if not m.jnt_limited[j] and self.joint_names[i] not in overridden:
+                self._check_unlimited(j)
             # An unlimited hinge is continuous: one turn, [-pi, pi) (see _periodic).
             ranges[i] = m.jnt_range[j] if m.jnt_limited[j] else (-math.pi, math.pi)
         if isinstance(override, Mapping):
@@ -293,14 +328,51 @@ class Scene:
             if np.isnan(lo) or np.isnan(hi):
                 raise SceneError(
                     f"planning joint {n!r} of {self._where} has no range (limited=false): "
-                    f'add range="low high" [rad] to its <joint> in the MJCF, or pass '
-                    f"ranges_rad={{{n!r}: (low, high)}}"
+                    f'add range="low high" to its <joint> in the MJCF, or pass '
+                    f"ranges_rad={{{n!r}: (low, high)}} in Python"
                 )
             if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
                 raise SceneError(
-                    f"range of joint {n!r} must be finite with low < high [rad], got ({lo}, {hi})"
+                    f"range of joint {n!r} of {self._where} must be finite with low < high "
+                    f"[rad], got ({lo:g}, {hi:g}); fix range= on its <joint> in the MJCF"
+                )
+            if max(abs(lo), abs(hi)) > MAX_HINGE_RAD:
+                raise SceneError(
+                    f"range of joint {n!r} of {self._where} is ({lo:g}, {hi:g}) rad, beyond "
+                    f"+-{MAX_HINGE_RAD:g} rad ({MAX_HINGE_RAD / (2 * math.pi):.0f} turns): no "
+                    "hinge turns that far; fix range= on its <joint> in the MJCF (values are "
+                    'degrees unless <compiler angle="radian"/>)'
                 )
         return ranges
+
+    def _check_unlimited(self, j: int) -> None:
+        """Refuse a hinge that MuJoCo left unlimited only because its range is empty.
+
+        MuJoCo's rule (``limited="auto"``, the default, with ``<compiler
+        autolimits="true"/>``, also the default): a joint is limited when its range
+        has low < high. A ``range`` of low >= high or with a NaN is then silently
+        unlimited: the joint would turn freely. hdplan refuses it. A joint is
+        continuous when the model says so: no range at all, or ``limited="false"``.
+        """
+        m = self.model
+        lo, hi = (float(v) for v in m.jnt_range[j])
+        name = _joint_name(m, j)
+        declared = _declared_joint_attrs(self.path).get(name, {}) if self.path else {}
+        explicit_false = _limited_false(self.path, name, declared)
+        valid = math.isfinite(lo) and math.isfinite(hi) and lo < hi
+        if (lo, hi) == (0.0, 0.0):
+            bad = "range" in declared and not explicit_false  # range="0 0" written
+        else:
+            # A valid range on an unlimited joint: limited="false" was written.
+            bad = not valid and not explicit_false
+        if bad:
+            text = declared.get("range", f"{lo:g} {hi:g}")
+            raise SceneError(
+                f'joint {name!r} of {self._where} has range="{text.strip()}", which is empty '
+                "or not a number (MuJoCo then leaves the joint unlimited); give "
+                'range="low high" with low < high, or limited="false" and no range for a '
+                "continuous joint"
+            )
 
     def _periodic(
         self,
@@ -531,8 +603,7 @@ class Scene:
             raise InvalidProblem(
                 f"{what} is outside the joint range of {self._where}: "
                 + "; ".join(parts)
-                + ". Choose values inside the ranges, or widen them (range= in the MJCF, "
-                "or ranges_rad=)"
+                + ". Choose values inside the ranges, or widen them (range= in the MJCF)"
             )
 
     def parse_config(self, spec: str | Sequence[float], *, what: str = "start") -> RealArray:
@@ -580,6 +651,70 @@ class Scene:
             hint="choose another resolution or a configuration further from obstacles",
         )
         return cell
+
+    def check_one_cell(
+        self, q_start_rad: npt.ArrayLike, q_goal_rad: npt.ArrayLike, grid: JointGrid | int
+    ) -> str | None:
+        """When start and goal lie in one cell, check the motion no planner checks.
+
+        A planner given one cell as start and goal succeeds at once (P = 0) without a
+        single check. So the arm's own motion is checked here, with plain MuJoCo at
+        dense samples (at most :data:`ONE_CELL_STEP_RAD` and a quarter cell apart on
+        every axis): start -> goal, and start -> the cell's centre -> goal.
+
+        Returns:
+          None when the two lie in different cells; else a note for the user that
+          the motion was checked (and is collision free).
+
+        Raises:
+          InvalidProblem: The motion collides, or it is too long to sample densely
+            (more than :data:`MAX_ONE_CELL_SAMPLES` samples); the message names a
+            finer resolution that puts the two in different cells.
+        """
+        from hdplan.peers import dense_samples  # peers' imports are heavier than ours
+
+        if not isinstance(grid, JointGrid):
+            grid = self.grid(grid)
+        qs, qg = self._as_config(q_start_rad), self._as_config(q_goal_rad)
+        cell = grid.cell(qs)
+        if cell != grid.cell(qg):
+            return None
+        res = grid.resolution
+        finer = next(
+            (k for k in range(res + 1, MAX_RESOLUTION + 1)
+             if self.grid(k).cell(qs) != self.grid(k).cell(qg)),
+            None,
+        )  # fmt: skip
+        fix = (
+            f"choose a finer --resolution (-l {finer} puts them in different cells)"
+            if finer is not None
+            else "start and goal are the same configuration: choose another goal"
+        )
+        where = f"start and goal lie in one cell {cell} at resolution {res}"
+        step = np.minimum(0.25 * grid.cell_size, ONE_CELL_STEP_RAD)
+        span = np.abs(np.stack([qg - qs, grid.centre(cell) - qs, qg - grid.centre(cell)]))
+        if float(np.max(span / step)) * 2 > MAX_ONE_CELL_SAMPLES:
+            raise InvalidProblem(f"{where}, too far apart to check their motion densely; {fix}")
+        paths = {
+            "the arm's straight motion between them": [qs, qg],
+            "the motion from the start through the cell's centre to the goal": [
+                qs, grid.centre(cell), qg,
+            ],
+        }  # fmt: skip
+        n = 0
+        for what, path in paths.items():
+            samples = dense_samples(path, step, self.periodic)
+            n += len(samples)
+            hits = self.in_collision_many(samples)
+            if hits.any():
+                pair = self.colliding_geoms(samples[int(np.argmax(hits))])
+                geoms = f" ({pair[0][0]} and {pair[0][1]} touch)" if pair else ""
+                raise InvalidProblem(f"{where}, and {what} collides{geoms}; {fix}")
+        return (
+            f"{where}: the planners have nothing to plan (P = 0); the arm's motion "
+            f"between them was checked at {n} samples with MuJoCo and is "
+            "collision free"
+        )
 
     # -- collision ---------------------------------------------------------------------
 
@@ -860,6 +995,92 @@ def _check_keyframe_sizes(path: Path, model: mujoco.MjModel) -> None:
                 f"has nq = {model.nq}: write all {model.nq} (MuJoCo would fill the rest "
                 "with zeros)"
             )
+
+
+def _limited_false(path: Path | None, name: str, declared: Mapping[str, str]) -> bool:
+    """Whether joint ``name`` says limited="false", on itself or through its defaults
+    (MjSpec resolves the default classes)."""
+    if path is not None:
+        try:
+            with _mujoco_warnings():
+                joint = mujoco.MjSpec.from_file(str(path)).joint(name)
+        except Exception:  # the model compiled; a spec that does not parse is not our check
+            joint = None
+        if joint is not None:
+            return bool(joint.limited == mujoco.mjtLimited.mjLIMITED_FALSE)
+    return declared.get("limited", "").strip().lower() == "false"
+
+
+@contextlib.contextmanager
+def _mujoco_warnings() -> Iterator[list[str]]:
+    """MuJoCo's warnings (printed on stderr by default) collected into a list instead."""
+    caught: list[str] = []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(caught.append)
+    try:
+        yield caught
+    finally:
+        mujoco.set_mju_user_warning(previous)
+
+
+def _declared_joint_attrs(path: Path) -> dict[str, dict[str, str]]:
+    """The ``range`` and ``limited`` attributes written on each named ``<joint>`` of an
+    MJCF file and the files it includes (what the compiled model cannot tell apart:
+    ``range="0 0"`` and no range). Unreadable files give what was read."""
+    out: dict[str, dict[str, str]] = {}
+    todo: list[Path] = [path]
+    seen: set[Path] = set()
+    while todo and len(seen) < 64:
+        f = todo.pop()
+        if f in seen:
+            continue
+        seen.add(f)
+        try:
+            root = ElementTree.parse(f).getroot()
+        except (OSError, ElementTree.ParseError):
+            continue
+        for el in root.iter():
+            if el.tag == "joint" and el.get("name"):
+                attrs = {k: v for k, v in el.attrib.items() if k in ("range", "limited")}
+                out.setdefault(str(el.get("name")), attrs)
+            elif el.tag == "include" and el.get("file"):
+                for base in (f.parent, path.parent):
+                    cand = base / str(el.get("file"))
+                    if cand.is_file():
+                        todo.append(cand)
+                        break
+    return out
+
+
+# Suffixes of files that are no MJCF scene: images hdplan does not read as maps.
+_NOT_MJCF = (".webp", ".svg", ".ico", ".heic", ".avif", ".jp2", ".psd", ".npy", ".npz", ".json")
+
+
+def check_mjcf_suffix(path: Path) -> None:
+    """Refuse a file that is neither a map hdplan reads nor, by its suffix, an MJCF scene."""
+    from hdplan.maps import MAP_SUFFIXES
+
+    if path.suffix.lower() in _NOT_MJCF:
+        raise SceneError(
+            f"{path.name}: {path.suffix} is no map format hdplan reads, nor an MJCF scene "
+            f"(.xml); maps are {', '.join(MAP_SUFFIXES)} (convert the image to .png)"
+        )
+
+
+def mujoco_message(exc: BaseException) -> str:
+    """MuJoCo's multi-line compile error in one line: the error, its element and line.
+
+    ``"Error: unknown attribute\nElement 'joint', line 3\n"`` becomes
+    ``"unknown attribute (element 'joint', line 3)"``.
+    """
+    lines = [ln.strip() for ln in str(exc).strip().splitlines() if ln.strip()]
+    if not lines:
+        return type(exc).__name__
+    head = lines[0].removeprefix("Error:").strip()
+    where = "; ".join(lines[1:])
+    if where:
+        where = where[0].lower() + where[1:]
+    return f"{head} ({where})" if where else head
 
 
 def _joint_name(model: mujoco.MjModel, j: int) -> str:

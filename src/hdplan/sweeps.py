@@ -56,6 +56,7 @@ from hdplan.backtrack import backtracking
 from hdplan.cluster import dask_client
 from hdplan.errors import HdplanError, InvalidOption, InvalidProblem, UnknownName
 from hdplan.grid import Cell, distance, segment_step
+from hdplan.numtext import parse_int
 from hdplan.peers import PEER_NAMES, peer
 from hdplan.planners import PLANNERS
 from hdplan.planners.base import option_names
@@ -187,11 +188,11 @@ def parse_scenarios(spec: str) -> tuple[str, Any]:
         return ("all", None)
     try:
         if ":" in s:
-            a, b = (int(v) for v in s.split(":"))
+            a, b = (parse_int(v) for v in s.split(":"))
             if a < 0 or b < a:
                 raise ValueError
             return ("buckets", (a, b))
-        n = int(s)
+        n = parse_int(s)
         if n < 1:
             raise ValueError
         return ("sample", n)
@@ -324,8 +325,11 @@ def keyframe_problems(scene: Scene, resolution: int, pairs: Sequence[str]) -> li
         if not sep or not a or not b:
             raise InvalidOption(f"--keyframes {spec!r}: give START:GOAL keyframe names")
         grid = scene.grid(resolution)
-        s = scene.free_cell(units.parse_config(scene, a, what="start"), grid, what="start")
-        g = scene.free_cell(units.parse_config(scene, b, what="goal"), grid, what="goal")
+        q_start = units.parse_config(scene, a, what="start")
+        q_goal = units.parse_config(scene, b, what="goal")
+        s = scene.free_cell(q_start, grid, what="start")
+        g = scene.free_cell(q_goal, grid, what="goal")
+        scene.check_one_cell(q_start, q_goal, grid)  # raises if their motion collides
         out.append(SweepProblem(f"key:{a}:{b}", s, g, {"keyframes": [a, b]}))
     return out
 

@@ -20,6 +20,7 @@ import numpy.typing as npt
 from hdplan import maps, units
 from hdplan.errors import InvalidProblem, MapFormatError, SceneError
 from hdplan.grid import Cell, validate_cell
+from hdplan.numtext import parse_int
 from hdplan.world import ArrayWorld, World
 
 if TYPE_CHECKING:
@@ -348,6 +349,7 @@ def _load_scene_target(
     q_goal = units.parse_config(scene, goal_spec, what="goal")
     s = _free_cell(scene, q_start, start_spec, grid, "start")
     g = _free_cell(scene, q_goal, goal_spec, grid, "goal")
+    one_cell = scene.check_one_cell(q_start, q_goal, grid)  # raises if it collides
     world = MujocoWorld(scene, grid, lazy=lazy, cache_dir=cache_dir, progress=progress, cells=cells)
     if cells == "certified":
         half = grid.cell_size / 2
@@ -380,7 +382,11 @@ def _load_scene_target(
             "cells": cells,
             "wrap": list(wrap),
         },
-        warnings=tuple(_hold_warnings(scene, {"start": start_spec, "goal": goal_spec})),
+        warnings=(
+            *scene.load_warnings,
+            *_hold_warnings(scene, {"start": start_spec, "goal": goal_spec}),
+            *([one_cell] if one_cell else []),
+        ),
     )
 
 
@@ -478,7 +484,7 @@ def _scenario_file(map_path: Path) -> Path:
 
 def _parse_cell(text: str, shape: tuple[int, ...], what: str) -> Cell:
     try:
-        values = [int(v) for v in text.replace(" ", "").split(",")]
+        values = [parse_int(v) for v in text.replace(" ", "").split(",")]
     except ValueError:
         raise InvalidProblem(
             f"{what} {text!r} is not a cell: give {len(shape)} comma-separated integers "

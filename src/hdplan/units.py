@@ -15,6 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hdplan.errors import InvalidProblem, UnknownName
+from hdplan.numtext import parse_float
 
 if TYPE_CHECKING:
     from hdplan.scene import Scene
@@ -45,7 +46,7 @@ def parse_config(
             scene.check_range(q, what=f"{what} (keyframe {text!r})")
             return q
         try:
-            values_deg = [float(v) for v in text.split(",")]
+            values_deg = [parse_float(v) for v in text.split(",")]
         except ValueError:
             err = UnknownName("keyframe", text, scene.keyframe_names)
             err.args = (
