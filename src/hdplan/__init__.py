@@ -10,15 +10,25 @@ rendering back end (``MUJOCO_GL``) can still be chosen after ``import hdplan``.
 from __future__ import annotations
 
 import importlib
+import os
+import re
 from typing import Any
 
-from hdplan import maps
-from hdplan.api import plan
-from hdplan.jointgrid import JointGrid
-from hdplan.planners import PLANNERS
-from hdplan.result import PlanResult, Status
-from hdplan.sensing import Sensor
-from hdplan.world import ArrayWorld, World
+# Numba refuses NUMBA_NUM_THREADS <= 0 with a ValueError at import, which would make
+# ``import hdplan`` fail. Such a value is set aside before Numba is imported (Numba
+# then uses every core, as for a value it cannot read); the CLI refuses it in one line.
+_REFUSED_ENV: dict[str, str] = {}
+_threads = os.environ.get("NUMBA_NUM_THREADS", "")
+if _threads.strip() and not re.fullmatch(r"\s*\+?0*[1-9][0-9]*\s*", _threads):
+    _REFUSED_ENV["NUMBA_NUM_THREADS"] = os.environ.pop("NUMBA_NUM_THREADS")
+
+from hdplan import maps  # noqa: E402 (after the environment check above)
+from hdplan.api import plan  # noqa: E402
+from hdplan.jointgrid import JointGrid  # noqa: E402
+from hdplan.planners import PLANNERS  # noqa: E402
+from hdplan.result import PlanResult, Status  # noqa: E402
+from hdplan.sensing import Sensor  # noqa: E402
+from hdplan.world import ArrayWorld, World  # noqa: E402
 
 __all__ = [
     "PLANNERS",

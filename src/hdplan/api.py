@@ -13,7 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hdplan.errors import InvalidOption, InvalidProblem, TimeLimitReached, UnknownName
-from hdplan.grid import validate_cell
+from hdplan.grid import check_grid_size, validate_cell
 from hdplan.planners import PLANNERS, Problem, Trace
 from hdplan.refine import with_refined_path
 from hdplan.result import PlanResult, Status
@@ -89,6 +89,7 @@ def plan(
     shape = tuple(int(n) for n in world.shape)
     if len(shape) < 2:
         raise InvalidProblem(f"the map must have at least 2 dimensions, got shape {shape}")
+    check_grid_size(shape)
     s = validate_cell(start, shape, "start")
     g = validate_cell(goal, shape, "goal")
     circular = tuple(

@@ -7,18 +7,21 @@ without a traceback (``--debug`` shows one).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
+import os
+import re
 import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any, ClassVar, NoReturn
 
 import hdplan.render as hr
 from hdplan import maps, peers, tables, view
 from hdplan.api import plan
-from hdplan.cluster import classify_on_cluster, dask_client
-from hdplan.errors import HdplanError, InvalidOption, UnknownName
+from hdplan.cluster import check_scheduler, classify_on_cluster, dask_client
+from hdplan.errors import HdplanError, InvalidOption, RenderError, UnknownName
 from hdplan.files import write_text
 from hdplan.grid import difference, make_periods
 from hdplan.numtext import parse_float, parse_int
@@ -36,6 +39,7 @@ from hdplan.peers import DEFAULT_SEED, DEFAULT_TIME_LIMIT, PEER_NAMES
 from hdplan.planners import PLANNERS, PlannerSpec
 from hdplan.planners.base import option_fields
 from hdplan.render import FreeCamera
+from hdplan.render.backend import VALID_BACKENDS
 from hdplan.sweep_summary import summarize, summary_paths, write_summary
 from hdplan.sweeps import read_rows, sweep
 from hdplan.targets import (
@@ -63,17 +67,21 @@ LONG_WALK_CELLS = 1_000_000
 # option never swallows the positional input that follows it.
 _DEFAULT = ""  # an output flag given without a path: use its default file
 _bare_output_given = False  # for the hint when a bare flag leaves a stray argument
+_bare_outputs: list[str] = []  # the bare output flags given, in order (for the hints)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     global _bare_output_given
     _bare_output_given = False
+    _bare_outputs.clear()
+    _escape_unencodable()
     parser = _parser()
     args = parser.parse_args(argv)
     if not hasattr(args, "run"):
         parser.print_help()
         return EXIT_ERROR
     try:
+        _check_environment()
         return int(args.run(args))
     except KeyboardInterrupt:
         print("hdplan: interrupted", file=sys.stderr)
@@ -85,6 +93,44 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_ERROR
 
 
+def _escape_unencodable() -> None:
+    """Print what the terminal's encoding cannot show as escapes (``\\xe8``), not fail
+    (``PYTHONIOENCODING=ascii`` and a scene named in Unicode)."""
+    for stream in (sys.stdout, sys.stderr):
+        reconfigure = getattr(stream, "reconfigure", None)
+        if reconfigure is not None:
+            with contextlib.suppress(ValueError, OSError):
+                reconfigure(errors="backslashreplace")
+
+
+# MUJOCO_GL values MuJoCo's Python bindings accept besides the back ends' names.
+_GL_SWITCHES = ("", "disable", "disabled", "off", "false", "0", "enable", "enabled", "on",
+                "true", "1")  # fmt: skip
+
+
+def _check_environment() -> None:
+    """Refuse environment variables that would break a library on import, mid-run."""
+    gl = os.environ.get("MUJOCO_GL")
+    if gl is not None and gl.strip().lower() not in (*VALID_BACKENDS, *_GL_SWITCHES):
+        raise InvalidOption(
+            f"MUJOCO_GL={gl!r} is not an OpenGL back end MuJoCo knows; set it to one of "
+            f"{', '.join(VALID_BACKENDS)} (or disable), or unset it"
+        )
+    import hdplan
+
+    threads = hdplan._REFUSED_ENV.get("NUMBA_NUM_THREADS", os.environ.get("NUMBA_NUM_THREADS"))
+    if threads is not None and threads.strip():
+        try:
+            ok = parse_int(threads) >= 1
+        except ValueError:
+            ok = False
+        if not ok:
+            raise InvalidOption(
+                f"NUMBA_NUM_THREADS={threads!r} must be a whole number of threads >= 1; "
+                "set it so, or unset it"
+            )
+
+
 # -- the parser -----------------------------------------------------------------------
 
 
@@ -92,15 +138,25 @@ class _Parser(argparse.ArgumentParser):
     """argparse, with usage errors in two lines instead of the whole usage text, and
     output options whose PATH comes only after '=' (see :func:`_add_output_flag`)."""
 
+    _argv: ClassVar[list[str]] = []  # the arguments parsed last (for the '=' hint)
+
     def error(self, message: str) -> NoReturn:
         if message.startswith("unrecognized arguments") and _bare_output_given:
-            message += " (output options take their file after '=': --json=PATH)"
+            stray = message.partition(": ")[2].split()
+            message += f" ({_equals_hint(stray[0] if stray else 'PATH')})"
+        expected = re.fullmatch(r"argument (--[\w-]+)(?:/-\w)?: expected one argument", message)
+        if expected:
+            flag = expected.group(1)
+            after = self._argv[self._argv.index(flag) + 1 :] if flag in self._argv else []
+            if after and after[0].startswith("-"):
+                message += f" (a value that starts with '-' goes after '=': {flag}={after[0]})"
         self.exit(EXIT_ERROR, f"{self.prog}: error: {message}\nsee '{self.prog} -h'\n")
 
     def parse_known_args(  # type: ignore[override]
         self, args: Sequence[str] | None = None, namespace: argparse.Namespace | None = None
     ) -> tuple[argparse.Namespace, list[str]]:
         argv = list(sys.argv[1:] if args is None else args)
+        _Parser._argv = argv
         return super().parse_known_args(self._bind_output_flags(argv), namespace)
 
     def _bind_output_flags(self, argv: list[str]) -> list[str]:
@@ -124,8 +180,20 @@ class _Parser(argparse.ArgumentParser):
                     tok = f"{full}="
                     global _bare_output_given
                     _bare_output_given = True
+                    _bare_outputs.append(full)
             out.append(tok)
         return out
+
+
+def _equals_hint(path: str) -> str:
+    """ "output options take their file after '=': --video=out/x.mp4", naming the bare
+    output option the path is for (by its suffix), else the last one given."""
+    from hdplan.outputs import OUTPUT_SUFFIXES
+
+    suffix = Path(path).suffix.lower()
+    fits = [f for f in _bare_outputs if suffix in OUTPUT_SUFFIXES.get(f.removeprefix("--"), ())]
+    flag = (fits or _bare_outputs or ["--json"])[-1]
+    return f"output options take their file after '=': {flag}={path}"
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -242,8 +310,10 @@ def _camera(args: argparse.Namespace) -> Any:
         return args.camera
     if args.camera is not None:
         raise InvalidOption("give either --camera or free-camera options, not both")
-
-    return FreeCamera(**free)
+    try:
+        return FreeCamera(**free)
+    except RenderError as e:  # the message starts with the field's name
+        raise InvalidOption(f"--{e}") from None
 
 
 # Rendering options, their defaults, and the outputs they shape.
@@ -382,12 +452,12 @@ def _peer_args(p: argparse.ArgumentParser) -> None:
         "--peer-planners", type=_names,
         help=f"OMPL planners for --peers, comma-separated (default all: {','.join(PEER_NAMES)})",
     )  # fmt: skip
-    p.add_argument("--peer-time", type=_float, default=DEFAULT_TIME_LIMIT,
+    p.add_argument("--peer-time", type=_float,
                    help=f"OMPL planning budget [s] (default {DEFAULT_TIME_LIMIT:g})")  # fmt: skip
-    p.add_argument("--peer-seed", type=_int, default=DEFAULT_SEED,
+    p.add_argument("--peer-seed", type=_int,
                    help=f"OMPL random seed >= 1 (default {DEFAULT_SEED})")  # fmt: skip
     p.add_argument(
-        "--peer-simplify", action=argparse.BooleanOptionalAction, default=True,
+        "--peer-simplify", action=argparse.BooleanOptionalAction,
         help="simplify OMPL's paths (default on)",
     )  # fmt: skip
 
@@ -455,7 +525,16 @@ def _output_args(p: argparse.ArgumentParser) -> None:
 
 def _load(args: argparse.Namespace, *, lazy: bool = True) -> Target:
     _check_positive(args)
-    if maps.is_map_file(resolve(args.target)):
+    try:
+        source = resolve(args.target)
+    except HdplanError:
+        if args.target is not None and _bare_outputs:  # `plan --json out.json`
+            raise InvalidOption(
+                f"{args.target!r} is neither a file nor a shipped scene: "
+                f"{_equals_hint(args.target)}"
+            ) from None
+        raise
+    if maps.is_map_file(source):
         given = [f"--{k.replace('_', '-')}"
                  for k in ("resolution", "margin", "cache_dir", "cells", "wrap")
                  if getattr(args, k) is not None]  # fmt: skip
@@ -560,6 +639,12 @@ def _planner_options(args: argparse.Namespace) -> dict[str, Any]:
             f"--eager applies to the model-based planners {_and(_model_based())}; "
             f"{args.planner} senses the map as it moves"
         )
+    if args.refine and not spec.sensor_based:
+        sensor = [n for n, sp in PLANNERS.items() if sp.sensor_based]
+        raise InvalidOption(
+            f"--refine applies to the sensor-based planners {_and(sensor)}; {args.planner} "
+            "already returns the shortest path through what it knows"
+        )
     return opts
 
 
@@ -640,6 +725,12 @@ def _check_outputs(
         width=_render_option(args, "width"), height=_render_option(args, "height"),
     )  # fmt: skip
     check_output_paths(outs, inputs)
+    camera = _camera(args)
+    if isinstance(target, SceneTarget) and ("video" in outs or "strip" in outs):
+        try:
+            hr.check_camera_reach(target.scene.model, camera)
+        except RenderError as e:
+            raise InvalidOption(f"--{e}") from None
 
 
 def _render(
@@ -666,6 +757,11 @@ def _render(
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
+    if args.planners is not None and not _names(args.planners):
+        raise InvalidOption(
+            f"--planners {args.planners!r} names no planner; give some, e.g. "
+            f"--planners {','.join(list(PLANNERS)[:3])}, or leave it out for all that apply"
+        )
     peer_names = _peer_names(args)
     target = _load(args)
     _warn(args, target)
@@ -678,7 +774,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     check_output_paths(outs, target.inputs)
     entries = (
         tables.entries_from_names(_names(args.planners), target.ndim)
-        if args.planners
+        if args.planners is not None
         else tables.default_entries(target.ndim)
     )
     _check_applies(args, [e.planner for e in entries])
@@ -715,10 +811,20 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 def _peer_names(args: argparse.Namespace) -> list[str]:
     """The OMPL planners asked for (none without --peers), checked before planning."""
     if not args.peers:
-        given = [f for f, v in (("--peer-planners", args.peer_planners),) if v is not None]
+        given = [f for f, v in (("--peer-planners", args.peer_planners),
+                                ("--peer-time", args.peer_time), ("--peer-seed", args.peer_seed),
+                                ("--" + "no-" * (args.peer_simplify is False) + "peer-simplify",
+                                 args.peer_simplify))
+                 if v is not None]  # fmt: skip
         if given:
-            raise InvalidOption(f"{given[0]} applies with --peers")
+            raise InvalidOption(f"{given[0]} applies with --peers: add --peers or leave it out")
         return []
+    if args.peer_time is None:
+        args.peer_time = DEFAULT_TIME_LIMIT
+    if args.peer_seed is None:
+        args.peer_seed = DEFAULT_SEED
+    if args.peer_simplify is None:
+        args.peer_simplify = True
     names = list(peers.PEER_NAMES) if args.peer_planners is None else args.peer_planners
     if not names:
         raise InvalidOption(f"no OMPL planner named; choose from {', '.join(peers.PEER_NAMES)}")
@@ -753,11 +859,11 @@ def _cmd_sample(args: argparse.Namespace) -> int:
             "whose cells are already known"
         )
     _check_positive(args)
-    scene = Scene.from_file(path, joints=args.joints, hold=args.hold, margin=args.margin)
-    modes = ("centre",) if args.cells == "centre" else ("centre", "certified")
     on_cluster = args.workers is not None or args.scheduler is not None
     if on_cluster:
         _check_cluster_args(args)
+    scene = Scene.from_file(path, joints=args.joints, hold=args.hold, margin=args.margin)
+    modes = ("centre",) if args.cells == "centre" else ("centre", "certified")
     grids = {}
     for mode in modes:
         world = scene.world(args.resolution, lazy=True, cache_dir=args.cache_dir, cells=mode)
@@ -806,6 +912,8 @@ def _cluster_args(p: argparse.ArgumentParser, *, default: str) -> None:
 
 
 def _check_cluster_args(args: argparse.Namespace) -> None:
+    if args.scheduler is not None:
+        check_scheduler(args.scheduler)
     if args.workers is not None and args.workers < 0:
         raise InvalidOption(f"--workers must be >= 0, got {args.workers}")
     if getattr(args, "batch", None) is not None and args.batch < 1:

@@ -44,6 +44,35 @@ def usable_cores() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+# The address schemes a scheduler on another process or machine is reached by.
+SCHEDULER_SCHEMES = ("tcp", "tls", "ws", "wss")
+
+
+def check_scheduler(address: str) -> str:
+    """A Dask scheduler's address, checked before any work: ``[SCHEME://]HOST:PORT``.
+
+    ``inproc://`` lives inside one process and ``ucx://`` needs UCX, so both are
+    refused with the rest.
+
+    Raises:
+      InvalidOption: Not such an address (the message gives an example).
+    """
+    example = "e.g. --scheduler tcp://10.0.0.5:8786 (tls://, ws:// and wss:// also work)"
+    text = address.strip() if isinstance(address, str) else ""
+    scheme, sep, rest = text.partition("://")
+    if not sep:
+        scheme, rest = "tcp", text
+    if scheme.lower() not in SCHEDULER_SCHEMES:
+        raise InvalidOption(
+            f"--scheduler {address!r}: {scheme}:// is not an address Dask reaches a "
+            f"scheduler by from here; {example}"
+        )
+    host, colon, port = rest.rpartition(":")
+    if not (colon and host and port.isascii() and port.isdigit() and 0 < int(port) < 65536):
+        raise InvalidOption(f"--scheduler {address!r} is not HOST:PORT; {example}")
+    return text
+
+
 @contextlib.contextmanager
 def dask_client(
     *,
@@ -70,6 +99,7 @@ def dask_client(
     if scheduler is not None:
         if workers is not None:
             raise InvalidOption("give either --scheduler ADDRESS or --workers N, not both")
+        scheduler = check_scheduler(scheduler)
         try:
             c = Client(scheduler, timeout="20s")
         except OSError as exc:

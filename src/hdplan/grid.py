@@ -283,6 +283,29 @@ def box_cells(a: Cell, b: Cell) -> Iterator[Cell]:
             yield tuple(c)
 
 
+# The most cells a grid may have: cells are numbered by 64-bit integers (flat ids).
+MAX_GRID_CELLS = 1 << 62
+
+
+def check_grid_size(shape: Sequence[int], hint: str = "") -> None:
+    """Raise for a grid of more than :data:`MAX_GRID_CELLS` cells.
+
+    Args:
+      shape: The grid's shape.
+      hint: How to make it smaller, for the message.
+    """
+    from hdplan.errors import InvalidProblem
+
+    cells = math.prod(int(n) for n in shape)
+    if cells > MAX_GRID_CELLS:
+        sizes = sorted(set(int(n) for n in shape))
+        size = f"{sizes[0]}^{len(shape)}" if len(sizes) == 1 else "x".join(map(str, shape))
+        raise InvalidProblem(
+            f"the grid {size} has 2^{math.log2(cells):.0f} cells, more than the 2^62 "
+            f"hdplan numbers in 64 bits{'; ' + hint if hint else ''}"
+        )
+
+
 def validate_cell(cell: Sequence[int], shape: Sequence[int], what: str) -> Cell:
     """Return cell as a tuple of ints, or raise if it has the wrong length or lies outside."""
     from hdplan.errors import InvalidProblem

@@ -327,7 +327,8 @@ def check_render_length(
     seconds = float(np.abs(np.diff(wp, axis=0)).max(axis=1, initial=0.0).sum()) / math.radians(
         joint_speed_deg
     )
-    frames = math.floor(seconds * fps) + 2
+    span = seconds * fps  # inf or beyond int range for a tiny --joint-speed
+    frames = math.floor(span) + 2 if span < 10 * MAX_FRAMES else 10 * MAX_FRAMES
     pixels = frames * width * height
     if frames > MAX_FRAMES or (video and pixels > MAX_VIDEO_PIXELS):
         least = "at least " if shortest else ""

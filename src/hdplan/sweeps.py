@@ -368,6 +368,10 @@ def option_grid(
             )
         if not values:
             raise InvalidOption(f"--{k}: give at least one value")
+        for p in dict.fromkeys(planners):
+            if k in known[p]:
+                for v in values:
+                    _check_option_value(p, k, v)
     full = {**_default_grid(), **grid}
     out: list[tuple[str, dict[str, Any]]] = []
     for p in dict.fromkeys(planners):
@@ -375,6 +379,16 @@ def option_grid(
         for combo in itertools.product(*(full[k] for k in keys)):
             out.append((p, dict(zip(keys, combo, strict=True))))
     return out
+
+
+def _check_option_value(planner: str, name: str, value: Any) -> None:
+    """Raise for an option value the planner's options class refuses (before any run)."""
+    cls = PLANNERS[planner].options if planner in PLANNERS else peers.PEERS[planner].options
+    flag = "--peer-seeds" if is_peer(planner) and name == "seed" else f"--{name.replace('_', '-')}"
+    try:
+        cls(**{name: value})
+    except InvalidOption as e:
+        raise InvalidOption(f"{flag}{str(e).removeprefix(name)}") from None
 
 
 def _option_names() -> dict[str, tuple[str, ...]]:
@@ -505,6 +519,23 @@ class ProblemSource:
     min_hits: int = 0
     keyframes: tuple[str, ...] = ()
     problems: tuple[SweepProblem, ...] = ()
+
+    def __post_init__(self) -> None:
+        for name, value in (("pairs", self.pairs), ("seed", self.seed),
+                            ("min_hits", self.min_hits)):  # fmt: skip
+            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 0:
+                raise InvalidOption(
+                    f"--{name.replace('_', '-')} must be an integer >= 0, got {value!r}"
+                )
+        d = self.min_distance
+        if (
+            isinstance(d, bool)
+            or not isinstance(d, int | float)
+            or not (math.isfinite(d) and d >= 0)
+        ):
+            raise InvalidOption(f"--min-distance must be a number of cells >= 0, got {d!r}")
+        if self.scenarios is not None:
+            parse_scenarios(self.scenarios)
 
 
 def build_tasks(
@@ -1163,6 +1194,47 @@ def _submit(client: Client, tasks: Sequence[Task], batch: int | None) -> Iterato
 # ---------------------------------------------------------------------------------
 
 
+def _check_settings(
+    resolution: int,
+    margin: float,
+    max_expansions: int | None,
+    time_limit: float | None,
+    scheduler: str | None,
+    batch: int | None,
+) -> None:
+    """Every setting of a sweep checked before the first run (as ``hdplan plan`` does)."""
+    from hdplan.api import _check_max_expansions, _check_time_limit
+    from hdplan.cluster import check_scheduler
+    from hdplan.jointgrid import check_resolution
+
+    try:
+        check_resolution(resolution)
+    except InvalidOption as e:
+        raise InvalidOption(f"--{e}") from None
+    if (
+        isinstance(margin, bool)
+        or not isinstance(margin, int | float)
+        or not (math.isfinite(margin) and margin >= 0)
+    ):
+        raise InvalidOption(f"--margin must be a number >= 0 [m], got {margin!r}")
+    try:
+        _check_max_expansions(max_expansions)
+    except InvalidOption:
+        raise InvalidOption(
+            f"--max-expansions must be an integer >= 1, got {max_expansions!r}"
+        ) from None
+    try:
+        _check_time_limit(time_limit)
+    except InvalidOption:
+        raise InvalidOption(
+            f"--time-limit must be a number of seconds > 0, got {time_limit!r}"
+        ) from None
+    if batch is not None and (isinstance(batch, bool) or not isinstance(batch, int) or batch < 1):
+        raise InvalidOption(f"--batch must be an integer >= 1, got {batch!r}")
+    if scheduler is not None:
+        check_scheduler(scheduler)
+
+
 def sweep(
     targets: Sequence[str | os.PathLike[str]],
     *,
@@ -1215,8 +1287,9 @@ def sweep(
     Returns:
       What ran (:class:`SweepReport`).
     """
-    files = expand_targets([str(t) for t in targets])
     grid = option_grid(list(planners), dict(options or {}))
+    _check_settings(resolution, margin, max_expansions, time_limit, scheduler, batch)
+    files = expand_targets([str(t) for t in targets])
     source = ProblemSource(
         scenarios=scenarios,
         pairs=pairs,

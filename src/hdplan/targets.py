@@ -19,7 +19,7 @@ import numpy.typing as npt
 
 from hdplan import maps, units
 from hdplan.errors import InvalidProblem, MapFormatError, SceneError
-from hdplan.grid import Cell, validate_cell
+from hdplan.grid import Cell, check_grid_size, validate_cell
 from hdplan.numtext import parse_int
 from hdplan.world import ArrayWorld, World
 
@@ -345,6 +345,11 @@ def _load_scene_target(
     start_spec = start if start is not None else "start"
     goal_spec = goal if goal is not None else "goal"
     grid = scene.grid(resolution)
+    most = max(1, 62 // scene.ndim)
+    check_grid_size(
+        grid.shape,
+        f"lower --resolution (at most -l {most} for {scene.ndim} joints) or plan fewer --joints",
+    )
     q_start = units.parse_config(scene, start_spec, what="start")
     q_goal = units.parse_config(scene, goal_spec, what="goal")
     s = _free_cell(scene, q_start, start_spec, grid, "start")

@@ -32,7 +32,13 @@ from hdplan.render.backend import (
 from hdplan.render.cspace import obstacle_surface, render_cspace
 from hdplan.render.mapimage import MapColors, heat_width, map_picture, save_map_picture
 from hdplan.render.motion import PosedModel, full_qpos, render_frames, render_motion_video
-from hdplan.render.renderer import ArmRenderer, CameraSpec, FreeCamera, default_camera
+from hdplan.render.renderer import (
+    ArmRenderer,
+    CameraSpec,
+    FreeCamera,
+    check_camera_reach,
+    default_camera,
+)
 from hdplan.render.replay import (
     Trajectory,
     cell_centers,
@@ -57,6 +63,7 @@ __all__ = [
     "Trajectory",
     "active_backend",
     "cell_centers",
+    "check_camera_reach",
     "default_camera",
     "end_effector_positions",
     "full_qpos",

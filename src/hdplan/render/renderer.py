@@ -64,6 +64,64 @@ class FreeCamera:
     distance: float | None = None
     lookat: tuple[float, float, float] | None = None
 
+    def __post_init__(self) -> None:
+        # A NaN or infinite field renders an all-black picture (or fails in MuJoCo).
+        if self.azimuth is not None and not math.isfinite(self.azimuth):
+            raise RenderError(f"azimuth must be a finite angle [deg], got {self.azimuth}")
+        if self.elevation is not None and not (
+            math.isfinite(self.elevation) and -90 < self.elevation < 90
+        ):
+            raise RenderError(
+                f"elevation must be an angle in (-90, 90) [deg] (negative looks down), "
+                f"got {self.elevation}"
+            )
+        if self.distance is not None and not (
+            math.isfinite(self.distance) and 0 < self.distance <= MAX_CAMERA_M
+        ):
+            raise RenderError(
+                f"distance must be a number of metres in (0, {MAX_CAMERA_M:g}], got {self.distance}"
+            )
+        if self.lookat is not None and not (
+            len(self.lookat) == 3
+            and all(math.isfinite(v) and abs(v) <= MAX_CAMERA_M for v in self.lookat)
+        ):
+            raise RenderError(
+                f"lookat must be 3 finite coordinates within +-{MAX_CAMERA_M:g} m, "
+                f"got {','.join(map(str, self.lookat))}"
+            )
+
+
+# The farthest a free camera's distance and look-at point reach [m]; a scene's own
+# far clipping plane is usually much nearer (check_camera_reach).
+MAX_CAMERA_M = 1e4
+
+
+def check_camera_reach(model: mujoco.MjModel, camera: object) -> None:
+    """Refuse a free camera whose picture would be empty: farther from the scene than
+    MuJoCo's far clipping plane (``<visual><map zfar>`` times the model's extent).
+
+    Raises:
+      RenderError: The distance, or the look-at point's distance from the scene's
+        centre, is beyond the far plane (the message names the option and the limit).
+    """
+    if not isinstance(camera, FreeCamera):
+        return
+    far = float(model.vis.map.zfar * model.stat.extent)
+    if camera.distance is not None and camera.distance >= far:
+        raise RenderError(
+            f"distance {camera.distance:g} m is beyond the scene's far clipping plane "
+            f"({far:.3g} m: <visual><map zfar> x its extent): nothing would be drawn; "
+            "give a smaller --distance"
+        )
+    if camera.lookat is not None:
+        off = float(np.linalg.norm(np.asarray(camera.lookat) - model.stat.center))
+        if off >= far:
+            raise RenderError(
+                f"lookat {','.join(f'{v:g}' for v in camera.lookat)} is {off:.3g} m from the "
+                f"scene's centre, beyond its far clipping plane ({far:.3g} m): nothing "
+                "would be drawn; look at a point near the scene"
+            )
+
 
 #: A named (or numbered) camera of the model, a free camera, or None for the default framing.
 CameraSpec = str | int | FreeCamera | None
