@@ -235,13 +235,12 @@ def _read_document(path: str | os.PathLike[str]) -> tuple[dict[str, Any], PlanRe
         doc = json.loads(p.read_text())
     except FileNotFoundError:
         raise InvalidOption(f"result file not found: {p}") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+    except (ValueError, UnicodeDecodeError) as e:  # ValueError: also a 5000-digit number
         raise InvalidOption(f"{p} is not a JSON result file ({e})") from None
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
         raise InvalidOption(f"{p} is not an hdplan result (written by 'hdplan plan --json')")
-    source = doc.get("source", {})
-    if not isinstance(source, dict):
-        raise InvalidOption(f"{p} is not a complete hdplan result (no 'source' object)")
+    check_result_schema(doc, p)
+    source = doc["source"]
     if isinstance(source.get("path"), str):  # relative to the document's folder
         beside = (p.parent / source["path"]).resolve()
         shipped = source.get("shipped")
@@ -256,6 +255,92 @@ def _read_document(path: str | os.PathLike[str]) -> tuple[dict[str, Any], PlanRe
         raise InvalidOption(
             f"{p} is not a complete hdplan result ({type(e).__name__}: {e})"
         ) from None
+
+
+# The fields of a result document and their kinds (check_result_schema).
+_INT_FIELDS = ("N", "checks", "hits", "expansions")
+_REAL_FIELDS = ("S", "S_lb", "S_route", "P", "wall_time")
+_CELL_LISTS = ("path", "motion", "visited", "hit_nodes", "leave_nodes", "refined_path")
+# The largest cell index a result may hold (cells are numbered in 64 bits).
+_MAX_INDEX = 1 << 62
+
+
+def _is_int(v: object) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_real(v: object) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def check_result_schema(doc: Mapping[str, Any], path: str | os.PathLike[str] = "result") -> None:
+    """Raise unless a result document has every field of the right type, its cells are
+    lists of integers of the grid's dimension, and its shape, grid and planner agree.
+
+    Raises:
+      InvalidOption: Naming the first field that is wrong.
+    """
+
+    def bad(what: str) -> InvalidOption:
+        return InvalidOption(
+            f"{path} is not a valid hdplan result: {what}; is the file edited? Plan again "
+            "with 'hdplan plan --json=PATH'"
+        )
+
+    src = doc.get("source")
+    if not isinstance(src, dict):
+        raise bad("no 'source' object (the scene or map it was planned on)")
+    if src.get("kind") not in ("scene", "map"):
+        raise bad(f"source.kind must be 'scene' or 'map', got {src.get('kind')!r}")
+    if not isinstance(src.get("path"), str):
+        raise bad(f"source.path must be a file name (a string), got {src.get('path')!r}")
+    shape = doc.get("shape")
+    if not (isinstance(shape, list) and len(shape) >= 2
+            and all(_is_int(n) and 1 <= n <= _MAX_INDEX for n in shape)):  # fmt: skip
+        raise bad(f"shape must be a list of 2 or more sizes >= 1, got {shape!r}")
+    grid = doc.get("grid")
+    if grid is not None:
+        if not isinstance(grid, dict):
+            raise bad("grid must be an object")
+        if grid.get("shape") != shape:
+            raise bad(f"grid.shape {grid.get('shape')!r} contradicts shape {shape!r}")
+        if grid.get("kind", src["kind"]) != src["kind"]:
+            raise bad(f"grid.kind {grid.get('kind')!r} contradicts source.kind {src['kind']!r}")
+    planner = doc.get("planner")
+    if not isinstance(planner, str) or planner not in PLANNERS:
+        raise bad(f"planner {planner!r} is not one of {', '.join(PLANNERS)}")
+    if not PLANNERS[planner].applies_to(len(shape)):
+        raise bad(f"planner {planner!r} does not plan on a {len(shape)}-D grid")
+    options = doc.get("options", {})
+    if not isinstance(options, dict) or set(options) - set(PLANNERS[planner].option_names):
+        raise bad(f"options {options!r} are not options of {planner}")
+    for k in _INT_FIELDS:
+        if not (_is_int(doc.get(k)) and 0 <= doc[k] <= _MAX_INDEX):
+            raise bad(f"{k} must be an integer >= 0, got {doc.get(k)!r}")
+    for k in _REAL_FIELDS:
+        if not (_is_real(doc.get(k)) and doc[k] >= 0):
+            raise bad(f"{k} must be a finite number >= 0, got {doc.get(k)!r}")
+    if doc.get("P_refined") is not None and not _is_real(doc["P_refined"]):
+        raise bad(f"P_refined must be a number or null, got {doc['P_refined']!r}")
+    for k in ("success", "corner_cutting"):
+        if k in doc and not isinstance(doc[k], bool):
+            raise bad(f"{k} must be true or false, got {doc[k]!r}")
+
+    def is_cell(c: object) -> bool:
+        return (isinstance(c, list) and len(c) == len(shape)
+                and all(_is_int(x) and abs(x) <= _MAX_INDEX for x in c))  # fmt: skip
+
+    for k in ("start", "goal"):
+        if not is_cell(doc.get(k)):
+            raise bad(f"{k} must be a cell of {len(shape)} integers, got {doc.get(k)!r}")
+    for k in _CELL_LISTS:
+        cells = doc.get(k, [])
+        if not isinstance(cells, list):
+            raise bad(f"{k} must be a list of cells")
+        for i, c in enumerate(cells):
+            if not is_cell(c):
+                text = repr(c) if len(repr(c)) <= 60 else repr(c)[:57] + "..."
+                raise bad(f"{k} cell {i} must be {len(shape)} integers, got {text}")
 
 
 #: The longest replay rendered: frames (strip and video), and frames x pixels (video).
