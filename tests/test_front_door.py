@@ -473,3 +473,410 @@ def test_sample_reports_progress_when_stderr_is_not_a_terminal(
     assert rc == 0, err
     assert "classifying scene at l=4: " in err and "cells (" in err
     assert f"cache: {tmp_path}" in out
+
+
+# == input validation: the catalogue's second part (issue 23 items 7-15, issue 25) ========
+#
+# Each table below holds command lines that must end with exit status 2, one line on
+# stderr holding the fragment (two when argparse adds its "see 'hdplan -h'" line), no
+# traceback, no input file changed and nothing written in the working folder. The
+# families: joint ranges, one-cell problems, non-finite and out-of-range numbers,
+# strict parsing (maps, results, ASCII digits), ignored options, hints, long messages.
+
+ARM_XML = """<mujoco>
+  <worldbody>
+    <geom name="floor" type="plane" size="2 2 .1"/>
+    {wall}
+    <body name="upper" pos="0 0 .5">
+      <joint name="j1" type="hinge" axis="0 0 1" {j1}/>
+      <geom name="link1" type="capsule" fromto="0 0 0 .3 0 0" size=".03"/>
+      <body name="fore" pos=".3 0 0">
+        <joint name="j2" type="hinge" axis="0 1 0" range="-90 90"/>
+        <geom name="link2" type="capsule" fromto="0 0 0 .3 0 0" size=".03"/>
+      </body>
+    </body>
+  </worldbody>
+  <keyframe><key name="start" qpos="0 0"/><key name="goal" qpos="{goal}"/></keyframe>
+</mujoco>"""
+WALL = '<geom name="wall" type="box" pos="0 .45 .5" size=".3 .02 .3"/>'
+
+
+def arm_xml(j1: str, *, wall: bool = False, goal: str = "0.5 0.5", radian: bool = False) -> str:
+    """A 2-hinge arm; ``j1`` holds the first joint's range attributes."""
+    xml = ARM_XML.format(j1=j1, wall=WALL if wall else "", goal=goal)
+    return xml.replace("<mujoco>", '<mujoco><compiler angle="radian"/>') if radian else xml
+
+
+def _hinges(n: int) -> str:
+    """n hinges in a chain whose geoms never collide."""
+    bodies = "".join(
+        f'<body pos="0 0 .01"><joint name="h{i}" type="hinge" range="-90 90"/>'
+        '<geom size=".01" contype="0" conaffinity="0"/>'
+        for i in range(n)
+    )
+    return f"<mujoco><worldbody>{bodies}{'</body>' * n}</worldbody></mujoco>"
+
+
+def _edited_result(doc: dict, edit: str) -> dict:
+    d = json.loads(json.dumps(doc))
+    if edit == "no_source":
+        del d["source"]
+    elif edit == "path_list":
+        d["source"]["path"] = ["a", "b"]
+    elif edit == "float_cell":
+        d["path"][1][0] = 1.5
+    elif edit == "bool_cell":
+        d["path"][1][0] = True
+    elif edit == "string_cell":
+        d["path"][1][0] = "1"
+    elif edit == "grid_shape":
+        d["grid"]["shape"] = [8, 8, 8]
+    elif edit == "class1_3d":
+        d["planner"], d["options"] = "class1", {}
+    elif edit == "no_planner":
+        d["planner"] = "dijkstra"
+    elif edit == "float_N":
+        d["N"] = 2.5
+    return d
+
+
+@pytest.fixture(scope="module")
+def inputs(files: dict[str, Path], tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """The files of the input-validation tables (the shipped scene's result: ``files``)."""
+    d = tmp_path_factory.mktemp("input_door")
+    f: dict[str, Path] = {"dir": d}
+
+    def put(name: str, text: str | bytes) -> None:
+        f[name.replace(".", "_")] = d / name
+        if name.endswith((".xml", ".json")):
+            f[Path(name).stem] = d / name
+        if isinstance(text, bytes):
+            (d / name).write_bytes(text)
+        else:
+            (d / name).write_text(text, encoding="utf-8")
+
+    # 7. joint ranges (MJCF values in degrees unless angle="radian")
+    for name, attrs in (
+        ("r00", 'range="0 0"'), ("r11", 'range="1.1 1.1"'), ("r2m2", 'range="2.0 -2.0"'),
+        ("rnan", 'range="nan 2.0"'), ("rbig", 'range="-1e300 1e300"'),
+        ("rinf", 'range="-inf 90"'), ("rtrue00", 'limited="true" range="0 0"'),
+    ):  # fmt: skip
+        put(f"{name}.xml", arm_xml(attrs))
+    put("two.xml", arm_xml('range="-180 180"'))
+    put("h30.xml", _hinges(30))
+    put("bad_mjcf.xml", "<mujoco><worldbody><body><joint rnge='1 2'/></body></worldbody></mujoco>")
+    # 12. maps against their headers, text and digits
+    put("wide.map", "type octile\nheight 2\nwidth 3\nmap\n....\n...\n")
+    put("tall.map", "type octile\nheight 2\nwidth 3\nmap\n...\n...\n...\n")
+    put("dup.map", "type octile\nheight 2\nheight 3\nwidth 3\nmap\n...\n...\n...\n")
+    put("arabic.map", "type octile\nheight \u0662\nwidth 3\nmap\n...\n...\n")
+    put("latin1.map", b"type octile\nheight 2\nwidth 3\nmap\n..\xe9\n...\n")
+    put("latin1.3dmap", b"voxel 4 4 4\n1 1 \xe9\n")
+    put("arabic.3dmap", "voxel 4 4 4\n1 1 \u0661\n")
+    put("room.webp", b"RIFF\x00\x00\x00\x00WEBPVP8 ")
+    # 10/12. results: the shipped scene's, edited
+    doc = json.loads(files["result"].read_text())
+    for edit in ("no_source", "path_list", "float_cell", "bool_cell", "string_cell",
+                 "grid_shape", "class1_3d", "no_planner", "float_N"):  # fmt: skip
+        put(f"{edit}.json", json.dumps(_edited_result(doc, edit)))
+    text = files["result"].read_text()
+    put("digits.json", text.replace('"path": [\n  [', '"path": [\n  [' + "9" * 5000 + ", ", 1))
+    put("doc.json", text)  # an intact copy
+    return f
+
+
+# A valid 30-value configuration for the 30-hinge scene.
+Z30, G30 = ",".join(["0"] * 30), ",".join(["10"] * 30)
+SWEEP = ["sweep", "scene", "-l", "3", "--out=s.jsonl", "--workers", "0"]
+STRIP = ["plan", "scene", "-l", "4", "--strip=s.png"]
+
+INPUT_REFUSED: list[tuple[list[str], str]] = [
+    # 7. degenerate or non-finite joint ranges, naming the joint
+    (["plan", "{r00}", "-l", "3"], "joint 'j1' of scene 'r00'"),
+    (["plan", "{r11}", "-l", "3"], 'has range="1.1 1.1", which is empty'),
+    (["plan", "{r2m2}", "-l", "3"], 'has range="2.0 -2.0"'),
+    (["plan", "{rnan}", "-l", "3"], 'has range="nan 2.0"'),
+    (["plan", "{rbig}", "-l", "3"], "range of joint 'j1'"),
+    (["plan", "{rinf}", "-l", "3"], "must be finite with low < high"),
+    (["plan", "{rtrue00}", "-l", "3"], "range[0] should be smaller than range[1]"),
+    (["scenes", "{r11}"], "joint 'j1'"),
+    (["sample", "{rnan}", "-l", "3"], "joint 'j1'"),
+    # 8. start and goal in one cell: the motion between them collides
+    (["plan", "scene", "-l", "1"], "start and goal lie in one cell (1, 1, 1) at resolution 1"),
+    (["compare", "scene", "-l", "1"], "choose a finer --resolution (-l 2"),
+    # 9./10. camera options: finite and sensible, before rendering
+    ([*STRIP, "--azimuth", "nan"], "--azimuth must be a finite angle"),
+    ([*STRIP, "--azimuth", "inf"], "--azimuth must be a finite angle"),
+    ([*STRIP, "--elevation", "nan"], "--elevation must be an angle in (-90, 90)"),
+    ([*STRIP, "--elevation", "inf"], "--elevation must be"),
+    ([*STRIP, "--elevation=-90"], "--elevation must be"),
+    ([*STRIP, "--distance", "nan"], "--distance must be a number of metres"),
+    ([*STRIP, "--distance", "inf"], "--distance must be"),
+    ([*STRIP, "--distance", "1e308"], "--distance must be"),
+    ([*STRIP, "--distance", "0"], "--distance must be"),
+    ([*STRIP, "--distance", "1000"], "beyond the scene's far clipping plane"),
+    ([*STRIP, "--lookat", "nan,0,0"], "--lookat must be 3 finite coordinates"),
+    ([*STRIP, "--lookat", "1e308,0,0"], "--lookat must be"),
+    ([*STRIP, "--lookat", "500,0,0"], "beyond its far clipping plane"),
+    (["plan", "scene", "-l", "4", "--video=v.mp4", "--azimuth", "nan"], "--azimuth must be"),
+    (["render", "{doc}", "--strip=s.png", "--distance", "inf"], "--distance must be"),
+    # 10. tracebacks before: now one line
+    (["render", "{no_source}", "--strip=s.png"], "no 'source' object"),
+    (["render", "{path_list}", "--strip=s.png"], "source.path must be a file name"),
+    (["render", "{digits}", "--strip=s.png"], "is not a JSON result file"),
+    (["view", "{no_source}"], "no 'source' object"),
+    (["plan", "{latin1_map}", "--start", "0,0", "--goal", "1,1"], "is not text (UTF-8)"),
+    (["plan", "{latin1_3dmap}", "--start", "0,0,0", "--goal", "1,1,1"], "is not text"),
+    (["plan", "scene", "-l", "4", "--strip", "--joint-speed", "1e-308"], "raise --joint-speed"),
+    (
+        ["plan", "{h30}", "--joints", "all", "-l", "7", "--start", Z30, "--goal", G30],
+        "the grid 128^30 has 2^210 cells",
+    ),
+    ([*SWEEP, "--seed=-1", "--pairs", "2"], "--seed must be an integer >= 0"),
+    ([*SWEEP[:-2], "--scheduler", "notaurl"], "is not HOST:PORT"),
+    ([*SWEEP[:-2], "--scheduler", ""], "is not HOST:PORT"),
+    ([*SWEEP[:-2], "--scheduler", "inproc://x"], "inproc:// is not an address"),
+    ([*SWEEP[:-2], "--scheduler", "ucx://10.0.0.5:8786"], "ucx:// is not an address"),
+    ([*SWEEP[:-2], "--scheduler", "tcp://host:port"], "is not HOST:PORT"),
+    (["sample", "scene", "-l", "3", "--scheduler", "inproc://x"], "inproc:// is not"),
+    # 11. every sweep option before any work
+    ([*SWEEP, "--alpha", "0.5,nan"], "--alpha must lie in (0, 1), got nan"),
+    ([*SWEEP, "--lookahead", "1,-1"], "--lookahead must be an integer >= 0, got -1"),
+    ([*SWEEP, "--time-limit", "nan"], "--time-limit must be a number of seconds > 0"),
+    ([*SWEEP, "--time-limit", "-1"], "--time-limit must be"),
+    ([*SWEEP, "--max-expansions", "0"], "--max-expansions must be an integer >= 1"),
+    ([*SWEEP, "--min-distance", "nan", "--pairs", "2"], "--min-distance must be a number"),
+    ([*SWEEP, "--min-distance=-1", "--pairs", "2"], "--min-distance must be"),
+    ([*SWEEP, "--min-hits=-1", "--pairs", "2"], "--min-hits must be an integer >= 0"),
+    ([*SWEEP, "--pairs=-1"], "--pairs must be an integer >= 0"),
+    ([*SWEEP, "--margin", "nan"], "--margin must be a number >= 0"),
+    ([*SWEEP, "--peer-seeds", "0", "--planners", "rrtconnect"], "--peer-seeds must be"),
+    ([*SWEEP[:2], "-l", "99", *SWEEP[4:]], "--resolution must be in [1, 30]"),
+    # 12. maps against their headers; results against a schema; ASCII digits
+    (["plan", "{wide_map}", "--start", "0,0", "--goal", "1,1"], "row has 4 characters"),
+    (["plan", "{tall_map}", "--start", "0,0", "--goal", "1,1"], "more rows than the header"),
+    (["plan", "{dup_map}", "--start", "0,0", "--goal", "1,1"], "a second 'height' line"),
+    (["plan", "{arabic_map}", "--start", "0,0", "--goal", "1,1"], "integer 'height'"),
+    (["plan", "{arabic_3dmap}", "--start", "0,0,0", "--goal", "1,1,1"], "ASCII digits"),
+    (["render", "{float_cell}", "--strip=s.png"], "path cell 1 must be 3 integers"),
+    (["render", "{bool_cell}", "--strip=s.png"], "path cell 1 must be 3 integers"),
+    (["render", "{string_cell}", "--strip=s.png"], "path cell 1 must be 3 integers"),
+    (["render", "{float_N}", "--strip=s.png"], "N must be an integer >= 0"),
+    (["render", "{grid_shape}", "--strip=s.png"], "grid.shape [8, 8, 8] contradicts"),
+    (["render", "{class1_3d}", "--strip=s.png"], "does not plan on a 3-D grid"),
+    (["render", "{no_planner}", "--strip=s.png"], "planner 'dijkstra' is not one of"),
+    (["plan", "scene", "-l", "\u0663"], "invalid int value"),
+    (["plan", "scene", "-l", "\uff14"], "invalid int value"),
+    (["plan", "scene", "-l", "4", "--margin", "\u0660.1"], "invalid float value"),
+    (["plan", "scene", "-l", "4", "--start", "\u0663,0,0"], "unknown keyframe"),
+    (["plan", *MAP, "--time-limit", "1_0"], "invalid float value"),
+    (["plan", "{map}", "--start", "\u0660,0", "--goal", "4,4"], "is not a cell"),
+    ([*SWEEP, "--alpha", "0.\u0665"], "expected comma-separated numbers"),
+    ([*SWEEP, "--scenarios", "\u0663"], "--scenarios"),
+    # 13. ignored options refused; formats named
+    (["plan", *MAP, "--planner", "bf", "--refine"], "--refine applies to the sensor-based"),
+    (["plan", *MAP, "--planner", "astar", "--refine"], "--refine applies"),
+    (["compare", *MAP, "--peer-time", "5"], "--peer-time applies with --peers"),
+    (["compare", *MAP, "--peer-seed", "3"], "--peer-seed applies with --peers"),
+    (["compare", *MAP, "--no-peer-simplify"], "--no-peer-simplify applies with --peers"),
+    (["compare", *MAP, "--planners", ""], "--planners '' names no planner"),
+    (["compare", *MAP, "--planners", ","], "names no planner"),
+    (["plan", "{room_webp}"], ".webp is no map format hdplan reads"),
+    # 15. long messages: one line with the element and line number
+    (["plan", "{bad_mjcf}"], "unrecognized attribute: 'rnge' (element 'joint', line 1)"),
+    # issue 25.4: hints in CLI syntax, naming the option used
+    (["plan", "scene", "--start", "-90,0,0"], "goes after '=': --start=-90,0,0"),
+    (["plan", "--json", "out.json"], "after '=': --json=out.json"),
+    (["plan", "scene", "-l", "4", "--video", "out/x.mp4"], "after '=': --video=out/x.mp4"),
+    (["plan", "scene", "-l", "4", "--strip", "out/x.png"], "after '=': --strip=out/x.png"),
+    (["plan", "{two}", "--joints", "j1,j1"], "--joints names a joint twice: j1,j1"),
+    (["plan", "{two}", "--joints", "j1"], "got --joints j1; the hinges"),
+]
+
+
+def _input_argv(args: list[str], *folders: dict[str, Path]) -> list[str]:
+    out = args
+    for f in folders:
+        out = _argv(out, f)
+    return out
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"), INPUT_REFUSED, ids=[" ".join(a)[:80] for a, _ in INPUT_REFUSED]
+)
+def test_bad_input_is_refused_in_one_line_before_any_work(
+    files: dict[str, Path],
+    inputs: dict[str, Path],
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    args: list[str],
+    fragment: str,
+) -> None:
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    monkeypatch.setenv("HDPLAN_CACHE", str(tmp_path / "cache"))
+    before = {**_digests(files["dir"]), **{f"i/{k}": v for k, v in _digests(inputs["dir"]).items()}}
+    rc, out, err = run_cli(_input_argv(args, inputs, files))
+    assert rc == 2, (out, err)
+    assert fragment in err, err
+    assert "Traceback" not in err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 or (len(lines) == 2 and lines[1].startswith("see ")), err
+    after = {**_digests(files["dir"]), **{f"i/{k}": v for k, v in _digests(inputs["dir"]).items()}}
+    assert after == before, "an input file changed"
+    assert not list(work.iterdir()), f"written before the refusal: {list(work.iterdir())}"
+
+
+# Environment variables are read when the interpreter starts: these run as a user runs them.
+ENV_REFUSED: list[tuple[dict[str, str], list[str], str]] = [
+    ({"MUJOCO_GL": "garbage"}, ["plan", "scene", "-l", "3"], "MUJOCO_GL='garbage' is not"),
+    ({"NUMBA_NUM_THREADS": "0"}, ["plan", "scene", "-l", "3"], "NUMBA_NUM_THREADS='0' must be"),
+    ({"NUMBA_NUM_THREADS": "-2"}, ["sample", "scene", "-l", "3"], "NUMBA_NUM_THREADS='-2'"),
+    ({"NUMBA_NUM_THREADS": "two"}, ["plan", "scene", "-l", "3"], "NUMBA_NUM_THREADS='two'"),
+]
+
+
+@pytest.mark.parametrize(
+    ("env", "args", "fragment"),
+    ENV_REFUSED,
+    ids=[next(f"{k}={v}" for k, v in e.items()) for e, _, _ in ENV_REFUSED],
+)
+def test_bad_environment_is_refused_in_one_line(
+    tmp_path: Path, env: dict[str, str], args: list[str], fragment: str
+) -> None:
+    work = tmp_path / "work"
+    work.mkdir()
+    full = {**os.environ, "HDPLAN_CACHE": str(tmp_path / "cache"), **env}
+    r = subprocess.run(
+        [sys.executable, "-m", "hdplan", *args],
+        capture_output=True, text=True, timeout=300, cwd=work, env=full,
+    )  # fmt: skip
+    assert r.returncode == 2, r.stderr
+    assert fragment in r.stderr and "Traceback" not in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert not list(work.iterdir())
+
+
+def test_an_ascii_terminal_gets_escapes_not_a_traceback(tmp_path: Path) -> None:
+    """PYTHONIOENCODING=ascii and a scene named in Unicode: the plan runs, names escaped."""
+    scene = tmp_path / "sc\u00e8ne_\u00fc.xml"
+    scene.write_text(arm_xml('range="-180 180"'))
+    env = {**os.environ, "HDPLAN_CACHE": str(tmp_path / "cache"), "PYTHONIOENCODING": "ascii"}
+    r = subprocess.run(
+        [sys.executable, "-m", "hdplan", "plan", str(scene), "-l", "3"],
+        capture_output=True, timeout=300, cwd=tmp_path, env=env,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert b"sc\\xe8ne_\\xfc.xml" in r.stdout and b"Traceback" not in r.stderr
+
+
+# -- 7. joint ranges follow MuJoCo's `limited` rule ---------------------------------------
+
+
+@pytest.mark.parametrize(
+    "j1",
+    [
+        "", 'limited="false"', 'limited="false" range="-30 30"', 'limited="auto"',
+        'range="-90 90"', 'limited="true" range="-90 90"', 'limited="auto" range="-10 10"',
+        'range="0 0"', 'range="1.1 1.1"', 'range="2 -2"', 'range="nan 2"', 'range="-inf 5"',
+        'limited="auto" range="3 3"', 'limited="false" range="0 0"',
+    ],
+)  # fmt: skip
+def test_a_joint_is_continuous_exactly_when_mujoco_leaves_it_unlimited(
+    tmp_path: Path, j1: str
+) -> None:
+    """The rule (docs/joints.md): a hinge is continuous when MuJoCo compiles it unlimited
+    (``m.jnt_limited == 0``) and the MJCF gives it no range to mean otherwise (no range,
+    or ``limited="false"``); with a range MuJoCo limits it and hdplan plans that range.
+    A range that MuJoCo's ``limited="auto"`` silently drops (low >= high, NaN, a written
+    "0 0") is refused, naming the joint. Compared with MuJoCo's own compiled model."""
+    import mujoco
+
+    path = tmp_path / "arm.xml"
+    path.write_text(arm_xml(j1))
+    m = mujoco.MjModel.from_xml_path(str(path))
+    limited = bool(m.jnt_limited[0])
+    lo, hi = m.jnt_range[0]
+    degenerate = not limited and "range" in j1 and 'limited="false"' not in j1
+    if degenerate or (limited and not (math.isfinite(lo) and math.isfinite(hi))):
+        with pytest.raises(hdplan.errors.SceneError, match="joint 'j1'"):
+            hdplan.Scene.from_file(path)
+        return
+    scene = hdplan.Scene.from_file(path)
+    assert scene.periodic[0] == (not limited)
+    if limited:
+        np.testing.assert_allclose(scene.ranges[0], m.jnt_range[0])
+    else:
+        np.testing.assert_allclose(scene.ranges[0], [-math.pi, math.pi])
+
+
+def test_a_two_hinge_file_plans_both_by_default(inputs: dict[str, Path]) -> None:
+    rc, _out, err = run_cli(["scenes", str(inputs["two_xml"])])
+    assert rc == 0, err
+    scene = hdplan.Scene.from_file(inputs["two_xml"])
+    assert scene.joint_names == ("j1", "j2")
+
+
+# -- 8. start and goal in one cell: checked densely, never a fake success -------------------
+
+
+def test_one_cell_success_is_checked_against_plain_mujoco(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Degrees under angle="radian": j2's range is +-90 rad, so at l = 2 start and goal
+    share a cell. The run succeeds only after the motion was checked; a plain MuJoCo
+    loop at 0.05 deg steps along start -> goal and start -> centre -> goal agrees."""
+    from conftest import fresh_contacts
+
+    path = tmp_path / "rad.xml"
+    path.write_text(arm_xml('range="-1.5 1.5"', goal="0.3 0.4", radian=True))
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("HDPLAN_CACHE", str(tmp_path / "cache"))
+    rc, _out, err = run_cli(["plan", str(path), "-l", "1", f"--json={tmp_path / 'r.json'}"])
+    assert rc == 0, err
+    assert "start and goal lie in one cell" in err and "collision free" in err
+    doc = json.loads((tmp_path / "r.json").read_text())
+    assert doc["success"] and doc["P"] == 0
+    scene = hdplan.Scene.from_file(path)
+    grid = scene.grid(1)
+    qs, qg = np.array([0.0, 0.0]), np.array([0.3, 0.4])
+    centre = grid.centre(grid.cell(qs))
+    t = np.linspace(0, 1, 2001)[:, None]
+    motion = np.concatenate(
+        [qs + t * (qg - qs), qs + t * (centre - qs), centre + t * (qg - centre)]
+    )
+    assert not fresh_contacts(path, ["j1", "j2"], motion).any()
+
+
+def test_one_cell_collision_is_real(tmp_path: Path) -> None:
+    """The refusal of `plan scene -l 1` is no false alarm: plain MuJoCo finds the contact."""
+    from conftest import fresh_contacts
+
+    scene = hdplan.Scene.from_file(SCENE)
+    qs, qg = scene.keyframe("start"), scene.keyframe("goal")
+    assert scene.grid(1).cell(qs) == scene.grid(1).cell(qg)
+    t = np.linspace(0, 1, 4001)[:, None]
+    assert fresh_contacts(SCENE, scene.joint_names, qs + t * (qg - qs)).any()
+    with pytest.raises(InvalidProblem, match="one cell"):
+        scene.check_one_cell(qs, qg, 1)
+    assert scene.check_one_cell(qs, qg, 4) is None  # different cells: the planners check
+
+
+def test_strict_number_parsing() -> None:
+    from hdplan.numtext import parse_float, parse_int
+
+    assert parse_int(" -12 ") == -12 and parse_float("1e-3") == 1e-3
+    assert math.isnan(parse_float("nan")) and parse_float("-inf") == -math.inf
+    for bad in ("\u0663", "\uff11", "1_000", "0x10", "", "1.0", "9" * 101):
+        with pytest.raises(ValueError):
+            parse_int(bad)
+    for bad in ("\u0663.5", "1_0.5", "0x1p3", "", "."):
+        with pytest.raises(ValueError):
+            parse_float(bad)
+
+
+def test_catalogue_size() -> None:
+    """The catalogue's totals, for the closing note (each row: a refused command line)."""
+    total = len(REFUSED) + len(INPUT_REFUSED) + len(ENV_REFUSED)
+    assert (len(INPUT_REFUSED), len(ENV_REFUSED)) == (88, 4), total

@@ -89,7 +89,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (HdplanError, OSError) as e:
         if args.debug:
             raise
-        print(f"hdplan {args.command}: error: {e}", file=sys.stderr)
+        # One line, whatever the message (a library's may hold several).
+        text = "; ".join(line.strip() for line in str(e).splitlines() if line.strip())
+        print(f"hdplan {args.command}: error: {text}", file=sys.stderr)
         return EXIT_ERROR
 
 

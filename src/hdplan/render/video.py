@@ -156,6 +156,12 @@ def _write_mp4(frames: Iterator[Frame], path: Path, *, fps: float, quality: floa
         for frame in frames:
             writer.append_data(_even(frame))
             count += 1
+    except OSError as err:  # ffmpeg died: imageio's message is ffmpeg's whole log
+        lines = [ln.strip() for ln in str(err).splitlines() if ln.strip()]
+        raise RenderError(
+            f"the MP4 encoder (ffmpeg) failed writing {str(path)!r}: "
+            f"{lines[-1] if lines else type(err).__name__}"
+        ) from None
     finally:
         writer.close()
     return count
