@@ -283,12 +283,15 @@ def box_cells(a: Cell, b: Cell) -> Iterator[Cell]:
             yield tuple(c)
 
 
-# The most cells a grid may have: cells are numbered by 64-bit integers (flat ids).
-MAX_GRID_CELLS = 1 << 62
+# The largest stride of a grid: cells are addressed by 64-bit integers, and the
+# cells of one slice across the first axis (the stride of that axis) must count below
+# this (hdplan.sensing).
+MAX_GRID_STRIDE = 1 << 62
 
 
 def check_grid_size(shape: Sequence[int], hint: str = "") -> None:
-    """Raise for a grid of more than :data:`MAX_GRID_CELLS` cells.
+    """Raise for a grid too large to address: more than :data:`MAX_GRID_STRIDE` cells
+    in a slice across its first axis (a 30-joint arm at l = 7: 128^29 cells).
 
     Args:
       shape: The grid's shape.
@@ -296,13 +299,14 @@ def check_grid_size(shape: Sequence[int], hint: str = "") -> None:
     """
     from hdplan.errors import InvalidProblem
 
-    cells = math.prod(int(n) for n in shape)
-    if cells > MAX_GRID_CELLS:
+    stride = math.prod(int(n) for n in shape[1:])
+    if stride > MAX_GRID_STRIDE:
+        cells = stride * int(shape[0])
         sizes = sorted(set(int(n) for n in shape))
         size = f"{sizes[0]}^{len(shape)}" if len(sizes) == 1 else "x".join(map(str, shape))
         raise InvalidProblem(
-            f"the grid {size} has 2^{math.log2(cells):.0f} cells, more than the 2^62 "
-            f"hdplan numbers in 64 bits{'; ' + hint if hint else ''}"
+            f"the grid {size} has 2^{math.log2(cells):.0f} cells, too many to address "
+            f"with 64-bit integers{'; ' + hint if hint else ''}"
         )
 
 

@@ -283,7 +283,7 @@ def check_result_schema(doc: Mapping[str, Any], path: str | os.PathLike[str] = "
 
     def bad(what: str) -> InvalidOption:
         return InvalidOption(
-            f"{path} is not a valid hdplan result: {what}; is the file edited? Plan again "
+            f"{path} is not a complete hdplan result: {what}; is the file edited? Plan again "
             "with 'hdplan plan --json=PATH'"
         )
 

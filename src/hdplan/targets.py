@@ -345,7 +345,7 @@ def _load_scene_target(
     start_spec = start if start is not None else "start"
     goal_spec = goal if goal is not None else "goal"
     grid = scene.grid(resolution)
-    most = max(1, 62 // scene.ndim)
+    most = max(1, 62 // max(1, scene.ndim - 1))
     check_grid_size(
         grid.shape,
         f"lower --resolution (at most -l {most} for {scene.ndim} joints) or plan fewer --joints",
