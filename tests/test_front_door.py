@@ -628,6 +628,9 @@ INPUT_REFUSED: list[tuple[list[str], str]] = [
     (["plan", "{latin1_map}", "--start", "0,0", "--goal", "1,1"], "is not text (UTF-8)"),
     (["plan", "{latin1_3dmap}", "--start", "0,0,0", "--goal", "1,1,1"], "is not text"),
     (["plan", "scene", "-l", "4", "--strip", "--joint-speed", "1e-308"], "raise --joint-speed"),
+    (["view", "{result}", "--joint-speed", "1e-308"], "raise --joint-speed"),
+    (["plan", *MAP, "--planner", "astar", "--max-expansions", "9" * 23], "(at most 2^62)"),
+    ([*SWEEP, "--max-expansions", "9" * 23], "(at most 2^62)"),
     (
         ["plan", "{h30}", "--joints", "all", "-l", "7", "--start", Z30, "--goal", G30],
         "the grid 128^30 has 2^210 cells",
@@ -879,4 +882,4 @@ def test_strict_number_parsing() -> None:
 def test_catalogue_size() -> None:
     """The catalogue's totals, for the closing note (each row: a refused command line)."""
     total = len(REFUSED) + len(INPUT_REFUSED) + len(ENV_REFUSED)
-    assert (len(INPUT_REFUSED), len(ENV_REFUSED)) == (88, 4), total
+    assert (len(INPUT_REFUSED), len(ENV_REFUSED)) == (91, 4), total

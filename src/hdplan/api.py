@@ -160,9 +160,15 @@ def _check_max_expansions(value: Any) -> int | None:
         return None
     if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Integral):
         raise InvalidOption(f"max_expansions must be an integer >= 1 or None, got {value!r}")
-    if value < 1:
-        raise InvalidOption(f"max_expansions must be an integer >= 1 or None, got {value!r}")
+    if not 1 <= int(value) <= MAX_EXPANSIONS:
+        raise InvalidOption(
+            f"max_expansions must be an integer >= 1 (at most 2^62) or None, got {value!r}"
+        )
     return int(value)
+
+
+# The largest expansion limit: the compiled searches count in 64-bit integers.
+MAX_EXPANSIONS = 1 << 62
 
 
 def _check_time_limit(value: Any) -> float | None:

@@ -613,8 +613,8 @@ def _check_limits(args: argparse.Namespace) -> None:
     if t is not None and not (math.isfinite(t) and t > 0):
         raise InvalidOption(f"--time-limit must be a number of seconds > 0, got {t}")
     n = getattr(args, "max_expansions", None)
-    if n is not None and n < 1:
-        raise InvalidOption(f"--max-expansions must be an integer >= 1, got {n}")
+    if n is not None and not 1 <= n <= 1 << 62:
+        raise InvalidOption(f"--max-expansions must be an integer >= 1 (at most 2^62), got {n}")
     # A planner option's value, checked before the work by the options class of
     # every planner that takes it (the message starts with the option's name).
     for name, takers in _option_flags().items():

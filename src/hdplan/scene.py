@@ -398,7 +398,7 @@ class Scene:
             lo, hi = self.ranges[i]
             if abs((hi - lo) - 2 * math.pi) > TURN_TOL:
                 raise SceneError(
-                    f"wrap: joint {n!r} has range [{math.degrees(lo):.2f}, "
+                    f"--wrap {n}: joint {n!r} has range [{math.degrees(lo):.2f}, "
                     f"{math.degrees(hi):.2f}] deg, not one full turn (360 deg); only a "
                     "range of exactly 2 pi is continuous (a wider one cannot pass its "
                     "limits, so it stays a line)"

@@ -1221,7 +1221,7 @@ def _check_settings(
         _check_max_expansions(max_expansions)
     except InvalidOption:
         raise InvalidOption(
-            f"--max-expansions must be an integer >= 1, got {max_expansions!r}"
+            f"--max-expansions must be an integer >= 1 (at most 2^62), got {max_expansions!r}"
         ) from None
     try:
         _check_time_limit(time_limit)

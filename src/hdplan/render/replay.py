@@ -23,7 +23,12 @@ from typing import Any, Protocol
 import numpy as np
 import numpy.typing as npt
 
+from hdplan.errors import RenderError
 from hdplan.jointgrid import JointGrid, cell_centres
+
+# The most samples a replay trajectory holds (a safety net: the callers check their
+# own limits first, e.g. hdplan.outputs.MAX_FRAMES).
+MAX_SAMPLES = 10_000_000
 
 __all__ = [
     "Trajectory",
@@ -134,10 +139,16 @@ def trajectory_from_waypoints(
     moving = np.ones(wp.shape[0], dtype=bool)
     moving[1:] = np.any(steps > 0, axis=1)
     wp = wp[moving]
-    durations = np.max(np.abs(np.diff(wp, axis=0)) / speed, axis=1, initial=0.0)
+    with np.errstate(over="ignore"):  # a tiny speed: inf, refused below
+        durations = np.max(np.abs(np.diff(wp, axis=0)) / speed, axis=1, initial=0.0)
     knot_t = np.concatenate([[0.0], np.cumsum(durations)])
     total = float(knot_t[-1])
 
+    if not total * fps <= MAX_SAMPLES:  # also inf: a joint speed of 1e-308
+        raise RenderError(
+            f"the replay would take {total:.3g} s, {total * fps:.3g} samples at {fps:g} fps "
+            f"(more than {MAX_SAMPLES:,}): raise --joint-speed or lower --fps"
+        )
     times = np.arange(int(np.floor(total * fps + 1e-9)) + 1, dtype=np.float64) / fps
     if total - times[-1] > 1e-9:
         times = np.append(times, total)
