@@ -58,6 +58,7 @@ nav:
   - User guide: guide.md
   - CLI reference: cli.md
   - Bring your own scene: own-scene.md
+  - Joints and ranges: joints.md
   - Certified cells: certified.md
   - Simulation: simulation.md
   - Sweeps: sweeps.md

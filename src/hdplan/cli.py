@@ -7,21 +7,25 @@ without a traceback (``--debug`` shows one).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
+import os
+import re
 import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any, ClassVar, NoReturn
 
 import hdplan.render as hr
 from hdplan import maps, peers, tables, view
 from hdplan.api import plan
-from hdplan.cluster import classify_on_cluster, dask_client
-from hdplan.errors import HdplanError, InvalidOption, UnknownName
+from hdplan.cluster import check_scheduler, classify_on_cluster, dask_client
+from hdplan.errors import HdplanError, InvalidOption, RenderError, UnknownName
 from hdplan.files import write_text
 from hdplan.grid import difference, make_periods
+from hdplan.numtext import parse_float, parse_int
 from hdplan.outputs import (
     check_output_paths,
     check_outputs,
@@ -36,6 +40,7 @@ from hdplan.peers import DEFAULT_SEED, DEFAULT_TIME_LIMIT, PEER_NAMES
 from hdplan.planners import PLANNERS, PlannerSpec
 from hdplan.planners.base import option_fields
 from hdplan.render import FreeCamera
+from hdplan.render.backend import VALID_BACKENDS
 from hdplan.sweep_summary import summarize, summary_paths, write_summary
 from hdplan.sweeps import read_rows, sweep
 from hdplan.targets import (
@@ -63,17 +68,21 @@ LONG_WALK_CELLS = 1_000_000
 # option never swallows the positional input that follows it.
 _DEFAULT = ""  # an output flag given without a path: use its default file
 _bare_output_given = False  # for the hint when a bare flag leaves a stray argument
+_bare_outputs: list[str] = []  # the bare output flags given, in order (for the hints)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     global _bare_output_given
     _bare_output_given = False
+    _bare_outputs.clear()
+    _escape_unencodable()
     parser = _parser()
     args = parser.parse_args(argv)
     if not hasattr(args, "run"):
         parser.print_help()
         return EXIT_ERROR
     try:
+        _check_environment()
         return int(args.run(args))
     except KeyboardInterrupt:
         print("hdplan: interrupted", file=sys.stderr)
@@ -81,8 +90,48 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (HdplanError, OSError) as e:
         if args.debug:
             raise
-        print(f"hdplan {args.command}: error: {e}", file=sys.stderr)
+        # One line, whatever the message (a library's may hold several).
+        text = "; ".join(line.strip() for line in str(e).splitlines() if line.strip())
+        print(f"hdplan {args.command}: error: {text}", file=sys.stderr)
         return EXIT_ERROR
+
+
+def _escape_unencodable() -> None:
+    """Print what the terminal's encoding cannot show as escapes (``\\xe8``), not fail
+    (``PYTHONIOENCODING=ascii`` and a scene named in Unicode)."""
+    for stream in (sys.stdout, sys.stderr):
+        reconfigure = getattr(stream, "reconfigure", None)
+        if reconfigure is not None:
+            with contextlib.suppress(ValueError, OSError):
+                reconfigure(errors="backslashreplace")
+
+
+# MUJOCO_GL values MuJoCo's Python bindings accept besides the back ends' names.
+_GL_SWITCHES = ("", "disable", "disabled", "off", "false", "0", "enable", "enabled", "on",
+                "true", "1")  # fmt: skip
+
+
+def _check_environment() -> None:
+    """Refuse environment variables that would break a library on import, mid-run."""
+    gl = os.environ.get("MUJOCO_GL")
+    if gl is not None and gl.strip().lower() not in (*VALID_BACKENDS, *_GL_SWITCHES):
+        raise InvalidOption(
+            f"MUJOCO_GL={gl!r} is not an OpenGL back end MuJoCo knows; set it to one of "
+            f"{', '.join(VALID_BACKENDS)} (or disable), or unset it"
+        )
+    import hdplan
+
+    threads = hdplan._REFUSED_ENV.get("NUMBA_NUM_THREADS", os.environ.get("NUMBA_NUM_THREADS"))
+    if threads is not None and threads.strip():
+        try:
+            ok = parse_int(threads) >= 1
+        except ValueError:
+            ok = False
+        if not ok:
+            raise InvalidOption(
+                f"NUMBA_NUM_THREADS={threads!r} must be a whole number of threads >= 1; "
+                "set it so, or unset it"
+            )
 
 
 # -- the parser -----------------------------------------------------------------------
@@ -92,15 +141,25 @@ class _Parser(argparse.ArgumentParser):
     """argparse, with usage errors in two lines instead of the whole usage text, and
     output options whose PATH comes only after '=' (see :func:`_add_output_flag`)."""
 
+    _argv: ClassVar[list[str]] = []  # the arguments parsed last (for the '=' hint)
+
     def error(self, message: str) -> NoReturn:
         if message.startswith("unrecognized arguments") and _bare_output_given:
-            message += " (output options take their file after '=': --json=PATH)"
+            stray = message.partition(": ")[2].split()
+            message += f" ({_equals_hint(stray[0] if stray else 'PATH')})"
+        expected = re.fullmatch(r"argument (--[\w-]+)(?:/-\w)?: expected one argument", message)
+        if expected:
+            flag = expected.group(1)
+            after = self._argv[self._argv.index(flag) + 1 :] if flag in self._argv else []
+            if after and after[0].startswith("-"):
+                message += f" (a value that starts with '-' goes after '=': {flag}={after[0]})"
         self.exit(EXIT_ERROR, f"{self.prog}: error: {message}\nsee '{self.prog} -h'\n")
 
     def parse_known_args(  # type: ignore[override]
         self, args: Sequence[str] | None = None, namespace: argparse.Namespace | None = None
     ) -> tuple[argparse.Namespace, list[str]]:
         argv = list(sys.argv[1:] if args is None else args)
+        _Parser._argv = argv
         return super().parse_known_args(self._bind_output_flags(argv), namespace)
 
     def _bind_output_flags(self, argv: list[str]) -> list[str]:
@@ -124,8 +183,20 @@ class _Parser(argparse.ArgumentParser):
                     tok = f"{full}="
                     global _bare_output_given
                     _bare_output_given = True
+                    _bare_outputs.append(full)
             out.append(tok)
         return out
+
+
+def _equals_hint(path: str) -> str:
+    """ "output options take their file after '=': --video=out/x.mp4", naming the bare
+    output option the path is for (by its suffix), else the last one given."""
+    from hdplan.outputs import OUTPUT_SUFFIXES
+
+    suffix = Path(path).suffix.lower()
+    fits = [f for f in _bare_outputs if suffix in OUTPUT_SUFFIXES.get(f.removeprefix("--"), ())]
+    flag = (fits or _bare_outputs or ["--json"])[-1]
+    return f"output options take their file after '=': {flag}={path}"
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -167,10 +238,10 @@ def _parser() -> argparse.ArgumentParser:
 
     sample = sub.add_parser("sample", help="classify a scene's whole grid into the cache")
     sample.add_argument("scene", nargs="?", help="MJCF scene or shipped scene name")
-    sample.add_argument("--resolution", "-l", type=int, default=DEFAULT_RESOLUTION)
+    sample.add_argument("--resolution", "-l", type=_int, default=DEFAULT_RESOLUTION)
     sample.add_argument("--joints", type=_names, help="planning joints, comma-separated, or 'all'")
     sample.add_argument("--hold", help="keyframe holding the other joints (default start)")
-    sample.add_argument("--margin", type=float, default=0.0, help="clearance margin [m]")
+    sample.add_argument("--margin", type=_float, default=0.0, help="clearance margin [m]")
     sample.add_argument(
         "--cells", choices=("centre", "certified"), default="centre",
         help="centre: classify cell centres; certified: also whole cells, both counts shown",
@@ -193,7 +264,7 @@ def _parser() -> argparse.ArgumentParser:
     view.add_argument("--show", choices=("path", "motion", "refined", "simulation"),
                       default="path", help="what to replay in a loop (default path; "
                       "simulation: the rollout 'hdplan simulate' recorded)")  # fmt: skip
-    view.add_argument("--joint-speed", type=float, default=90.0, help="replay speed [deg/s]")
+    view.add_argument("--joint-speed", type=_float, default=90.0, help="replay speed [deg/s]")
     _view_args(view)
     view.set_defaults(run=_cmd_view)
 
@@ -236,9 +307,21 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _int(text: str) -> int:
+    return parse_int(text)
+
+
+def _float(text: str) -> float:
+    return parse_float(text)
+
+
+# argparse names the type in its message: "invalid int value: '٣'".
+_int.__name__, _float.__name__ = "int", "float"
+
+
 def _point(text: str) -> tuple[float, float, float]:
     try:
-        x, y, z = (float(v) for v in text.split(","))
+        x, y, z = (parse_float(v) for v in text.split(","))
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected 'x,y,z' in metres, got {text!r}") from None
     return (x, y, z)
@@ -251,8 +334,10 @@ def _camera(args: argparse.Namespace) -> Any:
         return args.camera
     if args.camera is not None:
         raise InvalidOption("give either --camera or free-camera options, not both")
-
-    return FreeCamera(**free)
+    try:
+        return FreeCamera(**free)
+    except RenderError as e:  # the message starts with the field's name
+        raise InvalidOption(f"--{e}") from None
 
 
 # Rendering options, their defaults, and the outputs they shape.
@@ -286,7 +371,7 @@ def _target_args(p: argparse.ArgumentParser) -> None:
         "(default: the shipped default scene)",
     )
     p.add_argument(
-        "--resolution", "-l", type=int,
+        "--resolution", "-l", type=_int,
         help=f"scenes: 2^l cells per joint (default {DEFAULT_RESOLUTION})",
     )  # fmt: skip
     p.add_argument(
@@ -306,8 +391,8 @@ def _target_args(p: argparse.ArgumentParser) -> None:
         "maps: cell indices in array order (2-D: row,col)",
     )
     p.add_argument("--goal", help="as --start (default keyframe goal)")
-    p.add_argument("--scenario", type=int, help="maps: problem N of the .scen/.3dscen beside it")
-    p.add_argument("--margin", type=float, help="scenes: clearance margin [m] (default 0)")
+    p.add_argument("--scenario", type=_int, help="maps: problem N of the .scen/.3dscen beside it")
+    p.add_argument("--margin", type=_float, help="scenes: clearance margin [m] (default 0)")
     p.add_argument(
         "--cells", choices=("centre", "certified"),
         help="scenes: a cell is Free when its centre is (centre, default) or when the "
@@ -328,8 +413,8 @@ def _planner_args(p: argparse.ArgumentParser, *, compare: bool = False) -> None:
     p.add_argument(
         "--eager", action="store_true", help=f"{'/'.join(_model_based())}: classify the grid first"
     )
-    p.add_argument("--max-expansions", type=int, help="stop after this many expansions")
-    p.add_argument("--time-limit", type=float, help="stop after this many seconds")
+    p.add_argument("--max-expansions", type=_int, help="stop after this many expansions")
+    p.add_argument("--time-limit", type=_float, help="stop after this many seconds")
 
 
 def _option_flags(*, compare: bool = False) -> dict[str, list[tuple[PlannerSpec, Any]]]:
@@ -364,9 +449,8 @@ def _option_args(p: argparse.ArgumentParser, *, compare: bool = False, lists: bo
         if first.default is not None and len(defaults) == 1:
             text += f" (default {first.default})"
         choices = first.metadata["choices"] or None
-        p.add_argument(
-            _flag(name), dest=name, type=first.metadata["type"], choices=choices, help=text
-        )
+        kind1 = {int: _int, float: _float}.get(first.metadata["type"], first.metadata["type"])
+        p.add_argument(_flag(name), dest=name, type=kind1, choices=choices, help=text)
 
 
 def _flag(option: str) -> str:
@@ -392,12 +476,12 @@ def _peer_args(p: argparse.ArgumentParser) -> None:
         "--peer-planners", type=_names,
         help=f"OMPL planners for --peers, comma-separated (default all: {','.join(PEER_NAMES)})",
     )  # fmt: skip
-    p.add_argument("--peer-time", type=float, default=DEFAULT_TIME_LIMIT,
+    p.add_argument("--peer-time", type=_float,
                    help=f"OMPL planning budget [s] (default {DEFAULT_TIME_LIMIT:g})")  # fmt: skip
-    p.add_argument("--peer-seed", type=int, default=DEFAULT_SEED,
+    p.add_argument("--peer-seed", type=_int,
                    help=f"OMPL random seed >= 1 (default {DEFAULT_SEED})")  # fmt: skip
     p.add_argument(
-        "--peer-simplify", action=argparse.BooleanOptionalAction, default=True,
+        "--peer-simplify", action=argparse.BooleanOptionalAction,
         help="simplify OMPL's paths (default on)",
     )  # fmt: skip
 
@@ -445,16 +529,16 @@ def _output_args(p: argparse.ArgumentParser) -> None:
                    help="what the video and strip replay: the selected path (default), the "
                    "whole motion, or the learned path (plan: needs --refine)")  # fmt: skip
     p.add_argument(
-        "--width", type=int, help=f"video width [px] (default {_RENDER_DEFAULTS['width']})"
+        "--width", type=_int, help=f"video width [px] (default {_RENDER_DEFAULTS['width']})"
     )
-    p.add_argument("--height", type=int,
+    p.add_argument("--height", type=_int,
                    help=f"video height [px] (default {_RENDER_DEFAULTS['height']})")  # fmt: skip
-    p.add_argument("--fps", type=float, help="video frame rate [1/s] (default 30)")
-    p.add_argument("--joint-speed", type=float, help="replay speed [deg/s] (default 90)")
+    p.add_argument("--fps", type=_float, help="video frame rate [1/s] (default 30)")
+    p.add_argument("--joint-speed", type=_float, help="replay speed [deg/s] (default 90)")
     p.add_argument("--camera", help="a camera of the scene (default: free camera on the arm)")
-    p.add_argument("--azimuth", type=float, help="free camera: azimuth [deg]")
-    p.add_argument("--elevation", type=float, help="free camera: elevation [deg], < 0 looks down")
-    p.add_argument("--distance", type=float, help="free camera: distance to the look-at point [m]")
+    p.add_argument("--azimuth", type=_float, help="free camera: azimuth [deg]")
+    p.add_argument("--elevation", type=_float, help="free camera: elevation [deg], < 0 looks down")
+    p.add_argument("--distance", type=_float, help="free camera: distance to the look-at point [m]")
     p.add_argument("--lookat", type=_point, help="free camera: look-at point 'x,y,z' [m]")
     p.add_argument("--quality", action="store_true", help="shadows, reflections, multisampling")
     p.add_argument("--gl", choices=("egl", "osmesa"), help="OpenGL back end (default auto)")
@@ -465,7 +549,16 @@ def _output_args(p: argparse.ArgumentParser) -> None:
 
 def _load(args: argparse.Namespace, *, lazy: bool = True) -> Target:
     _check_positive(args)
-    if maps.is_map_file(resolve(args.target)):
+    try:
+        source = resolve(args.target)
+    except HdplanError:
+        if args.target is not None and _bare_outputs:  # `plan --json out.json`
+            raise InvalidOption(
+                f"{args.target!r} is neither a file nor a shipped scene: "
+                f"{_equals_hint(args.target)}"
+            ) from None
+        raise
+    if maps.is_map_file(source):
         given = [f"--{k.replace('_', '-')}"
                  for k in ("resolution", "margin", "cache_dir", "cells", "wrap")
                  if getattr(args, k) is not None]  # fmt: skip
@@ -542,8 +635,8 @@ def _check_limits(args: argparse.Namespace) -> None:
     if t is not None and not (math.isfinite(t) and t > 0):
         raise InvalidOption(f"--time-limit must be a number of seconds > 0, got {t}")
     n = getattr(args, "max_expansions", None)
-    if n is not None and n < 1:
-        raise InvalidOption(f"--max-expansions must be an integer >= 1, got {n}")
+    if n is not None and not 1 <= n <= 1 << 62:
+        raise InvalidOption(f"--max-expansions must be an integer >= 1 (at most 2^62), got {n}")
     # A planner option's value, checked before the work by the options class of
     # every planner that takes it (the message starts with the option's name).
     for name, takers in _option_flags().items():
@@ -569,6 +662,12 @@ def _planner_options(args: argparse.Namespace) -> dict[str, Any]:
         raise InvalidOption(
             f"--eager applies to the model-based planners {_and(_model_based())}; "
             f"{args.planner} senses the map as it moves"
+        )
+    if args.refine and not spec.sensor_based:
+        sensor = [n for n, sp in PLANNERS.items() if sp.sensor_based]
+        raise InvalidOption(
+            f"--refine applies to the sensor-based planners {_and(sensor)}; {args.planner} "
+            "already returns the shortest path through what it knows"
         )
     return opts
 
@@ -661,6 +760,12 @@ def _check_outputs(
         width=_render_option(args, "width"), height=_render_option(args, "height"),
     )  # fmt: skip
     check_output_paths(outs, inputs)
+    camera = _camera(args)
+    if isinstance(target, SceneTarget) and ("video" in outs or "strip" in outs):
+        try:
+            hr.check_camera_reach(target.scene.model, camera)
+        except RenderError as e:
+            raise InvalidOption(f"--{e}") from None
 
 
 def _render(
@@ -687,6 +792,11 @@ def _render(
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
+    if args.planners is not None and not _names(args.planners):
+        raise InvalidOption(
+            f"--planners {args.planners!r} names no planner; give some, e.g. "
+            f"--planners {','.join(list(PLANNERS)[:3])}, or leave it out for all that apply"
+        )
     peer_names = _peer_names(args)
     target = _load(args)
     _warn(args, target)
@@ -700,7 +810,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     check_output_paths(outs, target.inputs)
     entries = (
         tables.entries_from_names(_names(args.planners), target.ndim)
-        if args.planners
+        if args.planners is not None
         else tables.default_entries(target.ndim)
     )
     _check_applies(args, [e.planner for e in entries])
@@ -739,10 +849,20 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 def _peer_names(args: argparse.Namespace) -> list[str]:
     """The OMPL planners asked for (none without --peers), checked before planning."""
     if not args.peers:
-        given = [f for f, v in (("--peer-planners", args.peer_planners),) if v is not None]
+        given = [f for f, v in (("--peer-planners", args.peer_planners),
+                                ("--peer-time", args.peer_time), ("--peer-seed", args.peer_seed),
+                                ("--" + "no-" * (args.peer_simplify is False) + "peer-simplify",
+                                 args.peer_simplify))
+                 if v is not None]  # fmt: skip
         if given:
-            raise InvalidOption(f"{given[0]} applies with --peers")
+            raise InvalidOption(f"{given[0]} applies with --peers: add --peers or leave it out")
         return []
+    if args.peer_time is None:
+        args.peer_time = DEFAULT_TIME_LIMIT
+    if args.peer_seed is None:
+        args.peer_seed = DEFAULT_SEED
+    if args.peer_simplify is None:
+        args.peer_simplify = True
     names = list(peers.PEER_NAMES) if args.peer_planners is None else args.peer_planners
     if not names:
         raise InvalidOption(f"no OMPL planner named; choose from {', '.join(peers.PEER_NAMES)}")
@@ -777,11 +897,11 @@ def _cmd_sample(args: argparse.Namespace) -> int:
             "whose cells are already known"
         )
     _check_positive(args)
-    scene = Scene.from_file(path, joints=args.joints, hold=args.hold, margin=args.margin)
-    modes = ("centre",) if args.cells == "centre" else ("centre", "certified")
     on_cluster = args.workers is not None or args.scheduler is not None
     if on_cluster:
         _check_cluster_args(args)
+    scene = Scene.from_file(path, joints=args.joints, hold=args.hold, margin=args.margin)
+    modes = ("centre",) if args.cells == "centre" else ("centre", "certified")
     grids = {}
     for mode in modes:
         world = scene.world(args.resolution, lazy=True, cache_dir=args.cache_dir, cells=mode)
@@ -823,13 +943,15 @@ def _cluster_args(p: argparse.ArgumentParser, *, default: str) -> None:
     )
     g.add_argument(
         "--workers",
-        type=int,
+        type=_int,
         metavar="N",
         help=f"a local Dask cluster of N worker processes (default: {default})",
     )
 
 
 def _check_cluster_args(args: argparse.Namespace) -> None:
+    if args.scheduler is not None:
+        check_scheduler(args.scheduler)
     if args.workers is not None and args.workers < 0:
         raise InvalidOption(f"--workers must be >= 0, got {args.workers}")
     if getattr(args, "batch", None) is not None and args.batch < 1:
@@ -840,7 +962,7 @@ def _check_cluster_args(args: argparse.Namespace) -> None:
 
 def _floats(text: str) -> list[float]:
     try:
-        return [float(v) for v in _names(text)]
+        return [parse_float(v) for v in _names(text)]
     except ValueError:
         raise argparse.ArgumentTypeError(
             f"expected comma-separated numbers, got {text!r}"
@@ -849,7 +971,7 @@ def _floats(text: str) -> list[float]:
 
 def _ints(text: str) -> list[int]:
     try:
-        return [int(v) for v in _names(text)]
+        return [parse_int(v) for v in _names(text)]
     except ValueError:
         raise argparse.ArgumentTypeError(
             f"expected comma-separated integers, got {text!r}"
@@ -885,22 +1007,22 @@ def _sweep_parser(sub: Any) -> argparse.ArgumentParser:
     )
     sw.add_argument(
         "--pairs",
-        type=int,
+        type=_int,
         default=0,
         metavar="N",
         help="N seeded random collision-free start/goal pairs per target",
     )
-    sw.add_argument("--seed", type=int, default=0, help="seed of --pairs and of a sample")
+    sw.add_argument("--seed", type=_int, default=0, help="seed of --pairs and of a sample")
     sw.add_argument(
         "--min-distance",
-        type=float,
+        type=_float,
         default=0.0,
         metavar="D",
         help="pairs: least start-goal distance [cells]",
     )
     sw.add_argument(
         "--min-hits",
-        type=int,
+        type=_int,
         default=0,
         metavar="K",
         help="pairs: the straight start-goal segment enters Obs at least K times",
@@ -927,21 +1049,21 @@ def _sweep_parser(sub: Any) -> argparse.ArgumentParser:
     sw.add_argument(
         "--resolution",
         "-l",
-        type=int,
+        type=_int,
         default=DEFAULT_RESOLUTION,
         help=f"scenes: 2^l cells per joint (default {DEFAULT_RESOLUTION})",
     )
     sw.add_argument("--joints", type=_names, help="scenes: planning joints, comma-separated")
     sw.add_argument("--hold", help="scenes: keyframe that holds the other joints")
-    sw.add_argument("--margin", type=float, default=0.0, help="scenes: clearance margin [m]")
+    sw.add_argument("--margin", type=_float, default=0.0, help="scenes: clearance margin [m]")
     sw.add_argument(
         "--eager", action="store_true", help=f"{'/'.join(_model_based())}: classify the grid first"
     )
-    sw.add_argument("--max-expansions", type=int, help="stop a run after this many expansions")
-    sw.add_argument("--time-limit", type=float, help="stop a run after this many seconds")
+    sw.add_argument("--max-expansions", type=_int, help="stop a run after this many expansions")
+    sw.add_argument("--time-limit", type=_float, help="stop a run after this many seconds")
     sw.add_argument("--cache-dir", help="scenes: cache of classified grids")
     sw.add_argument(
-        "--batch", type=int, metavar="K", help="runs per Dask task (default: sized to ~0.5 s)"
+        "--batch", type=_int, metavar="K", help="runs per Dask task (default: sized to ~0.5 s)"
     )
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
     _cluster_args(sw, default="one per usable core; 0: in this process, without Dask")
@@ -1103,11 +1225,11 @@ def _sim_args(p: argparse.ArgumentParser, *, flag: bool = True, what: str = "") 
             "actuators, gravity on): writes 'simulation' into the result JSON and "
             "<stem>.sim.npz beside it; with --video, the video and a time plot show the rollout",
         )  # fmt: skip
-    p.add_argument("--vmax", type=float, help="simulation: joint speed limit [deg/s] (default 90)")
+    p.add_argument("--vmax", type=_float, help="simulation: joint speed limit [deg/s] (default 90)")
     p.add_argument(
-        "--amax", type=float, help="simulation: joint acceleration limit [deg/s^2] (default 180)"
+        "--amax", type=_float, help="simulation: joint acceleration limit [deg/s^2] (default 180)"
     )
-    p.add_argument("--tracking-tol", type=float,
+    p.add_argument("--tracking-tol", type=_float,
                    help="simulation: stop when a joint is this far from its reference [deg] "
                    "(default 5)")  # fmt: skip
 
