@@ -73,6 +73,31 @@ class Page:
             if "method" in reply and len(self.events) < 1000:
                 self.events.append(reply)
 
+    def evaluate(self, expression: str, timeout: float = 30.0) -> Any:
+        """The value of a JavaScript expression in the tab (a promise is awaited)."""
+        reply = self.call(
+            "Runtime.evaluate", timeout=timeout, expression=expression, awaitPromise=True,
+            returnByValue=True,
+        )  # fmt: skip
+        if "exceptionDetails" in reply:
+            raise RuntimeError(f"{expression}: {reply['exceptionDetails']}")
+        return reply.get("result", {}).get("value")
+
+    def goto(self, url: str, timeout: float = 60.0) -> None:
+        """Navigate to ``url`` and wait until that document has loaded."""
+        self.call("Page.navigate", url=url)
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                state = self.evaluate("[location.href, document.readyState]", timeout=10)
+            except (RuntimeError, TimeoutError):
+                state = None  # between two documents
+            if state is not None and state[0] == url and state[1] == "complete":
+                return
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"{url} did not load within {timeout:g} s (at {state})")
+            time.sleep(0.1)
+
     def screenshot(self, timeout: float = 30.0) -> npt.NDArray[np.uint8]:
         """(H, W, 3) uint8: what the tab shows now.
 

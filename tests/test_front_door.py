@@ -398,20 +398,49 @@ def test_sample_does_not_claim_a_cache_it_could_not_write(tmp_path: Path) -> Non
 # -- clean after a kill --------------------------------------------------------------------
 
 
-def test_stale_temporary_files_are_removed_by_the_next_write(tmp_path: Path) -> None:
-    from hdplan.files import write_text
+def _killed_writer_temporary(folder: Path, name: str) -> Path:
+    """The temporary file a writer killed mid-write leaves (a real atomic_output, os._exit)."""
+    code = textwrap.dedent(f"""\
+        import os
+        from hdplan.files import atomic_output
+        with atomic_output({str(folder / name)!r}) as tmp:
+            tmp.write_bytes(b"half a file")
+            print(tmp, flush=True)
+            os._exit(9)
+        """)
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 9, r.stderr
+    return Path(r.stdout.strip())
 
-    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
-                          capture_output=True, text=True).stdout.strip()  # fmt: skip
-    stale = tmp_path / f".hdi.{dead}-0123abcd.tmp.mp4"
-    stale.write_bytes(b"half a video")
+
+def test_stale_temporary_files_are_removed_by_the_next_write(tmp_path: Path) -> None:
+    """A killed writer's temporary goes with the next write into the folder; a live
+    writer's stays, and so does every file hdplan did not make, whatever its name."""
+    from hdplan.files import TMP_DIR, write_text
+
+    stale = _killed_writer_temporary(tmp_path, "hdi.mp4")
+    assert stale.parent == tmp_path / TMP_DIR and stale.read_bytes() == b"half a file"
+    forged = _killed_writer_temporary(tmp_path, "hdi.png")
+    renamed = forged.with_name("1" + forged.name)  # its mark no longer fits its name
+    forged.rename(renamed)
     old = time.time() - 3600
-    os.utime(stale, (old, old))
-    live = tmp_path / f".hdi.{os.getpid()}-0123abcd.tmp.png"  # a writer still running
-    live.write_bytes(b"")
-    os.utime(live, (old, old))
-    write_text(tmp_path / "table.md", "x\n")
-    assert not stale.exists() and live.exists()
+    users = [
+        tmp_path / ".notes.999999-deadbeef.tmp.txt",  # the old pattern of hdplan's names
+        tmp_path / TMP_DIR / "999999-deadbeef-00000000.tmp.txt",  # our folder, no mark
+        tmp_path / TMP_DIR / "notes.txt",
+    ]
+    for f in users:
+        f.write_text("n\n")
+    for f in (stale, renamed, *users):
+        os.utime(f, (old, old))
+    from hdplan.files import atomic_output
+
+    with atomic_output(tmp_path / "live.png") as live:  # a writer still running
+        os.utime(live, (old, old))
+        write_text(tmp_path / "table.md", "x\n")
+        assert live.exists()
+    assert not stale.exists()
+    assert renamed.exists() and all(f.read_text() == "n\n" for f in users)
 
 
 def test_ffmpeg_dies_with_its_parent(tmp_path: Path) -> None:
@@ -439,7 +468,7 @@ def test_ffmpeg_dies_with_its_parent(tmp_path: Path) -> None:
             time.sleep(0.05)
         assert not any(_running(c) for c in children), "ffmpeg outlived its parent"
         # Killed, not finishing the file on its own: no MP4 index ('moov') was written.
-        (tmp,) = tmp_path.glob(".v.*.tmp.mp4")
+        (tmp,) = tmp_path.glob(".hdplan-tmp/*.tmp.mp4")
         assert b"moov" not in tmp.read_bytes(), "ffmpeg went on writing after the kill"
     finally:
         if proc.poll() is None:

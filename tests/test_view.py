@@ -217,7 +217,7 @@ def hdplan_view(*args: str, timeout: float = 60.0) -> Iterator[tuple[subprocess.
             line = proc.stdout.readline()
             if not line and proc.poll() is not None:
                 break
-            m = re.search(r"^hdplan view: .* at (http://\S+/)", line)
+            m = re.search(r"^hdplan view: .* at (http://\S+/\?token=\S+) ", line)
             url = m.group(1) if m else None
         if url is None:
             proc.kill()
@@ -231,7 +231,7 @@ def hdplan_view(*args: str, timeout: float = 60.0) -> Iterator[tuple[subprocess.
 
 
 def _port(url: str) -> int:
-    return int(url.rsplit(":", 1)[1].strip("/"))
+    return int(url.split("/")[2].rsplit(":", 1)[1])
 
 
 def test_view_listens_on_loopback_only_and_stops_on_ctrl_c(planned: tuple) -> None:
@@ -239,7 +239,7 @@ def test_view_listens_on_loopback_only_and_stops_on_ctrl_c(planned: tuple) -> No
     path, _, _ = planned
     with hdplan_view(str(path)) as (proc, url):
         port = _port(url)
-        assert url == f"http://127.0.0.1:{port}/"
+        assert re.fullmatch(rf"http://127\.0\.0\.1:{port}/\?token=[\w-]{{20,}}", url), url
         addrs = _listening(port)
         assert addrs, f"nothing listens on port {port}"
         exposed = [str(a) for a in addrs if not _is_loopback(a)]
@@ -321,13 +321,8 @@ def _arm_hue(model: mujoco.MjModel) -> float:
     return float(hsv[np.argmax(hsv[:, 1]), 0] * 360.0)
 
 
-def test_browser_shows_the_arm_moving(planned: tuple, tmp_path: Path) -> None:
-    """Headless Chromium on hdplan view's URL: the scene shows the arm, and it moves.
-
-    Skipped where Chromium is missing, unless HDPLAN_REQUIRE_BROWSER=1 (CI sets it).
-    HDPLAN_SCREENSHOTS=DIR keeps the two screenshots there (renders/view/ in the README).
-    """
-    from browser import chromium_page, find_chromium
+def _require_chromium() -> str:
+    from browser import find_chromium
 
     chromium = find_chromium()
     if chromium is None:
@@ -336,35 +331,132 @@ def test_browser_shows_the_arm_moving(planned: tuple, tmp_path: Path) -> None:
                 "HDPLAN_REQUIRE_BROWSER=1 but no chromium on PATH (apt-get install chromium)"
             )
         pytest.skip("no chromium on PATH (apt-get install chromium)")
+    return chromium
+
+
+#: How long the browser test waits for each thing it waits on [s]: generous, since a
+#: machine under load renders the page in software slowly; the test waits on what it
+#: sees, and takes no picture at a fixed moment.
+BROWSER_TIMEOUT = 240.0
+
+
+def test_browser_shows_the_arm_moving(planned: tuple, tmp_path: Path) -> None:
+    """Headless Chromium on hdplan view's URL: the scene shows the arm, and it moves.
+
+    Screenshots are taken until the condition holds, within a generous timeout:
+    one that shows the arm, then two more that show it elsewhere (each shows the
+    arm, and differs from the one before in over 100 of the arm's pixels). One
+    without the arm (the page between two documents, a frame not drawn yet) is
+    passed over, never compared.
+
+    Skipped where Chromium is missing, unless HDPLAN_REQUIRE_BROWSER=1 (CI sets it).
+    HDPLAN_SCREENSHOTS=DIR keeps the two screenshots there (renders/view/ in the README).
+    """
+    from browser import chromium_page
+
+    chromium = _require_chromium()
     path, target, _ = planned
     hue = _arm_hue(target.scene.model)
+
+    def shows_arm(image: np.ndarray) -> bool:
+        return bool(image.std() > 10 and _arm_mask(image, hue).sum() >= 200)
+
     with hdplan_view(str(path)) as (_, url), chromium_page(chromium, width=800, height=560) as page:
         page.call("Page.navigate", url=url)
-        deadline = time.monotonic() + 90.0
+        deadline = time.monotonic() + BROWSER_TIMEOUT
         first = page.screenshot()
-        while _arm_mask(first, hue).sum() < 200:  # wait for the scene
+        while not shows_arm(first):  # wait for the scene
             assert time.monotonic() < deadline, "the page never showed the arm"
-            time.sleep(0.5)
+            time.sleep(0.25)
             first = page.screenshot()
-        # Then screenshots a second apart until the arm has moved between two of them
-        # twice: the first change may only be the page's first state arriving.
-        moves = 0
-        while moves < 2 and time.monotonic() < deadline:
-            time.sleep(1.0)
-            second = page.screenshot()
-            moved = _arm_mask(first, hue) ^ _arm_mask(second, hue)
+        # Then until the arm has moved twice: the first change may only be the page's
+        # first state arriving.
+        shots = [first]
+        deadline = time.monotonic() + BROWSER_TIMEOUT
+        while len(shots) < 3:
+            assert time.monotonic() < deadline, (
+                f"the arm moved {len(shots) - 1} of 2 times in {BROWSER_TIMEOUT:g} s"
+            )
+            time.sleep(0.25)
+            image = page.screenshot()
+            if not shows_arm(image):
+                continue
+            moved = _arm_mask(shots[-1], hue) ^ _arm_mask(image, hue)
             if moved.sum() > 100:
-                moves += 1
-            if moves < 2:
-                first = second
+                shots.append(image)
     keep = os.environ.get("HDPLAN_SCREENSHOTS")
     if keep:
         from PIL import Image
 
         Path(keep).mkdir(parents=True, exist_ok=True)
-        for name, image in (("view_1.png", first), ("view_2.png", second)):
+        for name, image in (("view_1.png", shots[1]), ("view_2.png", shots[2])):
             Image.fromarray(image).save(Path(keep) / name)
-    for image in (first, second):
-        assert image.std() > 10, "the page is uniform"
-        assert _arm_mask(image, hue).sum() >= 200, "the arm's colour is missing"
-    assert moves == 2, "the arm did not move between screenshots a second apart"
+    assert all(shows_arm(image) for image in shots)
+
+
+@contextlib.contextmanager
+def _foreign_page() -> Iterator[str]:
+    """A page of another origin (another port of 127.0.0.1): its URL, served meanwhile."""
+    import http.server
+    import threading
+
+    class Handler(http.server.BaseHTTPRequestHandler):
+        def do_GET(self) -> None:
+            body = b"<!doctype html><title>another page</title><p>another page</p>"
+            self.send_response(200)
+            self.send_header("Content-Type", "text/html")
+            self.send_header("Content-Length", str(len(body)))
+            self.end_headers()
+            self.wfile.write(body)
+
+        def log_message(self, *args: object) -> None:
+            pass
+
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Handler)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    try:
+        yield f"http://127.0.0.1:{server.server_address[1]}/"
+    finally:
+        server.shutdown()
+        server.server_close()
+
+
+_OPEN_SOCKET_JS = """new Promise(done => {{
+  const ws = new WebSocket({url!r});
+  ws.onopen = () => {{ ws.close(); done("open"); }};
+  ws.onerror = () => done("refused");
+  setTimeout(() => done("no answer"), 20000);
+}})"""
+
+
+def test_browser_refuses_a_foreign_origin_and_a_url_without_the_token(planned: tuple) -> None:
+    """In Chromium: the viewer's address without the printed token gets 403; with it,
+    the page and its WebSocket open; a page of another origin, in the same browser
+    with the viewer's cookie, cannot open the viewer's WebSocket (its Origin is
+    refused: cookies are not kept apart by port, so only the Origin check stops it)."""
+    from browser import chromium_page
+
+    chromium = _require_chromium()
+    path, _, _ = planned
+    with (
+        hdplan_view(str(path)) as (_, url),
+        _foreign_page() as foreign,
+        chromium_page(chromium, width=640, height=480) as page,
+    ):
+        bare = url.split("?")[0]
+        ws_url = bare.replace("http://", "ws://") + "state"
+        page.goto(bare)
+        assert "403 Forbidden" in page.evaluate("document.body.innerText")
+        assert page.evaluate("fetch('/model?total_bytes').then(r => r.status)") == 403
+        assert page.evaluate(_OPEN_SOCKET_JS.format(url=ws_url)) == "refused"
+
+        page.goto(url)  # the printed URL: the page, and the cookie for what it loads
+        assert page.evaluate("fetch('/model?total_bytes').then(r => r.status)") == 200
+        assert page.evaluate(_OPEN_SOCKET_JS.format(url=ws_url)) == "open"
+
+        page.goto(foreign)
+        assert page.evaluate(_OPEN_SOCKET_JS.format(url=ws_url)) == "refused"
+        assert page.evaluate(_OPEN_SOCKET_JS.format(url=ws_url.replace("state", "ui"))) == (
+            "refused"
+        )

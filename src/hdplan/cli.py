@@ -36,7 +36,7 @@ from hdplan.planners import PLANNERS, PlannerSpec
 from hdplan.planners.base import option_fields
 from hdplan.render import FreeCamera
 from hdplan.sweep_summary import summarize, summary_paths, write_summary
-from hdplan.sweeps import read_rows, sweep
+from hdplan.sweeps import check_workers, read_rows, sweep
 from hdplan.targets import (
     DEFAULT_RESOLUTION,
     MapTarget,
@@ -399,7 +399,16 @@ def _view_args(p: argparse.ArgumentParser) -> None:
         help="viewer: IP address to listen on (default 127.0.0.1, this machine only; "
         "0.0.0.0: every interface, and anyone who can reach the port controls the viewer)",
     )
-    p.add_argument("--port", type=int, help="viewer: TCP port (default: a free one from 8080)")
+    p.add_argument(
+        "--port", type=_port_arg, help="viewer: TCP port (default: a free one from 8080)"
+    )
+
+
+def _port_arg(text: str) -> int:
+    try:
+        return view.parse_port(text)
+    except InvalidOption as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
 
 
 def _refine_arg(p: argparse.ArgumentParser) -> None:
@@ -800,6 +809,7 @@ def _check_cluster_args(args: argparse.Namespace) -> None:
         raise InvalidOption(f"--batch must be >= 1, got {args.batch}")
     if args.workers == 0 and args.command == "sample":
         raise InvalidOption("--workers must be >= 1 (leave it out to classify here)")
+    check_workers(args.workers)
 
 
 def _floats(text: str) -> list[float]:
@@ -1021,6 +1031,7 @@ def _view(args: argparse.Namespace, target: Target, result: Any) -> None:
     playback = view.playback_from_result(target, result, show=show, joint_speed_deg=joint_speed)
     model = view.viewer_model(target, playback, reached_goal=result.success)
     host = view.check_address(args.host or view.LOOPBACK, args.port or 0)
+    token = view.new_token()  # every request must carry it: the printed URL does
 
     def ready(address: str, port: int) -> None:
         if not view.is_loopback(address):
@@ -1033,7 +1044,7 @@ def _view(args: argparse.Namespace, target: Target, result: Any) -> None:
         print(
             f"hdplan view: {target.source.name}, {result.planner} {show} "
             f"({playback.duration:.1f} s at {joint_speed:g} deg/s) at "
-            f"{view.url_for(address, port)} ({where}; Ctrl-C stops)",
+            f"{view.url_for(address, port, token)} ({where}; Ctrl-C stops)",
             flush=True,
         )
 
@@ -1043,6 +1054,7 @@ def _view(args: argparse.Namespace, target: Target, result: Any) -> None:
         host=host,
         port=args.port or 0,
         title=f"hdplan: {target.name} {result.planner}",
+        token=token,
         on_ready=ready,
     )
     print("hdplan view: stopped", flush=True)

@@ -16,6 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hdplan.errors import MapFormatError
+from hdplan.files import check_regular_input
 from hdplan.grid import Cell
 
 # The largest map read [cells]: a bool array of this size takes 1 GiB.
@@ -64,8 +65,7 @@ def load(path: str | os.PathLike[str], *, threshold: int = 128) -> npt.NDArray[n
         cells (the message gives the size).
     """
     p = Path(path)
-    if not p.is_file():
-        raise MapFormatError(f"map file not found: {p}")
+    check_regular_input(p, "map file", MapFormatError)
     suffix = p.suffix.lower()
     if suffix == ".map":
         return _load_map(p)
@@ -81,8 +81,7 @@ def load(path: str | os.PathLike[str], *, threshold: int = 128) -> npt.NDArray[n
 def load_scenarios(path: str | os.PathLike[str]) -> list[Scenario]:
     """Read a Moving AI ``.scen`` (2-D) or ``.3dscen`` (3-D) scenario file."""
     p = Path(path)
-    if not p.is_file():
-        raise MapFormatError(f"scenario file not found: {p}")
+    check_regular_input(p, "scenario file", MapFormatError)
     lines = p.read_text().splitlines()
     if not lines or not lines[0].strip().lower().startswith("version"):
         raise MapFormatError(f"{p}: a scenario file starts with a 'version' line")

@@ -21,7 +21,7 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
@@ -30,7 +30,7 @@ import numpy.typing as npt
 from hdplan.batching import BATCH_SIZE
 from hdplan.certify import check_cells
 from hdplan.errors import InvalidOption, TimeLimitReached
-from hdplan.files import atomic_output
+from hdplan.files import atomic_output, regular_file_or_none
 from hdplan.grid import Cell
 from hdplan.jointgrid import JointGrid, cell_centres
 from hdplan.native_checks import CompiledChecker, make_checker
@@ -372,27 +372,111 @@ def _digest(bits: npt.NDArray[np.uint8]) -> str:
 
 
 def _load(path: Path, key: str, shape: tuple[int, ...]) -> npt.NDArray[np.bool_] | None:
-    """The cached grid, or None when the file is missing, stale or corrupt."""
-    if not path.exists():
+    """The cached grid, or None when the file is missing, stale, corrupt or not a file.
+
+    Nothing is read beyond what a cache file of this grid holds: the file must be
+    a regular file (a FIFO there is skipped, never opened for reading), of at most
+    the size such a file has, and each array's size in the archive and in its
+    header is checked before it is decompressed (a zip bomb is refused unread).
+    """
+    if not os.path.lexists(path):
         return None
     n = math.prod(shape)
     try:
-        with np.load(path, allow_pickle=False) as f:
-            ok = (
-                int(f["format"]) == CACHE_FORMAT
-                and str(f["key"]) == key
-                and tuple(int(x) for x in f["shape"]) == shape
-            )
-            bits = np.asarray(f["bits"])
-            ok = ok and bits.dtype == np.uint8 and bits.shape == ((n + 7) // 8,)
-            ok = ok and str(f["sha256"]) == _digest(bits)
+        arrays = _read_cache_arrays(path, nbits=(n + 7) // 8)
+    except _CacheRefused as exc:
+        logger.warning("cache file %s %s; classifying again", path, exc)
+        return None
     except Exception as exc:  # a damaged file can fail in many ways: rebuild it
         logger.warning("cache file %s is unreadable (%s); classifying again", path, exc)
         return None
+    try:
+        bits = arrays["bits"]
+        ok = (
+            int(arrays["format"]) == CACHE_FORMAT
+            and str(arrays["key"]) == key
+            and tuple(int(x) for x in arrays["shape"]) == shape
+        )
+        ok = ok and bits.dtype == np.uint8 and bits.shape == ((n + 7) // 8,)
+        ok = ok and str(arrays["sha256"]) == _digest(bits)
+    except (KeyError, TypeError, ValueError):
+        ok = False
     if not ok:
         logger.warning("cache file %s is stale or corrupt; classifying again", path)
         return None
     return np.unpackbits(bits, count=n).astype(bool).reshape(shape)
+
+
+class _CacheRefused(Exception):
+    """A cache file that is not read at all (not a file, too large)."""
+
+
+#: What each member of a cache file may hold at most, besides ``bits`` [bytes].
+_CACHE_SMALL = 4096
+_NPY_HEADER = 1024
+
+
+def _read_cache_arrays(path: Path, *, nbits: int) -> dict[str, npt.NDArray[Any]]:
+    """The arrays of a cache file, every size checked before it is read."""
+    import stat
+    import zipfile
+
+    limits = {
+        "format.npy": _CACHE_SMALL,
+        "key.npy": _CACHE_SMALL,
+        "shape.npy": _CACHE_SMALL,
+        "sha256.npy": _CACHE_SMALL,
+        "bits.npy": nbits + _NPY_HEADER,
+    }
+    # Compressed, never larger than stored plus zip's headers.
+    most_file = sum(limits.values()) + 64 * 1024 + nbits // 100
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    with os.fdopen(fd, "rb") as f:
+        st = os.fstat(f.fileno())
+        if not stat.S_ISREG(st.st_mode):
+            raise _CacheRefused("is not a regular file (skipped, left alone)")
+        if st.st_size > most_file:
+            raise _CacheRefused(
+                f"is {st.st_size:,} bytes, more than the {most_file:,} a cache file of "
+                "this grid has (not read)"
+            )
+        with zipfile.ZipFile(f) as z:
+            infos = z.infolist()
+            names = [i.filename for i in infos]
+            if sorted(names) != sorted(limits):
+                raise _CacheRefused(f"holds {names[:8]}, not a cache file's arrays (not read)")
+            out: dict[str, npt.NDArray[Any]] = {}
+            for info in infos:
+                if info.file_size > limits[info.filename]:
+                    raise _CacheRefused(
+                        f"declares {info.filename} of {info.file_size:,} bytes, more than "
+                        f"{limits[info.filename]:,} (not decompressed)"
+                    )
+                with z.open(info) as member:
+                    data = member.read(limits[info.filename] + 1)
+                out[info.filename[:-4]] = _npy_from_bytes(data, limit=limits[info.filename])
+    return out
+
+
+def _npy_from_bytes(data: bytes, *, limit: int) -> npt.NDArray[Any]:
+    """An array from .npy bytes, its header's size checked against the bytes there."""
+    import io
+
+    if len(data) > limit:
+        raise _CacheRefused(f"holds an array larger than {limit:,} bytes (not read)")
+    buf = io.BytesIO(data)
+    version = np.lib.format.read_magic(buf)
+    if version == (1, 0):
+        shape, _, dtype = np.lib.format.read_array_header_1_0(buf)
+    else:
+        shape, _, dtype = np.lib.format.read_array_header_2_0(buf)
+    if dtype.hasobject:
+        raise _CacheRefused("holds an object array (not read)")
+    need = math.prod(shape) * dtype.itemsize
+    if need > len(data) - buf.tell():
+        raise _CacheRefused(f"declares an array of {need:,} bytes in {len(data):,} (not read)")
+    buf.seek(0)
+    return np.asarray(np.lib.format.read_array(buf, allow_pickle=False))
 
 
 def _save(path: Path, key: str, grid: npt.NDArray[np.bool_]) -> str | None:
@@ -401,6 +485,11 @@ def _save(path: Path, key: str, grid: npt.NDArray[np.bool_]) -> str | None:
     A cache that cannot be written is only logged. The temporary file of a killed
     run is removed by the next write into the folder (:mod:`hdplan.files`).
     """
+    kind = regular_file_or_none(path) if os.path.lexists(path) else None
+    if kind is not None:
+        why = f"{path} is {kind}, not a regular file; left alone"
+        logger.warning("cannot write cache file %s (%s); continuing without it", path, why)
+        return why
     bits = np.packbits(grid.reshape(-1))
     try:
         with atomic_output(path) as tmp, open(tmp, "wb") as f:

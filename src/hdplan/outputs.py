@@ -20,7 +20,7 @@ import numpy.typing as npt
 
 import hdplan.render as hr
 from hdplan.errors import InvalidOption
-from hdplan.files import write_text
+from hdplan.files import check_output_file, read_regular, write_text
 from hdplan.grid import in_grid
 from hdplan.planners import PLANNERS
 from hdplan.render._files import PICTURE_SUFFIXES
@@ -113,8 +113,7 @@ def check_output_paths(
                 f"{flag} cannot write {str(path)!r}: give a file ending in "
                 f"{' or '.join(allowed)} (the format follows the suffix)"
             )
-        if path.is_dir():
-            raise InvalidOption(f"{flag} {str(path)!r} is a folder; give a file name")
+        check_output_file(path, flag)
         for src in read:
             if _same_file(path, src):
                 raise InvalidOption(
@@ -228,15 +227,42 @@ def load_result(path: str | os.PathLike[str], *, scene_only: str | None = None) 
     return SavedResult(Path(path), result, target, tuple(warnings))
 
 
+#: The largest result file read [bytes], and the deepest nesting of its JSON.
+MAX_RESULT_BYTES = 64 * 2**20
+MAX_RESULT_DEPTH = 8
+
+
+def _depth_above(doc: Any, limit: int) -> bool:
+    """Whether the JSON value nests lists and objects more than ``limit`` deep."""
+    level = [doc]
+    for _ in range(limit):
+        nxt: list[Any] = []
+        for v in level:
+            if isinstance(v, dict):
+                nxt += [x for x in v.values() if isinstance(x, dict | list)]
+            elif isinstance(v, list):
+                nxt += [x for x in v if isinstance(x, dict | list)]
+        if not nxt:
+            return False
+        level = nxt
+    return True
+
+
 def _read_document(path: str | os.PathLike[str]) -> tuple[dict[str, Any], PlanResult]:
     """The JSON document and its result, the source path resolved beside the file."""
     p = Path(path)
+    data = read_regular(p, max_bytes=MAX_RESULT_BYTES, what="result file")
     try:
-        doc = json.loads(p.read_text())
-    except FileNotFoundError:
-        raise InvalidOption(f"result file not found: {p}") from None
+        doc = json.loads(data.decode("utf-8"))
     except (json.JSONDecodeError, UnicodeDecodeError) as e:
         raise InvalidOption(f"{p} is not a JSON result file ({e})") from None
+    except RecursionError:
+        doc = None  # nested too deep for the parser: said below
+    if doc is None or _depth_above(doc, MAX_RESULT_DEPTH):
+        raise InvalidOption(
+            f"{p} is nested deeper than the {MAX_RESULT_DEPTH} levels an hdplan result has; "
+            "it is not a result written by 'hdplan plan --json'"
+        )
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
         raise InvalidOption(f"{p} is not an hdplan result (written by 'hdplan plan --json')")
     source = doc.get("source", {})

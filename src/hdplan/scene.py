@@ -59,6 +59,7 @@ from hdplan import units
 from hdplan.batching import BATCH_SIZE, BATCH_THRESHOLD, MIN_BATCH, usable_cpus
 from hdplan.certify import Certifier
 from hdplan.errors import InvalidOption, InvalidProblem, SceneError, UnknownName
+from hdplan.files import regular_file_or_none
 from hdplan.grid import Cell
 from hdplan.jointgrid import RANGE_TOL, JointGrid, check_resolution, wrap_periodic
 from hdplan.mujoco_world import MujocoWorld
@@ -187,6 +188,11 @@ class Scene:
         # Absolute, so that the model (which records its asset paths) and hence the
         # cache key are the same from any working directory.
         p = Path(path).expanduser().resolve()
+        kind = regular_file_or_none(p)
+        if kind is not None and kind != "a folder":
+            raise SceneError(
+                f"scene file {str(p)!r} is {kind}, not a regular file: give an MJCF (.xml) file"
+            )
         if not p.is_file():
             hint = (
                 f"it is a directory; pass an MJCF file inside it, e.g. {p / 'scene.xml'}"

@@ -13,7 +13,17 @@ What it uses of Studio, all of it Studio's own way of being extended:
   of the replay at the current time instead of integrating physics, and obeys
   the GUI's pause, speed and single-step requests.
 
-The one thing changed in Studio: where the viewer listens. ``WebViewer.__init__``
+What hdplan adds around Studio's server: a guard (:class:`RequestGuard`) that
+every HTTP request and WebSocket handshake passes before Studio sees it. It
+answers 403 to a request whose ``Host`` is not the viewer's own address (DNS
+rebinding), whose ``Origin`` is another page's (a web page open in a browser on
+this machine driving the viewer), or that carries neither the per-run secret of
+the printed URL (``?token=...``) nor the cookie the page gets with it. The guard
+wraps the ``process_request`` hook that Studio's server passes to
+``websockets``' ``serve``, in a copy of Studio's server function whose globals
+differ from its module's in that one name (Studio itself is not changed).
+
+The other thing changed in Studio: where the viewer listens. ``WebViewer.__init__``
 in MuJoCo 4.0.1 sets ``self._host = '::'`` (every interface, IPv4 and IPv6; its
 source marks a loopback default as a to-do) and binds it at once, with no
 option. :class:`BoundWebViewer` makes ``_host`` a property that ignores that
@@ -25,10 +35,13 @@ from __future__ import annotations
 
 import contextlib
 import ipaddress
+import secrets
 import signal
 import socket
 import threading
 import time
+import types
+import urllib.parse
 from collections.abc import Callable
 from typing import Any
 
@@ -43,11 +56,14 @@ from mujoco.studio import (
     viewer_protocol,
     web_viewer,
 )
+from mujoco.studio.web import web_server
+from websockets.datastructures import Headers
+from websockets.http11 import Request, Response
 
 from hdplan.errors import ViewerError
 from hdplan.playback import Playback
 
-__all__ = ["BoundWebViewer", "ReplayControl", "run"]
+__all__ = ["BoundWebViewer", "ReplayControl", "RequestGuard", "run"]
 
 #: Seconds between replay frames (the web viewer streams at 60 Hz).
 FRAME_PERIOD = 1.0 / 60.0
@@ -142,6 +158,129 @@ class ReplayControl(plugin.SimPlugin):
         mujoco.mj_forward(model, data)
 
 
+class RequestGuard:
+    """Decides whether a request to the viewer is let in (see the module's docstring).
+
+    Args:
+      token: The per-run secret.
+      address, port: Where the viewer's socket is bound.
+    """
+
+    def __init__(self, token: str, address: str, port: int) -> None:
+        self.token = token
+        self.port = port
+        self.cookie = f"hdplan-view-{port}"
+        ip = ipaddress.ip_address(address)
+        mapped = getattr(ip, "ipv4_mapped", None)
+        self.any_ip = ip.is_unspecified  # 0.0.0.0 or '::': every address of the machine
+        self.ips = {mapped or ip}
+        self.names = {"localhost"} if (mapped or ip).is_loopback or self.any_ip else set()
+
+    def host_ok(self, host: str) -> bool:
+        """Whether a ``Host`` header names this viewer: its address (or localhost) and port."""
+        try:
+            parts = urllib.parse.urlsplit(f"//{host}")
+            name, port = parts.hostname, parts.port
+        except ValueError:
+            return False
+        if name is None or (port or 80) != self.port:
+            return False
+        if name in self.names:
+            return True
+        try:
+            ip = ipaddress.ip_address(name)
+        except ValueError:
+            return False  # a domain name: what DNS rebinding sends
+        return self.any_ip or ip in self.ips
+
+    def _token_in(self, request: Request) -> str | None:
+        query = urllib.parse.urlsplit(request.path).query
+        given = urllib.parse.parse_qs(query).get("token", [None])[0]
+        if given is not None and secrets.compare_digest(given.encode(), self.token.encode()):
+            return given
+        return None
+
+    def _cookie_ok(self, request: Request) -> bool:
+        for header in request.headers.get_all("Cookie"):
+            for part in header.split(";"):
+                name, _, value = part.strip().partition("=")
+                if name == self.cookie and secrets.compare_digest(
+                    value.encode(), self.token.encode()
+                ):
+                    return True
+        return False
+
+    def refusal(self, request: Request) -> Response | None:
+        """A 403 response for a request not let in, else None."""
+        host = request.headers.get("Host", "")
+        if not self.host_ok(host):
+            return _forbidden(f"this viewer does not answer for Host {host!r}")
+        origin = request.headers.get("Origin")
+        if origin is not None and origin.lower() != f"http://{host.lower()}":
+            return _forbidden(f"requests from another page ({origin}) are refused")
+        if self._token_in(request) is None and not self._cookie_ok(request):
+            return _forbidden("open the URL that 'hdplan view' printed (it carries ?token=)")
+        return None
+
+    def wrap(self, process_request: Callable[..., Any] | None) -> Callable[..., Any]:
+        """Studio's ``process_request`` behind this guard; the page gets the cookie."""
+
+        def guarded(connection: Any, request: Request) -> Any:
+            refused = self.refusal(request)
+            if refused is not None:
+                return refused
+            response = None if process_request is None else process_request(connection, request)
+            if response is not None and self._token_in(request) is not None:
+                response.headers["Set-Cookie"] = (
+                    f"{self.cookie}={self.token}; Path=/; HttpOnly; SameSite=Strict"
+                )
+            return response
+
+        return guarded
+
+
+def _forbidden(why: str) -> Response:
+    body = f"403 Forbidden: {why}\n".encode()
+    headers = Headers()
+    headers["Content-Type"] = "text/plain; charset=utf-8"
+    headers["Content-Length"] = str(len(body))
+    headers["Cache-Control"] = "no-store"
+    return Response(403, "Forbidden", headers, body)
+
+
+def _guarded_start(server: Any, guard: RequestGuard) -> None:
+    """Start Studio's server thread (``WebServer.start``) with ``guard`` in front.
+
+    The thread runs a copy of Studio's ``_run_server`` whose globals hold a
+    ``serve`` that wraps the ``process_request`` hook in the guard.
+    """
+    run_server = getattr(web_server, "_run_server", None)
+    serve = getattr(web_server, "serve", None)
+    if not isinstance(run_server, types.FunctionType) or serve is None:
+        raise ViewerError(
+            f"this mujoco-studio ({studio_version()}) has no server hdplan can guard; "
+            "hdplan view needs mujoco-studio 4.0.1 to 4.2"
+        )
+
+    def guarded_serve(*args: Any, process_request: Any = None, **kwargs: Any) -> Any:
+        return serve(*args, process_request=guard.wrap(process_request), **kwargs)
+
+    namespace = dict(run_server.__globals__)
+    namespace["serve"] = guarded_serve
+    guarded_run = types.FunctionType(
+        run_server.__code__, namespace, run_server.__name__, run_server.__defaults__,
+        run_server.__closure__,
+    )  # fmt: skip
+    if not server.static_files_dir:
+        server.start()  # Studio's own message: no web page installed
+        return
+    server._stop_event.clear()
+    server._thread = threading.Thread(
+        target=guarded_run, args=(server, server._stop_event), daemon=True
+    )
+    server._thread.start()
+
+
 class BoundWebViewer(web_viewer.WebViewer):
     """Studio's ``WebViewer``, listening on ``host`` instead of every interface.
 
@@ -153,8 +292,9 @@ class BoundWebViewer(web_viewer.WebViewer):
       ViewerError: The socket ended up bound to another address.
     """
 
-    def __init__(self, config: Any, endpoint: Any, *, host: str, **kwargs: Any) -> None:
+    def __init__(self, config: Any, endpoint: Any, *, host: str, token: str, **kwargs: Any) -> None:
         self._bind_host = host
+        self._token = token
         super().__init__(config, endpoint, **kwargs)
         bound = self.address
         if ipaddress.ip_address(bound[0]) != ipaddress.ip_address(host):
@@ -163,6 +303,15 @@ class BoundWebViewer(web_viewer.WebViewer):
                 f"MuJoCo Studio's web viewer bound {bound[0]} instead of {host}; this "
                 f"mujoco-studio ({studio_version()}) is not supported by hdplan view"
             )
+
+    def _create_server(self) -> Any:
+        """Studio's server, started behind a :class:`RequestGuard` for this socket."""
+        server = super()._create_server()
+        name = self._http_sock.getsockname()
+        guard = RequestGuard(self._token, str(name[0]), int(name[1]))
+        # WebViewer.__init__ calls server.start(): the guarded start takes its place.
+        server.start = lambda: _guarded_start(server, guard)
+        return server
 
     # WebViewer.__init__ assigns '::' here and binds it; keep the address asked for.
     @property
@@ -201,6 +350,7 @@ def run(
     host: str,
     port: int,
     title: str,
+    token: str,
     on_ready: Callable[[str, int], None] | None,
 ) -> None:
     """Start the viewer on ``host``:``port``, replay until Ctrl-C or the viewer closes.
@@ -212,7 +362,9 @@ def run(
     viewers: list[BoundWebViewer] = []
 
     def viewer_thread(endpoint: Any) -> None:
-        viewer = BoundWebViewer(config, endpoint, host=host, plugins=[studio_app.App(_GUI)])
+        viewer = BoundWebViewer(
+            config, endpoint, host=host, token=token, plugins=[studio_app.App(_GUI)]
+        )
         viewers.append(viewer)
         ready.set()
         viewer_protocol.run_viewer_loop(viewer)

@@ -41,6 +41,7 @@ import logging
 import math
 import os
 import re
+import stat
 import sys
 import time
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
@@ -55,11 +56,12 @@ from hdplan.api import plan
 from hdplan.backtrack import backtracking
 from hdplan.cluster import dask_client
 from hdplan.errors import HdplanError, InvalidOption, InvalidProblem, UnknownName
+from hdplan.files import check_output_file, regular_file_or_none
 from hdplan.grid import Cell, distance, segment_step
 from hdplan.peers import PEER_NAMES, peer
 from hdplan.planners import PLANNERS
 from hdplan.planners.base import option_names
-from hdplan.sweep_summary import summarize, write_summary
+from hdplan.sweep_summary import summarize, summary_paths, write_summary
 from hdplan.targets import _scenario_file, resolve, scene_name
 from hdplan.world import ArrayWorld, World
 
@@ -862,6 +864,9 @@ def read_rows(path: str | os.PathLike[str]) -> RowsRead:
     p = Path(path)
     if not p.exists():
         return RowsRead((), 0)
+    kind = regular_file_or_none(p)
+    if kind is not None:
+        raise SweepFileError(f"{p} is {kind}, not a sweep's results file; give a .jsonl file")
     data = p.read_bytes()
     rows: list[dict[str, Any]] = []
     pos = 0
@@ -985,7 +990,7 @@ def run_tasks(
     path = Path(out)
     check_output(path, tasks)
     path.parent.mkdir(parents=True, exist_ok=True)
-    with _locked(path) as f:
+    with _locked(path) as (f, created):
         read = read_rows(path)
         if read.dropped:
             logger.warning("%s: %s dropped; that run is redone", path, read.dropped)
@@ -1000,19 +1005,46 @@ def run_tasks(
         if path.stat().st_size != read.good_bytes:
             os.truncate(path, read.good_bytes)  # only our own damaged last line goes
         t0 = time.perf_counter()
-        n_workers = _run_todo(
-            list(todo.values()),
-            f,
-            client=client,
-            scheduler=scheduler,
-            workers=workers,
-            batch=batch,
-            on_row=on_row,
-            bar_args={"total": unique_total, "initial": skipped, "disable": not show},
-        )
+        try:
+            n_workers = _run_todo(
+                list(todo.values()),
+                f,
+                client=client,
+                scheduler=scheduler,
+                workers=workers,
+                batch=batch,
+                on_row=on_row,
+                bar_args={"total": unique_total, "initial": skipped, "disable": not show},
+            )
+        except BaseException:
+            # A results file this call made and never wrote a row to (the cluster could
+            # not be reached, say) goes: a failed sweep leaves no empty --out behind.
+            f.flush()
+            if created and os.fstat(f.fileno()).st_size == 0:
+                with contextlib.suppress(OSError):
+                    path.unlink()
+            raise
     return SweepReport(
         path, unique_total, skipped, len(todo), read.dropped, time.perf_counter() - t0, n_workers
     )
+
+
+#: The most worker processes a local cluster may have, per usable core.
+WORKERS_PER_CORE = 4
+
+
+def check_workers(workers: int | None) -> None:
+    """Refuse a local cluster of more worker processes than this machine can run."""
+    if workers is None or workers <= 0:
+        return
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    most = WORKERS_PER_CORE * max(1, cores or 1)
+    if workers > most:
+        raise InvalidOption(
+            f"--workers {workers} is more worker processes than this machine's {cores} "
+            f"usable cores can run (at most {most}, {WORKERS_PER_CORE} a core); give "
+            f"--workers {cores} or leave it out (one a core), or --scheduler for a cluster"
+        )
 
 
 @contextlib.contextmanager
@@ -1020,7 +1052,22 @@ def _locked(path: Path) -> Iterator[Any]:
     """The results file open for appending, locked against a second sweep writing it."""
     import fcntl
 
-    with path.open("a", encoding="utf-8") as f:
+    check_output_file(path, "--out")
+    try:
+        fd, created = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666), True
+    except FileExistsError:
+        # Non-blocking, so that a FIFO swapped in after the check never blocks here.
+        try:
+            fd, created = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_NONBLOCK), False
+        except OSError as e:  # e.g. a FIFO without a reader (ENXIO)
+            raise SweepFileError(
+                f"--out {path} cannot be opened as a results file ({e.strerror}); "
+                "give a new .jsonl file"
+            ) from None
+    os.set_blocking(fd, True)
+    with os.fdopen(fd, "a", encoding="utf-8") as f:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise SweepFileError(f"--out {path} is not a regular file; give a new .jsonl file")
         try:
             fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
@@ -1028,7 +1075,7 @@ def _locked(path: Path) -> Iterator[Any]:
                 f"{path} is being written by another sweep (it holds the file's lock); "
                 "wait for it, or give another --out"
             ) from None
-        yield f
+        yield f, created
 
 
 def _run_todo(
@@ -1211,6 +1258,11 @@ def sweep(
     Returns:
       What ran (:class:`SweepReport`).
     """
+    check_output_file(out, "--out")
+    if summary:
+        for p in summary_paths(Path(out)).values():
+            check_output_file(p, "--out's summary")
+    check_workers(workers)
     files = expand_targets([str(t) for t in targets])
     grid = option_grid(list(planners), dict(options or {}))
     source = ProblemSource(

@@ -21,8 +21,11 @@ encryption, so :mod:`hdplan.studio` makes it bind the address given here.
 
 from __future__ import annotations
 
+import errno
 import ipaddress
 import math
+import secrets
+import socket
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
@@ -42,6 +45,8 @@ __all__ = [
     "LOOPBACK",
     "Playback",
     "check_address",
+    "new_token",
+    "parse_port",
     "playback_from_result",
     "serve",
     "url_for",
@@ -94,6 +99,25 @@ def playback_from_result(
         raise InvalidOption(
             f"the result has no {show} to replay (status {result.status.value}){hint}"
         )
+    # The replay limits of 'hdplan render' (its frames at 30 fps), before the waypoints
+    # are made: a result of millions of cells is refused, not served.
+    from hdplan.outputs import MAX_FRAMES, check_render_length
+
+    if len(cells) > MAX_FRAMES:
+        raise InvalidOption(
+            f"the result's {show} has {len(cells):,} cells, more than the {MAX_FRAMES:,} a "
+            "replay may have (as for 'hdplan render'); plan at a lower resolution"
+        )
+    try:
+        check_render_length(
+            target.path_q_rad(list(cells)), fps=30.0, joint_speed_deg=joint_speed_deg,
+            width=1, height=1, video=False,
+        )  # fmt: skip
+    except InvalidOption as e:
+        raise InvalidOption(
+            f"the result's {show} is too long to replay: {str(e).split(': lower')[0]}; "
+            "raise --joint-speed, or plan at a lower resolution"
+        ) from None
     traj = grid_trajectory(
         target.grid,
         list(cells),
@@ -140,23 +164,66 @@ def viewer_model(
 
 
 def check_address(host: str, port: int) -> str:
-    """The normalised IP address to listen on; raise InvalidOption for a bad one."""
+    """The normalised IP address to listen on; raise InvalidOption for a bad one.
+
+    The address must be one of this machine's (or a wildcard): it is tried with
+    a throw-away socket, so that an address of another machine is said to be
+    one, not reported later as a port in use.
+    """
+    text = host.strip("[]")
     try:
-        address = ipaddress.ip_address(host.strip("[]"))
+        if not text.isascii():
+            raise ValueError(text)
+        address = ipaddress.ip_address(text)
     except ValueError:
         raise InvalidOption(
             f"--host must be an IP address such as 127.0.0.1 (this machine only, the "
             f"default), ::1 or 0.0.0.0 (every interface), got {host!r}"
         ) from None
-    if not (isinstance(port, int) and 0 <= port <= 65535):
+    if isinstance(port, bool) or not (isinstance(port, int) and 0 <= port <= 65535):
         raise InvalidOption(f"--port must be a port number 1-65535 (or 0: a free one), got {port}")
+    family = socket.AF_INET6 if address.version == 6 else socket.AF_INET
+    try:
+        with socket.socket(family, socket.SOCK_STREAM) as s:
+            s.bind((str(address), 0))
+    except OSError as e:
+        if e.errno == errno.EADDRNOTAVAIL:
+            raise InvalidOption(
+                f"--host {address} is not an address of this machine, so the viewer cannot "
+                "listen on it; give one of its addresses (127.0.0.1, the default: this "
+                "machine only; 0.0.0.0: every interface)"
+            ) from None
+        if e.errno == errno.EAFNOSUPPORT:
+            raise InvalidOption(
+                f"--host {address}: this machine has no IPv{address.version}; give 127.0.0.1"
+            ) from None
+        raise InvalidOption(f"--host {address} cannot be listened on: {e.strerror}") from None
     return str(address)
 
 
-def url_for(host: str, port: int) -> str:
-    """The URL a browser opens for a viewer listening on ``host``:``port``."""
+def parse_port(text: str) -> int:
+    """A ``--port`` value: ASCII digits only (``int`` would read ``"٣"`` as 3)."""
+    if not (text.isascii() and text.isdigit()) or int(text) > 65535:
+        raise InvalidOption(
+            f"--port must be a port number 1-65535 in ASCII digits (or 0: a free one), got {text!r}"
+        )
+    return int(text)
+
+
+def new_token() -> str:
+    """A per-run secret for the viewer's URL (128 random bits, URL-safe)."""
+    return secrets.token_urlsafe(16)
+
+
+def url_for(host: str, port: int, token: str | None = None) -> str:
+    """The URL a browser opens for a viewer listening on ``host``:``port``.
+
+    With ``token``, the URL carries it (``?token=...``): the viewer answers 403 to
+    a request without it (see :mod:`hdplan.studio`).
+    """
     shown = {"0.0.0.0": LOOPBACK, "::": "::1"}.get(host, host)
-    return f"http://[{shown}]:{port}/" if ":" in shown else f"http://{shown}:{port}/"
+    base = f"http://[{shown}]:{port}/" if ":" in shown else f"http://{shown}:{port}/"
+    return base if token is None else f"{base}?token={token}"
 
 
 def is_loopback(host: str) -> bool:
@@ -171,6 +238,7 @@ def serve(
     host: str = LOOPBACK,
     port: int = 0,
     title: str = "hdplan",
+    token: str | None = None,
     on_ready: Callable[[str, int], None] | None = None,
 ) -> None:
     """Serve the replay in MuJoCo Studio's web viewer until Ctrl-C; block meanwhile.
@@ -181,6 +249,10 @@ def serve(
       host: The IP address to listen on; 127.0.0.1 (this machine only) by default.
       port: The TCP port; 0 takes the first free one from 8080 on.
       title: The viewer's title.
+      token: The secret every request must carry (in the URL's query, or the
+        cookie the page gets with it); default a new one (:func:`new_token`).
+        Requests whose Host is not the viewer's address, and WebSocket
+        handshakes or requests from another page's Origin, are refused too.
       on_ready: Called with the address and port once the viewer listens.
 
     Raises:
@@ -198,4 +270,7 @@ def serve(
             f"installed with mujoco >= 4.0.1): {type(e).__name__}: {e}. Install it with: "
             "pip install 'mujoco>=4.0.1'"
         ) from None
-    studio.run(model, playback, host=host, port=port, title=title, on_ready=on_ready)
+    studio.run(
+        model, playback, host=host, port=port, title=title, token=token or new_token(),
+        on_ready=on_ready,
+    )  # fmt: skip
