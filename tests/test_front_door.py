@@ -17,11 +17,14 @@ import json
 import math
 import os
 import signal
+import stat
 import subprocess
 import sys
 import textwrap
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -502,3 +505,305 @@ def test_sample_reports_progress_when_stderr_is_not_a_terminal(
     assert rc == 0, err
     assert "classifying scene at l=4: " in err and "cells (" in err
     assert f"cache: {tmp_path}" in out
+
+
+# -- the hostile catalogue: special files, sizes, temporaries, workers ----------------------
+#
+# Each case runs ``hdplan ARGV`` as a user runs it, in a subprocess, in a fresh folder
+# holding the hostile files the case names, under a watchdog: at most 2 GB of address
+# space (RLIMIT_AS) and HOSTILE_TIMEOUT seconds. It must end with exit 2 and one line
+# naming what was wrong (or exit 0 where the right result is to go on), and leave
+# every file as it was: none deleted, changed, replaced or created, but the output
+# the case asks for. (The foreign origins, refused by the viewer, are a table of
+# requests in tests/test_view.py.)
+
+#: Address space of one hostile run [bytes], and its time [s].
+HOSTILE_MEMORY = 2 * 2**30
+HOSTILE_TIMEOUT = 60.0
+LONG = "n" * 245  # a 250-byte name with ".json": valid (NAME_MAX is 255)
+
+
+def _fifo(path: Path) -> None:
+    os.mkfifo(path)
+
+
+def _old(path: Path, text: str = "n\n") -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+    t = time.time() - 2 * 3600
+    os.utime(path, (t, t))
+
+
+def _lying_zip(path: Path, *, declared: int | None = None, header_shape: int | None = None) -> None:
+    """A cache file of the right name and members whose bits.npy declares ``declared``
+    bytes (a zip bomb's size, the data itself small), or whose .npy header declares an
+    array of ``header_shape`` bytes."""
+    import zipfile
+
+    members = {
+        "format.npy": np.int64(1), "key.npy": np.str_("0" * 64),
+        "shape.npy": np.asarray([16, 16, 16]), "sha256.npy": np.str_("0" * 64),
+        "bits.npy": np.zeros(512, dtype=np.uint8),
+    }  # fmt: skip
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
+        for name, value in members.items():
+            buf = io.BytesIO()
+            np.save(buf, value)
+            data = buf.getvalue()
+            if name == "bits.npy" and header_shape is not None:
+                data = data.replace(b"(512,)", f"({header_shape},)".encode())
+            z.writestr(name, data)
+    if declared is not None:  # the central directory's uncompressed size of bits.npy
+        raw = bytearray(path.read_bytes())
+        at = raw.index(b"PK\x01\x02")
+        while raw[at + 46 : at + 46 + 8] != b"bits.npy":
+            at = raw.index(b"PK\x01\x02", at + 4)
+        raw[at + 24 : at + 28] = declared.to_bytes(4, "little")
+        path.write_bytes(bytes(raw))
+
+
+def _sparse(path: Path, size: int) -> None:
+    """A file of ``size`` bytes that takes no disk (a hole)."""
+    with path.open("wb") as f:
+        f.truncate(size)
+
+
+def _deep_json(path: Path, depth: int) -> None:
+    path.write_text("[" * depth + "]" * depth)
+
+
+@pytest.fixture(scope="module")
+def hostile(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
+    """What the cases share: a map, a planned result, the name of a cache file."""
+    d = tmp_path_factory.mktemp("hostile")
+    shared: dict[str, Any] = {"dir": d}
+    (d / "ok.map").write_text("type octile\nheight 5\nwidth 5\nmap\n" + ".....\n" * 5)
+    cache = d / "cache"
+    r = subprocess.run(
+        [sys.executable, "-m", "hdplan", "sample", "scene", "-l", "4"],
+        capture_output=True, text=True, timeout=300, env={**os.environ, "HDPLAN_CACHE": str(cache)},
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    (npz,) = cache.glob("*.npz")
+    shared["cache_name"] = npz.name
+    from hdplan.targets import load_target
+
+    target = load_target(SCENE, resolution=4)
+    result = hdplan.plan(target.world, target.start, target.goal, planner="hdi")
+    from hdplan.outputs import result_document, write_json
+
+    doc = result_document(target, result, relative_to=d)
+    write_json(d / "r.json", doc)
+    # A path of 200,000 cells, back and forth between two neighbours (2.4 MB of JSON):
+    # twice as many as a replay may have (the issue's 2,000,000 only take longer).
+    a, b = doc["path"][0], doc["path"][1]
+    long_doc = {**doc, "path": [a, b] * 100_000, "motion": [a, b] * 100_000}
+    long_doc.pop("path_q_rad")
+    (d / "long.json").write_text(json.dumps(long_doc))
+    return shared
+
+
+def _copy_result(h: dict[str, Any], w: Path, name: str = "r.json") -> None:
+    doc = json.loads((h["dir"] / name).read_text())
+    doc["source"]["path"] = str(SCENE)
+    (w / name).write_text(json.dumps(doc))
+
+
+def _cache(h: dict[str, Any], w: Path) -> Path:
+    (w / "cache").mkdir(exist_ok=True)
+    return w / "cache" / h["cache_name"]
+
+
+# (name, set-up of the folder, command line, expected): the expected is the fragment of
+# the one-line refusal (exit 2), or ("ok", the outputs it writes, a fragment of its
+# output or None). {w}: the folder; {map}: a 5x5 map in it; {scene}: the shipped scene.
+Setup = Callable[[dict[str, Any], Path], None]
+OK = "ok"
+HOSTILE: list[tuple[str, Setup, list[str], Any]] = [
+    # temporaries: a user's files, however named, stay
+    ("user's .X.<pid>-<hex>.tmp file",
+     lambda h, w: _old(w / "d" / ".notes.999999-deadbeef.tmp.txt"),
+     ["plan", *MAP, "--json={w}/d/o.json"], (OK, ["d/o.json"], None)),
+    ("user's file in .hdplan-tmp/",
+     lambda h, w: _old(w / "d" / ".hdplan-tmp" / "999999-deadbeef-00000000.tmp.json"),
+     ["plan", *MAP, "--json={w}/d/o.json"], (OK, ["d/o.json"], None)),
+    ("user's file named .hdplan-tmp", lambda h, w: _old(w / ".hdplan-tmp"),
+     ["plan", *MAP, "--json={w}/o.json"], "for its temporary files"),
+    # outputs that are not regular files or new paths
+    ("FIFO as --json", lambda h, w: _fifo(w / "o.json"), ["plan", *MAP, "--json={w}/o.json"],
+     "is a FIFO (named pipe), not a regular file"),
+    ("link to /dev/null as --json", lambda h, w: (w / "o.json").symlink_to("/dev/null"),
+     ["plan", *MAP, "--json={w}/o.json"], "is under /dev"),
+    ("folder as --json", lambda h, w: (w / "o.json").mkdir(), ["plan", *MAP, "--json={w}/o.json"],
+     "is a folder; give a file name"),
+    ("FIFO as --markdown", lambda h, w: _fifo(w / "t.md"), ["compare", *MAP, "--markdown={w}/t.md"],
+     "is a FIFO"),
+    ("FIFO as --strip", lambda h, w: (_copy_result(h, w), _fifo(w / "s.png")),
+     ["render", "{w}/r.json", "--strip={w}/s.png"], "is a FIFO"),
+    ("--strip under /proc", _copy_result, ["render", "{w}/r.json", "--strip=/proc/s.png"],
+     "is under /proc"),
+    ("--json whose folder is a file", lambda h, w: (w / "afile").write_text("mine\n"),
+     ["plan", *MAP, "--json={w}/afile/o.json"], "is a regular file, not a folder"),
+    ("--json of a 300-byte name", None, ["plan", *MAP, "--json={w}/" + "n" * 295 + ".json"],
+     "more than the 255 this file system allows"),
+    ("--json of a 250-byte name", None, ["plan", *MAP, "--json={w}/" + LONG + ".json"],
+     (OK, [LONG + ".json"], None)),
+    ("sweep --out=/dev/null", None, ["sweep", "{map}", "--pairs", "1", "--out=/dev/null"],
+     "is under /dev"),
+    ("sweep --out=/dev/zero", None, ["sweep", "{map}", "--pairs", "1", "--out=/dev/zero"],
+     "is under /dev"),
+    ("sweep --out=/dev/stdout", None, ["sweep", "{map}", "--pairs", "1", "--out=/dev/stdout"],
+     "is under /dev"),
+    ("FIFO as sweep --out", lambda h, w: _fifo(w / "o.jsonl"),
+     ["sweep", "{map}", "--pairs", "1", "--out={w}/o.jsonl"], "is a FIFO"),
+    ("folder as sweep --out", lambda h, w: (w / "o.jsonl").mkdir(),
+     ["sweep", "{map}", "--pairs", "1", "--out={w}/o.jsonl"], "is a folder"),
+    ("sweep --out whose summary name is too long", None,
+     ["sweep", "{map}", "--pairs", "1", "--out={w}/" + LONG + ".jsonl"], "more than the 255"),
+    # special files as inputs
+    ("FIFO as scene", lambda h, w: _fifo(w / "s.xml"), ["plan", "{w}/s.xml"],
+     "is a FIFO (named pipe), not a regular file"),
+    ("/dev/zero as scene", None, ["plan", "/dev/zero"], "is a character device, not a regular"),
+    ("FIFO as map", lambda h, w: _fifo(w / "f.map"), ["plan", "{w}/f.map", "--start", "0,0",
+     "--goal", "1,1"], "map file '{w}/f.map' is a FIFO"),
+    ("FIFO as scenario file", lambda h, w: _fifo(w / "ok.map.scen"),
+     ["plan", "{map}", "--scenario", "0"], "is a FIFO"),
+    ("FIFO as sweep target", lambda h, w: _fifo(w / "f.map"),
+     ["sweep", "{w}/f.map", "--pairs", "1", "--out={w}/o.jsonl"], "is a FIFO"),
+    ("FIFO as sweep --summary", lambda h, w: _fifo(w / "s.jsonl"),
+     ["sweep", "--summary={w}/s.jsonl"], "is a FIFO"),
+    ("FIFO as result (render)", lambda h, w: _fifo(w / "f.json"),
+     ["render", "{w}/f.json", "--strip"], "result file '{w}/f.json' is a FIFO"),
+    ("FIFO as result (view)", lambda h, w: _fifo(w / "f.json"), ["view", "{w}/f.json"],
+     "result file '{w}/f.json' is a FIFO"),
+    ("/dev/zero as result", None, ["render", "/dev/zero", "--strip"], "is a character device"),
+    # cache entries: skipped, left alone, the grid classified again
+    ("FIFO at the cache file (sample)", lambda h, w: _fifo(_cache(h, w)),
+     ["sample", "scene", "-l", "4"], (OK, [], "is not a regular file (skipped, left alone)")),
+    ("FIFO at the cache file (plan --eager)", lambda h, w: _fifo(_cache(h, w)),
+     ["plan", "scene", "-l", "4", "--planner", "astar", "--eager"],
+     (OK, [], "is not a regular file (skipped, left alone)")),
+    ("folder at the cache file", lambda h, w: _cache(h, w).mkdir(),
+     ["sample", "scene", "-l", "4"], (OK, [], "is not a regular file")),
+    ("zip bomb at the cache file", lambda h, w: _lying_zip(_cache(h, w), declared=4_000_000_000),
+     ["sample", "scene", "-l", "4"], (OK, ["{cache}"], "not decompressed")),
+    ("npy header bomb at the cache file",
+     lambda h, w: _lying_zip(_cache(h, w), header_shape=4_000_000_000),
+     ["sample", "scene", "-l", "4"], (OK, ["{cache}"], "declares an array of 4,000,000,000 bytes")),
+    ("huge file at the cache file", lambda h, w: _sparse(_cache(h, w), 2**24),
+     ["sample", "scene", "-l", "4"], (OK, ["{cache}"], "a cache file of this grid has (not read)")),
+    # sizes of what is read
+    ("result nested 100000 deep (render)", lambda h, w: _deep_json(w / "d.json", 100_000),
+     ["render", "{w}/d.json", "--strip"], "nested deeper than the 8 levels"),
+    ("result nested 100000 deep (view)", lambda h, w: _deep_json(w / "d.json", 100_000),
+     ["view", "{w}/d.json"], "nested deeper than the 8 levels"),
+    ("result nested 50 deep", lambda h, w: _deep_json(w / "d.json", 50),
+     ["render", "{w}/d.json", "--strip"], "nested deeper"),
+    ("result of 100 MiB", lambda h, w: _sparse(w / "big.json", 100 * 2**20),
+     ["render", "{w}/big.json", "--strip"], "more than the 64.0 MiB hdplan reads"),
+    ("view of 200,000 waypoints", lambda h, w: _copy_result(h, w, "long.json"),
+     ["view", "{w}/long.json"], "more than the 100,000 a replay may have"),
+    ("render of 200,000 waypoints", lambda h, w: _copy_result(h, w, "long.json"),
+     ["render", "{w}/long.json", "--strip={w}/s.png"], "more than the limit of 100,000 frames"),
+    # workers and the viewer's address
+    ("sweep --workers 99999", None, ["sweep", "{map}", "--pairs", "1", "--out={w}/o.jsonl",
+     "--workers", "99999"], "--workers 99999 is more worker processes"),
+    ("sample --workers 99999", None, ["sample", "scene", "-l", "4", "--workers", "99999"],
+     "--workers 99999 is more worker processes"),
+    ("view --port in Arabic-Indic digits", _copy_result, ["view", "{w}/r.json", "--port=\u0663"],
+     "ASCII digits"),
+    ("view --port in full-width digits", _copy_result,
+     ["view", "{w}/r.json", "--port=\uff18\uff10"], "ASCII digits"),
+    ("view --host not of this machine", _copy_result,
+     ["view", "{w}/r.json", "--host", "192.0.2.1"], "is not an address of this machine"),
+]  # fmt: skip
+
+
+def _tree(folder: Path) -> dict[str, tuple[str, str]]:
+    """Every entry under ``folder`` (not following links): its kind and, for a file, digest."""
+    out: dict[str, tuple[str, str]] = {}
+    for root, dirs, names in os.walk(folder):
+        for name in dirs + names:
+            p = Path(root) / name
+            st = os.lstat(p)
+            kind = stat.S_IFMT(st.st_mode)
+            digest = hashlib.sha256(p.read_bytes()).hexdigest() if stat.S_ISREG(kind) else ""
+            out[str(p.relative_to(folder))] = (str(kind), digest)
+    return out
+
+
+def _watchdog() -> None:
+    import resource
+
+    resource.setrlimit(resource.RLIMIT_AS, (HOSTILE_MEMORY, HOSTILE_MEMORY))
+
+
+@pytest.mark.parametrize(
+    ("setup", "args", "expected"), [c[1:] for c in HOSTILE], ids=[c[0] for c in HOSTILE]
+)
+def test_hostile_case(
+    hostile: dict[str, Any], tmp_path: Path, setup: Setup | None, args: list[str], expected: Any
+) -> None:
+    """One line and exit 2 (or the right result), no file lost, bounded memory and time."""
+    w = tmp_path / "w"
+    w.mkdir()
+    (w / "ok.map").write_bytes((hostile["dir"] / "ok.map").read_bytes())
+    if setup is not None:
+        setup(hostile, w)
+    fill = {"{w}": str(w), "{map}": str(w / "ok.map"), "{cache}": f"cache/{hostile['cache_name']}"}
+    argv = []
+    for a in args:
+        for k, v in fill.items():
+            a = a.replace(k, v)
+        argv.append(a)
+    before = _tree(w)
+    dev_before = set(os.listdir("/dev"))
+    env = {**os.environ, "HDPLAN_CACHE": str(w / "cache"), "PYTHONUNBUFFERED": "1"}
+    try:
+        r = subprocess.run(
+            [sys.executable, "-m", "hdplan", *argv], cwd=w, env=env, capture_output=True,
+            text=True, timeout=HOSTILE_TIMEOUT, preexec_fn=_watchdog, stdin=subprocess.DEVNULL,
+        )  # fmt: skip
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"hdplan {' '.join(argv)[:200]} ran past {HOSTILE_TIMEOUT:g} s")
+    assert "Traceback" not in r.stderr and "MemoryError" not in r.stderr, r.stderr[-3000:]
+    if isinstance(expected, str):
+        assert r.returncode == 2, (r.stdout[-2000:], r.stderr[-2000:])
+        lines = r.stderr.strip().splitlines()  # argparse's usage errors add "see 'hdplan -h'"
+        assert len(lines) == 1 or (len(lines) == 2 and lines[1].startswith("see ")), r.stderr
+        fragment = expected
+        for k, v in fill.items():
+            fragment = fragment.replace(k, v)
+        assert fragment in lines[0], lines[0]
+        allowed: list[str] = []
+    else:
+        _, allowed, fragment = expected
+        allowed = [fill.get(a, a) for a in allowed]
+        assert r.returncode == 0, (r.stdout[-2000:], r.stderr[-2000:])
+        assert fragment is None or fragment in r.stdout + r.stderr, r.stderr[-2000:]
+        for name in allowed:
+            assert stat.S_ISREG(os.lstat(w / name).st_mode), f"{name} was not written"
+    after = _tree(w)
+    lost = {k: v for k, v in before.items() if after.get(k) != v and k not in allowed}
+    assert not lost, f"changed, replaced or deleted: {sorted(lost)}"
+    made = set(after) - set(before) - set(allowed) - {"d", "cache"}
+    made = {m for m in made if not m.startswith("cache/") or not isinstance(expected, tuple)}
+    assert not made, f"created outside the requested output: {sorted(made)}"
+    assert set(os.listdir("/dev")) == dev_before, "something was created in /dev"
+
+
+def test_a_failed_sweep_leaves_no_results_file(tmp_path: Path) -> None:
+    """A sweep whose cluster cannot be reached leaves no (empty) --out behind."""
+    from hdplan.sweeps import ProblemSource, build_tasks, expand_targets, option_grid, run_tasks
+
+    m = tmp_path / "ok.map"
+    m.write_text("type octile\nheight 5\nwidth 5\nmap\n" + ".....\n" * 5)
+    tasks = build_tasks(expand_targets([str(m)]), ProblemSource(pairs=1), option_grid(["bf"], {}))
+    out = tmp_path / "o.jsonl"
+    with pytest.raises(Exception):  # noqa: B017 - whatever Dask raises for the address
+        run_tasks(tasks, out, scheduler="notaurl")
+    assert not out.exists()
+    out.write_text("")  # a results file of the user's, empty, is kept
+    with pytest.raises(Exception):  # noqa: B017
+        run_tasks(tasks, out, scheduler="notaurl")
+    assert out.exists()

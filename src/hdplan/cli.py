@@ -19,7 +19,7 @@ from hdplan import maps, peers, tables, view
 from hdplan.api import plan
 from hdplan.cluster import classify_on_cluster, dask_client
 from hdplan.errors import HdplanError, InvalidOption, UnknownName
-from hdplan.files import write_text
+from hdplan.files import check_output_file, regular_file_or_none, write_text
 from hdplan.grid import difference, make_periods
 from hdplan.outputs import (
     check_output_paths,
@@ -927,8 +927,13 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     if args.summary is not None:
         if args.targets or args.out:
             raise InvalidOption("--summary RESULTS only summarises; give no targets or --out")
+        kind = regular_file_or_none(args.summary)
+        if kind is not None:
+            raise InvalidOption(f"--summary {args.summary} is {kind}, not a results file")
         if not Path(args.summary).is_file():
             raise InvalidOption(f"--summary {args.summary}: no such results file")
+        for p in summary_paths(Path(args.summary)).values():
+            check_output_file(p, "--summary's output")
         read = read_rows(args.summary)
         if read.dropped:
             print(f"{args.summary}: {read.dropped} left out (damaged last line)")

@@ -431,10 +431,11 @@ def _read_cache_arrays(path: Path, *, nbits: int) -> dict[str, npt.NDArray[Any]]
     # Compressed, never larger than stored plus zip's headers.
     most_file = sum(limits.values()) + 64 * 1024 + nbits // 100
     fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    st = os.fstat(fd)
+    if not stat.S_ISREG(st.st_mode):
+        os.close(fd)
+        raise _CacheRefused("is not a regular file (skipped, left alone)")
     with os.fdopen(fd, "rb") as f:
-        st = os.fstat(f.fileno())
-        if not stat.S_ISREG(st.st_mode):
-            raise _CacheRefused("is not a regular file (skipped, left alone)")
         if st.st_size > most_file:
             raise _CacheRefused(
                 f"is {st.st_size:,} bytes, more than the {most_file:,} a cache file of "

@@ -468,7 +468,7 @@ def _load_map_target(
 def _scenario_file(map_path: Path) -> Path:
     for suffix in (".scen", ".3dscen"):
         cand = map_path.with_name(map_path.name + suffix)
-        if cand.is_file():
+        if cand.is_file() or os.path.lexists(cand):  # a FIFO there is refused when read
             return cand
     raise MapFormatError(
         f"no scenario file beside {map_path} (looked for {map_path.name}.scen and "
