@@ -300,6 +300,72 @@ def test_view_bad_input_exits_2(
     assert message in err and len(err.strip().splitlines()) == 1
 
 
+# -- who the viewer answers: the foreign-origin catalogue -----------------------------------
+
+# (what, path and query, extra headers, expected status): one viewer answers them all.
+# {t}: the run's token; {p}: its port. A WebSocket path is a handshake (101: it opened).
+FOREIGN: list[tuple[str, str, dict[str, str], int]] = [
+    ("the page without the token", "/", {}, 403),
+    ("the page with a wrong token", "/?token=wrong", {}, 403),
+    ("the page with the token", "/?token={t}", {}, 200),
+    ("the page with the token's cookie", "/", {"Cookie": "hdplan-view-{p}={t}"}, 200),
+    ("another port's cookie", "/", {"Cookie": "hdplan-view-1={t}"}, 403),
+    ("the model without the token", "/model", {}, 403),
+    ("the model with the token", "/model?token={t}", {}, 200),
+    ("a foreign Host (DNS rebinding)", "/?token={t}", {"Host": "evil.example:{p}"}, 403),
+    ("a name that resolves here", "/?token={t}", {"Host": "127.0.0.1.nip.io:{p}"}, 403),
+    ("another port in Host", "/?token={t}", {"Host": "127.0.0.1:1"}, 403),
+    ("localhost in Host", "/?token={t}", {"Host": "localhost:{p}"}, 200),
+    ("a foreign Origin", "/?token={t}", {"Origin": "http://evil.example"}, 403),
+    ("the Origin of another port", "/?token={t}", {"Origin": "http://127.0.0.1:1"}, 403),
+    ("Origin null (a sandboxed page)", "/?token={t}", {"Origin": "null"}, 403),
+    ("the viewer's own Origin", "/?token={t}", {"Origin": "http://127.0.0.1:{p}"}, 200),
+    ("/state from a foreign Origin", "/state?token={t}", {"Origin": "http://evil.example"}, 403),
+    ("/ui from a foreign Origin", "/ui?token={t}", {"Origin": "http://evil.example"}, 403),
+    ("/drop from a foreign Origin", "/drop?token={t}", {"Origin": "http://evil.example"}, 403),
+    ("/state without the token", "/state", {}, 403),
+    ("/state with a foreign Host", "/state?token={t}", {"Host": "evil.example:{p}"}, 403),
+    ("/state from the viewer's own page", "/state?token={t}", {"Origin": "http://127.0.0.1:{p}"},
+     101),
+]  # fmt: skip
+
+
+def _status(port: int, path: str, headers: dict[str, str]) -> int:
+    """The status the viewer answers ``GET path`` with (a WebSocket handshake for
+    /state, /ui, /drop); the Host header is sent as given."""
+    import base64
+    import http.client
+
+    conn = http.client.HTTPConnection("127.0.0.1", port, timeout=30)
+    try:
+        conn.putrequest("GET", path, skip_host=True, skip_accept_encoding=True)
+        sent = {"Host": f"127.0.0.1:{port}", **headers}
+        if path.split("?")[0] in ("/state", "/ui", "/drop"):
+            key = base64.b64encode(os.urandom(16)).decode()
+            sent.update({"Upgrade": "websocket", "Connection": "Upgrade",
+                         "Sec-WebSocket-Key": key, "Sec-WebSocket-Version": "13"})  # fmt: skip
+        for name, value in sent.items():
+            conn.putheader(name, value)
+        conn.endheaders()
+        return conn.getresponse().status
+    finally:
+        conn.close()
+
+
+def test_viewer_answers_only_its_own_page(planned: tuple) -> None:
+    """Host, Origin and token, for plain requests and WebSocket handshakes alike."""
+    path, _, _ = planned
+    with hdplan_view(str(path)) as (_, url):
+        port, token = _port(url), url.split("token=")[1]
+        got = {}
+        for what, target, headers, _ in FOREIGN:
+            sent = {k: v.replace("{t}", token) for k, v in headers.items()}
+            sent = {k: v.replace("{p}", str(port)) for k, v in sent.items()}
+            got[what] = _status(port, target.replace("{t}", token), sent)
+    wrong = {w: (got[w], want) for w, _, _, want in FOREIGN if got[w] != want}
+    assert not wrong, f"(got, wanted): {wrong}"
+
+
 # -- in a real browser -------------------------------------------------------------------
 
 
