@@ -29,7 +29,14 @@ from hdplan.errors import InvalidOption
 from hdplan.outputs import result_document, write_json
 from hdplan.render.replay import scene_trajectory
 from hdplan.targets import load_target
-from hdplan.view import Playback, check_address, playback_from_result, url_for, viewer_model
+from hdplan.view import (
+    Playback,
+    check_address,
+    parse_port,
+    playback_from_result,
+    url_for,
+    viewer_model,
+)
 
 SCENE = MODELS / "hd_arm" / "scene.xml"
 RES = 4  # 16^3: plans in milliseconds, still a real path around the shelf
@@ -171,8 +178,31 @@ def test_bad_addresses_are_refused() -> None:
         with pytest.raises(InvalidOption, match=match):
             check_address(host, port)
     assert check_address("[::1]", 8080) == "::1"
+    with pytest.raises(InvalidOption, match="not an address of this machine"):
+        check_address("192.0.2.1", 0)  # TEST-NET-1: never a local address
+    for text in ("\u0663", "\uff18\uff10", "8080 ", "-1", "70000", "0x50"):
+        with pytest.raises(InvalidOption, match="ASCII digits"):
+            parse_port(text)
+    assert parse_port("8080") == 8080 and parse_port("0") == 0
     assert url_for("::1", 8080) == "http://[::1]:8080/"
     assert url_for("0.0.0.0", 8080) == "http://127.0.0.1:8080/"
+    assert url_for("127.0.0.1", 8080, "abc") == "http://127.0.0.1:8080/?token=abc"
+
+
+def test_request_guard_hosts() -> None:
+    """Which Host headers name the viewer: its address and port (any IP of the machine
+    for a wildcard bind), localhost for loopback; never a domain name."""
+    from hdplan.studio import RequestGuard
+
+    loop, every = RequestGuard("t", "127.0.0.1", 8080), RequestGuard("t", "0.0.0.0", 8080)
+    v6 = RequestGuard("t", "::1", 8080)
+    assert loop.host_ok("127.0.0.1:8080") and loop.host_ok("localhost:8080")
+    assert not loop.host_ok("10.0.0.5:8080") and not loop.host_ok("127.0.0.1:8081")
+    assert every.host_ok("10.0.0.5:8080") and every.host_ok("[fe80::1]:8080")
+    assert v6.host_ok("[::1]:8080") and not v6.host_ok("127.0.0.1:8080")
+    for guard in (loop, every, v6):
+        for host in ("evil.example:8080", "127.0.0.1.nip.io:8080", "", "127.0.0.1:x", "@:8080"):
+            assert not guard.host_ok(host), host
 
 
 # -- the server, as a user starts it -----------------------------------------------------
