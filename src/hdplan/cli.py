@@ -23,7 +23,7 @@ from hdplan import maps, peers, tables, view
 from hdplan.api import plan
 from hdplan.cluster import check_scheduler, classify_on_cluster, dask_client
 from hdplan.errors import HdplanError, InvalidOption, RenderError, UnknownName
-from hdplan.files import write_text
+from hdplan.files import check_output_file, regular_file_or_none, write_text
 from hdplan.grid import difference, make_periods
 from hdplan.numtext import parse_float, parse_int
 from hdplan.outputs import (
@@ -42,7 +42,7 @@ from hdplan.planners.base import option_fields
 from hdplan.render import FreeCamera
 from hdplan.render.backend import VALID_BACKENDS
 from hdplan.sweep_summary import summarize, summary_paths, write_summary
-from hdplan.sweeps import read_rows, sweep
+from hdplan.sweeps import check_workers, read_rows, sweep
 from hdplan.targets import (
     DEFAULT_RESOLUTION,
     MapTarget,
@@ -505,7 +505,16 @@ def _view_args(p: argparse.ArgumentParser) -> None:
         help="viewer: IP address to listen on (default 127.0.0.1, this machine only; "
         "0.0.0.0: every interface, and anyone who can reach the port controls the viewer)",
     )
-    p.add_argument("--port", type=int, help="viewer: TCP port (default: a free one from 8080)")
+    p.add_argument(
+        "--port", type=_port_arg, help="viewer: TCP port (default: a free one from 8080)"
+    )
+
+
+def _port_arg(text: str) -> int:
+    try:
+        return view.parse_port(text)
+    except InvalidOption as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
 
 
 def _refine_arg(p: argparse.ArgumentParser) -> None:
@@ -958,6 +967,7 @@ def _check_cluster_args(args: argparse.Namespace) -> None:
         raise InvalidOption(f"--batch must be >= 1, got {args.batch}")
     if args.workers == 0 and args.command == "sample":
         raise InvalidOption("--workers must be >= 1 (leave it out to classify here)")
+    check_workers(args.workers)
 
 
 def _floats(text: str) -> list[float]:
@@ -1075,8 +1085,13 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     if args.summary is not None:
         if args.targets or args.out:
             raise InvalidOption("--summary RESULTS only summarises; give no targets or --out")
+        kind = regular_file_or_none(args.summary)
+        if kind is not None:
+            raise InvalidOption(f"--summary {args.summary} is {kind}, not a results file")
         if not Path(args.summary).is_file():
             raise InvalidOption(f"--summary {args.summary}: no such results file")
+        for p in summary_paths(Path(args.summary)).values():
+            check_output_file(p, "--summary's output")
         read = read_rows(args.summary)
         if read.dropped:
             print(f"{args.summary}: {read.dropped} left out (damaged last line)")
@@ -1186,6 +1201,7 @@ def _view(args: argparse.Namespace, target: Target, result: Any, playback: Any =
         playback = view.playback_from_result(target, result, show=show, joint_speed_deg=joint_speed)
     model = view.viewer_model(target, playback, reached_goal=result.success)
     host = view.check_address(args.host or view.LOOPBACK, args.port or 0)
+    token = view.new_token()  # every request must carry it: the printed URL does
 
     def ready(address: str, port: int) -> None:
         if not view.is_loopback(address):
@@ -1199,7 +1215,7 @@ def _view(args: argparse.Namespace, target: Target, result: Any, playback: Any =
         print(
             f"hdplan view: {target.source.name}, {result.planner} {show} "
             f"({playback.duration:.1f} s {pace}) at "
-            f"{view.url_for(address, port)} ({where}; Ctrl-C stops)",
+            f"{view.url_for(address, port, token)} ({where}; Ctrl-C stops)",
             flush=True,
         )
 
@@ -1209,6 +1225,7 @@ def _view(args: argparse.Namespace, target: Target, result: Any, playback: Any =
         host=host,
         port=args.port or 0,
         title=f"hdplan: {target.name} {result.planner}",
+        token=token,
         on_ready=ready,
     )
     print("hdplan view: stopped", flush=True)
