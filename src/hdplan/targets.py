@@ -38,11 +38,22 @@ def repo_dir() -> Path:
 
 
 def models_dir() -> Path:
-    """The folder of shipped models: ``$HDPLAN_MODELS``, else the repository's ``models/``."""
+    """The folder of shipped models: ``$HDPLAN_MODELS``; else, in an installed wheel,
+    the package's own copy (``site-packages/hdplan/models/``, the data package
+    ``hdplan.models``); else the repository's ``models/`` (a clone or an editable
+    install, where ``models/`` is the one copy)."""
     env = os.environ.get("HDPLAN_MODELS")
     if env:
         return Path(env)
+    packaged = packaged_models_dir()
+    if packaged.is_dir():
+        return packaged
     return repo_dir() / "models"
+
+
+def packaged_models_dir() -> Path:
+    """Where a wheel puts the shipped models: ``models/`` beside this module."""
+    return Path(__file__).resolve().parent / "models"
 
 
 def shipped_scenes() -> list[Path]:
