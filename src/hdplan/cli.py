@@ -992,6 +992,8 @@ def _cmd_render(args: argparse.Namespace) -> int:
     _check_outputs(args, target, outs, (Path(args.result), *target.inputs))
     for warning in saved.warnings:
         print(f"hdplan render: warning: {warning}", file=sys.stderr)
+    for note in saved.notes:
+        print(f"hdplan render: note: {note}", file=sys.stderr)
     for p in _render(args, target, saved.result, outs, camera):
         print(f"wrote {p}")
     return 0
@@ -1011,6 +1013,8 @@ def _cmd_view(args: argparse.Namespace) -> int:
     saved = load_result(args.result, scene_only="view replays an arm in a scene")
     for warning in saved.warnings:
         print(f"hdplan view: warning: {warning}", file=sys.stderr)
+    for note in saved.notes:
+        print(f"hdplan view: note: {note}", file=sys.stderr)
     _view(args, saved.target, saved.result)
     return 0
 

@@ -27,6 +27,7 @@ from hdplan.render._files import PICTURE_SUFFIXES
 from hdplan.render.video import VIDEO_SUFFIXES
 from hdplan.result import PlanResult
 from hdplan.targets import MapTarget, SceneTarget, Target, load_target, models_dir, scene_name
+from hdplan.versions import mujoco_version
 
 if TYPE_CHECKING:
     from hdplan.render import CameraSpec
@@ -162,6 +163,7 @@ def result_document(
     """
     doc = result.to_dict()
     doc["format"] = FORMAT
+    doc["mujoco"] = mujoco_version()  # what compiled the model and checked the cells
     doc["grid"] = target.grid_info()
     source = target.source.resolve()
     folder = Path("." if relative_to is None else relative_to).resolve()
@@ -199,12 +201,15 @@ class SavedResult:
       target: The target it was planned on, rebuilt from its source file.
       warnings: What changed since it was written (the source file, its compiled
         model): the replay may then show collisions.
+      notes: What differs but changes nothing the replay shows: a result made with
+        another MuJoCo version, from the same scene file (one line).
     """
 
     path: Path
     result: PlanResult
     target: Target
     warnings: tuple[str, ...] = ()
+    notes: tuple[str, ...] = ()
 
 
 def load_result(path: str | os.PathLike[str], *, scene_only: str | None = None) -> SavedResult:
@@ -224,8 +229,8 @@ def load_result(path: str | os.PathLike[str], *, scene_only: str | None = None) 
     if scene_only is not None and doc.get("source", {}).get("kind") != "scene":
         raise InvalidOption(f"{path} was planned on a map: {scene_only}")
     target = _result_target(doc)
-    warnings = _check_result(doc, result, target)
-    return SavedResult(Path(path), result, target, tuple(warnings))
+    warnings, notes = _check_result(doc, result, target)
+    return SavedResult(Path(path), result, target, tuple(warnings), tuple(notes))
 
 
 def _read_document(path: str | os.PathLike[str]) -> tuple[dict[str, Any], PlanResult]:
@@ -390,7 +395,9 @@ def _result_target(doc: Mapping[str, Any]) -> Target:
     return load_target(src["path"], start=start, goal=goal)
 
 
-def _check_result(doc: Mapping[str, Any], result: PlanResult, target: Target) -> list[str]:
+def _check_result(
+    doc: Mapping[str, Any], result: PlanResult, target: Target
+) -> tuple[list[str], list[str]]:
     """Check a result read from a file against the target it names.
 
     Raises:
@@ -400,7 +407,10 @@ def _check_result(doc: Mapping[str, Any], result: PlanResult, target: Target) ->
 
     Returns:
       Warnings: the source file or its compiled model changed since the result
-      was written (the replay may then show collisions).
+      was written (the replay may then show collisions); and notes: the result was
+      made with another MuJoCo version. The compiled model's bytes (MJB) differ
+      between MuJoCo versions, so they are compared only under the same version;
+      under another one a scene file that is unchanged gets a one-line note.
     """
     shape = tuple(int(n) for n in target.world.shape)
     if tuple(result.shape) != shape:
@@ -422,18 +432,34 @@ def _check_result(doc: Mapping[str, Any], result: PlanResult, target: Target) ->
                     f"the result's {what} jumps from {a} to {b} (cells {i - 1} and {i} are "
                     "not neighbours): the file was edited or is damaged"
                 )
-    warnings = []
+    warnings: list[str] = []
+    notes: list[str] = []
     src = doc.get("source", {})
-    if isinstance(src.get("sha256"), str) and src["sha256"] != file_sha256(target.source):
+    file_changed = isinstance(src.get("sha256"), str) and src["sha256"] != file_sha256(
+        target.source
+    )
+    if file_changed:
         warnings.append(f"{target.source} changed since the result was written")
+    made_with = doc.get("mujoco")
+    now_version = mujoco_version()
+    other_version = isinstance(made_with, str) and made_with != now_version
     if isinstance(target, SceneTarget) and isinstance(src.get("model_sha256"), str):
         now = hashlib.sha256(target.scene.collision_model_bytes()).hexdigest()
-        if now != src["model_sha256"]:
+        if now != src["model_sha256"] and not other_version:
+            unnamed = (
+                "" if isinstance(made_with, str)
+                else " (the result names no MuJoCo version: another version also differs)"
+            )  # fmt: skip
             warnings.append(
                 f"the compiled model of {target.source.name} changed since the result was "
-                "written; the replay may pass through obstacles"
+                f"written; the replay may pass through obstacles{unnamed}"
             )
-    return warnings
+    if other_version and not file_changed:
+        notes.append(
+            f"made with MuJoCo {made_with}, re-rendered with {now_version}: same scene file "
+            "(compiled models are compared only under one MuJoCo version)"
+        )
+    return warnings, notes
 
 
 def render_outputs(

@@ -15,6 +15,7 @@ from hdplan.errors import InvalidOption, UnknownName
 from hdplan.planners import PLANNERS, PlannerSpec
 from hdplan.planners.base import compared_fields
 from hdplan.result import PlanResult
+from hdplan.versions import mujoco_version
 from hdplan.world import World
 
 if TYPE_CHECKING:
@@ -230,4 +231,8 @@ def format_csv(results: Sequence[tuple[Entry, Result]], *, extra: Extra | None =
 
 
 def format_json(results: Sequence[tuple[Entry, Result]], *, extra: Extra | None = None) -> str:
-    return json.dumps(rows(results, extra=extra), indent=1) + "\n"
+    # Each row names the MuJoCo version that compiled the scene and checked its cells.
+    version = mujoco_version()
+    return (
+        json.dumps([{**r, "mujoco": version} for r in rows(results, extra=extra)], indent=1) + "\n"
+    )

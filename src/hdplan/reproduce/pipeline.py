@@ -49,6 +49,7 @@ from hdplan.reproduce.table_runs import (
 )
 from hdplan.tables import Entry
 from hdplan.targets import SceneTarget, load_target
+from hdplan.versions import mujoco_version
 from hdplan.world import ArrayWorld
 
 if TYPE_CHECKING:
@@ -303,6 +304,7 @@ def reproduce(
     times["total"] = time.perf_counter() - t_all
     run_doc = {
         "format": "hdplan-reproduce/1",
+        "mujoco": mujoco_version(),
         "tables": [t.key for t in tables],
         "times_s": times,
         "cache_hits": cache_hits,

@@ -116,7 +116,7 @@ def write_results(out_dir: str | os.PathLike[str] | None = None) -> Path:
         cpus = run_doc.get("cpus", "?")
         when = " " + prose(took, total=total, cpus=cpus, classify=classify, first=first)
     lines += [
-        prose("results_intro", rel=rel, when=when),
+        prose("results_intro", rel=rel, when=when, mujoco=run_doc.get("mujoco", "?")),
         "",
         prose("columns", much=MUCH),
         "",

@@ -41,6 +41,7 @@ from hdplan.reproduce.relations import (
 from hdplan.result import PlanResult
 from hdplan.tables import Entry, compare, default_entries, markdown_head, markdown_row, rows
 from hdplan.targets import SceneTarget
+from hdplan.versions import mujoco_version
 from hdplan.world import World
 
 if TYPE_CHECKING:
@@ -488,6 +489,7 @@ def _cells(run: TableRun) -> list[list[str]]:
 def table_markdown(run: TableRun, *, heading: str = "###") -> str:
     """The table (with the paper's numbers beside), its relations and notes, as Markdown."""
     lines = [f"{heading} {run.title}", "", run.problem, ""]
+    lines += [prose("made_with", mujoco=mujoco_version()), ""]
     lines += markdown_head(TABLE_COLUMNS, left=2)
     lines += [markdown_row(row) for row in _cells(run)]
     lines += ["", prose("relations_heading", much=MUCH), ""]
@@ -533,6 +535,7 @@ def table_document(run: TableRun) -> dict[str, Any]:
         row["paper"] = dataclasses.asdict(p) if p else None
     return {
         "format": "hdplan-table/1",
+        "mujoco": mujoco_version(),
         "key": run.key,
         "title": run.title,
         "paper_table": run.paper_table,
