@@ -5,7 +5,10 @@
     python scripts/run_scene.py my_robot/scene.xml   # your own MJCF scene
     python scripts/run_scene.py arm6 --joints all -l 6 --refine   # all six joints
 
-Outputs go to renders/<scene>/ (or --out).
+Outputs go to renders/<scene>/ (or --out); git ignores renders/scene/, the default
+scene's folder. The README's pictures and videos are in renders/gallery/, made by
+
+    python scripts/run_scene.py --out renders/gallery
 """
 
 from __future__ import annotations

@@ -1055,6 +1055,10 @@ def _view(args: argparse.Namespace, target: Target, result: Any) -> None:
 def _cmd_scenes(args: argparse.Namespace) -> int:
     import mujoco
 
+    from hdplan.mujoco_world import route_mujoco_log
+
+    route_mujoco_log()  # MuJoCo's warnings into the cache folder, not this one
+
     if args.file is not None:
         # Local: hdplan.scene_info imports mujoco, which reads MUJOCO_GL once.
         from hdplan.scene_info import describe_scene

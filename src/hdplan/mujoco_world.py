@@ -56,6 +56,35 @@ def default_cache_dir() -> Path:
     return Path(env).expanduser() if env else Path.home() / ".cache" / "hdplan"
 
 
+#: MuJoCo's own default log file: MUJOCO_LOG.TXT in the current folder.
+MUJOCO_DEFAULT_LOG = "MUJOCO_LOG.TXT"
+
+
+def route_mujoco_log() -> Path | None:
+    """Point MuJoCo's log file (``mjLogConfig.logfile``, by default MUJOCO_LOG.TXT in
+    the current folder) into the cache folder: ``<cache>/MUJOCO_LOG.TXT``.
+
+    Only while it is MuJoCo's default, so that a program that chose its own log file
+    keeps it. Returns the log file now used, or None where it stays MuJoCo's choice
+    (the cache folder cannot be made, or another file was chosen).
+    """
+    config = mujoco.MjLogConfig.get()
+    if config.logfile != MUJOCO_DEFAULT_LOG:
+        return None if config.logfile != str(_routed_log()) else _routed_log()
+    path = _routed_log()
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return None
+    config.logfile = str(path)
+    config.set()
+    return path
+
+
+def _routed_log() -> Path:
+    return (default_cache_dir() / MUJOCO_DEFAULT_LOG).resolve()
+
+
 def physical_memory() -> int | None:
     """Physical memory [bytes], or None where the OS does not say."""
     try:

@@ -61,9 +61,12 @@ from hdplan.certify import Certifier
 from hdplan.errors import InvalidOption, InvalidProblem, SceneError, UnknownName
 from hdplan.grid import Cell
 from hdplan.jointgrid import RANGE_TOL, JointGrid, check_resolution, wrap_periodic
-from hdplan.mujoco_world import MujocoWorld
+from hdplan.mujoco_world import MujocoWorld, route_mujoco_log
 
 __all__ = ["BATCH_SIZE", "BATCH_THRESHOLD", "DEFAULT_NUM_JOINTS", "Scene", "hinge_ids", "wrap_deg"]
+
+# MuJoCo's warnings go to <cache>/MUJOCO_LOG.TXT, not to the current folder (a clone).
+route_mujoco_log()
 
 # Default number of planning joints: the first three hinges (the paper's 3-D arm).
 DEFAULT_NUM_JOINTS = 3
