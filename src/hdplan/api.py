@@ -6,7 +6,7 @@ import dataclasses
 import math
 import numbers
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -14,6 +14,7 @@ import numpy.typing as npt
 
 from hdplan.errors import InvalidOption, InvalidProblem, TimeLimitReached, UnknownName
 from hdplan.grid import validate_cell
+from hdplan.kernel_cache import startup_clock
 from hdplan.planners import PLANNERS, Problem, Trace
 from hdplan.refine import with_refined_path
 from hdplan.result import PlanResult, Status
@@ -34,9 +35,15 @@ def plan(
     check_endpoints: bool = True,
     periodic: Sequence[bool] | None = None,
     refine: bool = False,
+    refine_progress: Callable[[str], None] | None = None,
     **options: Any,
 ) -> PlanResult:
     """Plan from start to goal in a world the planner learns only by sensing.
+
+    The result's ``wall_time`` is the planning alone: the time this call spent
+    compiling hdplan's kernels or loading them from numba's disk cache (the first
+    call of a process) is its ``startup_time``, and the learned path's search
+    (``refine``) is its ``refine_time``.
 
     Args:
       world: A :class:`hdplan.World`, or a boolean occupancy array (True = Obs),
@@ -66,6 +73,8 @@ def plan(
         (:func:`hdplan.refine.refine_path`); it is the result's ``refined_path``
         and ``P_refined``. Under a ``time_limit`` it is searched for only until
         the limit; when that runs out first, both stay empty (``P_refined`` None).
+      refine_progress: Called with one line every few seconds while a long
+        learned-path search runs (None: silent).
       **options: The planner's options, the fields of its options class
         (``PLANNERS[planner].options``): ``alpha``, ``lookahead`` (hdi);
         ``direction``, ``lookahead`` (class1); ``lookahead`` (dstar_lite).
@@ -77,6 +86,49 @@ def plan(
       InvalidOption: A limit or flag of the wrong type or out of range (NaN, a
         negative or zero limit, ``max_expansions=2.5``, ``corner_cutting="no"``).
     """
+    with startup_clock() as clock:
+        result, refining = _plan(
+            world, start, goal, planner=planner, corner_cutting=corner_cutting, eager=eager,
+            max_expansions=max_expansions, time_limit=time_limit,
+            check_endpoints=check_endpoints, periodic=periodic, options=options,
+        )  # fmt: skip
+        planning_startup = clock.seconds
+        result = dataclasses.replace(
+            result,
+            wall_time=max(0.0, result.wall_time - planning_startup),
+            startup_time=planning_startup,
+        )
+        if not (refine and result.success and refining is not None):
+            return result
+        problem, sensor, deadline = refining
+        t1 = time.perf_counter()
+        refined = with_refined_path(
+            result, problem, sensor, deadline=deadline, progress=refine_progress
+        )
+        spent = time.perf_counter() - t1 - (clock.seconds - planning_startup)
+        return dataclasses.replace(refined, refine_time=max(0.0, spent), startup_time=clock.seconds)
+
+
+_Refining = tuple[Problem, Sensor, float | None]
+
+
+def _plan(
+    world: World | npt.ArrayLike,
+    start: Sequence[int],
+    goal: Sequence[int],
+    *,
+    planner: str,
+    corner_cutting: bool,
+    eager: bool,
+    max_expansions: int | None,
+    time_limit: float | None,
+    check_endpoints: bool,
+    periodic: Sequence[bool] | None,
+    options: dict[str, Any],
+) -> tuple[PlanResult, _Refining | None]:
+    """:func:`plan` without the learned path: the result, and what the learned path's
+    search needs (the problem, the sensor, the deadline), or None when it has no
+    path to refine."""
     t0 = time.perf_counter()
     _check_flags(corner_cutting=corner_cutting, eager=eager, check_endpoints=check_endpoints)
     max_expansions = _check_max_expansions(max_expansions)
@@ -113,39 +165,29 @@ def plan(
             Sensor(world, periodic=problem.periodic),
             Status.TIME_LIMIT,
             started=t0,
-        )
+        ), None
     endpoints = ((s, "start", Status.INVALID_START), (g, "goal", Status.INVALID_GOAL))
     for cell, what, status in endpoints:
         if sensor.is_obs(cell):
             if check_endpoints:
                 raise InvalidProblem(f"the {what} cell {cell} is Obs; choose a Free cell")
-            return _invalid(spec.name, problem, sensor, status)
+            return _invalid(spec.name, problem, sensor, status), None
     # A planner for another dimension: name those of its kind that plan in this one.
     spec.check_dimension(problem, [n for n, o in PLANNERS.items() if o.applies_to(problem.ndim)
                                    and o.sensor_based == spec.sensor_based])  # fmt: skip
     if not eager:
-        return _refined(spec.run(problem, sensor, **options), problem, sensor, refine, deadline)
+        return spec.run(problem, sensor, **options), (problem, sensor, deadline)
     # Eager: the planner gets what is left of the time limit, and its wall time
     # includes the classification.
     before = time.perf_counter() - t0
     if deadline is not None:
         left = deadline - time.perf_counter()
         if left <= 0:
-            return _invalid(spec.name, problem, sensor, Status.TIME_LIMIT, started=t0)
+            return _invalid(spec.name, problem, sensor, Status.TIME_LIMIT, started=t0), None
         problem = dataclasses.replace(problem, time_limit=left)
     result = spec.run(problem, sensor, **options)
     result = dataclasses.replace(result, wall_time=result.wall_time + before)
-    return _refined(result, problem, sensor, refine, deadline)
-
-
-def _refined(
-    result: PlanResult, problem: Problem, sensor: Sensor, refine: bool, deadline: float | None
-) -> PlanResult:
-    """The result with its learned path when asked for and successful (and found before
-    the time limit's deadline, if any)."""
-    if not (refine and result.success):
-        return result
-    return with_refined_path(result, problem, sensor, deadline=deadline)
+    return result, (problem, sensor, deadline)
 
 
 def _check_flags(**flags: Any) -> None:

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 import hdplan.render as hr
-from hdplan import maps, peers, tables, view
+from hdplan import kernel_cache, maps, peers, tables, view
 from hdplan.api import plan
 from hdplan.cluster import classify_on_cluster, dask_client
 from hdplan.errors import HdplanError, InvalidOption, UnknownName
@@ -72,6 +72,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not hasattr(args, "run"):
         parser.print_help()
         return EXIT_ERROR
+    kernel_cache.announce_compilation(_progress(args))
     try:
         return int(args.run(args))
     except KeyboardInterrupt:
@@ -587,6 +588,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         max_expansions=args.max_expansions,
         time_limit=args.time_limit,
         refine=args.refine,
+        refine_progress=_progress(args),
         **opts,
     )
     print(target.describe())
@@ -595,6 +597,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         print(f"  {result.message}")
     elif args.refine and result.P_refined is None:
         print("  no learned path: --time-limit ran out before it was found")
+    if args.refine and result.refine_time is not None:
+        found = "" if result.P_refined is None else f"P_refined={result.P_refined:.1f} "
+        print(f"  refine: {found}time={result.refine_time:.3f}s (apart from planning)")
     if "json" in outs:
         path = outs.pop("json")
         write_json(path, result_document(target, result, relative_to=path.parent))
@@ -604,6 +609,15 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if args.view:
         _view(args, target, result)
     return 0 if result.success else EXIT_NO_PATH
+
+
+def _progress(args: argparse.Namespace) -> Any:
+    """Progress lines of a long step, on stderr."""
+
+    def say(line: str) -> None:
+        print(f"hdplan {args.command}: {line}", file=sys.stderr, flush=True)
+
+    return say
 
 
 def _chosen_outputs(args: argparse.Namespace, stem: Path, kinds: Sequence[str]) -> dict[str, Path]:
@@ -693,6 +707,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         )  # fmt: skip
     print(target.describe())
     print(tables.format_text(results, extra=extra))
+    for line in tables.legend(results, extra=extra):
+        print(line)
     for flag, fmt in (("markdown", tables.format_markdown), ("json", tables.format_json),
                       ("csv", tables.format_csv)):  # fmt: skip
         if flag in outs:

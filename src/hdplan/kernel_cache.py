@@ -17,12 +17,16 @@ idempotent). Functions outside hdplan keep numba's own locators.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
+import threading
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
 from numba.core import caching
+from numba.core import event as numba_event
 
 PACKAGE = Path(__file__).resolve().parent
 
@@ -101,3 +105,70 @@ def install() -> None:
     for cls in reversed(LOCATORS):
         if cls not in classes:
             classes.insert(0, cls)
+
+
+# -- startup: compiling the kernels or loading them, apart from planning ---------------
+
+#: What a first run that compiles the planning kernels takes, measured on 2 cores
+#: (the default scene with HD-I, an empty numba cache: 26 s; its HD-I, BF and A*: 30 s).
+FIRST_COMPILE_S = 30
+
+
+class StartupClock:
+    """Seconds numba held its compiler lock (compiling kernels, or loading them from
+    its disk cache) since this clock started; nested holds counted once."""
+
+    def __init__(self) -> None:
+        self._listener = numba_event.TimingListener()
+
+    @property
+    def seconds(self) -> float:
+        return float(self._listener.duration) if self._listener.done else 0.0
+
+
+@contextlib.contextmanager
+def startup_clock() -> Iterator[StartupClock]:
+    """Measure, while inside, the time numba spends compiling or loading kernels.
+
+    numba's ``numba:compiler_lock`` event spans every compilation and every load of
+    a compiled kernel from the disk cache (:func:`numba.core.event.install_timer`).
+    """
+    clock = StartupClock()
+    with numba_event.install_listener("numba:compiler_lock", clock._listener):
+        yield clock
+
+
+class _Announcer(numba_event.Listener):
+    """Calls ``say`` once, when numba starts its first real compilation (not a load)."""
+
+    def __init__(self, say: Callable[[str], None]) -> None:
+        self.say = say
+        self.said = False
+        self._lock = threading.Lock()
+
+    def on_start(self, event: Any) -> None:
+        with self._lock:
+            if self.said:
+                return
+            self.said = True
+        self.say(
+            f"compiling the planning kernels once, about {FIRST_COMPILE_S} s "
+            "(numba; later runs load them from its disk cache)"
+        )
+
+    def on_end(self, event: Any) -> None:
+        pass
+
+
+_announcers: list[_Announcer] = []
+
+
+def announce_compilation(say: Callable[[str], None]) -> None:
+    """From now on, say once per process that the kernels are being compiled, when
+    they are (a first run, or after hdplan's kernel sources changed)."""
+    if _announcers:
+        _announcers[0].say = say
+        return
+    listener = _Announcer(say)
+    numba_event.register("numba:compile", listener)
+    _announcers.append(listener)

@@ -22,6 +22,7 @@ import heapq
 import itertools
 import math
 import time
+from collections.abc import Callable
 
 import numpy as np
 import numpy.typing as npt
@@ -46,8 +47,16 @@ IntArray = npt.NDArray[np.int64]
 CLOCK_EVERY = 64
 
 
+#: Seconds between progress lines of a long learned-path search (the first after as long).
+PROGRESS_EVERY = 5.0
+
+
 def refine_path(
-    problem: Problem, sensor: Sensor, *, deadline: float | None = None
+    problem: Problem,
+    sensor: Sensor,
+    *,
+    deadline: float | None = None,
+    progress: Callable[[str], None] | None = None,
 ) -> tuple[Cell, ...]:
     """The shortest path from start to goal through cells the sensor knows are Free.
 
@@ -59,6 +68,8 @@ def refine_path(
     Args:
       deadline: A ``time.perf_counter()`` time; the search gives up when it passes
         (read every :data:`CLOCK_EVERY` expansions). None: no limit.
+      progress: Called with one line every :data:`PROGRESS_EVERY` seconds while the
+        search runs (cells closed of the known Free ones); None: silent.
 
     Returns:
       The path, start to goal; empty when the known Free cells do not connect them,
@@ -93,11 +104,21 @@ def refine_path(
     h0 = float(distances(cells[[s]], goal, per)[0])
     counter = itertools.count()
     heap: list[tuple[float, float, int, int]] = [(h0, h0, next(counter), int(s))]
-    pops = 0
+    pops = closed_n = 0
+    began = time.perf_counter()
+    said = began
     while heap:
         pops += 1
-        if deadline is not None and pops % CLOCK_EVERY == 0 and time.perf_counter() > deadline:
-            return ()
+        if pops % CLOCK_EVERY == 0 and (deadline is not None or progress is not None):
+            now = time.perf_counter()
+            if deadline is not None and now > deadline:
+                return ()
+            if progress is not None and now - said >= PROGRESS_EVERY:
+                said = now
+                progress(
+                    f"refining: {closed_n:,} of the {n:,} known Free cells searched, "
+                    f"{now - began:.0f} s"
+                )
         f, h, _, i = heapq.heappop(heap)
         if closed[i] or f > g[i] + h + LENGTH_TOL:
             continue  # a stale heap entry
@@ -107,6 +128,7 @@ def refine_path(
                 out.append(int(parent[out[-1]]))
             return tuple(tuple(int(x) for x in cells[k]) for k in reversed(out))
         closed[i] = True
+        closed_n += 1
         pos = index.find(cells[i] + offs)  # -1 where not known Free
         free = pos >= 0
         if box is not None:
@@ -169,7 +191,12 @@ def _box_table(offs: IntArray) -> npt.NDArray[np.bool_]:
 
 
 def with_refined_path(
-    result: PlanResult, problem: Problem, sensor: Sensor, *, deadline: float | None = None
+    result: PlanResult,
+    problem: Problem,
+    sensor: Sensor,
+    *,
+    deadline: float | None = None,
+    progress: Callable[[str], None] | None = None,
 ) -> PlanResult:
     """The result with ``refined_path`` and ``P_refined`` set.
 
@@ -179,7 +206,7 @@ def with_refined_path(
     """
     if not result.success:
         return result
-    path = refine_path(problem, sensor, deadline=deadline)
+    path = refine_path(problem, sensor, deadline=deadline, progress=progress)
     if not path:  # the deadline passed (after a success the selected path is known Free)
         return result
     return dataclasses.replace(result, refined_path=path, P_refined=path_length(path))

@@ -170,7 +170,8 @@ class PlanResult(HasStatus):
       hits: Number of hit nodes (sensor-based planners; 0 for BF and A*).
       hit_nodes, leave_nodes: The hit and leave cells, in order.
       expansions: Nodes moved to CLOSED (re-expansions counted).
-      wall_time: Planning time [s], including sensing.
+      wall_time: Planning time [s], including sensing; not the compilation of the
+        planning kernels or their loading from numba's disk cache (startup_time).
       sensing: "lazy" (cells checked as sensed) or "eager" (whole grid first).
       corner_cutting: The movement rule used.
       shape: Cells per axis of the map.
@@ -178,6 +179,11 @@ class PlanResult(HasStatus):
         start to goal through cells the robot sensed as Free, found after the run
         with no new check (:mod:`hdplan.refine`); empty when not asked for.
       P_refined: Its length [cells] (<= P), or None when not asked for.
+      startup_time: Seconds this call spent compiling hdplan's kernels or loading
+        them from numba's disk cache (the first call of a process), apart from
+        wall_time.
+      refine_time: Seconds the learned path's search took (``refine=True``), apart
+        from wall_time; None when not asked for.
     """
 
     planner: str
@@ -204,6 +210,8 @@ class PlanResult(HasStatus):
     shape: tuple[int, ...]
     refined_path: tuple[Cell, ...] = ()
     P_refined: float | None = None
+    startup_time: float = 0.0
+    refine_time: float | None = None
 
     def summary(self) -> str:
         """One line for humans."""
@@ -213,6 +221,7 @@ class PlanResult(HasStatus):
             f"{head} N={self.N} S={self.S:.1f} (S_lb={self.S_lb:.1f}, "
             f"S_route={self.S_route:.1f}) P={self.P:.1f}{refined} checks={self.checks} "
             f"hits={self.hits} time={self.wall_time:.3f}s"
+            + (f" startup={self.startup_time:.3f}s" if self.startup_time >= 0.0005 else "")
         )
 
     def metrics(self) -> dict[str, Any]:
@@ -248,6 +257,8 @@ class PlanResult(HasStatus):
             "hits": self.hits,
             "expansions": self.expansions,
             "wall_time": self.wall_time,
+            "startup_time": self.startup_time,
+            "refine_time": self.refine_time,
             "sensing": self.sensing,
             "corner_cutting": self.corner_cutting,
             "shape": list(self.shape),
@@ -293,4 +304,6 @@ class PlanResult(HasStatus):
             shape=tuple(int(x) for x in d["shape"]),
             refined_path=cells("refined_path"),
             P_refined=None if d.get("P_refined") is None else float(d["P_refined"]),
+            startup_time=float(d.get("startup_time", 0.0)),
+            refine_time=None if d.get("refine_time") is None else float(d["refine_time"]),
         )

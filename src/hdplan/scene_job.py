@@ -10,7 +10,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import hdplan.render as hr
-from hdplan import tables
+from hdplan import kernel_cache, tables
 from hdplan.api import plan
 from hdplan.files import write_text
 from hdplan.outputs import render_outputs, result_document, write_json
@@ -47,6 +47,7 @@ def run_scene(
       The files written.
     """
     hr.select_backend(gl)  # before the scene imports mujoco
+    kernel_cache.announce_compilation(log)
     target = load_target(scene, resolution=resolution, joints=joints, hold=hold)
     out = Path(out_dir) if out_dir is not None else Path("renders") / target.name
     for w in target.warnings:

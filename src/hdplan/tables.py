@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any, TypeAlias
 
 from hdplan.api import plan
 from hdplan.errors import InvalidOption, UnknownName
+from hdplan.peers import DENSE_STEP_CELLS
 from hdplan.planners import PLANNERS, PlannerSpec
 from hdplan.planners.base import compared_fields
 from hdplan.result import PlanResult
@@ -152,6 +153,8 @@ def rows(
             **r.metrics(),
             **({} if r.P_refined is None else {"P_refined": r.P_refined}),
             "time_s": r.wall_time,
+            **({} if r.refine_time is None else {"refine_s": r.refine_time}),
+            "startup_s": r.startup_time,
             "options": r.options,
             "sensing": r.sensing,
         }
@@ -166,7 +169,25 @@ def _columns(table: Sequence[Mapping[str, Any]]) -> tuple[str, ...]:
     if any("P_refined" in r for r in table):  # learned paths (compare(refine=True))
         i = cols.index("P") + 1
         cols = (*cols[:i], "P_refined", *cols[i:])
+    if any("refine_s" in r for r in table):  # the learned path's search, its own time
+        i = cols.index("time_s") + 1
+        cols = (*cols[:i], "refine_s", *cols[i:])
     return cols
+
+
+def legend(results: Sequence[tuple[Entry, Result]], *, extra: Extra | None = None) -> list[str]:
+    """Lines that explain the table's less obvious columns (those it has)."""
+    cols = _columns(rows(results, extra=extra))
+    out = ["time_s: planning alone (not compiling or loading the kernels: startup_s in JSON)"]
+    if "refine_s" in cols:
+        out.append("refine_s: the learned path's search (P_refined), apart from time_s")
+    if "dense_ok" in cols:
+        out.append(
+            "dense_ok: the path re-checked with plain MuJoCo every "
+            f"{DENSE_STEP_CELLS:g} cell on each joint (hdplan.peers.dense_check); "
+            "NO: a collision between the states the planner checked"
+        )
+    return out
 
 
 def _fmt(v: Any) -> str:
