@@ -241,6 +241,7 @@ _RENDER_DEFAULTS: dict[str, Any] = {
 _RENDER_USERS = {
     "show": ("video", "strip", "view"), "width": ("video",), "height": ("video",),
     "fps": ("video",), "joint_speed": ("video", "strip", "view"), "camera": ("video", "strip"),
+    "duration": ("video",),
     "azimuth": ("video", "strip"), "elevation": ("video", "strip"),
     "distance": ("video", "strip"), "lookat": ("video", "strip"), "quality": ("video",),
     "gl": ("video", "strip"),
@@ -429,7 +430,12 @@ def _output_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--height", type=int,
                    help=f"video height [px] (default {_RENDER_DEFAULTS['height']})")  # fmt: skip
     p.add_argument("--fps", type=float, help="video frame rate [1/s] (default 30)")
-    p.add_argument("--joint-speed", type=float, help="replay speed [deg/s] (default 90)")
+    p.add_argument("--joint-speed", type=float,
+                   help="replay speed [deg/s] (default 90; a video's motion then lasts "
+                   "4 to 20 s, sped up or slowed down)")  # fmt: skip
+    p.add_argument("--duration", type=float, metavar="S",
+                   help="video: the motion lasts S seconds (between a still first and "
+                   "last pose)")  # fmt: skip
     p.add_argument("--camera", help="a camera of the scene (default: free camera on the arm)")
     p.add_argument("--azimuth", type=float, help="free camera: azimuth [deg]")
     p.add_argument("--elevation", type=float, help="free camera: elevation [deg], < 0 looks down")
@@ -502,7 +508,7 @@ def _check_render_options(args: argparse.Namespace) -> None:
 
 
 def _check_positive(args: argparse.Namespace) -> None:
-    for name in ("width", "height", "fps", "joint_speed"):
+    for name in ("width", "height", "fps", "joint_speed", "duration"):
         v = getattr(args, name, None)
         if v is not None and not (math.isfinite(v) and v > 0):
             raise InvalidOption(f"--{name.replace('_', '-')} must be a number > 0, got {v}")
@@ -660,6 +666,8 @@ def _render(
         camera=camera,
         quality=True if args.quality else None,
         gl=args.gl,
+        video_duration=getattr(args, "duration", None),
+        video_bounds=getattr(args, "joint_speed", None) is None,
         video=outs.get("video"),
         strip=outs.get("strip"),
         cspace=outs.get("cspace"),

@@ -479,6 +479,8 @@ def render_outputs(
     quality: bool | None = None,
     gl: str | None = None,
     progress: bool | None = None,
+    video_duration: float | None = None,
+    video_bounds: bool = True,
 ) -> list[Path]:
     """Render the requested outputs of one result; return the files written.
 
@@ -497,7 +499,22 @@ def render_outputs(
       quality: Shadows, reflections, multisampling (slow on software GL); default
         off on software rendering.
       gl: OpenGL back end: "egl", "osmesa" (default: MUJOCO_GL, else EGL, else OSMesa).
+      video_duration: The video's motion lasts this long [s] (the joints' speed
+        scaled to it), between a still first and last pose of
+        :data:`VIDEO_HOLD_S` each. None: at ``joint_speed_deg``, within
+        :data:`VIDEO_BOUNDS_S` when ``video_bounds``.
+      video_bounds: Without ``video_duration``: speed the replay up or slow it down
+        so that the motion lasts between the bounds :data:`VIDEO_BOUNDS_S` (False:
+        exactly ``joint_speed_deg``, as a user who gave ``--joint-speed`` asked).
     """
+    if video_duration is not None and not (
+        isinstance(video_duration, int | float) and math.isfinite(video_duration)
+        and 0 < video_duration * fps <= MAX_FRAMES
+    ):  # fmt: skip
+        raise InvalidOption(
+            f"--duration must be a number of seconds > 0 and at most {MAX_FRAMES:,} frames "
+            f"at {fps:g} fps, got {video_duration!r}"
+        )
     check_outputs(
         target, video=video, strip=strip, cspace=cspace, picture=picture, show=show, fps=fps,
         joint_speed_deg=joint_speed_deg, width=width, height=height,
@@ -534,11 +551,23 @@ def render_outputs(
         scene = target.scene
         model, adr, hold = scene.model, scene.qpos_adr, scene.hold_qpos
         if video is not None:
+            seconds = _video_seconds(traj.duration, video_duration, video_bounds)
+            video_traj = traj
+            if traj.duration > 0 and seconds != traj.duration:
+                video_traj = hr.grid_trajectory(
+                    target.grid,
+                    list(cells),
+                    joint_speed=math.radians(joint_speed_deg) * traj.duration / seconds,
+                    fps=fps,
+                    q_start_rad=target.q_start_rad,
+                    q_goal_rad=target.q_goal_rad if result.success else None,
+                )
             written.append(
                 hr.render_motion_video(
                     model,
-                    traj,
+                    video_traj,
                     video,
+                    hold_s=VIDEO_HOLD_S,
                     fps=fps,
                     width=width,
                     height=height,
@@ -575,6 +604,23 @@ def render_outputs(
         save_result_picture(target.full_occupancy(progress=progress), result, picture)
         written.append(Path(picture))
     return written
+
+
+#: A video's motion lasts between these [s] unless its joint speed or duration is given.
+VIDEO_BOUNDS_S = (4.0, 20.0)
+#: The first and the last pose of a video are shown this long, still [s].
+VIDEO_HOLD_S = 0.75
+
+
+def _video_seconds(natural: float, duration: float | None, bounds: bool) -> float:
+    """How long a video's motion lasts: ``duration``, else the natural length (at the
+    joint speed asked for), within :data:`VIDEO_BOUNDS_S` when ``bounds``."""
+    if duration is not None:
+        return float(duration)
+    if not bounds or natural <= 0:
+        return natural
+    lo, hi = VIDEO_BOUNDS_S
+    return min(max(natural, lo), hi)
 
 
 def save_result_picture(

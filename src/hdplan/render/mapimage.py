@@ -197,8 +197,13 @@ def _legend(width: int, most: int, heat_width: int, colors: MapColors) -> npt.ND
     draw = ImageDraw.Draw(pil)
     draw.text((max(0, x0 - 40), 3), "1 pass", fill=(0, 0, 0))
     wide = f" (motion drawn {heat_width} cells wide)" if heat_width > 1 else ""
-    draw.text((x1 + 4, 3), f"{most} passes{wide}", fill=(0, 0, 0))
+    draw.text((x1 + 4, 3), f"{passes(most)}{wide}", fill=(0, 0, 0))
     return np.asarray(pil, dtype=np.uint8)
+
+
+def passes(n: int) -> str:
+    """'1 pass', '2 passes'."""
+    return f"{n} pass" if n == 1 else f"{n} passes"
 
 
 def save_map_picture(

@@ -142,6 +142,7 @@ def render_motion_video(
     progress: bool | None = None,
     qpos_adr: Sequence[int] | npt.ArrayLike | None = None,
     hold_qpos: npt.ArrayLike | None = None,
+    hold_s: float = 0.0,
 ) -> Path:
     """Render a joint trajectory to an MP4 or GIF file (by suffix), atomically.
 
@@ -155,6 +156,12 @@ def render_motion_video(
       camera, quality, backend: As for :class:`ArmRenderer`.
       progress: tqdm bar: True / False, or None for "only on a terminal".
       qpos_adr, hold_qpos: As for :func:`full_qpos`.
+      hold_s: Show the first and the last pose this long [s] before and after the
+        motion (whole frames, at least one more each when > 0).
+
+    A free camera (None, or a :class:`FreeCamera` without distance and look-at
+    point) is fitted to the volume the arm sweeps, as the strip's is
+    (:func:`hdplan.render.strip.strip_camera`).
 
     Returns:
       The path written.
@@ -163,9 +170,18 @@ def render_motion_video(
         if not isinstance(q_traj_rad, Trajectory):
             raise ValueError("fps is required when q_traj_rad is an array (or pass a Trajectory)")
         fps = q_traj_rad.fps
+    from hdplan.render.strip import strip_camera  # strip imports this module
+
+    if not (np.isfinite(hold_s) and hold_s >= 0):
+        raise ValueError(f"hold_s must be a number >= 0 [s], got {hold_s}")
     model, rows = full_qpos(source, q_traj_rad, qpos_adr=qpos_adr, hold_qpos=hold_qpos)
+    framed = strip_camera(model, rows, camera, width=width, height=height)
+    if hold_s > 0:
+        n = max(1, round(hold_s * fps))
+        rows = np.concatenate([np.repeat(rows[:1], n, axis=0), rows,
+                               np.repeat(rows[-1:], n, axis=0)])  # fmt: skip
     frames = render_frames(
-        model, rows, width=width, height=height, camera=camera, quality=quality, backend=backend
+        model, rows, width=width, height=height, camera=framed, quality=quality, backend=backend
     )
     write_video(frames, out_path, fps=fps, total=len(rows), progress=progress)
     return Path(out_path)
