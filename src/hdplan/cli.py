@@ -1096,6 +1096,7 @@ def _cmd_scenes(args: argparse.Namespace) -> int:
     if not scenes:
         print(f"no scenes under {models_dir()}")
         return EXIT_ERROR
+    width = max(len(scene_name(p)) for p in scenes)  # one column for any name length
     for i, path in enumerate(scenes):
         model = mujoco.MjModel.from_xml_path(str(path))
         keys = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_KEY, k) for k in range(model.nkey)]
@@ -1105,8 +1106,8 @@ def _cmd_scenes(args: argparse.Namespace) -> int:
             if path.is_relative_to(models_dir().parent)
             else path
         )
-        print(f"{scene_name(path):<14} {rel}{default}")
-        print(f"{'':<14} keyframes: {', '.join(k for k in keys if k) or '(none)'}")
+        print(f"{scene_name(path):<{width}}  {rel}{default}")
+        print(f"{'':<{width}}  keyframes: {', '.join(k for k in keys if k) or '(none)'}")
     return 0
 
 

@@ -420,6 +420,28 @@ class Scene:
                 out.append(name)
         return tuple(out)
 
+    def held_out_of_range(self) -> tuple[str, ...]:
+        """One line for each limited hinge or slide joint that is not planned and whose
+        hold value lies outside its range (MuJoCo does not clamp a held joint: the
+        arm is checked and drawn there), naming the joint, its value and its range."""
+        m = self.model
+        planned = set(self.joint_names)
+        out = []
+        for j in range(m.njnt):
+            name = _joint_name(m, j)
+            kind = int(m.jnt_type[j])
+            if name in planned or not m.jnt_limited[j] or kind not in _SCALAR_JOINTS:
+                continue
+            v = float(self.hold_qpos[int(m.jnt_qposadr[j])])
+            lo, hi = (float(x) for x in m.jnt_range[j])
+            if lo - RANGE_TOL <= v <= hi + RANGE_TOL:
+                continue
+            out.append(
+                f"joint {name!r} is held at {format_joint_value(kind, v)}, outside its range "
+                f"{format_joint_range(kind, lo, hi)}"
+            )
+        return tuple(out)
+
     def keyframe_collides(self, keyframe: str) -> bool:
         """Whether a keyframe's own full pose (every joint at its values) collides."""
         d = mujoco.MjData(self._check_model)
@@ -828,6 +850,24 @@ _QPOS_WIDTH = {
     int(mujoco.mjtJoint.mjJNT_SLIDE): 1,
     int(mujoco.mjtJoint.mjJNT_HINGE): 1,
 }
+
+
+_SCALAR_JOINTS = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
+
+
+def format_joint_value(kind: int, value: float) -> str:
+    """A hinge's value in degrees, a slide's in metres, with the digits it has."""
+    if kind == int(mujoco.mjtJoint.mjJNT_SLIDE):
+        return f"{value:.4g} m"
+    return f"{math.degrees(value):.4g} deg"
+
+
+def format_joint_range(kind: int, lo: float, hi: float) -> str:
+    """``[-90, 90] deg`` or ``[0, 0.04] m``: 4 significant digits, so a small slide
+    range keeps its digits."""
+    if kind == int(mujoco.mjtJoint.mjJNT_SLIDE):
+        return f"[{lo:.4g}, {hi:.4g}] m"
+    return f"[{math.degrees(lo):.4g}, {math.degrees(hi):.4g}] deg"
 
 
 def _means_all(joints: Sequence[str] | int | str | None) -> bool:

@@ -391,7 +391,9 @@ def _load_scene_target(
             "cells": cells,
             "wrap": list(wrap),
         },
-        warnings=tuple(_hold_warnings(scene, {"start": start_spec, "goal": goal_spec})),
+        warnings=tuple(
+            _hold_warnings(scene, {"start": start_spec, "goal": goal_spec}) + _drawn_warnings(scene)
+        ),
     )
 
 
@@ -400,8 +402,13 @@ def _hold_label(scene: Scene) -> str:
 
 
 def _hold_warnings(scene: Scene, specs: dict[str, str]) -> list[str]:
-    """A warning for each keyframe endpoint whose unplanned joints differ from the hold pose."""
-    out = []
+    """A warning for each held joint outside its range, and for each keyframe endpoint
+    whose unplanned joints differ from the hold pose."""
+    out = [
+        f"{line} in the hold pose ({_hold_label(scene)}); hold it inside (another --hold "
+        "keyframe, or fix the model's qpos0/keyframe)"
+        for line in scene.held_out_of_range()
+    ]
     for what, spec in specs.items():
         if spec not in scene.keyframe_names or spec == scene.hold:
             continue
@@ -414,6 +421,21 @@ def _hold_warnings(scene: Scene, specs: dict[str, str]) -> list[str]:
                 f"(--hold {spec})"
             )
     return out
+
+
+def _drawn_warnings(scene: Scene) -> list[str]:
+    """A warning when the pictures must draw the arm's collision geoms (no visual ones)."""
+    from hdplan.render.renderer import arm_geom_groups
+
+    groups, count, fallback = arm_geom_groups(scene.model)
+    if not fallback:
+        return []
+    listed = ", ".join(str(g) for g in groups)
+    return [
+        f"no geom of the arm is in the groups MuJoCo draws (0-2; Menagerie's visual meshes "
+        f"are group 2): videos and strips draw its {count} collision geom(s) of group(s) "
+        f"{listed} instead"
+    ]
 
 
 def _free_cell(scene: Scene, q: npt.NDArray[np.float64], spec: str, grid: JointGrid,

@@ -81,6 +81,43 @@ def _moving_bodies(model: mujoco.MjModel) -> npt.NDArray[np.bool_]:
     return np.asarray(model.body_weldid != 0)
 
 
+#: The geom groups MuJoCo draws by default (``MjvOption.geomgroup``): 0, 1 and 2.
+#: Menagerie robots put their visual meshes in group 2 and collision geoms in group 3.
+RENDERED_GROUPS = (0, 1, 2)
+
+
+def arm_geom_groups(model: mujoco.MjModel) -> tuple[tuple[int, ...], int, bool]:
+    """Which groups of the arm's geoms (on moving bodies, not transparent) are drawn.
+
+    Returns:
+      (groups, count, fallback): the groups drawn and how many of the arm's geoms
+      they hold. Where the arm has a geom in :data:`RENDERED_GROUPS`, those groups
+      (fallback False); where it has none there (a robot whose visual meshes were
+      stripped: only its group-3 collision geoms are left), the groups its geoms
+      are in, which the renderer then turns on (fallback True). ((), 0, False)
+      for a model with no moving geom.
+    """
+    moving = _moving_bodies(model)[np.asarray(model.geom_bodyid)]
+    arm = moving & (np.asarray(model.geom_rgba)[:, 3] > 0)
+    group = np.asarray(model.geom_group)
+    shown = arm & np.isin(group, RENDERED_GROUPS)
+    if shown.any():
+        return tuple(sorted({int(g) for g in group[shown]})), int(shown.sum()), False
+    if not arm.any():
+        return (), 0, False
+    return tuple(sorted({int(g) for g in group[arm]})), int(arm.sum()), True
+
+
+def drawn_geoms(model: mujoco.MjModel) -> npt.NDArray[np.bool_]:
+    """(ngeom,) bool: the geoms a picture shows (the rendered groups, and the arm's
+    collision groups where it has nothing else: :func:`arm_geom_groups`), not
+    transparent ones."""
+    groups, _, fallback = arm_geom_groups(model)
+    drawn = set(RENDERED_GROUPS) | (set(groups) if fallback else set())
+    group = np.asarray(model.geom_group)
+    return np.asarray(np.isin(group, sorted(drawn)) & (np.asarray(model.geom_rgba)[:, 3] > 0))
+
+
 def default_camera(
     model: mujoco.MjModel,
     *,
@@ -146,8 +183,7 @@ def default_camera(
         mujoco.mj_kinematics(model, data)
         anchor = np.mean([c.mean(axis=0) for c, _ in spheres if len(c)], axis=0)
 
-    visible = np.asarray(model.geom_group) < 3  # MjvOption shows groups 0-2 by default
-    static = ~moving[geom_body] & not_plane & visible & (np.asarray(model.geom_rgba)[:, 3] > 0)
+    static = ~moving[geom_body] & not_plane & drawn_geoms(model)
     spheres.append((np.array(data.geom_xpos[static]), rbound[static]))
     centres = np.concatenate([c for c, _ in spheres])
     radii = np.concatenate([r for _, r in spheres])
@@ -200,8 +236,7 @@ def swept_points(model: mujoco.MjModel, qpos_rows: npt.ArrayLike) -> npt.NDArray
     mounts = parent[moving_body & ~moving_body[parent]]  # what each moving chain hangs from
     arm_body[mounts[mounts > 0]] = True  # the world body (0) holds the floor: not the arm
     moving = arm_body[np.asarray(model.geom_bodyid)]
-    visible = (np.asarray(model.geom_group) < 3) & (np.asarray(model.geom_rgba)[:, 3] > 0)
-    geoms = np.flatnonzero(moving & visible)
+    geoms = np.flatnonzero(moving & drawn_geoms(model))
     if not geoms.size:
         geoms = np.flatnonzero(moving)
     aabb = np.asarray(model.geom_aabb)[geoms]  # (g, 6): centre, half sizes
@@ -360,6 +395,13 @@ class ArmRenderer:
         self.data = mj.MjData(render_model)
         self._ghost_data = mj.MjData(render_model)
         self.option = mj.MjvOption()
+        groups, _, fallback = arm_geom_groups(render_model)
+        if fallback:  # no visual geom on the arm: draw its collision geoms (group 3)
+            for g in groups:
+                if 0 <= g < len(self.option.geomgroup):
+                    self.option.geomgroup[g] = 1
+        #: The arm's geoms are drawn from its collision groups (it has no visual one).
+        self.collision_fallback: bool = fallback
         self._camera = self._make_camera(camera, frame_qpos)
 
         try:
