@@ -139,3 +139,63 @@ def test_the_cli_takes_duration(gl: str, tmp_path: Path) -> None:
 
 def test_the_plural_of_pass() -> None:
     assert passes(1) == "1 pass" and passes(2) == "2 passes"
+
+
+# -- 2-D pictures: axis labels and seam crossings ------------------------------------------
+
+
+def test_pictures_get_axis_labels() -> None:
+    from hdplan.render.mapimage import LABEL_MARGIN, map_picture
+
+    occ = np.zeros((20, 30), dtype=bool)
+    plain = map_picture(occ, [(2, 2), (3, 3)], [], scale=2)
+    labelled = map_picture(occ, [(2, 2), (3, 3)], [], scale=2, axis_labels=("row", "column"))
+    assert labelled.shape == (plain.shape[0] + LABEL_MARGIN, plain.shape[1] + LABEL_MARGIN, 3)
+    assert np.array_equal(labelled[: plain.shape[0], LABEL_MARGIN:], plain)
+    left, below = labelled[:, :LABEL_MARGIN], labelled[plain.shape[0] :, LABEL_MARGIN:]
+    assert (left < 128).any() and (below < 128).any()  # text in both margins
+
+
+def test_a_seam_crossing_is_drawn_as_one_crossing() -> None:
+    from hdplan.render.mapimage import MapColors, map_picture, seam_crossings
+
+    occ = np.zeros((10, 12), dtype=bool)
+    path = [(4, 2), (4, 1), (4, 0), (4, 11), (4, 10)]  # across the columns' seam
+    cells = np.asarray(path)
+    assert [
+        (tuple(a), tuple(b), ax) for a, b, ax in seam_crossings(cells, (10, 12), (False, True))
+    ] == [((4, 0), (4, 11), 1)]
+    assert seam_crossings(cells, (10, 12), (False, False)) == []
+    s = 8
+    image = map_picture(occ, path, [], scale=s, periodic=(False, True), marker_radius=2)
+    red = np.all(image == MapColors().path, axis=2)
+    row = slice(4 * s, 5 * s)
+    assert red[row, 0].any() and red[row, -1].any()  # the path reaches both edges
+    above = red[4 * s - s // 2 : 4 * s, :]  # just above the path's row of cells
+    assert above[:, :s].any() and above[:, -s:].any()  # the triangles on both edges
+    flat = map_picture(occ, path, [], scale=s, marker_radius=2)
+    assert not np.all(flat == MapColors().path, axis=2)[4 * s - s // 2 : 4 * s].any()
+
+
+def test_the_cli_picture_of_a_two_joint_scene_is_labelled(tmp_path: Path) -> None:
+    from PIL import Image
+
+    xml = tmp_path / "two.xml"
+    xml.write_text(
+        '<mujoco><compiler angle="radian"/><worldbody>'
+        '<geom name="wall" type="box" size="0.05 0.3 0.3" pos="0.45 0 0.3"/>'
+        '<body name="b1" pos="0 0 0.3"><joint name="yaw" axis="0 0 1"/>'
+        '<geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.03"/>'
+        '<body name="b2" pos="0.3 0 0"><joint name="yaw2" axis="0 0 1" range="-2.5 2.5"/>'
+        '<geom type="capsule" fromto="0.04 0 0 0.25 0 0" size="0.03"/></body></body>'
+        '</worldbody><keyframe><key name="start" qpos="2.5 0"/>'
+        '<key name="goal" qpos="-2.5 0.3"/></keyframe></mujoco>'
+    )
+    out = tmp_path / "p.png"
+    assert cli.main(["plan", str(xml), "--joints", "yaw,yaw2", "-l", "5", f"--picture={out}"]) == 0
+    from hdplan.outputs import _picture_scale
+    from hdplan.render.mapimage import LABEL_MARGIN, LEGEND_HEIGHT
+
+    image = np.asarray(Image.open(out).convert("RGB"))
+    side = 32 * _picture_scale((32, 32))
+    assert image.shape == (side + LEGEND_HEIGHT + LABEL_MARGIN, side + LABEL_MARGIN, 3)

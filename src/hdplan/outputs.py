@@ -601,7 +601,9 @@ def render_outputs(
         )
         written.append(Path(cspace))
     if picture is not None:
-        save_result_picture(target.full_occupancy(progress=progress), result, picture)
+        labels, periodic = picture_axes(target)
+        save_result_picture(target.full_occupancy(progress=progress), result, picture,
+                            axis_labels=labels, periodic=periodic)  # fmt: skip
         written.append(Path(picture))
     return written
 
@@ -623,12 +625,34 @@ def _video_seconds(natural: float, duration: float | None, bounds: bool) -> floa
     return min(max(natural, lo), hi)
 
 
+def picture_axes(target: Target) -> tuple[tuple[str, str], tuple[bool, bool]]:
+    """The axis labels of a 2-D picture and which axes are circular: a map's rows and
+    columns, or a 2-joint scene's joints with their ranges [deg]."""
+    if isinstance(target, SceneTarget):
+        grid = target.grid
+        labels = []
+        for i, name in enumerate(target.scene.joint_names[:2]):
+            lo, hi = (math.degrees(float(v)) for v in grid.ranges[i])
+            seam = ", circular" if grid.periodic[i] else ""
+            labels.append(f"{name} [{lo:.4g}, {hi:.4g}] deg{seam}")
+        periodic = (bool(grid.periodic[0]), bool(grid.periodic[1]))
+        return (labels[0], labels[1]), periodic
+    per = [bool(p) for p in getattr(target.world, "periodic", ()) or ()] + [False, False]
+    return ("row", "column"), (per[0], per[1])
+
+
 def save_result_picture(
-    occupancy: npt.NDArray[np.bool_], result: PlanResult, path: str | os.PathLike[str]
+    occupancy: npt.NDArray[np.bool_],
+    result: PlanResult,
+    path: str | os.PathLike[str],
+    *,
+    axis_labels: tuple[str, str] | None = ("row", "column"),
+    periodic: tuple[bool, bool] = (False, False),
 ) -> npt.NDArray[np.uint8]:
     """A Fig. 2-6 style picture of one result on its 2-D map: Obs, the visited cells,
     the robot's motion (sensor-based planners only, coloured by how often it passed
-    each cell) and the path; returns the image."""
+    each cell) and the path, with axis labels and circular axes' seam crossings;
+    returns the image."""
     return hr.save_map_picture(
         occupancy,
         result.path,
@@ -638,6 +662,8 @@ def save_result_picture(
         motion_heat=_sensor_based(result.planner),
         heat_width=hr.heat_width(occupancy.shape),
         scale=_picture_scale(occupancy.shape),
+        axis_labels=axis_labels,
+        periodic=periodic,
     )
 
 

@@ -73,6 +73,8 @@ def map_picture(
     marker_radius: int | None = None,
     origin: Literal["upper", "lower"] = "upper",
     colors: MapColors = MapColors(),
+    periodic: Sequence[bool] = (False, False),
+    axis_labels: tuple[str, str] | None = None,
 ) -> npt.NDArray[np.uint8]:
     """The picture of a 2-D map and a result, as an array.
 
@@ -94,10 +96,16 @@ def map_picture(
         max(3, 1.5 * scale, 1% of the picture's size).
       origin: "upper": row 0 at the top; "lower": row 0 at the bottom.
       colors: The colours.
+      periodic: (rows, cols): True where the axis is circular (a continuous joint).
+        Where the path crosses such an axis's seam (its two edges are one line),
+        the crossing is drawn as one: the path runs out to the edge on one side and
+        in from the other, each end marked with a triangle on the edge.
+      axis_labels: (rows axis, columns axis) labels, written in a margin left of
+        and below the picture (None: no margin).
 
     Returns:
       (rows * scale, cols * scale, 3) uint8 RGB (``motion_heat``: LEGEND_HEIGHT
-      more rows).
+      more rows; ``axis_labels``: :data:`LABEL_MARGIN` more rows and columns).
     """
     from PIL import Image, ImageDraw
 
@@ -138,23 +146,110 @@ def map_picture(
     if motion_heat:
         legend = _legend(image.shape[1], int(passes.max()), int(heat_width), colors)
         image = np.concatenate([image, legend])
-    if not len(path):
-        return image
-
-    h, w = image.shape[:2]
-    radius = (
-        marker_radius
-        if marker_radius is not None
-        else max(3, round(1.5 * s), round(0.01 * max(h, w)))
-    )
-    pil = Image.fromarray(image)
-    draw = ImageDraw.Draw(pil)
-    for cell, colour in ((path[0], colors.start), (path[-1], colors.goal)):
-        row = cell[0] if origin == "upper" else shape[0] - 1 - cell[0]
-        cy, cx = (row + 0.5) * s - 0.5, (cell[1] + 0.5) * s - 0.5
-        draw.ellipse(
-            (cx - radius, cy - radius, cx + radius, cy + radius), fill=colour, outline=(0, 0, 0)
+    if len(path):
+        h, w = image.shape[:2]
+        radius = (
+            marker_radius
+            if marker_radius is not None
+            else max(3, round(1.5 * s), round(0.01 * max(h, w)))
         )
+        pil = Image.fromarray(image)
+        draw = ImageDraw.Draw(pil)
+
+        def centre(cell: npt.NDArray[np.intp]) -> tuple[float, float]:
+            row = cell[0] if origin == "upper" else shape[0] - 1 - cell[0]
+            return (cell[1] + 0.5) * s - 0.5, (row + 0.5) * s - 0.5
+
+        for a, b, axis in seam_crossings(path, shape, periodic):
+            _draw_crossing(draw, centre(a), centre(b), axis, a, shape, s, origin, colors.path)
+        for cell, colour in ((path[0], colors.start), (path[-1], colors.goal)):
+            cx, cy = centre(cell)
+            draw.ellipse(
+                (cx - radius, cy - radius, cx + radius, cy + radius), fill=colour,
+                outline=(0, 0, 0),
+            )  # fmt: skip
+        image = np.asarray(pil, dtype=np.uint8)
+    if axis_labels is not None:
+        image = _with_axis_labels(image, axis_labels, map_height=shape[0] * s, origin=origin)
+    return image
+
+
+#: Width of the margins that hold the axis labels [pixels].
+LABEL_MARGIN = 18
+
+
+def seam_crossings(
+    path: npt.NDArray[np.intp], shape: tuple[int, int], periodic: Sequence[bool]
+) -> list[tuple[npt.NDArray[np.intp], npt.NDArray[np.intp], int]]:
+    """(cell before, cell after, axis) for each step of the path across a circular
+    axis's seam (from one edge of the map to the other)."""
+    out = []
+    for k in range(1, len(path)):
+        a, b = path[k - 1], path[k]
+        for axis in (0, 1):
+            if periodic[axis] and abs(int(b[axis]) - int(a[axis])) > 1:
+                out.append((a, b, axis))
+    return out
+
+
+def _draw_crossing(
+    draw: Any,
+    ca: tuple[float, float],
+    cb: tuple[float, float],
+    axis: int,
+    a: npt.NDArray[np.intp],
+    shape: tuple[int, int],
+    s: int,
+    origin: str,
+    colour: RGB,
+) -> None:
+    """The path out of cell a to its edge and in from the opposite edge to cell b, with
+    a triangle on each edge where it crosses."""
+    width = max(1, s // 2)
+    size = max(3, s)
+    w, h = shape[1] * s - 1, shape[0] * s - 1
+    if axis == 1:  # across the left/right seam
+        out_x, in_x = (0.0, float(w)) if a[1] == 0 else (float(w), 0.0)
+        ends = (((out_x, ca[1]), ca), ((in_x, cb[1]), cb))
+    else:  # across the top/bottom seam (rows, drawn as stored or flipped)
+        top = a[0] == 0 if origin == "upper" else a[0] == shape[0] - 1
+        out_y, in_y = (0.0, float(h)) if top else (float(h), 0.0)
+        ends = (((ca[0], out_y), ca), ((cb[0], in_y), cb))
+    for (ex, ey), (cx, cy) in ends:
+        draw.line((cx, cy, ex, ey), fill=colour, width=width)
+        if axis == 1:
+            tip = (ex, ey)
+            inward = 1.0 if ex == 0.0 else -1.0
+            poly = [tip, (ex + inward * size, ey - size), (ex + inward * size, ey + size)]
+        else:
+            tip = (ex, ey)
+            inward = 1.0 if ey == 0.0 else -1.0
+            poly = [tip, (ex - size, ey + inward * size), (ex + size, ey + inward * size)]
+        draw.polygon(poly, fill=colour, outline=(0, 0, 0))
+
+
+def _with_axis_labels(
+    image: npt.NDArray[np.uint8], labels: tuple[str, str], *, map_height: int, origin: str
+) -> npt.NDArray[np.uint8]:
+    """The picture with a margin on the left (the rows' label, written upwards) and one
+    below the map (the columns' label); a heat legend stays at the bottom."""
+    from PIL import Image, ImageDraw
+
+    rows_label, cols_label = labels
+    h, w = image.shape[:2]
+    m = LABEL_MARGIN
+    out = np.full((h + m, w + m, 3), 255, dtype=np.uint8)
+    out[:map_height, m:] = image[:map_height]
+    out[map_height + m :, m:] = image[map_height:]  # the legend, if any, under the label
+    pil = Image.fromarray(out)
+    draw = ImageDraw.Draw(pil)
+    arrow = "->"
+    draw.text((m + 4, map_height + 3), f"{cols_label} {arrow}", fill=(0, 0, 0))
+    side = Image.new("RGB", (map_height, m), (255, 255, 255))
+    # Turned a quarter left, the text reads upwards: "->" points up, "<-" down.
+    text = f"{rows_label} {arrow}" if origin == "lower" else f"<- {rows_label}"
+    ImageDraw.Draw(side).text((4, 3), text, fill=(0, 0, 0))
+    pil.paste(side.rotate(90, expand=True), (0, 0))
     return np.asarray(pil, dtype=np.uint8)
 
 
@@ -197,7 +292,8 @@ def _legend(width: int, most: int, heat_width: int, colors: MapColors) -> npt.ND
     draw = ImageDraw.Draw(pil)
     draw.text((max(0, x0 - 40), 3), "1 pass", fill=(0, 0, 0))
     wide = f" (motion drawn {heat_width} cells wide)" if heat_width > 1 else ""
-    draw.text((x1 + 4, 3), f"{passes(most)}{wide}", fill=(0, 0, 0))
+    most_label = passes(most) if most > 1 else "(every cell passed once)"
+    draw.text((x1 + 4, 3), f"{most_label}{wide}", fill=(0, 0, 0))
     return np.asarray(pil, dtype=np.uint8)
 
 

@@ -33,6 +33,8 @@ if TYPE_CHECKING:
     import mujoco
 
 __all__ = [
+    "TRACE_COLOURS",
+    "contrasting_colour",
     "end_effector_positions",
     "pick_poses",
     "render_strip",
@@ -96,6 +98,43 @@ def end_effector_positions(
         mujoco.mj_kinematics(model, data)  # positions only
         out[i] = data.site_xpos[index] if kind == "site" else data.xpos[index]
     return out
+
+
+#: The colours a trace may take (RGBA), in order of preference on a tie.
+TRACE_COLOURS: tuple[tuple[float, float, float, float], ...] = (
+    (0.1, 0.35, 0.95, 1.0),  # blue
+    (0.95, 0.1, 0.65, 1.0),  # magenta
+    (1.0, 0.85, 0.0, 1.0),  # yellow
+    (0.0, 0.8, 0.3, 1.0),  # green
+    (0.0, 0.85, 0.95, 1.0),  # cyan
+    (0.9, 0.1, 0.1, 1.0),  # red
+    (1.0, 0.5, 0.0, 1.0),  # orange
+)
+
+
+def contrasting_colour(
+    image: npt.ArrayLike, candidates: Sequence[tuple[float, float, float, float]] = TRACE_COLOURS
+) -> tuple[float, float, float, float]:
+    """The candidate colour farthest from the colours of a picture.
+
+    For each candidate, the distance (RGB, 0-255) to the picture's pixels that are
+    nearest to it, at the 2nd percentile (so that a colour covering 2 % of the
+    picture, a floor or a link, counts and a few odd pixels do not); the largest
+    wins, the first on a tie.
+
+    Args:
+      image: (H, W, 3) uint8, e.g. the scene rendered without the trace.
+    """
+    px = np.asarray(image, dtype=np.float64).reshape(-1, 3)
+    if len(px) > 20_000:
+        px = px[:: len(px) // 20_000]
+    best, score = candidates[0], -1.0
+    for c in candidates:
+        d = np.linalg.norm(px - 255.0 * np.asarray(c[:3]), axis=1)
+        s = float(np.percentile(d, 2.0))
+        if s > score + 1e-9:
+            best, score = c, s
+    return best
 
 
 def pick_poses(q_rad: npt.ArrayLike, n_poses: int) -> npt.NDArray[np.intp]:
@@ -169,7 +208,7 @@ def render_strip(
     ghost_alpha: tuple[float, float] = (0.15, 0.5),
     ghost_tint: tuple[float, float, float] | None = None,
     trace: bool = True,
-    trace_rgba: tuple[float, float, float, float] = (0.1, 0.35, 0.95, 1.0),
+    trace_rgba: tuple[float, float, float, float] | None = None,
     trace_radius: float | None = None,
     qpos_adr: Sequence[int] | npt.ArrayLike | None = None,
     hold_qpos: npt.ArrayLike | None = None,
@@ -192,7 +231,10 @@ def render_strip(
       ghost_alpha: Alpha of the first and of the last ghost; linear between.
       ghost_tint: Blend ghosts' colours toward this RGB, or None.
       trace: Draw the end effector's trace.
-      trace_rgba, trace_radius: As for :meth:`ArmRenderer.render_overlay`.
+      trace_rgba, trace_radius: As for :meth:`ArmRenderer.render_overlay`; the
+        colour by default the one of :data:`TRACE_COLOURS` farthest from the
+        picture's own colours (:func:`contrasting_colour`: no blue trace on a blue
+        floor).
       qpos_adr, hold_qpos: As for :func:`hdplan.render.motion.full_qpos`.
 
     Returns:
@@ -213,13 +255,15 @@ def render_strip(
         backend=backend,
         frame_qpos=rows,
     ) as renderer:
+        if trace and trace_rgba is None:
+            trace_rgba = contrasting_colour(renderer.render(rows[picks[-1]]))
         image = renderer.render_overlay(
             rows[picks[-1]],
             ghosts=ghosts,
             ghost_alpha=alphas,
             ghost_tint=ghost_tint,
             trace=points,
-            trace_rgba=trace_rgba,
+            trace_rgba=TRACE_COLOURS[0] if trace_rgba is None else trace_rgba,
             trace_radius=trace_radius,
         )
     if out_path is not None:
