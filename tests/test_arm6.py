@@ -142,7 +142,7 @@ def test_cli_scenes_describes_a_file(capsys: pytest.CaptureFixture[str]) -> None
     lines = out.splitlines()
     assert "planning 2 joint(s), the others held at keyframe 'start'" in lines[0]
     pan = next(x for x in lines if x.strip().startswith("shoulder_pan"))
-    assert "[-360.0, 360.0]" in pan and "planned (axis 1)" in pan
+    assert "[-360.0, 360.0] deg" in pan and "planned (axis 1)" in pan
     assert "held" in next(x for x in lines if x.strip().startswith("wrist_2"))
     assert any(x.strip().startswith("goal") and "-37.0, 98.0" in x for x in lines)
     rc, out, _ = run_cli(capsys, "scenes")

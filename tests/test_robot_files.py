@@ -191,10 +191,10 @@ def test_an_arm_without_visual_meshes_draws_its_collision_geoms(gl: str, strippe
 def test_a_held_joint_outside_its_range_is_named(with_visuals: Path) -> None:
     target = load_target(with_visuals, joints=[LONG, "shoulder"], start="90,0", goal="60,20")
     (w,) = [w for w in target.warnings if "outside its range" in w]
-    assert w.startswith("joint 'elbow' is held at 0 deg, outside its range [-171.9, -4.011] deg")
+    assert w.startswith("joint 'elbow' is held at 0.0 deg, outside its range [-171.9, -4.0] deg")
     assert "qpos0" in w
     text = describe_scene(with_visuals, joints=[LONG, "shoulder"])
-    assert "  warning: joint 'elbow' is held at 0 deg, outside its range" in text
+    assert "  warning: joint 'elbow' is held at 0.0 deg, outside its range" in text
 
 
 def test_slide_ranges_print_in_metres_with_their_digits(with_visuals: Path) -> None:
@@ -233,9 +233,9 @@ def test_the_scenes_listing_aligns_long_names(tmp_path: Path, capsys: pytest.Cap
 
 def test_the_held_joints_line_is_true(with_visuals: Path) -> None:
     some = describe_scene(with_visuals, joints=[LONG, "shoulder"]).splitlines()[0]
-    assert some.endswith("planning 2 joint(s), the other 2 held at qpos0")
+    assert some.endswith("planning 2 joint(s), the others held at qpos0")
     every = describe_scene(with_visuals, joints=[LONG, "shoulder", "elbow"]).splitlines()[0]
-    assert "the other 1 held at qpos0" in every
+    assert every.endswith("planning 3 joint(s), the others held at qpos0")
     path = with_visuals.parent / "two.xml"
     path.write_text(
         "<mujoco><worldbody><body><joint name='a' axis='0 0 1' range='-1 1'/>"

@@ -859,15 +859,15 @@ def format_joint_value(kind: int, value: float) -> str:
     """A hinge's value in degrees, a slide's in metres, with the digits it has."""
     if kind == int(mujoco.mjtJoint.mjJNT_SLIDE):
         return f"{value:.4g} m"
-    return f"{math.degrees(value):.4g} deg"
+    return f"{math.degrees(value):.1f} deg"
 
 
 def format_joint_range(kind: int, lo: float, hi: float) -> str:
-    """``[-90, 90] deg`` or ``[0, 0.04] m``: 4 significant digits, so a small slide
-    range keeps its digits."""
+    """``[-90.0, 90.0] deg`` or ``[0, 0.04] m``: a slide's metres with 4 significant
+    digits, so a small range keeps its digits."""
     if kind == int(mujoco.mjtJoint.mjJNT_SLIDE):
         return f"[{lo:.4g}, {hi:.4g}] m"
-    return f"[{math.degrees(lo):.4g}, {math.degrees(hi):.4g}] deg"
+    return f"[{math.degrees(lo):.1f}, {math.degrees(hi):.1f}] deg"
 
 
 def _means_all(joints: Sequence[str] | int | str | None) -> bool:

@@ -44,7 +44,7 @@ def describe_scene(
     hold_label = f"keyframe {scene.hold!r}" if scene.hold is not None else "qpos0"
     held = scene.held_joints()
     others = (
-        f"the other {len(held)} held at {hold_label}"
+        f"the others held at {hold_label}"
         if held
         else f"none held (every joint is planned; the pose starts from {hold_label})"
     )
