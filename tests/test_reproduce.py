@@ -258,8 +258,11 @@ def test_pictures_and_results_page(small_run: TableRun, tmp_path) -> None:
     assert len(files) == len(LABELS) + 1
     from PIL import Image
 
+    from hdplan.render.mapimage import LABEL_MARGIN
+
     with Image.open(tmp_path / "table1_small_astar.png") as im:
-        assert im.size == (480, 480)  # 10 pixels a cell: at least 512 // 48
+        # 10 pixels a cell (at least 512 // 48), and the margins of the axis labels.
+        assert im.size == (480 + LABEL_MARGIN, 480 + LABEL_MARGIN)
     write_table(small_run, tmp_path)
     # write_results reads the known table keys: save the small table under one.
     doc = json.loads((tmp_path / "table1_small.json").read_text())

@@ -59,8 +59,8 @@ def test_a_compilation_is_announced_once(monkeypatch: pytest.MonkeyPatch) -> Non
         for listener in kernel_cache._announcers:
             numba.core.event.unregister("numba:compile", listener)
     assert said == [
-        f"compiling the planning kernels once, about {kernel_cache.FIRST_COMPILE_S} s "
-        "(numba; later runs load them from its disk cache)"
+        f"compiling the planning kernels once, about {kernel_cache.FIRST_COMPILE_S} s for "
+        "each planner (numba; later runs load them from its disk cache)"
     ]
 
 

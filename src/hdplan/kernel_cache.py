@@ -109,9 +109,10 @@ def install() -> None:
 
 # -- startup: compiling the kernels or loading them, apart from planning ---------------
 
-#: What a first run that compiles the planning kernels takes, measured on 2 cores
-#: (the default scene with HD-I, an empty numba cache: 26 s; its HD-I, BF and A*: 30 s).
-FIRST_COMPILE_S = 30
+#: What compiling one planner's kernels takes on a first run, measured on a loaded
+#: 2-core machine with an empty numba cache (python scripts/run_scene.py on a fresh
+#: clone: HD-I 26.9 s, BF and A* 17.9 s, D* Lite 16.5 s).
+FIRST_COMPILE_S = "20-30"
 
 
 class StartupClock:
@@ -152,8 +153,8 @@ class _Announcer(numba_event.Listener):
                 return
             self.said = True
         self.say(
-            f"compiling the planning kernels once, about {FIRST_COMPILE_S} s "
-            "(numba; later runs load them from its disk cache)"
+            f"compiling the planning kernels once, about {FIRST_COMPILE_S} s for each "
+            "planner (numba; later runs load them from its disk cache)"
         )
 
     def on_end(self, event: Any) -> None:

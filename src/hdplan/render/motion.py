@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 import numpy as np
 import numpy.typing as npt
 
-from hdplan.render.renderer import ArmRenderer, CameraSpec
+from hdplan.render.renderer import ArmRenderer, CameraSpec, fitted_camera
 from hdplan.render.replay import Trajectory, qpos_from_q
 from hdplan.render.video import write_video
 
@@ -161,7 +161,7 @@ def render_motion_video(
 
     A free camera (None, or a :class:`FreeCamera` without distance and look-at
     point) is fitted to the volume the arm sweeps, as the strip's is
-    (:func:`hdplan.render.strip.strip_camera`).
+    (:func:`hdplan.render.renderer.fitted_camera`).
 
     Returns:
       The path written.
@@ -170,12 +170,10 @@ def render_motion_video(
         if not isinstance(q_traj_rad, Trajectory):
             raise ValueError("fps is required when q_traj_rad is an array (or pass a Trajectory)")
         fps = q_traj_rad.fps
-    from hdplan.render.strip import strip_camera  # strip imports this module
-
     if not (np.isfinite(hold_s) and hold_s >= 0):
         raise ValueError(f"hold_s must be a number >= 0 [s], got {hold_s}")
     model, rows = full_qpos(source, q_traj_rad, qpos_adr=qpos_adr, hold_qpos=hold_qpos)
-    framed = strip_camera(model, rows, camera, width=width, height=height)
+    framed = fitted_camera(model, rows, camera, width=width, height=height)
     if hold_s > 0:
         n = max(1, round(hold_s * fps))
         rows = np.concatenate([np.repeat(rows[:1], n, axis=0), rows,

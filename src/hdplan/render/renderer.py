@@ -314,6 +314,39 @@ def fit_camera(
     )
 
 
+def fitted_camera(
+    model: mujoco.MjModel,
+    qpos_rows: npt.ArrayLike,
+    camera: CameraSpec = None,
+    *,
+    width: int,
+    height: int,
+    fill: float = 0.85,
+) -> CameraSpec:
+    """``camera`` fitted to the volume the arm sweeps through ``qpos_rows`` where it
+    leaves room: the framing of the strip and of the videos.
+
+    None, or a :class:`FreeCamera` without distance and look-at point, becomes a
+    free camera fitted to the arm along ``qpos_rows`` (:func:`fit_camera` on
+    :func:`swept_points`; its azimuth and elevation kept where given); anything else
+    is returned as it is.
+    """
+    if camera is not None and not isinstance(camera, FreeCamera):
+        return camera
+    spec = camera or FreeCamera()
+    if spec.distance is not None or spec.lookat is not None:
+        return spec
+    return fit_camera(
+        model,
+        swept_points(model, qpos_rows),
+        width=width,
+        height=height,
+        azimuth=spec.azimuth,
+        elevation=spec.elevation,
+        fill=fill,
+    )
+
+
 @functools.cache
 def gl_renderer_name() -> str:
     """The OpenGL ``GL_RENDERER`` string of the current back end ("" if unknown).

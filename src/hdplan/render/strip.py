@@ -26,7 +26,7 @@ import numpy.typing as npt
 from hdplan.errors import UnknownName
 from hdplan.render._files import save_png
 from hdplan.render.motion import full_qpos
-from hdplan.render.renderer import ArmRenderer, CameraSpec, FreeCamera, fit_camera, swept_points
+from hdplan.render.renderer import ArmRenderer, CameraSpec, fitted_camera
 from hdplan.render.replay import Trajectory
 
 if TYPE_CHECKING:
@@ -171,26 +171,9 @@ def strip_camera(
     height: int,
     fill: float = 0.85,
 ) -> CameraSpec:
-    """The camera a strip uses: ``camera`` fitted to the swept volume where it leaves room.
-
-    None, or a :class:`FreeCamera` without distance and look-at point, becomes a
-    free camera fitted to the arm along ``qpos_rows`` (its azimuth and elevation
-    kept where given); anything else is returned as it is.
-    """
-    if camera is not None and not isinstance(camera, FreeCamera):
-        return camera
-    spec = camera or FreeCamera()
-    if spec.distance is not None or spec.lookat is not None:
-        return spec
-    return fit_camera(
-        model,
-        swept_points(model, qpos_rows),
-        width=width,
-        height=height,
-        azimuth=spec.azimuth,
-        elevation=spec.elevation,
-        fill=fill,
-    )
+    """The camera a strip uses: ``camera`` fitted to the swept volume where it leaves
+    room (:func:`hdplan.render.renderer.fitted_camera`, which the videos use too)."""
+    return fitted_camera(model, qpos_rows, camera, width=width, height=height, fill=fill)
 
 
 def render_strip(
