@@ -70,15 +70,7 @@ def _resolves(page: Path, target: str) -> str | None:
     if not dest.is_relative_to(REPO):
         return f"{target} leaves the repository"
     if not dest.exists():
-        rel = dest.relative_to(REPO)
-        # The README's pictures move from renders/scene/ to renders/gallery/ on the
-        # branch that makes the gallery; until it is merged, the same name in
-        # renders/scene/ stands for it. (Drop this once renders/gallery/ exists.)
-        gallery = REPO / "renders" / "gallery"
-        if rel.parts[:2] == ("renders", "gallery") and not gallery.exists():
-            if (REPO / "renders" / "scene" / Path(*rel.parts[2:])).is_file():
-                return None
-        return f"{target}: no such file {rel}"
+        return f"{target}: no such file {dest.relative_to(REPO)}"
     if anchor and dest.suffix == ".md":
         if re.sub("-+", "-", anchor) not in _anchors(dest):
             return f"{target}: {dest.name} has no heading #{anchor}"
@@ -102,7 +94,8 @@ def test_the_link_check_sees_a_broken_link(tmp_path: Path) -> None:
 
 def test_readme_is_a_front_page() -> None:
     assert len(README.splitlines()) <= 250
-    for page in ("guide", "cli", "own-scene", "certified", "sweeps", "results", "design"):
+    for page in ("guide", "cli", "own-scene", "joints", "certified", "simulation", "sweeps",
+                 "results", "design"):  # fmt: skip
         assert f"(docs/{page}.md" in README, f"the README does not link docs/{page}.md"
 
 

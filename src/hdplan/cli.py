@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any, ClassVar, NoReturn
 
 import hdplan.render as hr
-from hdplan import maps, peers, tables, view
+from hdplan import kernel_cache, maps, peers, tables, view
 from hdplan.api import plan
 from hdplan.cluster import check_scheduler, classify_on_cluster, dask_client
 from hdplan.errors import HdplanError, InvalidOption, RenderError, UnknownName
@@ -81,6 +81,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not hasattr(args, "run"):
         parser.print_help()
         return EXIT_ERROR
+    kernel_cache.announce_compilation(_progress(args))
     try:
         _check_environment()
         return int(args.run(args))
@@ -347,6 +348,7 @@ _RENDER_DEFAULTS: dict[str, Any] = {
 _RENDER_USERS = {
     "show": ("video", "strip", "view", "simulate"), "width": ("video",), "height": ("video",),
     "fps": ("video",), "joint_speed": ("video", "strip", "view"), "camera": ("video", "strip"),
+    "duration": ("video",),
     "azimuth": ("video", "strip"), "elevation": ("video", "strip"),
     "distance": ("video", "strip"), "lookat": ("video", "strip"), "quality": ("video",),
     "gl": ("video", "strip"),
@@ -543,7 +545,12 @@ def _output_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--height", type=_int,
                    help=f"video height [px] (default {_RENDER_DEFAULTS['height']})")  # fmt: skip
     p.add_argument("--fps", type=_float, help="video frame rate [1/s] (default 30)")
-    p.add_argument("--joint-speed", type=_float, help="replay speed [deg/s] (default 90)")
+    p.add_argument("--joint-speed", type=_float,
+                   help="replay speed [deg/s] (default 90; a video's motion then lasts "
+                   "4 to 20 s, sped up or slowed down)")  # fmt: skip
+    p.add_argument("--duration", type=_float, metavar="S",
+                   help="video: the motion lasts S seconds (between a still first and "
+                   "last pose)")  # fmt: skip
     p.add_argument("--camera", help="a camera of the scene (default: free camera on the arm)")
     p.add_argument("--azimuth", type=_float, help="free camera: azimuth [deg]")
     p.add_argument("--elevation", type=_float, help="free camera: elevation [deg], < 0 looks down")
@@ -625,7 +632,7 @@ def _check_render_options(args: argparse.Namespace) -> None:
 
 
 def _check_positive(args: argparse.Namespace) -> None:
-    for name in ("width", "height", "fps", "joint_speed"):
+    for name in ("width", "height", "fps", "joint_speed", "duration"):
         v = getattr(args, name, None)
         if v is not None and not (math.isfinite(v) and v > 0):
             raise InvalidOption(f"--{name.replace('_', '-')} must be a number > 0, got {v}")
@@ -723,6 +730,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         max_expansions=args.max_expansions,
         time_limit=args.time_limit,
         refine=args.refine,
+        refine_progress=_progress(args),
         **opts,
     )
     print(target.describe())
@@ -731,6 +739,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         print(f"  {result.message}")
     elif args.refine and result.P_refined is None:
         print("  no learned path: --time-limit ran out before it was found")
+    if args.refine and result.refine_time is not None:
+        found = "" if result.P_refined is None else f"P_refined={result.P_refined:.1f} "
+        print(f"  refine: {found}time={result.refine_time:.3f}s (apart from planning)")
     if "json" in outs:
         path = outs.pop("json")
         doc = result_document(target, result, relative_to=path.parent)
@@ -745,6 +756,15 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if args.view:
         _view(args, target, result)
     return 0 if result.success else EXIT_NO_PATH
+
+
+def _progress(args: argparse.Namespace) -> Any:
+    """Progress lines of a long step, on stderr."""
+
+    def say(line: str) -> None:
+        print(f"hdplan {args.command}: {line}", file=sys.stderr, flush=True)
+
+    return say
 
 
 def _chosen_outputs(args: argparse.Namespace, stem: Path, kinds: Sequence[str]) -> dict[str, Path]:
@@ -793,6 +813,8 @@ def _render(
         camera=camera,
         quality=True if args.quality else None,
         gl=args.gl,
+        video_duration=getattr(args, "duration", None),
+        video_bounds=getattr(args, "joint_speed", None) is None,
         video=outs.get("video"),
         strip=outs.get("strip"),
         cspace=outs.get("cspace"),
@@ -848,6 +870,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         extra = _with_sim_columns(args, target, extra)
     print(target.describe())
     print(tables.format_text(results, extra=extra))
+    for line in tables.legend(results, extra=extra):
+        print(line)
     for flag, fmt in (("markdown", tables.format_markdown), ("json", tables.format_json),
                       ("csv", tables.format_csv)):  # fmt: skip
         if flag in outs:
@@ -1165,6 +1189,8 @@ def _cmd_render(args: argparse.Namespace) -> int:
     _check_outputs(args, target, outs, (Path(args.result), *target.inputs))
     for warning in saved.warnings:
         print(f"hdplan render: warning: {warning}", file=sys.stderr)
+    for note in saved.notes:
+        print(f"hdplan render: note: {note}", file=sys.stderr)
     for p in _render(args, target, saved.result, outs, camera):
         print(f"wrote {p}")
     return 0
@@ -1184,6 +1210,8 @@ def _cmd_view(args: argparse.Namespace) -> int:
     saved = load_result(args.result, scene_only="view replays an arm in a scene")
     for warning in saved.warnings:
         print(f"hdplan view: warning: {warning}", file=sys.stderr)
+    for note in saved.notes:
+        print(f"hdplan view: note: {note}", file=sys.stderr)
     playback = None
     if args.show == "simulation":
         from hdplan import simulate as sim
@@ -1387,6 +1415,10 @@ def _with_sim_columns(args: argparse.Namespace, target: Target, extra: Any) -> A
 def _cmd_scenes(args: argparse.Namespace) -> int:
     import mujoco
 
+    from hdplan.mujoco_world import route_mujoco_log
+
+    route_mujoco_log()  # MuJoCo's warnings into the cache folder, not this one
+
     if args.file is not None:
         # Local: hdplan.scene_info imports mujoco, which reads MUJOCO_GL once.
         from hdplan.scene_info import describe_scene
@@ -1400,6 +1432,7 @@ def _cmd_scenes(args: argparse.Namespace) -> int:
     if not scenes:
         print(f"no scenes under {models_dir()}")
         return EXIT_ERROR
+    width = max(len(scene_name(p)) for p in scenes)  # one column for any name length
     for i, path in enumerate(scenes):
         model = mujoco.MjModel.from_xml_path(str(path))
         keys = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_KEY, k) for k in range(model.nkey)]
@@ -1409,8 +1442,8 @@ def _cmd_scenes(args: argparse.Namespace) -> int:
             if path.is_relative_to(models_dir().parent)
             else path
         )
-        print(f"{scene_name(path):<14} {rel}{default}")
-        print(f"{'':<14} keyframes: {', '.join(k for k in keys if k) or '(none)'}")
+        print(f"{scene_name(path):<{width}}  {rel}{default}")
+        print(f"{'':<{width}}  keyframes: {', '.join(k for k in keys if k) or '(none)'}")
     return 0
 
 

@@ -27,6 +27,7 @@ from hdplan.render._files import PICTURE_SUFFIXES
 from hdplan.render.video import VIDEO_SUFFIXES
 from hdplan.result import PlanResult
 from hdplan.targets import MapTarget, SceneTarget, Target, load_target, models_dir, scene_name
+from hdplan.versions import mujoco_version
 
 if TYPE_CHECKING:
     from hdplan.render import CameraSpec
@@ -161,6 +162,7 @@ def result_document(
     """
     doc = result.to_dict()
     doc["format"] = FORMAT
+    doc["mujoco"] = mujoco_version()  # what compiled the model and checked the cells
     doc["grid"] = target.grid_info()
     source = target.source.resolve()
     folder = Path("." if relative_to is None else relative_to).resolve()
@@ -198,12 +200,15 @@ class SavedResult:
       target: The target it was planned on, rebuilt from its source file.
       warnings: What changed since it was written (the source file, its compiled
         model): the replay may then show collisions.
+      notes: What differs but changes nothing the replay shows: a result made with
+        another MuJoCo version, from the same scene file (one line).
     """
 
     path: Path
     result: PlanResult
     target: Target
     warnings: tuple[str, ...] = ()
+    notes: tuple[str, ...] = ()
 
 
 def load_result(path: str | os.PathLike[str], *, scene_only: str | None = None) -> SavedResult:
@@ -223,8 +228,8 @@ def load_result(path: str | os.PathLike[str], *, scene_only: str | None = None) 
     if scene_only is not None and doc.get("source", {}).get("kind") != "scene":
         raise InvalidOption(f"{path} was planned on a map: {scene_only}")
     target = _result_target(doc)
-    warnings = _check_result(doc, result, target)
-    return SavedResult(Path(path), result, target, tuple(warnings))
+    warnings, notes = _check_result(doc, result, target)
+    return SavedResult(Path(path), result, target, tuple(warnings), tuple(notes))
 
 
 #: The largest result file read [bytes], and the deepest nesting of its JSON.
@@ -502,7 +507,9 @@ def _result_target(doc: Mapping[str, Any]) -> Target:
     return load_target(src["path"], start=start, goal=goal)
 
 
-def _check_result(doc: Mapping[str, Any], result: PlanResult, target: Target) -> list[str]:
+def _check_result(
+    doc: Mapping[str, Any], result: PlanResult, target: Target
+) -> tuple[list[str], list[str]]:
     """Check a result read from a file against the target it names.
 
     Raises:
@@ -512,7 +519,10 @@ def _check_result(doc: Mapping[str, Any], result: PlanResult, target: Target) ->
 
     Returns:
       Warnings: the source file or its compiled model changed since the result
-      was written (the replay may then show collisions).
+      was written (the replay may then show collisions); and notes: the result was
+      made with another MuJoCo version. The compiled model's bytes (MJB) differ
+      between MuJoCo versions, so they are compared only under the same version;
+      under another one a scene file that is unchanged gets a one-line note.
     """
     shape = tuple(int(n) for n in target.world.shape)
     if tuple(result.shape) != shape:
@@ -534,18 +544,34 @@ def _check_result(doc: Mapping[str, Any], result: PlanResult, target: Target) ->
                     f"the result's {what} jumps from {a} to {b} (cells {i - 1} and {i} are "
                     "not neighbours): the file was edited or is damaged"
                 )
-    warnings = []
+    warnings: list[str] = []
+    notes: list[str] = []
     src = doc.get("source", {})
-    if isinstance(src.get("sha256"), str) and src["sha256"] != file_sha256(target.source):
+    file_changed = isinstance(src.get("sha256"), str) and src["sha256"] != file_sha256(
+        target.source
+    )
+    if file_changed:
         warnings.append(f"{target.source} changed since the result was written")
+    made_with = doc.get("mujoco")
+    now_version = mujoco_version()
+    other_version = isinstance(made_with, str) and made_with != now_version
     if isinstance(target, SceneTarget) and isinstance(src.get("model_sha256"), str):
         now = hashlib.sha256(target.scene.collision_model_bytes()).hexdigest()
-        if now != src["model_sha256"]:
+        if now != src["model_sha256"] and not other_version:
+            unnamed = (
+                "" if isinstance(made_with, str)
+                else " (the result names no MuJoCo version: another version also differs)"
+            )  # fmt: skip
             warnings.append(
                 f"the compiled model of {target.source.name} changed since the result was "
-                "written; the replay may pass through obstacles"
+                f"written; the replay may pass through obstacles{unnamed}"
             )
-    return warnings
+    if other_version and not file_changed:
+        notes.append(
+            f"made with MuJoCo {made_with}, re-rendered with {now_version}: same scene file "
+            "(compiled models are compared only under one MuJoCo version)"
+        )
+    return warnings, notes
 
 
 def render_outputs(
@@ -565,6 +591,8 @@ def render_outputs(
     quality: bool | None = None,
     gl: str | None = None,
     progress: bool | None = None,
+    video_duration: float | None = None,
+    video_bounds: bool = True,
 ) -> list[Path]:
     """Render the requested outputs of one result; return the files written.
 
@@ -583,7 +611,22 @@ def render_outputs(
       quality: Shadows, reflections, multisampling (slow on software GL); default
         off on software rendering.
       gl: OpenGL back end: "egl", "osmesa" (default: MUJOCO_GL, else EGL, else OSMesa).
+      video_duration: The video's motion lasts this long [s] (the joints' speed
+        scaled to it), between a still first and last pose of
+        :data:`VIDEO_HOLD_S` each. None: at ``joint_speed_deg``, within
+        :data:`VIDEO_BOUNDS_S` when ``video_bounds``.
+      video_bounds: Without ``video_duration``: speed the replay up or slow it down
+        so that the motion lasts between the bounds :data:`VIDEO_BOUNDS_S` (False:
+        exactly ``joint_speed_deg``, as a user who gave ``--joint-speed`` asked).
     """
+    if video_duration is not None and not (
+        isinstance(video_duration, int | float) and math.isfinite(video_duration)
+        and 0 < video_duration * fps <= MAX_FRAMES
+    ):  # fmt: skip
+        raise InvalidOption(
+            f"--duration must be a number of seconds > 0 and at most {MAX_FRAMES:,} frames "
+            f"at {fps:g} fps, got {video_duration!r}"
+        )
     check_outputs(
         target, video=video, strip=strip, cspace=cspace, picture=picture, show=show, fps=fps,
         joint_speed_deg=joint_speed_deg, width=width, height=height,
@@ -620,11 +663,23 @@ def render_outputs(
         scene = target.scene
         model, adr, hold = scene.model, scene.qpos_adr, scene.hold_qpos
         if video is not None:
+            seconds = _video_seconds(traj.duration, video_duration, video_bounds)
+            video_traj = traj
+            if traj.duration > 0 and seconds != traj.duration:
+                video_traj = hr.grid_trajectory(
+                    target.grid,
+                    list(cells),
+                    joint_speed=math.radians(joint_speed_deg) * traj.duration / seconds,
+                    fps=fps,
+                    q_start_rad=target.q_start_rad,
+                    q_goal_rad=target.q_goal_rad if result.success else None,
+                )
             written.append(
                 hr.render_motion_video(
                     model,
-                    traj,
+                    video_traj,
                     video,
+                    hold_s=VIDEO_HOLD_S,
                     fps=fps,
                     width=width,
                     height=height,
@@ -658,17 +713,58 @@ def render_outputs(
         )
         written.append(Path(cspace))
     if picture is not None:
-        save_result_picture(target.full_occupancy(progress=progress), result, picture)
+        labels, periodic = picture_axes(target)
+        save_result_picture(target.full_occupancy(progress=progress), result, picture,
+                            axis_labels=labels, periodic=periodic)  # fmt: skip
         written.append(Path(picture))
     return written
 
 
+#: A video's motion lasts between these [s] unless its joint speed or duration is given.
+VIDEO_BOUNDS_S = (4.0, 20.0)
+#: The first and the last pose of a video are shown this long, still [s].
+VIDEO_HOLD_S = 0.75
+
+
+def _video_seconds(natural: float, duration: float | None, bounds: bool) -> float:
+    """How long a video's motion lasts: ``duration``, else the natural length (at the
+    joint speed asked for), within :data:`VIDEO_BOUNDS_S` when ``bounds``."""
+    if duration is not None:
+        return float(duration)
+    if not bounds or natural <= 0:
+        return natural
+    lo, hi = VIDEO_BOUNDS_S
+    return min(max(natural, lo), hi)
+
+
+def picture_axes(target: Target) -> tuple[tuple[str, str], tuple[bool, bool]]:
+    """The axis labels of a 2-D picture and which axes are circular: a map's rows and
+    columns, or a 2-joint scene's joints with their ranges [deg]."""
+    if isinstance(target, SceneTarget):
+        grid = target.grid
+        labels = []
+        for i, name in enumerate(target.scene.joint_names[:2]):
+            lo, hi = (math.degrees(float(v)) for v in grid.ranges[i])
+            seam = ", circular" if grid.periodic[i] else ""
+            labels.append(f"{name} [{lo:.4g}, {hi:.4g}] deg{seam}")
+        periodic = (bool(grid.periodic[0]), bool(grid.periodic[1]))
+        return (labels[0], labels[1]), periodic
+    per = [bool(p) for p in getattr(target.world, "periodic", ()) or ()] + [False, False]
+    return ("row", "column"), (per[0], per[1])
+
+
 def save_result_picture(
-    occupancy: npt.NDArray[np.bool_], result: PlanResult, path: str | os.PathLike[str]
+    occupancy: npt.NDArray[np.bool_],
+    result: PlanResult,
+    path: str | os.PathLike[str],
+    *,
+    axis_labels: tuple[str, str] | None = ("row", "column"),
+    periodic: tuple[bool, bool] = (False, False),
 ) -> npt.NDArray[np.uint8]:
     """A Fig. 2-6 style picture of one result on its 2-D map: Obs, the visited cells,
     the robot's motion (sensor-based planners only, coloured by how often it passed
-    each cell) and the path; returns the image."""
+    each cell) and the path, with axis labels and circular axes' seam crossings;
+    returns the image."""
     return hr.save_map_picture(
         occupancy,
         result.path,
@@ -678,6 +774,8 @@ def save_result_picture(
         motion_heat=_sensor_based(result.planner),
         heat_width=hr.heat_width(occupancy.shape),
         scale=_picture_scale(occupancy.shape),
+        axis_labels=axis_labels,
+        periodic=periodic,
     )
 
 

@@ -24,11 +24,12 @@ import heapq
 import itertools
 import math
 import time
+from collections.abc import Callable
 
 import numpy as np
 import numpy.typing as npt
 
-from hdplan.cellstore import CellStore
+from hdplan.cellstore import FREE, CellStore
 from hdplan.grid import (
     IMPROVEMENT_TOL,
     LENGTH_TOL,
@@ -49,8 +50,17 @@ IntArray = npt.NDArray[np.int64]
 CLOCK_EVERY = 64
 
 
+#: Seconds between progress lines of a long learned-path search (the first after as long).
+PROGRESS_EVERY = 5.0
+
+
 def refine_path(
-    problem: Problem, sensor: Sensor, *, deadline: float | None = None, compiled: bool = True
+    problem: Problem,
+    sensor: Sensor,
+    *,
+    deadline: float | None = None,
+    progress: Callable[[str], None] | None = None,
+    compiled: bool = True,
 ) -> tuple[Cell, ...]:
     """The shortest path from start to goal through cells the sensor knows are Free.
 
@@ -62,6 +72,8 @@ def refine_path(
     Args:
       deadline: A ``time.perf_counter()`` time; the search gives up when it passes
         (read every :data:`CLOCK_EVERY` expansions). None: no limit.
+      progress: Called with one line every :data:`PROGRESS_EVERY` seconds while the
+        search runs (cells closed of the known Free ones); None: silent.
       compiled: Search with the compiled loop where it applies (the same path), or
         always with the Python loop (False).
 
@@ -79,7 +91,7 @@ def refine_path(
     box = None if problem.corner_cutting else _box_table(offs)
     fits = math.prod(problem.shape) < 2**62
     if compiled and fits and m <= MAX_COMPILED_DIM and all(p == 0 or p >= 3 for p in per):
-        return _compiled(sensor, problem, offs, costs, box, deadline)
+        return _compiled(sensor, problem, offs, costs, box, deadline, progress)
 
     cells = sensor.known_free_cells()
     shape = np.asarray(problem.shape, dtype=np.int64)
@@ -100,11 +112,21 @@ def refine_path(
     h0 = float(distances(cells[[s]], goal, per)[0])
     counter = itertools.count()
     heap: list[tuple[float, float, int, int]] = [(h0, h0, next(counter), int(s))]
-    pops = 0
+    pops = closed_n = 0
+    began = time.perf_counter()
+    said = began
     while heap:
         pops += 1
-        if deadline is not None and pops % CLOCK_EVERY == 0 and time.perf_counter() > deadline:
-            return ()
+        if pops % CLOCK_EVERY == 0 and (deadline is not None or progress is not None):
+            now = time.perf_counter()
+            if deadline is not None and now > deadline:
+                return ()
+            if progress is not None and now - said >= PROGRESS_EVERY:
+                said = now
+                progress(
+                    f"refining: {closed_n:,} of the {n:,} known Free cells searched, "
+                    f"{now - began:.0f} s"
+                )
         f, h, _, i = heapq.heappop(heap)
         if closed[i] or f > g[i] + h + LENGTH_TOL:
             continue  # a stale heap entry
@@ -114,6 +136,7 @@ def refine_path(
                 out.append(int(parent[out[-1]]))
             return tuple(tuple(int(x) for x in cells[k]) for k in reversed(out))
         closed[i] = True
+        closed_n += 1
         pos = index.find(cells[i] + offs)  # -1 where not known Free
         free = pos >= 0
         if box is not None:
@@ -143,6 +166,7 @@ def _compiled(
     costs: npt.NDArray[np.float64],
     box: npt.NDArray[np.bool_] | None,
     deadline: float | None,
+    progress: Callable[[str], None] | None,
 ) -> tuple[Cell, ...]:
     """:func:`refine_path`'s loop, compiled (:mod:`hdplan.planners._refine_kernel`), on
     the records of the sensor's store (a store of the known Free cells where the
@@ -170,13 +194,18 @@ def _compiled(
     heap[0] = h0, h0, 0.0, float(s)
     st = np.zeros(K.STATE, dtype=np.int64)
     st[K.HEAP], st[K.COUNTER], st[K.GOAL] = 1, 1, t
-    st[K.CLOCK_EVERY] = 0 if deadline is None else CLOCK_EVERY
+    # The clock is read where the Python loop reads it: every CLOCK_EVERY pops with a
+    # deadline; for progress lines alone, less often.
+    st[K.CLOCK_EVERY] = (
+        CLOCK_EVERY if deadline is not None else 0 if progress is None else 64 * CLOCK_EVERY
+    )
     box_t = np.zeros((0, 0), dtype=np.bool_) if box is None else box
     strides = np.cumprod((1, *problem.shape[:0:-1]), dtype=np.int64)[::-1]
     deltas = np.ascontiguousarray(offs @ strides, dtype=np.int64)
     tols = np.asarray([LENGTH_TOL, IMPROVEMENT_TOL])
     scratch = (np.empty(k, dtype=np.int64), np.empty(k, dtype=np.bool_),
                np.empty(m, dtype=np.int64), np.empty(m, dtype=np.int64))  # fmt: skip
+    began = said = time.perf_counter()
     while True:
         K.search(
             st, store.slots, store.keys, store.states, shape, periods, goal, offs, deltas,
@@ -184,9 +213,16 @@ def _compiled(
         )  # fmt: skip
         code = st[K.CODE]
         if code == K.CLOCK:
-            assert deadline is not None
-            if time.perf_counter() > deadline:
+            now = time.perf_counter()
+            if deadline is not None and now > deadline:
                 return ()
+            if progress is not None and now - said >= PROGRESS_EVERY:
+                said = now
+                free = int(np.count_nonzero(store.states[:n] == FREE))
+                progress(
+                    f"refining: {int(closed.sum()):,} of the {free:,} known Free cells "
+                    f"searched, {now - began:.0f} s"
+                )
         elif code == K.ROOM:
             grown = np.zeros((2 * len(heap), 4))
             grown[: len(heap)] = heap
@@ -242,7 +278,12 @@ def _box_table(offs: IntArray) -> npt.NDArray[np.bool_]:
 
 
 def with_refined_path(
-    result: PlanResult, problem: Problem, sensor: Sensor, *, deadline: float | None = None
+    result: PlanResult,
+    problem: Problem,
+    sensor: Sensor,
+    *,
+    deadline: float | None = None,
+    progress: Callable[[str], None] | None = None,
 ) -> PlanResult:
     """The result with ``refined_path`` and ``P_refined`` set.
 
@@ -252,7 +293,7 @@ def with_refined_path(
     """
     if not result.success:
         return result
-    path = refine_path(problem, sensor, deadline=deadline)
+    path = refine_path(problem, sensor, deadline=deadline, progress=progress)
     if not path:  # the deadline passed (after a success the selected path is known Free)
         return result
     return dataclasses.replace(result, refined_path=path, P_refined=path_length(path))

@@ -39,11 +39,22 @@ def repo_dir() -> Path:
 
 
 def models_dir() -> Path:
-    """The folder of shipped models: ``$HDPLAN_MODELS``, else the repository's ``models/``."""
+    """The folder of shipped models: ``$HDPLAN_MODELS``; else, in an installed wheel,
+    the package's own copy (``site-packages/hdplan/models/``, the data package
+    ``hdplan.models``); else the repository's ``models/`` (a clone or an editable
+    install, where ``models/`` is the one copy)."""
     env = os.environ.get("HDPLAN_MODELS")
     if env:
         return Path(env)
+    packaged = packaged_models_dir()
+    if packaged.is_dir():
+        return packaged
     return repo_dir() / "models"
+
+
+def packaged_models_dir() -> Path:
+    """Where a wheel puts the shipped models: ``models/`` beside this module."""
+    return Path(__file__).resolve().parent / "models"
 
 
 def shipped_scenes() -> list[Path]:
@@ -390,6 +401,7 @@ def _load_scene_target(
         warnings=(
             *scene.load_warnings,
             *_hold_warnings(scene, {"start": start_spec, "goal": goal_spec}),
+            *_drawn_warnings(scene),
             *([one_cell] if one_cell else []),
         ),
     )
@@ -400,8 +412,13 @@ def _hold_label(scene: Scene) -> str:
 
 
 def _hold_warnings(scene: Scene, specs: dict[str, str]) -> list[str]:
-    """A warning for each keyframe endpoint whose unplanned joints differ from the hold pose."""
-    out = []
+    """A warning for each held joint outside its range, and for each keyframe endpoint
+    whose unplanned joints differ from the hold pose."""
+    out = [
+        f"{line} in the hold pose ({_hold_label(scene)}); hold it inside (another --hold "
+        "keyframe, or fix the model's qpos0/keyframe)"
+        for line in scene.held_out_of_range()
+    ]
     for what, spec in specs.items():
         if spec not in scene.keyframe_names or spec == scene.hold:
             continue
@@ -414,6 +431,21 @@ def _hold_warnings(scene: Scene, specs: dict[str, str]) -> list[str]:
                 f"(--hold {spec})"
             )
     return out
+
+
+def _drawn_warnings(scene: Scene) -> list[str]:
+    """A warning when the pictures must draw the arm's collision geoms (no visual ones)."""
+    from hdplan.render.renderer import arm_geom_groups
+
+    groups, count, fallback = arm_geom_groups(scene.model)
+    if not fallback:
+        return []
+    listed = ", ".join(str(g) for g in groups)
+    return [
+        f"no geom of the arm is in the groups MuJoCo draws (0-2; Menagerie's visual meshes "
+        f"are group 2): videos and strips draw its {count} collision geom(s) of group(s) "
+        f"{listed} instead"
+    ]
 
 
 def _free_cell(scene: Scene, q: npt.NDArray[np.float64], spec: str, grid: JointGrid,

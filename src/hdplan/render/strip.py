@@ -26,13 +26,15 @@ import numpy.typing as npt
 from hdplan.errors import UnknownName
 from hdplan.render._files import save_png
 from hdplan.render.motion import full_qpos
-from hdplan.render.renderer import ArmRenderer, CameraSpec, FreeCamera, fit_camera, swept_points
+from hdplan.render.renderer import ArmRenderer, CameraSpec, fitted_camera
 from hdplan.render.replay import Trajectory
 
 if TYPE_CHECKING:
     import mujoco
 
 __all__ = [
+    "TRACE_COLOURS",
+    "contrasting_colour",
     "end_effector_positions",
     "pick_poses",
     "render_strip",
@@ -98,6 +100,43 @@ def end_effector_positions(
     return out
 
 
+#: The colours a trace may take (RGBA), in order of preference on a tie.
+TRACE_COLOURS: tuple[tuple[float, float, float, float], ...] = (
+    (0.1, 0.35, 0.95, 1.0),  # blue
+    (0.95, 0.1, 0.65, 1.0),  # magenta
+    (1.0, 0.85, 0.0, 1.0),  # yellow
+    (0.0, 0.8, 0.3, 1.0),  # green
+    (0.0, 0.85, 0.95, 1.0),  # cyan
+    (0.9, 0.1, 0.1, 1.0),  # red
+    (1.0, 0.5, 0.0, 1.0),  # orange
+)
+
+
+def contrasting_colour(
+    image: npt.ArrayLike, candidates: Sequence[tuple[float, float, float, float]] = TRACE_COLOURS
+) -> tuple[float, float, float, float]:
+    """The candidate colour farthest from the colours of a picture.
+
+    For each candidate, the distance (RGB, 0-255) to the picture's pixels that are
+    nearest to it, at the 2nd percentile (so that a colour covering 2 % of the
+    picture, a floor or a link, counts and a few odd pixels do not); the largest
+    wins, the first on a tie.
+
+    Args:
+      image: (H, W, 3) uint8, e.g. the scene rendered without the trace.
+    """
+    px = np.asarray(image, dtype=np.float64).reshape(-1, 3)
+    if len(px) > 20_000:
+        px = px[:: len(px) // 20_000]
+    best, score = candidates[0], -1.0
+    for c in candidates:
+        d = np.linalg.norm(px - 255.0 * np.asarray(c[:3]), axis=1)
+        s = float(np.percentile(d, 2.0))
+        if s > score + 1e-9:
+            best, score = c, s
+    return best
+
+
 def pick_poses(q_rad: npt.ArrayLike, n_poses: int) -> npt.NDArray[np.intp]:
     """Indices of ``n_poses`` samples evenly spaced by joint-space arc length.
 
@@ -132,26 +171,9 @@ def strip_camera(
     height: int,
     fill: float = 0.85,
 ) -> CameraSpec:
-    """The camera a strip uses: ``camera`` fitted to the swept volume where it leaves room.
-
-    None, or a :class:`FreeCamera` without distance and look-at point, becomes a
-    free camera fitted to the arm along ``qpos_rows`` (its azimuth and elevation
-    kept where given); anything else is returned as it is.
-    """
-    if camera is not None and not isinstance(camera, FreeCamera):
-        return camera
-    spec = camera or FreeCamera()
-    if spec.distance is not None or spec.lookat is not None:
-        return spec
-    return fit_camera(
-        model,
-        swept_points(model, qpos_rows),
-        width=width,
-        height=height,
-        azimuth=spec.azimuth,
-        elevation=spec.elevation,
-        fill=fill,
-    )
+    """The camera a strip uses: ``camera`` fitted to the swept volume where it leaves
+    room (:func:`hdplan.render.renderer.fitted_camera`, which the videos use too)."""
+    return fitted_camera(model, qpos_rows, camera, width=width, height=height, fill=fill)
 
 
 def render_strip(
@@ -169,7 +191,7 @@ def render_strip(
     ghost_alpha: tuple[float, float] = (0.15, 0.5),
     ghost_tint: tuple[float, float, float] | None = None,
     trace: bool = True,
-    trace_rgba: tuple[float, float, float, float] = (0.1, 0.35, 0.95, 1.0),
+    trace_rgba: tuple[float, float, float, float] | None = None,
     trace_radius: float | None = None,
     qpos_adr: Sequence[int] | npt.ArrayLike | None = None,
     hold_qpos: npt.ArrayLike | None = None,
@@ -192,7 +214,10 @@ def render_strip(
       ghost_alpha: Alpha of the first and of the last ghost; linear between.
       ghost_tint: Blend ghosts' colours toward this RGB, or None.
       trace: Draw the end effector's trace.
-      trace_rgba, trace_radius: As for :meth:`ArmRenderer.render_overlay`.
+      trace_rgba, trace_radius: As for :meth:`ArmRenderer.render_overlay`; the
+        colour by default the one of :data:`TRACE_COLOURS` farthest from the
+        picture's own colours (:func:`contrasting_colour`: no blue trace on a blue
+        floor).
       qpos_adr, hold_qpos: As for :func:`hdplan.render.motion.full_qpos`.
 
     Returns:
@@ -213,13 +238,15 @@ def render_strip(
         backend=backend,
         frame_qpos=rows,
     ) as renderer:
+        if trace and trace_rgba is None:
+            trace_rgba = contrasting_colour(renderer.render(rows[picks[-1]]))
         image = renderer.render_overlay(
             rows[picks[-1]],
             ghosts=ghosts,
             ghost_alpha=alphas,
             ghost_tint=ghost_tint,
             trace=points,
-            trace_rgba=trace_rgba,
+            trace_rgba=TRACE_COLOURS[0] if trace_rgba is None else trace_rgba,
             trace_radius=trace_radius,
         )
     if out_path is not None:
