@@ -17,6 +17,7 @@ from typing import Any, NoReturn
 import hdplan.render as hr
 from hdplan import maps, peers, tables, view
 from hdplan.api import plan
+from hdplan.certify import DEFAULT_LEAF_BITS, check_certify_depth
 from hdplan.cluster import classify_on_cluster, dask_client
 from hdplan.errors import HdplanError, InvalidOption, UnknownName
 from hdplan.files import write_text
@@ -27,6 +28,7 @@ from hdplan.outputs import (
     default_output_dir,
     default_output_names,
     load_result,
+    output_stem,
     render_outputs,
     result_document,
     write_json,
@@ -172,6 +174,7 @@ def _parser() -> argparse.ArgumentParser:
         "--cells", choices=("centre", "certified"), default="centre",
         help="centre: classify cell centres; certified: also whole cells, both counts shown",
     )  # fmt: skip
+    _certify_depth_arg(sample)
     sample.add_argument("--cache-dir", help="cache folder (default $HDPLAN_CACHE or ~/.cache)")
     _cluster_args(sample, default="classify here with mujoco.batch on all cores")
     sample.set_defaults(run=_cmd_sample)
@@ -291,7 +294,17 @@ def _target_args(p: argparse.ArgumentParser) -> None:
         help="scenes: a cell is Free when its centre is (centre, default) or when the "
         "whole cell is (certified: motions between Free cells are collision free)",
     )  # fmt: skip
+    _certify_depth_arg(p)
     p.add_argument("--cache-dir", help="scenes: cache of eager grids")
+
+
+def _certify_depth_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--certify-depth", type=int, metavar="K",
+        help="certified cells: split a cell that fails the certificate into its 2^m "
+        f"children, K levels down (default: the deepest with at most 2^{DEFAULT_LEAF_BITS} "
+        "pieces a cell, at least 1; 0: never)",
+    )  # fmt: skip
 
 
 def _planner_args(p: argparse.ArgumentParser, *, compare: bool = False) -> None:
@@ -443,9 +456,10 @@ def _output_args(p: argparse.ArgumentParser) -> None:
 
 def _load(args: argparse.Namespace, *, lazy: bool = True) -> Target:
     _check_positive(args)
+    _check_certify_depth(args)
     if maps.is_map_file(resolve(args.target)):
         given = [f"--{k.replace('_', '-')}"
-                 for k in ("resolution", "margin", "cache_dir", "cells", "wrap")
+                 for k in ("resolution", "margin", "cache_dir", "cells", "wrap", "certify_depth")
                  if getattr(args, k) is not None]  # fmt: skip
         if given:
             verb = "applies" if len(given) == 1 else "apply"
@@ -465,7 +479,20 @@ def _load(args: argparse.Namespace, *, lazy: bool = True) -> Target:
         cache_dir=args.cache_dir,
         cells=args.cells or "centre",
         wrap=args.wrap or (),
+        certify_depth=args.certify_depth,
     )
+
+
+def _check_certify_depth(args: argparse.Namespace) -> None:
+    depth = getattr(args, "certify_depth", None)
+    if depth is None:
+        return
+    if getattr(args, "cells", None) != "certified":
+        raise InvalidOption("--certify-depth refines certified cells: add --cells certified")
+    try:
+        check_certify_depth(depth)
+    except InvalidOption as e:
+        raise InvalidOption(f"--{e}") from None
 
 
 def _warn(args: argparse.Namespace, target: Target) -> None:
@@ -572,7 +599,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         raise InvalidOption("--show refined replays the learned path: add --refine")
     target = _load(args)
     _warn(args, target)
-    stem = default_output_dir(target.source, RENDERS) / args.planner
+    stem = default_output_dir(target.source, RENDERS) / output_stem(
+        args.planner, target.settings.get("cells", "centre")
+    )
     outs = _chosen_outputs(args, stem, ("json", "video", "strip", "cspace", "picture"))
     _check_outputs(args, target, outs, target.inputs)
     if args.view and isinstance(target, MapTarget):
@@ -748,7 +777,8 @@ def _cmd_sample(args: argparse.Namespace) -> int:
         _check_cluster_args(args)
     grids = {}
     for mode in modes:
-        world = scene.world(args.resolution, lazy=True, cache_dir=args.cache_dir, cells=mode)
+        world = scene.world(args.resolution, lazy=True, cache_dir=args.cache_dir, cells=mode,
+                            certify_depth=args.certify_depth)  # fmt: skip
         world.progress_lines = True  # progress on stderr when it is not a terminal, too
         t0 = time.perf_counter()
         if not on_cluster:

@@ -28,7 +28,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hdplan.batching import BATCH_SIZE
-from hdplan.certify import check_cells
+from hdplan.certify import RULE, check_cells, check_certify_depth
 from hdplan.errors import InvalidOption, TimeLimitReached
 from hdplan.files import atomic_output
 from hdplan.grid import Cell
@@ -87,6 +87,9 @@ class MujocoWorld:
       cells: ``"centre"`` (a cell is Obs when the arm collides at its centre) or
         ``"certified"`` (Obs unless the arm is collision free in the whole closed
         cell; see :mod:`hdplan.certify`).
+      certify_depth: Certified cells: how many times a cell that fails the
+        certificate is split into its 2^m children before it is called Obs (default
+        :func:`hdplan.certify.default_certify_depth`; 0: never).
 
     Attributes:
       scene: The scene.
@@ -96,6 +99,8 @@ class MujocoWorld:
       periodic: (m,) bool, the scene's continuous joints (circular axes).
       lazy: Whether cells are checked when asked.
       cells: The cell mode, ``"centre"`` or ``"certified"``.
+      certify_depth: The refinement depth (certified cells; 0 for centre cells).
+      extra_checks: Children of refined cells this world classified (certified cells).
       checks: Cells answered by :meth:`is_obs_many`, repeats included.
       classified: Configurations this world ran through MuJoCo (0 after a cache hit).
       cache_hit: Whether the eager grid came from the cache; None until classified.
@@ -119,6 +124,7 @@ class MujocoWorld:
         cache_dir: str | os.PathLike[str] | None = None,
         progress: bool | None = None,
         cells: str = "centre",
+        certify_depth: int | None = None,
     ) -> None:
         if not isinstance(grid, JointGrid) or grid != scene.grid(grid.resolution):
             raise InvalidOption(
@@ -129,6 +135,9 @@ class MujocoWorld:
         self.grid = grid
         self.resolution = grid.resolution
         self.cells = check_cells(cells)
+        depth = check_certify_depth(certify_depth, len(grid.shape))
+        self.certify_depth = depth if self.cells == "certified" else 0
+        self.extra_checks = 0
         if self.cells == "certified":
             scene.certifier()  # refuses, now, a model whose cells cannot be certified
         self.shape: tuple[int, ...] = grid.shape
@@ -227,7 +236,11 @@ class MujocoWorld:
         if self.cells == "centre":
             return self.scene.in_collision_many(q)
         half = self.grid.cell_size / 2
-        return self.scene.certifier().classify(q, half)[1]
+        certifier = self.scene.certifier()
+        before = certifier.extra_checks
+        obs = certifier.classify(q, half, depth=self.certify_depth)[1]
+        self.extra_checks += certifier.extra_checks - before
+        return obs
 
     # -- eager classification ----------------------------------------------------------
 
@@ -258,7 +271,7 @@ class MujocoWorld:
             return self._grid
         self.check_memory()
         key = self.cache_key()
-        mode = "" if self.cells == "centre" else f"-{self.cells}"
+        mode = "" if self.cells == "centre" else f"-{self.cells}-k{self.certify_depth}"
         path = self.cache_dir / f"{self.scene.name}-l{self.resolution}{mode}-{key[:16]}.npz"
         self.cache_path = path
         grid = _load(path, key, self.shape)
@@ -293,6 +306,7 @@ class MujocoWorld:
             f"resolution={self.resolution}",
             f"margin={s.margin!r}",
             f"cells={self.cells}",
+            *((f"rule={RULE}", f"depth={self.certify_depth}") if self.cells != "centre" else ()),
         ):
             h.update(part.encode() + b"\0")
         h.update(np.ascontiguousarray(self.grid.ranges, dtype="<f8").tobytes())

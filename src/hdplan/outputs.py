@@ -71,6 +71,13 @@ def default_output_dir(source: str | os.PathLike[str], renders: str | os.PathLik
     return Path(renders) / f"{src.stem}-{tag}"
 
 
+def output_stem(planner: str, cells: str = "centre") -> str:
+    """The file stem of a run's default outputs: the planner's name, and for certified
+    cells ``_certified`` after it (``hdi_certified.json``), so that a centre run and a
+    certified run of one scene never overwrite each other's files."""
+    return planner if cells == "centre" else f"{planner}_{cells}"
+
+
 def default_output_names(stem: str | os.PathLike[str], *, show: str = "path") -> dict[str, Path]:
     """Each output kind's default file from a stem (``renders/scene/hdi``): one name a kind.
 
@@ -375,6 +382,9 @@ def _result_target(doc: Mapping[str, Any]) -> Target:
         wrap = src.get("wrap") or []
         if not (isinstance(wrap, list) and all(isinstance(j, str) for j in wrap)):
             raise InvalidOption(f"the result's wrap must be a list of joint names, got {wrap!r}")
+        depth = src.get("certify_depth")
+        if depth is not None and (isinstance(depth, bool) or not isinstance(depth, int)):
+            raise InvalidOption(f"the result's certify_depth must be an integer, got {depth!r}")
         return load_target(
             src["path"],
             resolution=res,
@@ -385,6 +395,8 @@ def _result_target(doc: Mapping[str, Any]) -> Target:
             margin=float(margin),
             cells=cells,
             wrap=wrap,
+            # written before refinement: certified meant depth 0
+            certify_depth=(0 if depth is None else depth) if cells == "certified" else None,
         )
     start, goal = (",".join(str(v) for v in doc[k]) for k in ("start", "goal"))
     return load_target(src["path"], start=start, goal=goal)

@@ -57,7 +57,7 @@ import numpy.typing as npt
 
 from hdplan import units
 from hdplan.batching import BATCH_SIZE, BATCH_THRESHOLD, MIN_BATCH, usable_cpus
-from hdplan.certify import Certifier
+from hdplan.certify import Certifier, exclude_hint
 from hdplan.errors import InvalidOption, InvalidProblem, SceneError, UnknownName
 from hdplan.grid import Cell
 from hdplan.jointgrid import RANGE_TOL, JointGrid, check_resolution, wrap_periodic
@@ -651,7 +651,7 @@ class Scene:
         d = self._data
         pairs = []
         for g1, g2 in d.contact.geom[: d.ncon]:
-            pair = (self._geom_name(int(g1)), self._geom_name(int(g2)))
+            pair = (self.geom_name(int(g1)), self.geom_name(int(g2)))
             if pair not in pairs:
                 pairs.append(pair)
         return pairs
@@ -670,11 +670,61 @@ class Scene:
         if pairs:
             listing = ", ".join(f"{a} with {b}" for a, b in pairs)
             deg = ", ".join(f"{v:.2f}" for v in np.rad2deg(q))
+            always = self._always_colliding(q)
+            fix = (
+                " ".join(
+                    f"{self.body_name(a)} and {self.body_name(b)} collide at every "
+                    f"configuration tried (bodies that touch where they are joined, "
+                    f"MuJoCo's parent filter does not apply: {_filter_note(self, a, b)}); "
+                    f"add {exclude_hint(self.body_name(a), self.body_name(b))} to the MJCF."
+                    for a, b in always
+                )
+                + " "
+                if always
+                else ""
+            )
             raise InvalidProblem(
                 f"{what} ({deg} deg) is in collision in {self._where}: {listing}. "
+                + fix
                 + (hint or "Choose a collision-free configuration or move the obstacle")
                 + (f" (margin {self.margin} m)" if self.margin else "")
             )
+
+    def _always_colliding(self, q: RealArray) -> list[tuple[int, int]]:
+        """The geom pairs in contact at q that are in contact at every configuration
+        tried (:meth:`touching_everywhere`), one per body pair."""
+        self._collides(q)
+        d = self._data
+        seen: set[tuple[int, int]] = set()
+        out = []
+        for g1, g2 in d.contact.geom[: d.ncon].tolist():
+            bodies = (int(self.model.geom_bodyid[g1]), int(self.model.geom_bodyid[g2]))
+            if bodies in seen:
+                continue
+            seen.add(bodies)
+            if self.touching_everywhere(int(g1), int(g2)):
+                out.append((int(g1), int(g2)))
+        self._collides(q)
+        return out
+
+    def touching_everywhere(self, geom1: int, geom2: int, *, samples: int = 32) -> bool:
+        """Whether two geoms are within the margin (touching) at every configuration
+        tried: the hold pose and ``samples`` seeded ones over the planning joints'
+        ranges. Such a pair (a link and the body it is mounted on) is never collision
+        free and can never be certified apart: it wants an ``<exclude>``."""
+        m = self._check_model
+        d = mujoco.MjData(m)
+        d.qpos[:] = self.hold_qpos
+        rng = np.random.default_rng(0)
+        lo, hi = self.ranges[:, 0], self.ranges[:, 1]
+        rows = [self.hold_qpos[self._qadr], *rng.uniform(lo, hi, size=(samples, len(lo)))]
+        reach = self.margin + 1e-6
+        for q in rows:
+            d.qpos[self._qadr] = q
+            mujoco.mj_kinematics(m, d)
+            if mujoco.mj_geomDistance(m, d, geom1, geom2, reach + 1.0, None) > reach:
+                return False
+        return True
 
     def _collides(self, q: RealArray) -> bool:
         m, d = self._check_model, self._data
@@ -708,12 +758,17 @@ class Scene:
         assert self._batch_qpos is not None and self._batch_ncon is not None
         return self._batch, self._batch_qpos, self._batch_ncon
 
-    def _geom_name(self, g: int) -> str:
+    def geom_name(self, g: int) -> str:
+        """A geom's name; an unnamed one as ``<body>/geom<id>``."""
         name = self.model.geom(g).name
         if name:
             return str(name)
-        body = self.model.body(int(self.model.geom_bodyid[g])).name or "world"
-        return f"{body}/geom{g}"
+        return f"{self.body_name(g)}/geom{g}"
+
+    def body_name(self, g: int) -> str:
+        """The name of geom g's body (``world``, or ``body<id>`` when unnamed)."""
+        b = int(self.model.geom_bodyid[g])
+        return str(self.model.body(b).name) or ("world" if b == 0 else f"body{b}")
 
     def _as_config(self, q_rad: npt.ArrayLike) -> RealArray:
         try:
@@ -782,6 +837,7 @@ class Scene:
         cache_dir: str | os.PathLike[str] | None = None,
         progress: bool | None = None,
         cells: str = "centre",
+        certify_depth: int | None = None,
     ) -> MujocoWorld:
         """The digital map of this scene at a resolution, as a :class:`hdplan.World`.
 
@@ -797,14 +853,18 @@ class Scene:
             at every configuration in the closed cell, so that the straight motion
             between the centres of two neighbouring Free cells is collision free
             (a sound bound, checked at the centre; see :mod:`hdplan.certify`).
+          certify_depth: Certified cells: a cell that fails the certificate is split
+            into its 2^m children, recursively, this many levels down; Free iff every
+            leaf certifies (default :func:`hdplan.certify.default_certify_depth`).
 
         Raises:
-          InvalidOption: cells is neither mode.
+          InvalidOption: cells is neither mode, or the depth is not an int >= 0.
         """
         grid = self.grid(resolution)
         return MujocoWorld(
-            self, grid, lazy=lazy, cache_dir=cache_dir, progress=progress, cells=cells
-        )
+            self, grid, lazy=lazy, cache_dir=cache_dir, progress=progress, cells=cells,
+            certify_depth=certify_depth,
+        )  # fmt: skip
 
     def __repr__(self) -> str:
         deg = ", ".join(
@@ -825,6 +885,20 @@ _QPOS_WIDTH = {
     int(mujoco.mjtJoint.mjJNT_SLIDE): 1,
     int(mujoco.mjtJoint.mjJNT_HINGE): 1,
 }
+
+
+def _filter_note(scene: Scene, g1: int, g2: int) -> str:
+    """Why MuJoCo's parent-child filter lets two geoms' bodies collide."""
+    m = scene.model
+    b1, b2 = int(m.geom_bodyid[g1]), int(m.geom_bodyid[g2])
+    w1, w2 = int(m.body_weldid[b1]), int(m.body_weldid[b2])
+    if 0 in (w1, w2):
+        welded = scene.model.body(b1 if w1 == 0 else b2).name or "world"
+        return (
+            f"{welded!r} is welded to the world, and the filter exempts the world, so its "
+            "children collide with it"
+        )
+    return "the filter compares weld parents, and these bodies are not weld parent and child"
 
 
 def _means_all(joints: Sequence[str] | int | str | None) -> bool:

@@ -269,6 +269,7 @@ def load_target(
     progress: bool | None = None,
     cells: str = "centre",
     wrap: Sequence[str] = (),
+    certify_depth: int | None = None,
 ) -> Target:
     """Load a scene or map and its start and goal.
 
@@ -291,6 +292,8 @@ def load_target(
       cells: Scenes: ``"centre"`` or ``"certified"`` cells (:meth:`hdplan.Scene.world`);
         with certified cells the start's and goal's cells must be certified Free.
       wrap: Scenes: planning joints of range exactly 2 pi to treat as continuous.
+      certify_depth: Scenes, certified cells: the refinement depth (default
+        :func:`hdplan.certify.default_certify_depth`; :meth:`hdplan.Scene.world`).
     """
     path = resolve(spec)
     if maps.is_map_file(path):
@@ -314,6 +317,7 @@ def load_target(
         progress,
         cells,
         wrap,
+        certify_depth,
     )
 
 
@@ -330,14 +334,17 @@ def _load_scene_target(
     progress: bool | None,
     cells: str = "centre",
     wrap: Sequence[str] = (),
+    certify_depth: int | None = None,
 ) -> SceneTarget:
     # Imported here, not at the top: they import mujoco, which fixes its OpenGL back
     # end (MUJOCO_GL) on import; map targets and the CLI choose it first.
-    from hdplan.certify import check_cells
+    from hdplan.certify import check_cells, check_certify_depth
     from hdplan.mujoco_world import MujocoWorld
     from hdplan.scene import Scene
 
     cells = check_cells(cells)
+    if certify_depth is not None:
+        check_certify_depth(certify_depth)  # before the scene is loaded
 
     chosen = joints if isinstance(joints, str) or not joints else list(joints)
     scene = Scene.from_file(path, joints=chosen, hold=hold, margin=margin, wrap=list(wrap))
@@ -348,18 +355,15 @@ def _load_scene_target(
     q_goal = units.parse_config(scene, goal_spec, what="goal")
     s = _free_cell(scene, q_start, start_spec, grid, "start")
     g = _free_cell(scene, q_goal, goal_spec, grid, "goal")
-    world = MujocoWorld(scene, grid, lazy=lazy, cache_dir=cache_dir, progress=progress, cells=cells)
+    depth = check_certify_depth(certify_depth, scene.ndim)
+    world = MujocoWorld(scene, grid, lazy=lazy, cache_dir=cache_dir, progress=progress,
+                        cells=cells, certify_depth=depth)  # fmt: skip
     if cells == "certified":
         half = grid.cell_size / 2
-        _, obs = scene.certifier().classify(grid.centres([s, g]), half)
-        for what, cell, bad in (("start", s, obs[0]), ("goal", g, obs[1])):
+        _, obs = scene.certifier().classify(grid.centres([s, g]), half, depth=depth)
+        for what, cell, q, bad in (("start", s, q_start, obs[0]), ("goal", g, q_goal, obs[1])):
             if bad:
-                raise InvalidProblem(
-                    f"the {what}'s cell {cell} at resolution {resolution} is not "
-                    "certified Free: the arm comes too close to an obstacle somewhere in "
-                    "the cell; choose a finer resolution, a configuration further from "
-                    "obstacles, or centre cells"
-                )
+                raise InvalidProblem(not_certified(scene, grid, what, cell, q, depth))
     return SceneTarget(
         name=scene_name(path),
         source=path.resolve(),
@@ -379,9 +383,60 @@ def _load_scene_target(
             "margin": margin,
             "cells": cells,
             "wrap": list(wrap),
+            **({"certify_depth": depth} if cells == "certified" else {}),
         },
         warnings=tuple(_hold_warnings(scene, {"start": start_spec, "goal": goal_spec})),
     )
+
+
+def not_certified(
+    scene: Scene, grid: JointGrid, what: str, cell: Cell, q: npt.NDArray[np.float64], depth: int
+) -> str:
+    """Why a start or goal cell is not certified Free, and what would certify it.
+
+    Names the geom pairs that block it at the cell's centre (the distance the
+    certificate needs against the distance they have), the least refinement depth
+    and the least finer resolution at which the configuration's cell certifies (as
+    far as they are tried), and the ``<exclude>`` for a pair that touches everywhere.
+    """
+    from hdplan.certify import exclude_hint
+    from hdplan.jointgrid import MAX_RESOLUTION
+
+    certifier = scene.certifier()
+    half = grid.cell_size / 2
+    centre = grid.centre(cell)
+    blocking = certifier.blocking(centre, half)[:3]
+    res = grid.resolution
+    parts = [f"the {what}'s cell {cell} at resolution {res} is not certified Free "
+             f"(refinement depth {depth})"]  # fmt: skip
+    if blocking:
+        parts.append(
+            "; at its centre "
+            + "; ".join(
+                f"{b.describe()} (moved apart by {', '.join(b.joints) or 'no planned joint'})"
+                for b in blocking
+            )
+        )
+    hints = []
+    deeper = certifier.depth_needed(centre, half)
+    if deeper is not None and deeper > depth:
+        hints.append(f"it certifies at --certify-depth {deeper} (certify_depth={deeper})")
+    for finer in range(res + 1, min(res + 3, MAX_RESOLUTION) + 1):
+        fine = scene.grid(finer)
+        c = fine.centre(fine.cell(q))
+        if not certifier.classify(c[None], fine.cell_size / 2, depth=depth)[1][0]:
+            hints.append(f"it certifies at resolution {finer} (-l {finer})")
+            break
+    for b in blocking:
+        if b.ids[0] >= 0 and b.ids[1] >= 0 and scene.touching_everywhere(*b.ids):
+            hints.append(
+                f"{b.body1} and {b.body2} touch at every configuration tried: add "
+                f"{exclude_hint(b.body1, b.body2)} to the MJCF"
+            )
+    hints.append(
+        "or choose a configuration further from obstacles, or centre cells (--cells centre)"
+    )
+    return "".join(parts) + ". " + "; ".join(hints)
 
 
 def _hold_label(scene: Scene) -> str:
