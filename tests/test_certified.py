@@ -9,6 +9,7 @@ The full check (>= 10^6 configurations, l = 5..8) is scripts/check_certified.py.
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import mujoco
@@ -183,9 +184,14 @@ def test_loop_equals_batch_and_centre_is_unchanged(folding: Scene) -> None:
         small = [s.certifier().classify(q[i : i + 50], half) for i in range(0, 800, 50)]
         np.testing.assert_array_equal(np.concatenate([c for _, c in small]), cert)
         assert 50 <= BATCH_THRESHOLD
-        # the world in each mode
-        w = s.world(resolution, cells="certified")
+        # the world in each mode (refinement off: the certificate alone)
+        w = s.world(resolution, cells="certified", certify_depth=0)
         np.testing.assert_array_equal(w.is_obs_many(cells), cert)
+        # refined: only ever fewer Obs, and the same in chunks of the loop's size
+        refined = s.certifier().classify(q, half, depth=2)[1]
+        assert (refined <= cert).all() and (refined >= centre).all()
+        small = [s.certifier().classify(q[i : i + 8], half, depth=2)[1] for i in range(0, 800, 8)]
+        np.testing.assert_array_equal(np.concatenate(small), refined)
         np.testing.assert_array_equal(s.world(resolution).is_obs_many(cells), centre)
 
 
@@ -226,9 +232,17 @@ def test_cell_mode_is_checked(tmp_path: Path) -> None:
 
 
 def test_start_cell_must_be_certified() -> None:
-    # the default goal sits in a shelf compartment: certified only at 2^7 cells
-    with pytest.raises(InvalidProblem, match=r"goal's cell .* not certified Free"):
-        load_target(MODELS / "hd_arm" / "scene.xml", resolution=6, cells="certified")
+    # the default goal sits in a shelf compartment: without refinement certified only at
+    # 2^7 cells; the refusal names the blocking pair and what certifies it
+    with pytest.raises(InvalidProblem, match=r"goal's cell .* not certified Free") as e:
+        load_target(MODELS / "hd_arm" / "scene.xml", resolution=6, cells="certified",
+                    certify_depth=0)  # fmt: skip
+    text = str(e.value)
+    assert re.search(r"\w+ with \w+ needs \d+\.\d mm, has \d+\.\d mm \(moved apart by ", text)
+    assert "--certify-depth 1" in text and "resolution 7 (-l 7)" in text
+    # and it does certify there, both ways
+    load_target(MODELS / "hd_arm" / "scene.xml", resolution=6, cells="certified", certify_depth=1)
+    load_target(MODELS / "hd_arm" / "scene.xml", resolution=7, cells="certified", certify_depth=0)
 
 
 def test_cli_plan_records_mode_and_sample_shows_both(

@@ -17,6 +17,7 @@ from typing import Any, NoReturn
 import hdplan.render as hr
 from hdplan import maps, peers, tables, view
 from hdplan.api import plan
+from hdplan.between import between_warning, check_between
 from hdplan.certify import DEFAULT_LEAF_BITS, check_certify_depth
 from hdplan.cluster import classify_on_cluster, dask_client
 from hdplan.errors import HdplanError, InvalidOption, UnknownName
@@ -624,9 +625,15 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         print(f"  {result.message}")
     elif args.refine and result.P_refined is None:
         print("  no learned path: --time-limit ran out before it was found")
+    between = None
+    if isinstance(target, SceneTarget):
+        between = check_between(target, result)
+        if between.colliding:
+            print(f"hdplan plan: warning: {between_warning(target, between)}", file=sys.stderr)
     if "json" in outs:
         path = outs.pop("json")
-        write_json(path, result_document(target, result, relative_to=path.parent))
+        doc = result_document(target, result, relative_to=path.parent, between=between)
+        write_json(path, doc)
         print(f"wrote {path}")
     for p in _render(args, target, result, outs, camera):
         print(f"wrote {p}")

@@ -19,6 +19,7 @@ import numpy as np
 import numpy.typing as npt
 
 import hdplan.render as hr
+from hdplan.between import BetweenCells, check_between
 from hdplan.errors import InvalidOption
 from hdplan.files import write_text
 from hdplan.grid import in_grid
@@ -153,7 +154,11 @@ def file_sha256(path: str | os.PathLike[str]) -> str:
 
 
 def result_document(
-    target: Target, result: PlanResult, *, relative_to: str | os.PathLike[str] | None = None
+    target: Target,
+    result: PlanResult,
+    *,
+    relative_to: str | os.PathLike[str] | None = None,
+    between: BetweenCells | None = None,
 ) -> dict[str, Any]:
     """The result's ``to_dict()`` plus the grid, the source and the path in joint values.
 
@@ -166,6 +171,8 @@ def result_document(
       relative_to: The folder the document will be written to: the source file's
         path is stored relative to it, so that a folder of results and models can
         move (:func:`load_result` resolves it back).
+      between: Scenes: what :func:`hdplan.between.check_between` found on the
+        result's motions (``between_cells``); None: checked now.
     """
     doc = result.to_dict()
     doc["format"] = FORMAT
@@ -189,6 +196,8 @@ def result_document(
     if isinstance(target, SceneTarget):
         doc["q_start_rad"] = target.q_start_rad.tolist()
         doc["q_goal_rad"] = target.q_goal_rad.tolist()
+        found = check_between(target, result) if between is None else between
+        doc["between_cells"] = found.to_dict()
     return doc
 
 

@@ -656,6 +656,22 @@ class Scene:
                 pairs.append(pair)
         return pairs
 
+    def contacts(self, q_rad: npt.ArrayLike) -> list[tuple[str, str, float]]:
+        """Every contact at a configuration: (geom1, geom2, distance [m]), distance < 0
+        when they penetrate (< margin counts as a collision).
+
+        Args:
+          q_rad: (m,) float [rad].
+        """
+        q = self._as_config(q_rad)
+        self._collides(q)
+        d = self._data
+        return [
+            (self.geom_name(int(g1)), self.geom_name(int(g2)), float(dist))
+            for (g1, g2), dist in zip(d.contact.geom[: d.ncon], d.contact.dist[: d.ncon],
+                                      strict=True)
+        ]  # fmt: skip
+
     def check_free(
         self, q_rad: npt.ArrayLike, *, what: str = "start", hint: str | None = None
     ) -> None:
