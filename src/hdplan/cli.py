@@ -493,7 +493,7 @@ def _check_certify_depth(args: argparse.Namespace) -> None:
     try:
         check_certify_depth(depth)
     except InvalidOption as e:
-        raise InvalidOption(f"--{e}") from None
+        raise InvalidOption(f"--certify-depth: {e}") from None
 
 
 def _warn(args: argparse.Namespace, target: Target) -> None:

@@ -712,14 +712,16 @@ class Scene:
         self._collides(q)
         d = self._data
         seen: set[tuple[int, int]] = set()
-        out = []
+        out: list[tuple[int, int]] = []
         for g1, g2 in d.contact.geom[: d.ncon].tolist():
             bodies = (int(self.model.geom_bodyid[g1]), int(self.model.geom_bodyid[g2]))
             if bodies in seen:
                 continue
             seen.add(bodies)
             if self.touching_everywhere(int(g1), int(g2)):
-                out.append((int(g1), int(g2)))
+                # the body nearer the root first (the one the other is mounted on)
+                a, b = sorted((int(g1), int(g2)), key=lambda g: int(self.model.geom_bodyid[g]))
+                out.append((a, b))
         self._collides(q)
         return out
 

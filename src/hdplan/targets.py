@@ -418,7 +418,17 @@ def not_certified(
             )
         )
     hints = []
-    deeper = certifier.depth_needed(centre, half)
+    rng = np.random.default_rng(0)
+    inside = centre + rng.uniform(-1.0, 1.0, size=(2000, len(half))) * half
+    collides = np.flatnonzero(scene.in_collision_many(inside))
+    if collides.size:
+        pairs = scene.colliding_geoms(inside[collides[0]])
+        hints.append(
+            "the cell is not collision free (sampled inside it: "
+            + ", ".join(f"{a} with {b}" for a, b in pairs[:2])
+            + "), so no depth certifies it"
+        )
+    deeper = None if collides.size else certifier.depth_needed(centre, half)
     if deeper is not None and deeper > depth:
         hints.append(f"it certifies at --certify-depth {deeper} (certify_depth={deeper})")
     for finer in range(res + 1, min(res + 3, MAX_RESOLUTION) + 1):
@@ -436,7 +446,8 @@ def not_certified(
     hints.append(
         "or choose a configuration further from obstacles, or centre cells (--cells centre)"
     )
-    return "".join(parts) + ". " + "; ".join(hints)
+    text = "; ".join(hints)
+    return "".join(parts) + ". " + text[:1].upper() + text[1:]
 
 
 def _hold_label(scene: Scene) -> str:
