@@ -262,3 +262,48 @@ def test_centre_path_through_the_plate_is_reported(
     a, b = np.array(waypoints[k]), np.array(waypoints[k + 1])
     t = np.linspace(0, 1, 257)[:, None]
     assert fresh_contacts(PLATE, doc["source"]["joints"], a * (1 - t) + b * t).any()
+
+
+def test_render_and_view_mark_the_colliding_frames() -> None:
+    import math
+
+    from hdplan import view
+    from hdplan.between import colliding_segments, marked_frames
+    from hdplan.render import grid_trajectory
+    from hdplan.render.motion import MARK_RGB, full_qpos, render_frames
+
+    marks = {}
+    for cells in ("centre", "certified"):
+        target = load_target(PLATE, resolution=5, cells=cells)
+        result = plan(target.world, target.start, target.goal, planner="hdi")
+        traj = grid_trajectory(target.grid, list(result.path), joint_speed=math.radians(90),
+                               fps=30.0, q_start_rad=target.q_start_rad,
+                               q_goal_rad=target.q_goal_rad)  # fmt: skip
+        scene = target.scene
+        marked = marked_frames(scene, traj.times, traj.waypoints_rad, traj.waypoint_times)
+        playback = view.playback_from_result(target, result)
+        keys = view.viewer_model(target, playback).nkey
+        marks[cells] = (marked, keys)
+        if cells == "centre":
+            assert marked.any() and not marked.all()
+            # the marked frames lie on the replay's colliding segments, and the reference
+            # finds a collision on each of those segments
+            hit = colliding_segments(scene, traj.waypoints_rad)
+            on = np.zeros(len(traj.times), dtype=bool)
+            for i in np.flatnonzero(hit):
+                a, b = traj.waypoints_rad[i], traj.waypoints_rad[i + 1]
+                t = np.linspace(0, 1, 257)[:, None]
+                assert fresh_contacts(PLATE, scene.joint_names, a * (1 - t) + b * t).any()
+                lo, hi = traj.waypoint_times[i], traj.waypoint_times[i + 1]
+                on |= (traj.times >= lo) & (traj.times <= hi)
+            assert on[marked].all()
+            # rendered: a red border on the marked frames only
+            _, rows = full_qpos(scene.model, traj, qpos_adr=scene.qpos_adr,
+                                hold_qpos=scene.hold_qpos)  # fmt: skip
+            pick = np.concatenate([np.flatnonzero(marked)[:2], np.flatnonzero(~marked)[:2]])
+            frames = list(render_frames(scene.model, rows[pick], width=96, height=72,
+                                        marked=marked[pick]))  # fmt: skip
+            for frame, flag in zip(frames, marked[pick], strict=True):
+                assert (tuple(frame[0, 0]) == MARK_RGB) == bool(flag)
+    assert not marks["certified"][0].any()
+    assert marks["centre"][1] > marks["certified"][1] == 2  # collides_1.. keyframes

@@ -241,3 +241,40 @@ def between_warning(target: SceneTarget, found: BetweenCells) -> str:
             f"{target.resolution} at any depth tried)"
         )
     return f"{found.describe()}; {fix}"
+
+
+def colliding_segments(
+    scene: Scene, waypoints_rad: npt.ArrayLike, *, spacing_m: float = DEFAULT_SPACING_M
+) -> npt.NDArray[np.bool_]:
+    """Which straight segments between consecutive waypoints collide, (k - 1,) bool,
+    sampled as :func:`check_between` samples them (what renders and the viewer mark).
+
+    Args:
+      waypoints_rad: (k, m) float [rad].
+    """
+    w = np.asarray(waypoints_rad, dtype=np.float64)
+    if len(w) < 2:
+        return np.zeros(0, dtype=bool)
+    hit, _, _, _ = _sample_segments(scene, list(itertools.pairwise(w)), spacing_m)
+    return hit
+
+
+def marked_frames(
+    scene: Scene, times: npt.ArrayLike, waypoints_rad: npt.ArrayLike, waypoint_times: npt.ArrayLike
+) -> npt.NDArray[np.bool_]:
+    """(T,) bool: the frames of a replay that lie on a colliding segment.
+
+    Args:
+      times: (T,) the frames' times [s]; waypoints_rad: (k, m) [rad] reached at
+        waypoint_times (k,) [s].
+    """
+    t = np.asarray(times, dtype=np.float64)
+    wt = np.asarray(waypoint_times, dtype=np.float64)
+    hit = colliding_segments(scene, waypoints_rad)
+    if not hit.any():
+        return np.zeros(len(t), dtype=bool)
+    seg = np.clip(np.searchsorted(wt, t, side="right") - 1, 0, len(hit) - 1)
+    on = hit[seg]
+    # a frame exactly on a waypoint also belongs to the segment that ends there
+    end = np.clip(np.searchsorted(wt, t, side="left") - 1, 0, len(hit) - 1)
+    return np.asarray(on | (hit[end] & np.isin(t, wt)), dtype=bool)

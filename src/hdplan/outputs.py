@@ -19,12 +19,13 @@ import numpy as np
 import numpy.typing as npt
 
 import hdplan.render as hr
-from hdplan.between import BetweenCells, check_between
+from hdplan.between import BetweenCells, check_between, marked_frames
 from hdplan.errors import InvalidOption
 from hdplan.files import write_text
 from hdplan.grid import in_grid
 from hdplan.planners import PLANNERS
-from hdplan.render._files import PICTURE_SUFFIXES
+from hdplan.render._files import PICTURE_SUFFIXES, save_image
+from hdplan.render.motion import mark_frame
 from hdplan.render.video import VIDEO_SUFFIXES
 from hdplan.result import PlanResult
 from hdplan.targets import MapTarget, SceneTarget, Target, load_target, models_dir, scene_name
@@ -528,6 +529,8 @@ def render_outputs(
         # The renderer takes arrays: the model, the hold pose and the joints' addresses.
         scene = target.scene
         model, adr, hold = scene.model, scene.qpos_adr, scene.hold_qpos
+        # Frames on a segment that collides between cells are marked (never shown silently).
+        marked = marked_frames(scene, traj.times, traj.waypoints_rad, traj.waypoint_times)
         if video is not None:
             written.append(
                 hr.render_motion_video(
@@ -543,12 +546,14 @@ def render_outputs(
                     progress=progress,
                     qpos_adr=adr,
                     hold_qpos=hold,
+                    marked=marked,
                 )
             )
         if strip is not None:
-            hr.render_strip(
-                model, traj, strip, camera=camera, backend=gl, qpos_adr=adr, hold_qpos=hold
+            image = hr.render_strip(
+                model, traj, None, camera=camera, backend=gl, qpos_adr=adr, hold_qpos=hold
             )
+            save_image(mark_frame(image, tint=0.0) if marked.any() else image, strip)
             written.append(Path(strip))
     if cspace is not None:
         assert isinstance(target, SceneTarget)  # check_outputs refused maps

@@ -116,7 +116,10 @@ def viewer_model(
     with its keyframes replaced by ``start`` (time 0) and ``goal`` (the time the
     replay reaches it; ``end`` when the planner did not reach the goal), so the
     viewer's Reset button shows either pose, and ``qpos0`` is the start pose, so
-    a plain reset shows the start too.
+    a plain reset shows the start too. Segments of the replay that collide between
+    cells (:func:`colliding_marks`) are marked by keyframes ``collides_1``,
+    ``collides_2``, ... (the first :data:`MAX_MARKS`): the viewer's keyframe list
+    names them and Reset shows the pose where each begins.
     """
     import mujoco
 
@@ -129,6 +132,8 @@ def viewer_model(
         time=playback.duration,
         qpos=playback.qpos[-1].tolist(),
     )
+    for k, (t, q) in enumerate(colliding_marks(target, playback)[:MAX_MARKS], start=1):
+        spec.add_key(name=f"collides_{k}", time=t, qpos=q.tolist())
     model = spec.compile()
     if model.nq != playback.qpos.shape[1]:
         raise ViewerError(
@@ -137,6 +142,22 @@ def viewer_model(
         )
     model.qpos0[:] = playback.qpos[0]
     return model
+
+
+#: Colliding segments marked by a keyframe in the viewer, at most.
+MAX_MARKS = 10
+
+
+def colliding_marks(target: Target, playback: Playback) -> list[tuple[float, FloatArray]]:
+    """(time [s], qpos) where each colliding segment of the replay begins (checked as
+    :func:`hdplan.between.colliding_segments` checks them); empty for a clean replay."""
+    from hdplan.between import colliding_segments
+
+    if not isinstance(target, SceneTarget):
+        return []
+    scene = target.scene
+    hit = colliding_segments(scene, playback.qpos[:, scene.qpos_adr])
+    return [(float(playback.times[i]), np.asarray(playback.qpos[i])) for i in np.flatnonzero(hit)]
 
 
 def check_address(host: str, port: int) -> str:

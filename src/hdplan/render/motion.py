@@ -98,6 +98,7 @@ def render_frames(
     camera: CameraSpec = None,
     quality: bool | None = None,
     backend: str | None = None,
+    marked: npt.ArrayLike | None = None,
 ) -> Iterator[Frame]:
     """Render each row of ``qpos_rows``; a generator owning one :class:`ArmRenderer`.
 
@@ -105,6 +106,7 @@ def render_frames(
       model: The model.
       qpos_rows: (T, nq) float, full configurations.
       width, height, camera, quality, backend: As for :class:`ArmRenderer`.
+      marked: (T,) bool, frames to mark as colliding (:func:`mark_frame`), or None.
 
     The default camera frames every row (:func:`default_camera`), so the view
     stays fixed and nothing leaves it.
@@ -124,8 +126,30 @@ def render_frames(
         backend=backend,
         frame_qpos=rows,
     ) as renderer:
-        for row in rows:
-            yield renderer.render(row)
+        flags = np.zeros(len(rows), dtype=bool) if marked is None else np.asarray(marked, bool)
+        for row, flag in zip(rows, flags, strict=True):
+            frame = renderer.render(row)
+            yield mark_frame(frame) if flag else frame
+
+
+#: The colour colliding frames are tinted toward, and their border's (RGB).
+MARK_RGB = (230, 30, 30)
+
+
+def mark_frame(frame: Frame, *, tint: float = 0.3, border: int | None = None) -> Frame:
+    """A frame marked as colliding: tinted toward red, with a red border.
+
+    Args:
+      frame: (H, W, 3) uint8.
+      tint: How far every pixel moves toward :data:`MARK_RGB`, in [0, 1].
+      border: Border width [px]; default 1/60 of the smaller side, at least 2.
+    """
+    out = np.asarray(frame, dtype=np.float64)
+    red = np.asarray(MARK_RGB, dtype=np.float64)
+    out = out * (1.0 - tint) + red * tint
+    b = max(2, min(out.shape[:2]) // 60) if border is None else border
+    out[:b], out[-b:], out[:, :b], out[:, -b:] = red, red, red, red
+    return np.asarray(np.round(out), dtype=np.uint8)
 
 
 def render_motion_video(
@@ -142,6 +166,7 @@ def render_motion_video(
     progress: bool | None = None,
     qpos_adr: Sequence[int] | npt.ArrayLike | None = None,
     hold_qpos: npt.ArrayLike | None = None,
+    marked: npt.ArrayLike | None = None,
 ) -> Path:
     """Render a joint trajectory to an MP4 or GIF file (by suffix), atomically.
 
@@ -155,6 +180,7 @@ def render_motion_video(
       camera, quality, backend: As for :class:`ArmRenderer`.
       progress: tqdm bar: True / False, or None for "only on a terminal".
       qpos_adr, hold_qpos: As for :func:`full_qpos`.
+      marked: (T,) bool, frames to mark as colliding (:func:`mark_frame`), or None.
 
     Returns:
       The path written.
@@ -165,7 +191,8 @@ def render_motion_video(
         fps = q_traj_rad.fps
     model, rows = full_qpos(source, q_traj_rad, qpos_adr=qpos_adr, hold_qpos=hold_qpos)
     frames = render_frames(
-        model, rows, width=width, height=height, camera=camera, quality=quality, backend=backend
-    )
+        model, rows, width=width, height=height, camera=camera, quality=quality, backend=backend,
+        marked=marked,
+    )  # fmt: skip
     write_video(frames, out_path, fps=fps, total=len(rows), progress=progress)
     return Path(out_path)
