@@ -97,15 +97,19 @@ def test_playback_loops_and_steps_waypoint_by_waypoint() -> None:
 
 
 def test_viewer_model_has_start_and_goal_keyframes_at_their_times(planned: tuple) -> None:
-    """The served model's only keyframes are the replay's start (0 s) and goal (its end)."""
+    """The served model's keyframes are the replay's start (0 s) and goal (its end), then
+    one ``collides_k`` where each segment that collides between cells begins."""
+    from hdplan.view import colliding_marks
+
     _, target, result = planned
     pb = playback_from_result(target, result)
     model = viewer_model(target, pb)
     names = [model.key(k).name for k in range(model.nkey)]
-    assert names == ["start", "goal"]
+    marks = colliding_marks(target, pb)
+    assert names == ["start", "goal"] + [f"collides_{k + 1}" for k in range(len(marks))]
     np.testing.assert_allclose(model.key_qpos[0], pb.qpos[0])
     np.testing.assert_allclose(model.key_qpos[1], pb.qpos[-1])
-    np.testing.assert_allclose(model.key_time, [0.0, pb.duration])
+    np.testing.assert_allclose(model.key_time, [0.0, pb.duration] + [t for t, _ in marks])
     np.testing.assert_allclose(model.qpos0, pb.qpos[0])  # a plain reset shows the start too
 
 
@@ -260,7 +264,8 @@ def test_view_on_every_interface_only_when_asked_and_warns(planned: tuple) -> No
         assert [str(a) for a in _listening(port)] == ["0.0.0.0"]
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=20)
-    warning = [line for line in err.splitlines() if line.startswith("hdplan view: warning")]
+    warning = [line for line in err.splitlines()
+               if line.startswith("hdplan view: warning: listening")]  # fmt: skip
     assert len(warning) == 1, err
     assert "anyone who can reach port" in warning[0] and "controls the viewer" in warning[0]
 

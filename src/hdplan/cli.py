@@ -1057,13 +1057,6 @@ def _view(args: argparse.Namespace, target: Target, result: Any) -> None:
     show, joint_speed = _render_option(args, "show"), _render_option(args, "joint_speed")
     playback = view.playback_from_result(target, result, show=show, joint_speed_deg=joint_speed)
     marks = view.colliding_marks(target, playback)
-    if marks:
-        when = ", ".join(f"{t:.1f} s" for t, _ in marks[: view.MAX_MARKS])
-        print(
-            f"hdplan view: warning: {len(marks)} segment(s) of this {show} collide between "
-            f"cells, from {when} (keyframes collides_1...; plan with --cells certified)",
-            file=sys.stderr,
-        )
     model = view.viewer_model(target, playback, reached_goal=result.success)
     host = view.check_address(args.host or view.LOOPBACK, args.port or 0)
 
@@ -1072,6 +1065,14 @@ def _view(args: argparse.Namespace, target: Target, result: Any) -> None:
             print(
                 f"hdplan view: warning: listening on {address}: anyone who can reach port "
                 f"{port} controls the viewer (no authentication, no encryption)",
+                file=sys.stderr,
+            )
+        if marks:  # once it serves: a viewer that fails to start says only why
+            when = ", ".join(f"{t:.1f} s" for t, _ in marks[: view.MAX_MARKS])
+            print(
+                f"hdplan view: warning: {len(marks)} segment(s) of this {show} collide "
+                f"between cells, from {when} (keyframes collides_1...; plan with --cells "
+                "certified)",
                 file=sys.stderr,
             )
         where = "this machine only" if view.is_loopback(address) else f"all of {address}"

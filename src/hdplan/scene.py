@@ -10,9 +10,12 @@ What counts as a collision
 --------------------------
 A configuration collides when MuJoCo's collision detection (``mj_collision``, after
 ``mj_kinematics`` has placed the geoms) reports at least one contact, after its own
-filtering: contype/conaffinity, ``<exclude>`` pairs, parent-child bodies
-(``filterparent``), and geoms of the same body or both welded to the world never
-count. Contacts are reported when the signed distance of two geoms is below the
+filtering: contype/conaffinity, ``<exclude>`` pairs, geoms of the same weld body
+(both welded to the world, say), and the parent filter (``filterparent``), which
+skips a weld body and its weld parent's weld body, unless one of them is the world:
+a link mounted on a base that is welded to the world collides with the base unless
+an ``<exclude>`` says otherwise (:meth:`Scene.check_free` suggests it). Contacts are
+reported when the signed distance of two geoms is below the
 contact margin. hdplan sets that margin itself, on a private copy of the model, so
 the definition does not depend on ``margin``/``gap`` attributes in the MJCF:
 

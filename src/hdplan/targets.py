@@ -139,7 +139,12 @@ class _Target:
 
     def describe(self) -> str:
         """One line for humans: what is planned, on which grid, from where to where."""
-        mode = " certified cells," if self.settings.get("cells") == "certified" else ""
+        depth = self.settings.get("certify_depth")
+        mode = (
+            f" certified cells (depth {depth}),"
+            if self.settings.get("cells") == "certified"
+            else ""
+        )
         return (
             f"{self.kind} {self.source.name}:{self._joints()} grid {self.world.shape},{mode} "
             f"start {self.start} -> goal {self.goal}"

@@ -1,0 +1,156 @@
+"""Certified cells before and after the pair rule and refinement: shares and cost.
+
+For each case (the default scene, arm6 with 3 and with 6 joints, the Menagerie-style
+7-joint arm of tests/menagerie.py with its wrist held and with all 7 joints) and each
+resolution l, on a seeded subset of cells:
+
+- centre-Free cells (the centre check, ``Scene.in_collision_many``);
+- sampled-free cells: centre-Free cells of a seeded subset in which 16 configurations
+  drawn uniformly inside the cell are all collision free (a cell's truth, as far as
+  16 samples tell);
+- the certified-Free share of both, by the rule BEFORE (``--before``: the certify.py
+  of the main branch, loaded beside this one: every geom pair charged both geoms'
+  whole motion, no refinement) and AFTER (the pair rule, at depth 0 and at the
+  default refinement depth);
+- the cost: seconds per cell against the centre check's on the same cells, and the
+  extra checks refinement made (children classified per cell).
+
+    nice -n 10 python scripts/bench_certify.py                 # l = 5..8, ~10 min on 2 cores
+    python scripts/bench_certify.py --resolutions 5,6 --cells 500
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import sys
+import tempfile
+import time
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+from hdplan.batching import BATCH_SIZE, BATCH_THRESHOLD
+from hdplan.certify import default_certify_depth
+from hdplan.scene import Scene
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "tests"))
+import menagerie  # noqa: E402  (the test fixtures: nothing downloaded)
+
+
+def load_before(path: Path) -> ModuleType | None:
+    """The certify module of another checkout (the rule before), or None."""
+    if not path.is_file():
+        return None
+    spec = importlib.util.spec_from_file_location("certify_before", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def timed(f: Any, *args: Any, **kw: Any) -> tuple[Any, float]:
+    t = time.perf_counter()
+    out = f(*args, **kw)
+    return out, time.perf_counter() - t
+
+
+def case(
+    name: str, scene: Scene, res: int, ncells: int, nprobe: int, before: ModuleType | None,
+    rng: np.random.Generator,
+) -> dict[str, Any]:  # fmt: skip
+    cells = rng.integers(0, 1 << res, size=(ncells, scene.ndim))
+    q, half = scene.configs(cells, res), scene.cell_size(res) / 2
+    scene.in_collision_many(q[:200])  # warm: the batch is made
+    centre, t_centre = timed(scene.in_collision_many, q)
+    certifier = scene.certifier()
+    certifier.classify(q[:200], half)
+    depth = default_certify_depth(scene.ndim)
+    (_, after0), t_after0 = timed(certifier.classify, q, half, depth=0)
+    extra0 = certifier.extra_checks
+    (_, after), t_after = timed(certifier.classify, q, half, depth=depth)
+    extra = certifier.extra_checks - extra0
+    old = None
+    t_old = float("nan")
+    if before is not None:
+        cb = before.Certifier(scene, batch_size=BATCH_SIZE, batch_threshold=BATCH_THRESHOLD)
+        cb.classify(q[:200], half)
+        (_, old), t_old = timed(cb.classify, q, half)
+    free = np.flatnonzero(~centre)
+    probe = free if len(free) <= nprobe else rng.choice(free, nprobe, replace=False)
+    u = rng.uniform(-1.0, 1.0, size=(len(probe), 16, scene.ndim))
+    s = (q[probe][:, None, :] + u * half).reshape(-1, scene.ndim)
+    sampled = probe[~scene.in_collision_many(s).reshape(-1, 16).any(axis=1)]
+
+    def share(obs: Any, among: Any) -> float:
+        return float((~obs[among]).mean()) if obs is not None and len(among) else float("nan")
+
+    return {
+        "case": name, "l": res, "cells": ncells, "depth": depth,
+        "centre_free": len(free), "sampled_free": len(sampled),
+        "probed": len(probe),
+        "before_of_centre": share(old, free), "before_of_sampled": share(old, sampled),
+        "after0_of_centre": share(after0, free), "after0_of_sampled": share(after0, sampled),
+        "after_of_centre": share(after, free), "after_of_sampled": share(after, sampled),
+        "cost_before": t_old / t_centre, "cost_after0": t_after0 / t_centre,
+        "cost_after": t_after / t_centre, "extra_per_cell": extra / ncells,
+        "centre_us": 1e6 * t_centre / ncells,
+    }  # fmt: skip
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--resolutions", default="5,6,7,8", help="comma-separated l (default 5..8)")
+    p.add_argument("--cells", type=int, default=3000, help="cells per case and l (3 joints)")
+    p.add_argument("--cells-high", type=int, default=1000, help="cells per case, 6-7 joints")
+    p.add_argument("--probe", type=int, default=1500, help="centre-Free cells sampled 16 times")
+    p.add_argument("--before", type=Path, default=Path("/work/main/src/hdplan/certify.py"),
+                   help="certify.py of the rule before (default: the main checkout's)")  # fmt: skip
+    p.add_argument("--skip", default="", help="cases to leave out, comma-separated")
+    p.add_argument("--seed", type=int, default=0)
+    args = p.parse_args(argv)
+    before = load_before(args.before)
+    if before is None:
+        print(f"no rule before: {args.before} not found; its columns are nan")
+    folder = Path(tempfile.mkdtemp(prefix="bench_certify-"))
+    panda = menagerie.panda_scene(folder / "panda")
+    cases = [
+        ("scene", REPO / "models" / "hd_arm" / "scene.xml", None),
+        ("arm6-3", REPO / "models" / "arm6" / "scene.xml", None),
+        ("arm6-6", REPO / "models" / "arm6" / "scene.xml", "all"),
+        ("panda7-3", panda, None),
+        ("panda7-7", panda, "all"),
+    ]
+    skip = {s.strip() for s in args.skip.split(",") if s.strip()}
+    rng = np.random.default_rng(args.seed)
+    print(
+        "certified-Free share of centre-Free | of sampled-free cells, before -> after "
+        "(depth 0; default depth K); cost = s per cell / centre's; extra = refinement's "
+        "checks per cell"
+    )
+    print(f"{'case':<9} {'l':>2} {'K':>1} {'centre':>6} {'sampled':>7} "
+          f"{'of centre: before  d0  K':>25} {'of sampled: before  d0  K':>27} "
+          f"{'cost: before  d0   K':>21} {'extra':>6}")  # fmt: skip
+    for name, path, joints in cases:
+        if name in skip:
+            continue
+        scene = Scene.from_file(path, joints=joints)
+        n = args.cells if scene.ndim <= 3 else args.cells_high
+        for res in (int(x) for x in args.resolutions.split(",")):
+            r = case(name, scene, res, n, args.probe, before, rng)
+            print(f"{name:<9} {res:>2} {r['depth']:>1} {r['centre_free']:>6} "
+                  f"{r['sampled_free']:>7} "
+                  f"{100 * r['before_of_centre']:>13.1f}% {100 * r['after0_of_centre']:>4.0f}% "
+                  f"{100 * r['after_of_centre']:>4.0f}% "
+                  f"{100 * r['before_of_sampled']:>15.1f}% {100 * r['after0_of_sampled']:>4.0f}% "
+                  f"{100 * r['after_of_sampled']:>4.0f}% "
+                  f"{r['cost_before']:>11.1f}x {r['cost_after0']:>4.1f}x {r['cost_after']:>4.1f}x "
+                  f"{r['extra_per_cell']:>6.1f}", flush=True)  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
