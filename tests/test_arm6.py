@@ -117,9 +117,13 @@ def test_cli_plans_all_joints_with_the_learned_path(
     rc, out, err = run_cli(
         capsys, "plan", str(ARM6), "-l", "5", "--joints", "all", "--refine", f"--json={doc_path}"
     )
-    assert rc == 0 and err == ""
+    assert rc == 0
     assert "joints shoulder_pan, shoulder_lift, elbow, wrist_1, wrist_2, wrist_3" in out
     doc = json.loads(doc_path.read_text())
+    # nothing on stderr but the between-cells line, there exactly when a segment collides
+    warned = [line for line in err.splitlines() if "segments between cells collide" in line]
+    assert err.splitlines() == warned and len(warned) <= 1
+    assert bool(warned) == (doc["between_cells"]["colliding"] > 0)
     assert doc["P_refined"] <= doc["P"] and doc["refined_path"][0] == doc["start"]
     assert len(doc["refined_path_q_rad"]) == len(doc["refined_path"])
 

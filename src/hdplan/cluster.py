@@ -111,7 +111,11 @@ def _scene_for(spec: dict[str, Any]) -> Any:
             spec["path"], joints=spec["joints"], hold=spec["hold"], margin=spec["margin"]
         )
         got = MujocoWorld(
-            scene, scene.grid(spec["resolution"]), lazy=True, cells=spec.get("cells", "centre")
+            scene,
+            scene.grid(spec["resolution"]),
+            lazy=True,
+            cells=spec.get("cells", "centre"),
+            certify_depth=spec.get("certify_depth"),
         ).cache_key()
         if got != key:
             raise SceneError(
@@ -131,7 +135,11 @@ def classify_chunk(spec: dict[str, Any], lo: int, hi: int) -> npt.NDArray[np.boo
 
     scene = _scene_for(spec)
     world = MujocoWorld(
-        scene, scene.grid(spec["resolution"]), lazy=True, cells=spec.get("cells", "centre")
+        scene,
+        scene.grid(spec["resolution"]),
+        lazy=True,
+        cells=spec.get("cells", "centre"),
+        certify_depth=spec.get("certify_depth"),
     )
     cells = np.stack(np.unravel_index(np.arange(lo, hi), world.shape), axis=1)
     return np.asarray(world.is_obs_many(cells))
@@ -163,6 +171,7 @@ def classify_on_cluster(
         "resolution": world.resolution,
         "shape": list(world.shape),
         "cells": world.cells,
+        "certify_depth": world.certify_depth if world.cells == "certified" else None,
         "key": world.cache_key(),
     }
     n = math.prod(world.shape)
