@@ -777,6 +777,7 @@ def _cmd_sample(args: argparse.Namespace) -> int:
             "whose cells are already known"
         )
     _check_positive(args)
+    _check_certify_depth(args)
     scene = Scene.from_file(path, joints=args.joints, hold=args.hold, margin=args.margin)
     modes = ("centre",) if args.cells == "centre" else ("centre", "certified")
     on_cluster = args.workers is not None or args.scheduler is not None
