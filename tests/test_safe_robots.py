@@ -104,7 +104,7 @@ def test_robots_certify_and_plan(robots: dict[str, Path], which: str, joints: st
     result = plan(target.world, target.start, target.goal, planner="hdi", time_limit=120)
     assert result.success, result.status
     found = check_between(target, result)
-    assert found.colliding == 0 and found.samples > 0
+    assert found.colliding == 0 and found.samples + found.certified_segments > 0
     # the same motions, checked by the reference
     q = np.asarray(target.path_q_rad(result.path))
     t = np.linspace(0.0, 1.0, 33)[:, None, None]

@@ -12,11 +12,14 @@ MuJoCo (``mj_kinematics`` + ``mj_collision``, batched, the centre check's own mo
 - the robot's motion (sensor-based planners: the cells it passed, backtracking
   included), the same way.
 
-A segment gets enough samples that no point of the arm moves farther than
-``spacing_m`` (1 mm by default) between two of them, by the bound of
+Each segment is first offered to a certificate: it lies in the box centred at its
+midpoint with half-widths |b - a| / 2, which :class:`hdplan.certify.Certifier`
+classifies like a cell (depth 0, batched); a certified box proves the segment
+collision free. The others get dense samples: enough that no point of the arm moves
+farther than ``spacing_m`` (1 mm by default) between two of them, by the bound of
 :mod:`hdplan.certify` (joint chords times distances from the axes, at the segment's
 midpoint), at least :data:`MIN_SAMPLES` and at most :data:`MAX_SAMPLES`. A segment
-that occurs more than once (the motion goes back and forth) is sampled once.
+that occurs more than once (the motion goes back and forth) is checked once.
 
 The summary, ``between_cells`` in every scene result JSON: ``segments`` (distinct
 segments checked), ``colliding`` (of those, the ones with a colliding sample),
@@ -24,7 +27,8 @@ segments checked), ``colliding`` (of those, the ones with a colliding sample),
 to its cell's centre; None when the path is clean), ``first_colliding_motion_step``
 (the same along the motion), ``max_penetration_m`` (the deepest contact found,
 below the clearance margin [m]), ``geoms`` (the colliding geom pairs' names),
-``samples`` and ``spacing_m``.
+``certified_segments`` (proved clean by the certificate), ``samples`` (taken on the
+others) and ``spacing_m``.
 """
 
 from __future__ import annotations
@@ -47,6 +51,7 @@ if TYPE_CHECKING:
     from hdplan.targets import SceneTarget
 
 RealArray = npt.NDArray[np.float64]
+BoolArray = npt.NDArray[np.bool_]
 
 #: No point of the arm moves farther than this between two samples [m].
 DEFAULT_SPACING_M = 0.001
@@ -70,7 +75,7 @@ class BetweenCells:
       max_penetration_m: The deepest contact found [m] (how far two geoms come
         closer than the clearance margin); 0 when nothing collides.
       geoms: The colliding geom pairs, each (geom1, geom2), sorted.
-      samples: Configurations checked.
+      samples: Configurations sampled (on the segments not certified).
       spacing_m: The largest motion of any point between samples [m].
     """
 
@@ -82,6 +87,7 @@ class BetweenCells:
     geoms: tuple[tuple[str, str], ...]
     samples: int
     spacing_m: float
+    certified_segments: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
@@ -143,7 +149,7 @@ def check_between(
                 ends.append((a, b))
             ids.append(index[key])
         steps_of.append(ids)
-    hit, depth, pairs, nsamples = _sample_segments(scene, ends, spacing_m)
+    hit, depth, pairs, nsamples, proved = _sample_segments(scene, ends, spacing_m)
     first = []
     for ids in steps_of:
         bad = [i for i, s in enumerate(ids) if hit[s]]
@@ -157,6 +163,7 @@ def check_between(
         geoms=tuple(sorted(pairs)),
         samples=nsamples,
         spacing_m=spacing_m,
+        certified_segments=proved,
     )
 
 
@@ -169,7 +176,51 @@ def _steps(scene: Scene, a: RealArray, b: RealArray) -> RealArray:
     return d
 
 
+def certified_segments(scene: Scene, ends: list[tuple[RealArray, RealArray]]) -> BoolArray:
+    """Which segments a certificate proves collision free, (k,) bool.
+
+    A segment from a to b lies in the box centred at its midpoint with half-widths
+    |b - a| / 2; :class:`hdplan.certify.Certifier` (depth 0) certifies such boxes in
+    batches, one batch per pattern of half-widths. All False where the scene cannot be
+    certified (a plane on a moving body, flexes).
+    """
+    from hdplan.errors import SceneError
+
+    out = np.zeros(len(ends), dtype=bool)
+    if not ends:
+        return out
+    try:
+        certifier = scene.certifier()
+    except SceneError:
+        return out
+    deltas = np.stack([_steps(scene, a, b) for a, b in ends])
+    mids = np.stack([a for a, _ in ends]) + deltas / 2
+    halves = np.abs(deltas) / 2
+    _, inverse = np.unique(halves, axis=0, return_inverse=True)
+    for g in np.unique(inverse):
+        idx = np.flatnonzero(inverse == g)
+        _, obs = certifier.classify(mids[idx], halves[idx[0]], depth=0)
+        out[idx] = ~obs
+    return out
+
+
 def _sample_segments(
+    scene: Scene, ends: list[tuple[RealArray, RealArray]], spacing_m: float
+) -> tuple[npt.NDArray[np.bool_], float, set[tuple[str, str]], int, int]:
+    """Check each segment: a certificate where it holds, else dense samples; (colliding
+    per segment, deepest [m], geom pairs, samples, segments certified)."""
+    clean = certified_segments(scene, ends)
+    todo = np.flatnonzero(~clean)
+    hit = np.zeros(len(ends), dtype=bool)
+    proved = int(clean.sum())
+    if not todo.size:
+        return hit, 0.0, set(), 0, proved
+    sub, deepest, pairs, n = _dense_segments(scene, [ends[i] for i in todo], spacing_m)
+    hit[todo] = sub
+    return hit, deepest, pairs, n, proved
+
+
+def _dense_segments(
     scene: Scene, ends: list[tuple[RealArray, RealArray]], spacing_m: float
 ) -> tuple[npt.NDArray[np.bool_], float, set[tuple[str, str]], int]:
     """Sample each segment; (colliding per segment, deepest [m], geom pairs, samples)."""
@@ -255,7 +306,7 @@ def colliding_segments(
     w = np.asarray(waypoints_rad, dtype=np.float64)
     if len(w) < 2:
         return np.zeros(0, dtype=bool)
-    hit, _, _, _ = _sample_segments(scene, list(itertools.pairwise(w)), spacing_m)
+    hit = _sample_segments(scene, list(itertools.pairwise(w)), spacing_m)[0]
     return hit
 
 
