@@ -21,6 +21,8 @@ from typing import Any, ClassVar, NoReturn
 import hdplan.render as hr
 from hdplan import kernel_cache, maps, peers, tables, view
 from hdplan.api import plan
+from hdplan.between import between_warning, check_between
+from hdplan.certify import DEFAULT_LEAF_BITS, check_certify_depth
 from hdplan.cluster import check_scheduler, classify_on_cluster, dask_client
 from hdplan.errors import HdplanError, InvalidOption, RenderError, UnknownName
 from hdplan.files import check_output_file, regular_file_or_none, write_text
@@ -32,6 +34,7 @@ from hdplan.outputs import (
     default_output_dir,
     default_output_names,
     load_result,
+    output_stem,
     render_outputs,
     result_document,
     write_json,
@@ -247,6 +250,7 @@ def _parser() -> argparse.ArgumentParser:
         "--cells", choices=("centre", "certified"), default="centre",
         help="centre: classify cell centres; certified: also whole cells, both counts shown",
     )  # fmt: skip
+    _certify_depth_arg(sample)
     sample.add_argument("--cache-dir", help="cache folder (default $HDPLAN_CACHE or ~/.cache)")
     _cluster_args(sample, default="classify here with mujoco.batch on all cores")
     sample.set_defaults(run=_cmd_sample)
@@ -400,7 +404,17 @@ def _target_args(p: argparse.ArgumentParser) -> None:
         help="scenes: a cell is Free when its centre is (centre, default) or when the "
         "whole cell is (certified: motions between Free cells are collision free)",
     )  # fmt: skip
+    _certify_depth_arg(p)
     p.add_argument("--cache-dir", help="scenes: cache of eager grids")
+
+
+def _certify_depth_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--certify-depth", type=int, metavar="K",
+        help="certified cells: split a cell that fails the certificate into its 2^m "
+        f"children, K levels down (default: the deepest with at most 2^{DEFAULT_LEAF_BITS} "
+        "pieces a cell, at least 1; 0: never)",
+    )  # fmt: skip
 
 
 def _planner_args(p: argparse.ArgumentParser, *, compare: bool = False) -> None:
@@ -565,6 +579,7 @@ def _output_args(p: argparse.ArgumentParser) -> None:
 
 def _load(args: argparse.Namespace, *, lazy: bool = True) -> Target:
     _check_positive(args)
+    _check_certify_depth(args)
     try:
         source = resolve(args.target)
     except HdplanError:
@@ -576,7 +591,7 @@ def _load(args: argparse.Namespace, *, lazy: bool = True) -> Target:
         raise
     if maps.is_map_file(source):
         given = [f"--{k.replace('_', '-')}"
-                 for k in ("resolution", "margin", "cache_dir", "cells", "wrap")
+                 for k in ("resolution", "margin", "cache_dir", "cells", "wrap", "certify_depth")
                  if getattr(args, k) is not None]  # fmt: skip
         if given:
             verb = "applies" if len(given) == 1 else "apply"
@@ -596,7 +611,20 @@ def _load(args: argparse.Namespace, *, lazy: bool = True) -> Target:
         cache_dir=args.cache_dir,
         cells=args.cells or "centre",
         wrap=args.wrap or (),
+        certify_depth=args.certify_depth,
     )
+
+
+def _check_certify_depth(args: argparse.Namespace) -> None:
+    depth = getattr(args, "certify_depth", None)
+    if depth is None:
+        return
+    if getattr(args, "cells", None) != "certified":
+        raise InvalidOption("--certify-depth refines certified cells: add --cells certified")
+    try:
+        check_certify_depth(depth)
+    except InvalidOption as e:
+        raise InvalidOption(f"--certify-depth: {e}") from None
 
 
 def _warn(args: argparse.Namespace, target: Target) -> None:
@@ -710,7 +738,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     _check_sim_args(args)
     target = _load(args)
     _warn(args, target)
-    stem = default_output_dir(target.source, RENDERS) / args.planner
+    stem = default_output_dir(target.source, RENDERS) / output_stem(
+        args.planner, target.settings.get("cells", "centre")
+    )
     if args.simulate and args.json is None:
         args.json = _DEFAULT  # the simulation is recorded in the result JSON
     outs = _chosen_outputs(args, stem, ("json", "video", "strip", "cspace", "picture"))
@@ -742,9 +772,14 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if args.refine and result.refine_time is not None:
         found = "" if result.P_refined is None else f"P_refined={result.P_refined:.1f} "
         print(f"  refine: {found}time={result.refine_time:.3f}s (apart from planning)")
+    between = None
+    if isinstance(target, SceneTarget):
+        between = check_between(target, result)
+        if between.colliding:
+            print(f"hdplan plan: warning: {between_warning(target, between)}", file=sys.stderr)
     if "json" in outs:
         path = outs.pop("json")
-        doc = result_document(target, result, relative_to=path.parent)
+        doc = result_document(target, result, relative_to=path.parent, between=between)
         write_json(path, doc)
         print(f"wrote {path}")
         if args.simulate and (result.success or args.show == "motion") and result.motion:
@@ -930,6 +965,7 @@ def _cmd_sample(args: argparse.Namespace) -> int:
             "whose cells are already known"
         )
     _check_positive(args)
+    _check_certify_depth(args)
     on_cluster = args.workers is not None or args.scheduler is not None
     if on_cluster:
         _check_cluster_args(args)
@@ -937,7 +973,8 @@ def _cmd_sample(args: argparse.Namespace) -> int:
     modes = ("centre",) if args.cells == "centre" else ("centre", "certified")
     grids = {}
     for mode in modes:
-        world = scene.world(args.resolution, lazy=True, cache_dir=args.cache_dir, cells=mode)
+        world = scene.world(args.resolution, lazy=True, cache_dir=args.cache_dir, cells=mode,
+                            certify_depth=args.certify_depth)  # fmt: skip
         world.progress_lines = True  # progress on stderr when it is not a terminal, too
         t0 = time.perf_counter()
         if not on_cluster:
@@ -1227,6 +1264,7 @@ def _view(args: argparse.Namespace, target: Target, result: Any, playback: Any =
     show, joint_speed = _render_option(args, "show"), _render_option(args, "joint_speed")
     if playback is None:
         playback = view.playback_from_result(target, result, show=show, joint_speed_deg=joint_speed)
+    marks = view.colliding_marks(target, playback)
     model = view.viewer_model(target, playback, reached_goal=result.success)
     host = view.check_address(args.host or view.LOOPBACK, args.port or 0)
     token = view.new_token()  # every request must carry it: the printed URL does
@@ -1236,6 +1274,14 @@ def _view(args: argparse.Namespace, target: Target, result: Any, playback: Any =
             print(
                 f"hdplan view: warning: listening on {address}: anyone who can reach port "
                 f"{port} controls the viewer (no authentication, no encryption)",
+                file=sys.stderr,
+            )
+        if marks:  # once it serves: a viewer that fails to start says only why
+            when = ", ".join(f"{t:.1f} s" for t, _ in marks[: view.MAX_MARKS])
+            print(
+                f"hdplan view: warning: {len(marks)} segment(s) of this {show} collide "
+                f"between cells, from {when} (keyframes collides_1...; plan with --cells "
+                "certified)",
                 file=sys.stderr,
             )
         where = "this machine only" if view.is_loopback(address) else f"all of {address}"

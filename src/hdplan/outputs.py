@@ -19,11 +19,13 @@ import numpy as np
 import numpy.typing as npt
 
 import hdplan.render as hr
+from hdplan.between import BetweenCells, check_between, marked_frames
 from hdplan.errors import InvalidOption
 from hdplan.files import check_output_file, read_regular, write_text
 from hdplan.grid import in_grid
 from hdplan.planners import PLANNERS
-from hdplan.render._files import PICTURE_SUFFIXES
+from hdplan.render._files import PICTURE_SUFFIXES, save_image
+from hdplan.render.motion import mark_frame
 from hdplan.render.video import VIDEO_SUFFIXES
 from hdplan.result import PlanResult
 from hdplan.targets import MapTarget, SceneTarget, Target, load_target, models_dir, scene_name
@@ -70,6 +72,13 @@ def default_output_dir(source: str | os.PathLike[str], renders: str | os.PathLik
         return Path(renders) / scene_name(src)
     tag = hashlib.sha256(str(src).encode()).hexdigest()[:8]
     return Path(renders) / f"{src.stem}-{tag}"
+
+
+def output_stem(planner: str, cells: str = "centre") -> str:
+    """The file stem of a run's default outputs: the planner's name, and for certified
+    cells ``_certified`` after it (``hdi_certified.json``), so that a centre run and a
+    certified run of one scene never overwrite each other's files."""
+    return planner if cells == "centre" else f"{planner}_{cells}"
 
 
 def default_output_names(stem: str | os.PathLike[str], *, show: str = "path") -> dict[str, Path]:
@@ -146,7 +155,11 @@ def file_sha256(path: str | os.PathLike[str]) -> str:
 
 
 def result_document(
-    target: Target, result: PlanResult, *, relative_to: str | os.PathLike[str] | None = None
+    target: Target,
+    result: PlanResult,
+    *,
+    relative_to: str | os.PathLike[str] | None = None,
+    between: BetweenCells | None = None,
 ) -> dict[str, Any]:
     """The result's ``to_dict()`` plus the grid, the source and the path in joint values.
 
@@ -159,6 +172,8 @@ def result_document(
       relative_to: The folder the document will be written to: the source file's
         path is stored relative to it, so that a folder of results and models can
         move (:func:`load_result` resolves it back).
+      between: Scenes: what :func:`hdplan.between.check_between` found on the
+        result's motions (``between_cells``); None: checked now.
     """
     doc = result.to_dict()
     doc["format"] = FORMAT
@@ -183,6 +198,8 @@ def result_document(
     if isinstance(target, SceneTarget):
         doc["q_start_rad"] = target.q_start_rad.tolist()
         doc["q_goal_rad"] = target.q_goal_rad.tolist()
+        found = check_between(target, result) if between is None else between
+        doc["between_cells"] = found.to_dict()
     return doc
 
 
@@ -492,6 +509,9 @@ def _result_target(doc: Mapping[str, Any]) -> Target:
         wrap = src.get("wrap") or []
         if not (isinstance(wrap, list) and all(isinstance(j, str) for j in wrap)):
             raise InvalidOption(f"the result's wrap must be a list of joint names, got {wrap!r}")
+        depth = src.get("certify_depth")
+        if depth is not None and (isinstance(depth, bool) or not isinstance(depth, int)):
+            raise InvalidOption(f"the result's certify_depth must be an integer, got {depth!r}")
         return load_target(
             src["path"],
             resolution=res,
@@ -502,6 +522,8 @@ def _result_target(doc: Mapping[str, Any]) -> Target:
             margin=float(margin),
             cells=cells,
             wrap=wrap,
+            # written before refinement: certified meant depth 0
+            certify_depth=(0 if depth is None else depth) if cells == "certified" else None,
         )
     start, goal = (",".join(str(v) for v in doc[k]) for k in ("start", "goal"))
     return load_target(src["path"], start=start, goal=goal)
@@ -662,6 +684,8 @@ def render_outputs(
         # The renderer takes arrays: the model, the hold pose and the joints' addresses.
         scene = target.scene
         model, adr, hold = scene.model, scene.qpos_adr, scene.hold_qpos
+        # Frames on a segment that collides between cells are marked (never shown silently).
+        marked = marked_frames(scene, traj.times, traj.waypoints_rad, traj.waypoint_times)
         if video is not None:
             seconds = _video_seconds(traj.duration, video_duration, video_bounds)
             video_traj = traj
@@ -689,12 +713,14 @@ def render_outputs(
                     progress=progress,
                     qpos_adr=adr,
                     hold_qpos=hold,
+                    marked=marked,
                 )
             )
         if strip is not None:
-            hr.render_strip(
-                model, traj, strip, camera=camera, backend=gl, qpos_adr=adr, hold_qpos=hold
+            image = hr.render_strip(
+                model, traj, None, camera=camera, backend=gl, qpos_adr=adr, hold_qpos=hold
             )
+            save_image(mark_frame(image, tint=0.0) if marked.any() else image, strip)
             written.append(Path(strip))
     if cspace is not None:
         assert isinstance(target, SceneTarget)  # check_outputs refused maps

@@ -98,6 +98,7 @@ def render_frames(
     camera: CameraSpec = None,
     quality: bool | None = None,
     backend: str | None = None,
+    marked: npt.ArrayLike | None = None,
 ) -> Iterator[Frame]:
     """Render each row of ``qpos_rows``; a generator owning one :class:`ArmRenderer`.
 
@@ -105,6 +106,7 @@ def render_frames(
       model: The model.
       qpos_rows: (T, nq) float, full configurations.
       width, height, camera, quality, backend: As for :class:`ArmRenderer`.
+      marked: (T,) bool, frames to mark as colliding (:func:`mark_frame`), or None.
 
     The default camera frames every row (:func:`default_camera`), so the view
     stays fixed and nothing leaves it.
@@ -124,8 +126,30 @@ def render_frames(
         backend=backend,
         frame_qpos=rows,
     ) as renderer:
-        for row in rows:
-            yield renderer.render(row)
+        flags = np.zeros(len(rows), dtype=bool) if marked is None else np.asarray(marked, bool)
+        for row, flag in zip(rows, flags, strict=True):
+            frame = renderer.render(row)
+            yield mark_frame(frame) if flag else frame
+
+
+#: The colour colliding frames are tinted toward, and their border's (RGB).
+MARK_RGB = (230, 30, 30)
+
+
+def mark_frame(frame: Frame, *, tint: float = 0.3, border: int | None = None) -> Frame:
+    """A frame marked as colliding: tinted toward red, with a red border.
+
+    Args:
+      frame: (H, W, 3) uint8.
+      tint: How far every pixel moves toward :data:`MARK_RGB`, in [0, 1].
+      border: Border width [px]; default 1/60 of the smaller side, at least 2.
+    """
+    out = np.asarray(frame, dtype=np.float64)
+    red = np.asarray(MARK_RGB, dtype=np.float64)
+    out = out * (1.0 - tint) + red * tint
+    b = max(2, min(out.shape[:2]) // 60) if border is None else border
+    out[:b], out[-b:], out[:, :b], out[:, -b:] = red, red, red, red
+    return np.asarray(np.round(out), dtype=np.uint8)
 
 
 def render_motion_video(
@@ -143,6 +167,7 @@ def render_motion_video(
     qpos_adr: Sequence[int] | npt.ArrayLike | None = None,
     hold_qpos: npt.ArrayLike | None = None,
     hold_s: float = 0.0,
+    marked: npt.ArrayLike | None = None,
 ) -> Path:
     """Render a joint trajectory to an MP4 or GIF file (by suffix), atomically.
 
@@ -158,6 +183,8 @@ def render_motion_video(
       qpos_adr, hold_qpos: As for :func:`full_qpos`.
       hold_s: Show the first and the last pose this long [s] before and after the
         motion (whole frames, at least one more each when > 0).
+      marked: (T,) bool, frames to mark as colliding (:func:`mark_frame`), or None;
+        the held first and last poses are marked as those poses are.
 
     A free camera (None, or a :class:`FreeCamera` without distance and look-at
     point) is fitted to the volume the arm sweeps, as the strip's is
@@ -178,8 +205,12 @@ def render_motion_video(
         n = max(1, round(hold_s * fps))
         rows = np.concatenate([np.repeat(rows[:1], n, axis=0), rows,
                                np.repeat(rows[-1:], n, axis=0)])  # fmt: skip
+        if marked is not None:
+            m = np.asarray(marked, dtype=bool)
+            marked = np.concatenate([np.repeat(m[:1], n), m, np.repeat(m[-1:], n)])
     frames = render_frames(
-        model, rows, width=width, height=height, camera=framed, quality=quality, backend=backend
-    )
+        model, rows, width=width, height=height, camera=framed, quality=quality, backend=backend,
+        marked=marked,
+    )  # fmt: skip
     write_video(frames, out_path, fps=fps, total=len(rows), progress=progress)
     return Path(out_path)
