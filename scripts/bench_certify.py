@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from hdplan.batching import BATCH_SIZE, BATCH_THRESHOLD
-from hdplan.certify import default_certify_depth
+from hdplan.cellmode import default_certify_depth
 from hdplan.scene import Scene
 
 REPO = Path(__file__).resolve().parents[1]

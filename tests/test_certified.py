@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 
 from conftest import MODELS, fresh_contacts, write_mjcf
-from hdplan.certify import CellBound, Certifier, check_cells
+from hdplan.cellmode import check_cells
+from hdplan.certify import CellBound, Certifier
 from hdplan.errors import InvalidOption, InvalidProblem
 from hdplan.scene import BATCH_THRESHOLD, Scene
 from hdplan.targets import load_target

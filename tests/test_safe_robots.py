@@ -24,7 +24,7 @@ import menagerie
 from conftest import MODELS, fresh_contacts
 from hdplan.api import plan
 from hdplan.between import check_between
-from hdplan.certify import check_certify_depth, default_certify_depth
+from hdplan.cellmode import check_certify_depth, default_certify_depth
 from hdplan.cli import main
 from hdplan.errors import InvalidOption, InvalidProblem
 from hdplan.scene import Scene

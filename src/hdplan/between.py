@@ -265,7 +265,7 @@ def _dense_segments(
 def between_warning(target: SceneTarget, found: BetweenCells) -> str:
     """The line a run prints when a segment collides: what, where, and the fix
     (certified cells, with the refinement depth at which start and goal certify)."""
-    from hdplan.certify import default_certify_depth
+    from hdplan.cellmode import default_certify_depth
     from hdplan.errors import SceneError
 
     fix = "plan with --cells certified"

@@ -21,8 +21,7 @@ from typing import Any, ClassVar, NoReturn
 import hdplan.render as hr
 from hdplan import kernel_cache, maps, peers, tables, view
 from hdplan.api import plan
-from hdplan.between import between_warning, check_between
-from hdplan.certify import DEFAULT_LEAF_BITS, check_certify_depth
+from hdplan.cellmode import DEFAULT_LEAF_BITS, check_certify_depth
 from hdplan.cluster import check_scheduler, classify_on_cluster, dask_client
 from hdplan.errors import HdplanError, InvalidOption, RenderError, UnknownName
 from hdplan.files import check_output_file, regular_file_or_none, write_text
@@ -774,6 +773,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         print(f"  refine: {found}time={result.refine_time:.3f}s (apart from planning)")
     between = None
     if isinstance(target, SceneTarget):
+        from hdplan.between import between_warning, check_between  # imports mujoco
+
         between = check_between(target, result)
         if between.colliding:
             print(f"hdplan plan: warning: {between_warning(target, between)}", file=sys.stderr)

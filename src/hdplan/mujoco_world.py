@@ -28,7 +28,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hdplan.batching import BATCH_SIZE
-from hdplan.certify import RULE, check_cells, check_certify_depth
+from hdplan.cellmode import RULE, check_cells, check_certify_depth
 from hdplan.errors import InvalidOption, TimeLimitReached
 from hdplan.files import atomic_output, regular_file_or_none
 from hdplan.grid import Cell
@@ -118,7 +118,7 @@ class MujocoWorld:
         cell; see :mod:`hdplan.certify`).
       certify_depth: Certified cells: how many times a cell that fails the
         certificate is split into its 2^m children before it is called Obs (default
-        :func:`hdplan.certify.default_certify_depth`; 0: never).
+        :func:`hdplan.cellmode.default_certify_depth`; 0: never).
 
     Attributes:
       scene: The scene.

@@ -19,7 +19,6 @@ import numpy as np
 import numpy.typing as npt
 
 import hdplan.render as hr
-from hdplan.between import BetweenCells, check_between, marked_frames
 from hdplan.errors import InvalidOption
 from hdplan.files import check_output_file, read_regular, write_text
 from hdplan.grid import in_grid
@@ -32,6 +31,7 @@ from hdplan.targets import MapTarget, SceneTarget, Target, load_target, models_d
 from hdplan.versions import mujoco_version
 
 if TYPE_CHECKING:
+    from hdplan.between import BetweenCells
     from hdplan.render import CameraSpec
 
 FORMAT = "hdplan-result/1"
@@ -198,6 +198,8 @@ def result_document(
     if isinstance(target, SceneTarget):
         doc["q_start_rad"] = target.q_start_rad.tolist()
         doc["q_goal_rad"] = target.q_goal_rad.tolist()
+        from hdplan.between import check_between  # imports mujoco: MUJOCO_GL is set by now
+
         found = check_between(target, result) if between is None else between
         doc["between_cells"] = found.to_dict()
     return doc
@@ -685,6 +687,8 @@ def render_outputs(
         scene = target.scene
         model, adr, hold = scene.model, scene.qpos_adr, scene.hold_qpos
         # Frames on a segment that collides between cells are marked (never shown silently).
+        from hdplan.between import marked_frames
+
         marked = marked_frames(scene, traj.times, traj.waypoints_rad, traj.waypoint_times)
         if video is not None:
             seconds = _video_seconds(traj.duration, video_duration, video_bounds)

@@ -1042,7 +1042,7 @@ class Scene:
             (a sound bound, checked at the centre; see :mod:`hdplan.certify`).
           certify_depth: Certified cells: a cell that fails the certificate is split
             into its 2^m children, recursively, this many levels down; Free iff every
-            leaf certifies (default :func:`hdplan.certify.default_certify_depth`).
+            leaf certifies (default :func:`hdplan.cellmode.default_certify_depth`).
 
         Raises:
           InvalidOption: cells is neither mode, or the depth is not an int >= 0.

@@ -310,7 +310,7 @@ def load_target(
         with certified cells the start's and goal's cells must be certified Free.
       wrap: Scenes: planning joints of range exactly 2 pi to treat as continuous.
       certify_depth: Scenes, certified cells: the refinement depth (default
-        :func:`hdplan.certify.default_certify_depth`; :meth:`hdplan.Scene.world`).
+        :func:`hdplan.cellmode.default_certify_depth`; :meth:`hdplan.Scene.world`).
     """
     path = resolve(spec)
     if maps.is_map_file(path):
@@ -355,7 +355,7 @@ def _load_scene_target(
 ) -> SceneTarget:
     # Imported here, not at the top: they import mujoco, which fixes its OpenGL back
     # end (MUJOCO_GL) on import; map targets and the CLI choose it first.
-    from hdplan.certify import check_cells, check_certify_depth
+    from hdplan.cellmode import check_cells, check_certify_depth
     from hdplan.mujoco_world import MujocoWorld
     from hdplan.scene import Scene
 
