@@ -307,3 +307,27 @@ def test_render_and_view_mark_the_colliding_frames() -> None:
                 assert (tuple(frame[0, 0]) == MARK_RGB) == bool(flag)
     assert not marks["certified"][0].any()
     assert marks["centre"][1] > marks["certified"][1] == 2  # collides_1.. keyframes
+
+
+def test_the_cli_video_marks_colliding_frames_after_retiming(tmp_path: Path) -> None:
+    """End to end: a centre-mode video of the plate's colliding path, re-timed to the
+    video's length bounds and with its still first and last poses, has marked frames
+    (a red border) and unmarked ones; the certified video has none."""
+    import imageio.v3 as iio
+
+    from hdplan.render.motion import MARK_RGB
+
+    red = np.asarray(MARK_RGB, dtype=float)
+    share = {}
+    for cells in ("centre", "certified"):
+        out = tmp_path / f"{cells}.mp4"
+        code = main(["plan", str(PLATE), "-l", "5", f"--cells={cells}", f"--video={out}",
+                     "--width=240", "--height=180", "--fps=10"])  # fmt: skip
+        assert code == 0 and out.is_file()
+        frames = iio.imread(out)
+        assert len(frames) >= 40  # at least the 4 s lower bound at 10 frames/s
+        corner = frames[:, 1, 1, :].astype(float)  # inside the border, past chroma blur
+        flagged = np.linalg.norm(corner - red, axis=1) < 90
+        share[cells] = flagged.mean()
+    assert 0 < share["centre"] < 1
+    assert share["certified"] == 0

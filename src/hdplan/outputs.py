@@ -702,6 +702,10 @@ def render_outputs(
                     q_start_rad=target.q_start_rad,
                     q_goal_rad=target.q_goal_rad if result.success else None,
                 )
+            video_marked = marked  # the re-timed video's frames, marked as its own
+            if video_traj is not traj:
+                times, rad = video_traj.times, video_traj.waypoints_rad
+                video_marked = marked_frames(scene, times, rad, video_traj.waypoint_times)
             written.append(
                 hr.render_motion_video(
                     model,
@@ -717,7 +721,7 @@ def render_outputs(
                     progress=progress,
                     qpos_adr=adr,
                     hold_qpos=hold,
-                    marked=marked,
+                    marked=video_marked,
                 )
             )
         if strip is not None:
