@@ -10,10 +10,12 @@ from __future__ import annotations
 import contextlib
 import ipaddress
 import os
+import queue
 import re
 import signal
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -245,14 +247,25 @@ def hdplan_view(*args: str, timeout: float = 60.0) -> Iterator[tuple[subprocess.
     )
     try:
         assert proc.stdout is not None
-        deadline = time.monotonic() + timeout
-        url = None
-        while url is None and time.monotonic() < deadline:
-            line = proc.stdout.readline()
-            if not line and proc.poll() is not None:
-                break
-            m = re.search(r"^hdplan view: .* at (http://\S+/\?token=\S+) ", line)
-            url = m.group(1) if m else None
+        # A thread reads the lines up to the URL's (the rest is the test's to read), so
+        # that a child that prints nothing more and does not exit fails the test at the
+        # deadline instead of blocking it.
+        found: queue.Queue[str | None] = queue.Queue()
+        stdout = proc.stdout
+
+        def read_to_url() -> None:
+            for line in iter(stdout.readline, ""):
+                m = re.search(r"^hdplan view: .* at (http://\S+/\?token=\S+) ", line)
+                if m:
+                    found.put(m.group(1))
+                    return
+            found.put(None)  # the child closed its output
+
+        threading.Thread(target=read_to_url, daemon=True).start()
+        try:
+            url = found.get(timeout=timeout)
+        except queue.Empty:
+            url = None
         if url is None:
             proc.kill()
             _, err = proc.communicate()
