@@ -44,6 +44,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hdplan.certify import CellBound
+from hdplan.peers import circular_steps
 
 if TYPE_CHECKING:
     from hdplan.result import PlanResult
@@ -169,11 +170,7 @@ def check_between(
 
 def _steps(scene: Scene, a: RealArray, b: RealArray) -> RealArray:
     """b - a, the short way round on circular axes [rad]."""
-    d = b - a
-    per = np.asarray(scene.periodic, dtype=bool)
-    if per.any():
-        d[per] = (d[per] + math.pi) % (2 * math.pi) - math.pi
-    return d
+    return circular_steps((b - a)[None], scene.periodic)[0]
 
 
 def certified_segments(scene: Scene, ends: list[tuple[RealArray, RealArray]]) -> BoolArray:

@@ -49,6 +49,7 @@ import numpy.typing as npt
 
 from hdplan.errors import InvalidOption
 from hdplan.grid import Cell
+from hdplan.peers import dense_samples
 
 if TYPE_CHECKING:
     from hdplan.jointgrid import JointGrid
@@ -219,10 +220,7 @@ def shortcut(
 
     def dense_free(a: FloatArray, b: FloatArray) -> bool:
         nonlocal samples
-        n = max(1, math.ceil(float(np.max(np.abs(b - a))) / step))
-        s = np.linspace(0.0, 1.0, n + 1)[:, None]
-        q = a[None, :] + s * (b - a)[None, :]
-        q = _wrap(q, grid)
+        q = _wrap(dense_samples(np.stack([a, b]), step), grid)  # a, b unwrapped already
         samples += len(q)
         return not bool(np.any(target.scene.in_collision_many(q)))
 

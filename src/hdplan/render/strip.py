@@ -162,18 +162,9 @@ def pick_poses(q_rad: npt.ArrayLike, n_poses: int) -> npt.NDArray[np.intp]:
     return np.unique(idx).astype(np.intp)
 
 
-def strip_camera(
-    model: mujoco.MjModel,
-    qpos_rows: npt.ArrayLike,
-    camera: CameraSpec = None,
-    *,
-    width: int,
-    height: int,
-    fill: float = 0.85,
-) -> CameraSpec:
-    """The camera a strip uses: ``camera`` fitted to the swept volume where it leaves
-    room (:func:`hdplan.render.renderer.fitted_camera`, which the videos use too)."""
-    return fitted_camera(model, qpos_rows, camera, width=width, height=height, fill=fill)
+#: The camera a strip uses: ``camera`` fitted to the swept volume where it leaves room;
+#: the videos use the same function (:func:`hdplan.render.renderer.fitted_camera`).
+strip_camera = fitted_camera
 
 
 def render_strip(
