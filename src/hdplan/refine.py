@@ -22,14 +22,13 @@ from __future__ import annotations
 import dataclasses
 import heapq
 import itertools
-import math
 import time
 from collections.abc import Callable
 
 import numpy as np
 import numpy.typing as npt
 
-from hdplan.cellstore import FREE, CellStore
+from hdplan.cellstore import FREE, CellStore, flat_ids_fit
 from hdplan.grid import (
     IMPROVEMENT_TOL,
     LENGTH_TOL,
@@ -89,7 +88,7 @@ def refine_path(
     costs = offset_costs(m)
     # box[k, j]: offset j is a corner of offset k's box (k itself included).
     box = None if problem.corner_cutting else _box_table(offs)
-    fits = math.prod(problem.shape) < 2**62
+    fits = flat_ids_fit(problem.shape)
     if compiled and fits and m <= MAX_COMPILED_DIM and all(p == 0 or p >= 3 for p in per):
         return _compiled(sensor, problem, offs, costs, box, deadline, progress)
 
