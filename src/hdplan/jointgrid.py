@@ -72,12 +72,13 @@ def cell_centres(lows: RealArray, cell_size: RealArray, cells: npt.ArrayLike) ->
 
 
 def wrap_periodic(q_rad: RealArray, lows: RealArray, periodic: Sequence[bool]) -> RealArray:
-    """A copy of (m,) joint values with each circular axis brought into [low, low + 2 pi)."""
+    """A copy of (m,) or (n, m) joint values with each circular axis brought into
+    [low, low + 2 pi)."""
     q = np.array(q_rad, dtype=np.float64)
     per = np.asarray(periodic, dtype=bool)
     if per.any():
         lo = lows[per]
-        q[per] = lo + np.mod(q[per] - lo, 2 * math.pi)
+        q[..., per] = lo + np.mod(q[..., per] - lo, 2 * math.pi)
     return q
 
 

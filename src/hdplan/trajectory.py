@@ -49,10 +49,10 @@ import numpy.typing as npt
 
 from hdplan.errors import InvalidOption
 from hdplan.grid import Cell
+from hdplan.jointgrid import JointGrid, wrap_periodic
 from hdplan.peers import dense_samples
 
 if TYPE_CHECKING:
-    from hdplan.jointgrid import JointGrid
     from hdplan.targets import SceneTarget
 
 __all__ = [
@@ -338,13 +338,7 @@ class _FreeCells:
 
 
 def _wrap(q: FloatArray, grid: JointGrid) -> FloatArray:
-    per = np.asarray(grid.periodic, dtype=np.bool_)
-    if not per.any():
-        return q
-    lo = np.asarray(grid.ranges, dtype=np.float64)[:, 0]
-    out = q.copy()
-    out[:, per] = lo[per] + np.mod(q[:, per] - lo[per], 2 * np.pi)
-    return out
+    return wrap_periodic(q, np.asarray(grid.ranges, dtype=np.float64)[:, 0], grid.periodic)
 
 
 def _length_cells(wp: FloatArray, size: FloatArray) -> float:
