@@ -9,12 +9,14 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import os
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+import pytest
 
 import hdplan.render
 from hdplan.benchmarks import benchmarks_dir
@@ -33,6 +35,17 @@ BENCHMARKS = benchmarks_dir()
 SCENES = sorted(MODELS.glob("**/scene*.xml"))
 DEFAULT_SCENE = MODELS / "hd_arm" / "scene.xml"
 NO_PATH_SCENE = MODELS / "hd_arm" / "scene_ring.xml"
+
+
+@pytest.fixture(scope="session")
+def gl() -> str:
+    """The rendering back end; skip (or fail, when CI requires one) if none works."""
+    try:
+        return hdplan.render.select_backend()
+    except RenderError as err:
+        if os.environ.get("HDPLAN_REQUIRE_BACKENDS"):
+            pytest.fail(f"no rendering back end works: {err}")
+        pytest.skip(f"no rendering back end works here: {err}")
 
 
 # A three-joint arm beside a wall (planned: j1, j2; j3 held). {j1} is the first joint's

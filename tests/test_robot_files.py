@@ -6,7 +6,6 @@ stripped. The fixtures are written here (small, self-contained)."""
 from __future__ import annotations
 
 import copy
-import os
 import re
 from pathlib import Path
 
@@ -16,7 +15,6 @@ import pytest
 
 import hdplan.render as hr
 from hdplan import cli
-from hdplan.errors import RenderError
 from hdplan.render.renderer import arm_geom_groups
 from hdplan.scene import Scene
 from hdplan.scene_info import contacts_at_hold, describe_scene, never_tested_pairs
@@ -133,16 +131,6 @@ def with_visuals(tmp_path_factory: pytest.TempPathFactory) -> Path:
 @pytest.fixture(scope="module")
 def stripped(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return write_robot(tmp_path_factory.mktemp("menagerie_stripped"), visuals=False)
-
-
-@pytest.fixture(scope="module")
-def gl() -> str:
-    try:
-        return hr.select_backend()
-    except RenderError as err:
-        if os.environ.get("HDPLAN_REQUIRE_BACKENDS"):
-            pytest.fail(f"no rendering back end works: {err}")
-        pytest.skip(f"no rendering back end works here: {err}")
 
 
 # -- what is drawn ----------------------------------------------------------------------

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import contextlib
 import math
-import os
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +14,7 @@ import hdplan
 import hdplan.render as hr
 from conftest import MODELS
 from hdplan import cli
-from hdplan.errors import InvalidOption, RenderError
+from hdplan.errors import InvalidOption
 from hdplan.outputs import VIDEO_BOUNDS_S, VIDEO_HOLD_S, render_outputs
 from hdplan.render.mapimage import passes
 from hdplan.render.strip import strip_camera
@@ -23,16 +22,6 @@ from hdplan.targets import load_target
 
 SCENE = MODELS / "hd_arm" / "scene.xml"
 FPS = 10.0
-
-
-@pytest.fixture(scope="module")
-def gl() -> str:
-    try:
-        return hr.select_backend()
-    except RenderError as err:
-        if os.environ.get("HDPLAN_REQUIRE_BACKENDS"):
-            pytest.fail(f"no rendering back end works: {err}")
-        pytest.skip(f"no rendering back end works here: {err}")
 
 
 @pytest.fixture(scope="module")
