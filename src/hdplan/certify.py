@@ -317,35 +317,50 @@ def _core(model: mujoco.MjModel, g: int, core: str) -> tuple[RealArray, float]:
     return np.zeros((1, 3)), float(model.geom_rbound[g])
 
 
-def tested_pairs(model: mujoco.MjModel, a: int, others: IntArray) -> IntArray:
-    """The geoms of ``others`` that MuJoCo's dynamic pair filter lets geom a meet.
+# What MuJoCo's dynamic pair filter decides for a geom pair (:func:`pair_filter`):
+# tested, or the first reason it is not: the bitmasks never touch, an <exclude> of
+# their bodies, one weld body, weld parent and child.
+TESTED, BITMASK, EXCLUDED, SAME_BODY, PARENT = range(5)
+
+
+def pair_filter(model: mujoco.MjModel, a: int, others: IntArray) -> IntArray:
+    """Per geom of ``others``: TESTED where MuJoCo's dynamic pair filter lets geom a
+    meet it, else why not (BITMASK, EXCLUDED, SAME_BODY, PARENT, in that order).
 
     The filters of ``mj_collision`` (engine_collision_driver.c): contype/conaffinity,
-    not the same weld body, the parent filter (weld parent and child, unless
-    filterparent is disabled; the world is exempt), and ``<exclude>`` body pairs.
-    Explicit ``<pair>`` elements are not listed (they are checked as such).
+    ``<exclude>`` body pairs, not the same weld body, and the parent filter (weld
+    parent and child, unless filterparent is disabled; the world is exempt).
+    Explicit ``<pair>`` elements are not seen here (they are checked as such).
     """
     others = np.asarray(others, dtype=np.intp)
-    others = others[others != a]
     ct, ca = model.geom_contype, model.geom_conaffinity
     body = model.geom_bodyid
     weld = model.body_weldid[body]
     parent_weld = model.body_weldid[model.body_parentid[weld]]
-    ok = ((ct[a] & ca[others]) != 0) | ((ct[others] & ca[a]) != 0)
-    ok &= weld[others] != weld[a]
+    out = np.full(len(others), TESTED, dtype=np.intp)
     if not (model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_FILTERPARENT):
-        ok &= ~(
+        parent = (
             (weld[a] != 0)
             & (weld[others] != 0)
             & ((weld[a] == parent_weld[others]) | (weld[others] == parent_weld[a]))
         )
+        out[parent] = PARENT
+    out[weld[others] == weld[a]] = SAME_BODY
     if model.nexclude:
         excluded = {int(s) for s in model.exclude_signature}
         b1 = np.minimum(body[a], body[others])
         b2 = np.maximum(body[a], body[others])
-        sig = (b1 << 16) + b2
-        ok &= ~np.isin(sig, list(excluded))
-    return others[ok]
+        out[np.isin((b1 << 16) + b2, list(excluded))] = EXCLUDED
+    out[((ct[a] & ca[others]) == 0) & ((ct[others] & ca[a]) == 0)] = BITMASK
+    return out
+
+
+def tested_pairs(model: mujoco.MjModel, a: int, others: IntArray) -> IntArray:
+    """The geoms of ``others`` (other than a) that MuJoCo's dynamic pair filter lets
+    geom a meet (:func:`pair_filter`)."""
+    others = np.asarray(others, dtype=np.intp)
+    others = others[others != a]
+    return others[pair_filter(model, a, others) == TESTED]
 
 
 @dataclasses.dataclass(frozen=True)

@@ -157,44 +157,30 @@ def never_tested_pairs(m: mujoco.MjModel) -> dict[str, list[tuple[str, str]]]:
 
     An explicit ``<pair>`` of two geoms is always tested and is left out.
     """
-    weld = np.asarray(m.body_weldid)
-    parent = np.asarray(m.body_parentid)
-    weld_parent = weld[parent[weld]]
-    excluded = {int(s) for s in np.asarray(m.exclude_signature)}
+    from hdplan.certify import EXCLUDED, PARENT, SAME_BODY, pair_filter
+
+    reasons = {
+        EXCLUDED: "excluded (<exclude>)",
+        SAME_BODY: "same body (welded together)",
+        PARENT: "parent-filtered (parent and child)",
+    }
+    weld = np.asarray(m.body_weldid)[np.asarray(m.geom_bodyid)]
     explicit = {
         (min(int(a), int(b)), max(int(a), int(b)))
         for a, b in zip(m.pair_geom1, m.pair_geom2, strict=True)
     }
-    filter_parent = not (m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_FILTERPARENT)
-    contype, conaff = np.asarray(m.geom_contype), np.asarray(m.geom_conaffinity)
-    body = np.asarray(m.geom_bodyid)
-    collide = np.flatnonzero((contype != 0) | (conaff != 0))
+    collide = np.flatnonzero((np.asarray(m.geom_contype) != 0) | (m.geom_conaffinity != 0))
     out: dict[str, list[tuple[str, str]]] = {}
     for i, g1 in enumerate(collide):
-        for g2 in collide[i + 1 :]:
-            b1, b2 = int(body[g1]), int(body[g2])
-            if weld[b1] == 0 and weld[b2] == 0:
+        later = collide[i + 1 :]
+        for g2, why in zip(later, pair_filter(m, int(g1), later), strict=True):
+            if weld[g1] == 0 and weld[g2] == 0:
                 continue  # the world's own geoms: they never move against each other
-            if not (contype[g1] & conaff[g2] or contype[g2] & conaff[g1]):
-                continue  # their bitmasks never touch: not collision geoms for each other
-            if (int(g1), int(g2)) in explicit:
-                continue
-            w1, w2 = int(weld[b1]), int(weld[b2])
-            lo, hi = min(b1, b2), max(b1, b2)
-            if (lo << 16) + hi in excluded:
-                reason = "excluded (<exclude>)"
-            elif w1 == w2:
-                reason = "same body (welded together)"
-            elif (
-                filter_parent
-                and w1 != 0
-                and w2 != 0
-                and (w1 == weld_parent[w2] or w2 == weld_parent[w1])
-            ):
-                reason = "parent-filtered (parent and child)"
-            else:
-                continue
-            out.setdefault(reason, []).append((_geom_label(m, int(g1)), _geom_label(m, int(g2))))
+            if why not in reasons or (int(g1), int(g2)) in explicit:
+                continue  # tested, or bitmasks that never touch, or an explicit <pair>
+            out.setdefault(reasons[why], []).append(
+                (_geom_label(m, int(g1)), _geom_label(m, int(g2)))
+            )
     return out
 
 
