@@ -68,7 +68,7 @@ def main() -> None:
     for p in bench.write_bench(doc, args.out):
         print(f"wrote {p}")
     if not args.no_peers:
-        from hdplan import peers
+        from hdplan.planners import peers
 
         if not peers.have_ompl():
             print(f"[5] OMPL side by side skipped: {peers.INSTALL_HINT} installs OMPL")

@@ -8,7 +8,7 @@ resolution l, on a seeded subset of cells:
 - sampled-free cells: centre-Free cells of a seeded subset in which 16 configurations
   drawn uniformly inside the cell are all collision free (a cell's truth, as far as
   16 samples tell);
-- the certified-Free share of both, by the rule BEFORE (``--before``: the certify.py
+- the certified-Free share of both, by the rule BEFORE (``--before``: the mujoco/certify.py
   of the main branch, loaded beside this one: every geom pair charged both geoms'
   whole motion, no refinement) and AFTER (the pair rule, at depth 0 and at the
   default refinement depth);
@@ -33,8 +33,8 @@ from typing import Any
 import numpy as np
 
 from hdplan.batching import BATCH_SIZE, BATCH_THRESHOLD
-from hdplan.cellmode import default_certify_depth
-from hdplan.scene import Scene
+from hdplan.mujoco.cellmode import default_certify_depth
+from hdplan.mujoco.scene import Scene
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "tests"))
@@ -107,8 +107,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--cells", type=int, default=3000, help="cells per case and l (3 joints)")
     p.add_argument("--cells-high", type=int, default=1000, help="cells per case, 6-7 joints")
     p.add_argument("--probe", type=int, default=1500, help="centre-Free cells sampled 16 times")
-    p.add_argument("--before", type=Path, default=Path("/work/main/src/hdplan/certify.py"),
-                   help="certify.py of the rule before (default: the main checkout's)")  # fmt: skip
+    here = Path(__file__).resolve().parents[1] / "src/hdplan/mujoco/certify.py"
+    p.add_argument("--before", type=Path, default=here,
+                   help="certify.py of the rule before (default: this checkout's)")  # fmt: skip
     p.add_argument("--skip", default="", help="cases to leave out, comma-separated")
     p.add_argument("--seed", type=int, default=0)
     args = p.parse_args(argv)

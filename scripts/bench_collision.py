@@ -22,8 +22,8 @@ import mujoco
 import numpy as np
 
 import hdplan
+from hdplan.mujoco.scene import Scene
 from hdplan.reproduce.bench import bare_collision_loop
-from hdplan.scene import Scene
 
 DEFAULT_SCENE = Path(__file__).resolve().parents[1] / "models" / "hd_arm" / "scene.xml"
 

@@ -1,6 +1,6 @@
 """D* Lite's search speed: compiled against its Python loop, and against hdplan's A*.
 
-D* Lite runs compiled (:mod:`hdplan.planners._dstar_kernel`) where it applies and as
+D* Lite runs compiled (:mod:`hdplan.kernels.dstar`) where it applies and as
 the Python loop of :mod:`hdplan.planners.dstar_lite` otherwise; here both run on the
 same problems in the same process, one after the other (the best of ``--repeat``
 runs each), and must give the same result field by field (and sense the same cells

@@ -34,10 +34,9 @@ import numpy.typing as npt
 
 import hdplan
 from hdplan import maps
-from hdplan.benchmarks import benchmarks_dir
 from hdplan.errors import HdplanError
 from hdplan.planners import PLANNERS
-from hdplan.targets import load_target
+from hdplan.targets import benchmarks_dir, load_target
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -7,7 +7,7 @@
 
 Each applicable planner runs on each map (the paper's rows, ``table1_entries`` and
 ``table2_entries`` of ``hdplan.reproduce.table_runs`` without D* Lite; corner cutting on) and the
-table (``hdplan.tables.format_text``) gives N, S, S_lb, S_route, P, checks, hits and
+table (``hdplan.sweeps.compare.format_text``) gives N, S, S_lb, S_route, P, checks, hits and
 wall time. Then A*'s time, known grid and sensing as it goes, is compared with
 ``skimage.graph.MCP_Geometric`` (cost 1 on Free cells, inf on Obs, fully connected)
 on the same grid and problem, and the path lengths are checked equal: with unit
@@ -28,10 +28,11 @@ import numpy as np
 import scipy.ndimage as ndi
 
 import hdplan
-from hdplan import maps, tables
-from hdplan.benchmarks import benchmarks_dir
+from hdplan import maps
 from hdplan.reproduce.bench import astar_vs_mcp_lines, bench_astar_vs_mcp
 from hdplan.reproduce.table_runs import table1_entries, table2_entries
+from hdplan.sweeps import compare as tables
+from hdplan.targets import benchmarks_dir
 from hdplan.world import ArrayWorld
 
 

@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 import hdplan
-from hdplan.refine import refine_path
+from hdplan.planners.refine import refine_path
 from hdplan.sensing import Sensor
 from hdplan.targets import load_target
 

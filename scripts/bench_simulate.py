@@ -16,7 +16,7 @@ import argparse
 import time
 
 from hdplan.api import plan
-from hdplan.simulate import simulate
+from hdplan.motion.simulate import simulate
 from hdplan.targets import load_target
 
 SCENES = (("scene", None), ("scene_mesh", None), ("arm6", "all"))

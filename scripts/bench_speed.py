@@ -6,18 +6,18 @@ Every ratio is measured baseline and candidate in the same run (the machine may 
 loaded: compare the ratios, not the seconds, with other runs):
 
 1. HD-I lazy on the default scene at each level l: planning time of the compiled
-   path (flat cell ids, :mod:`hdplan.planners._hdi_kernel`) and of the plain tuple
+   path (flat cell ids, :mod:`hdplan.kernels.hdi`) and of the plain tuple
    loop with the NumPy selection, and a bare single-thread MuJoCo loop
    (``mj_kinematics`` + ``mj_collision``) over exactly the cells the planner sensed;
    the same on the Moving AI maze (no MuJoCo) and on the shipped 6-joint arm
    (models/arm6, all six joints) at l = 6, 7. Results of the two paths are compared
    field by field. On MuJoCo worlds the compiled path checks cells itself
-   (:mod:`hdplan.native_checks`); "py-world" is the same path asking the world through
+   (:mod:`hdplan.mujoco.native`); "py-world" is the same path asking the world through
    Python at each expansion instead.
 2. A* and BF on a known grid (the default scene's 2^7 grid classified, and
    ``maze512-1-1.map``): the numba kernel, the Python heap loop, and
    ``skimage.graph.MCP_Geometric``, with their path lengths; and A* / BF lazy on the
-   default scene (the compiled loop of :mod:`hdplan.planners._lazy_kernels` and the
+   default scene (the compiled loop of :mod:`hdplan.kernels.lazy` and the
    Python heap loop, compared field by field and cell by cell sensed) against the bare
    loop over their checks: the compiled loop checking cells itself, those checks
    alone, and the compiled loop asking the world through Python with the share spent
@@ -107,7 +107,7 @@ def bench_hdi_scene(levels: list[int], repeat: int) -> None:
     say("[1] HD-I lazy, default scene: planning vs a bare MuJoCo loop over the same cells")
     say("    wall: best of --repeat; CPU: this process's CPU time (all its threads)")
     say("    plain: the tuple loop with the NumPy selection (the code before the kernels)")
-    say("    compiled: the kernel checking cells itself (hdplan.native_checks); py-world:")
+    say("    compiled: the kernel checking cells itself (hdplan.mujoco.native); py-world:")
     say("    the kernel asking the world through Python at each expansion; same: all three")
     say(HDI_HEADER)
     for lev in levels:
@@ -173,10 +173,10 @@ def bench_hdi_maze(repeat: int) -> None:
 
 
 def bench_lazy_grid(levels: list[int], repeat: int, plain: bool) -> None:
-    """A* and BF lazy (the compiled loops of planners/_lazy_kernels.py, and the Python
+    """A* and BF lazy (the compiled loops of kernels/lazy.py, and the Python
     heap loops) on the default scene against the bare loop over their checks."""
     say("[2b] A*/BF lazy, default scene: planning vs the bare loop over their checks, CPU.")
-    say("     plan: the compiled loop checking cells itself (hdplan.native_checks);")
+    say("     plan: the compiled loop checking cells itself (hdplan.mujoco.native);")
     say("     kernel checks: those checks alone, compiled; own: plan minus them, vs loop;")
     say("     py-world: the compiled loop asking the world through Python instead (calls,")
     say("     world: the CPU inside the world's calls); plain: the Python heap loop;")
@@ -191,7 +191,7 @@ def bench_lazy_grid(levels: list[int], repeat: int, plain: bool) -> None:
 
 
 def lazy_grid_row(lev: int, planner: str, repeat: int, plain: bool) -> None:
-    from hdplan.native_checks import check_cells
+    from hdplan.mujoco.native import check_cells
 
     target = load_target(None, resolution=lev)
     scene = target.scene
@@ -346,7 +346,7 @@ SCALING_CODE = """
 import json, sys, time
 import numpy as np
 from hdplan.api import plan
-from hdplan.planners._hdi_kernel import packed_table
+from hdplan.kernels.hdi import packed_table
 from hdplan.targets import load_target
 args = json.loads(sys.argv[1])
 wall = np.zeros((8, 8), dtype=bool)

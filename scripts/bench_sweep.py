@@ -33,8 +33,6 @@ from typing import Any
 
 import numpy as np
 
-from hdplan.benchmarks import benchmarks_dir
-from hdplan.cluster import classify_on_cluster, dask_client
 from hdplan.sweeps import (
     RUN_FIELDS,
     ProblemSource,
@@ -44,6 +42,8 @@ from hdplan.sweeps import (
     run_tasks,
     scenario_problems,
 )
+from hdplan.sweeps.cluster import classify_on_cluster, dask_client
+from hdplan.targets import benchmarks_dir
 
 
 def _rows(path: Path) -> dict[str, dict[str, Any]]:
@@ -159,7 +159,7 @@ def _cpu(pids: list[int] | None = None) -> float:
 
 
 def _classify(client: Any, d: Path) -> dict[str, Any]:
-    from hdplan.scene import Scene
+    from hdplan.mujoco.scene import Scene
     from hdplan.targets import default_scene
 
     scene = Scene.from_file(default_scene())

@@ -34,7 +34,7 @@ import numpy as np
 from hdplan.api import plan
 from hdplan.errors import InvalidProblem
 from hdplan.files import write_text
-from hdplan.scene import Scene
+from hdplan.mujoco.scene import Scene
 from hdplan.targets import load_target, shipped_scenes
 
 

@@ -16,8 +16,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from hdplan.cli.job import run_scene
 from hdplan.errors import HdplanError
-from hdplan.scene_job import run_scene
 from hdplan.targets import DEFAULT_RESOLUTION
 
 

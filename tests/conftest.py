@@ -19,8 +19,8 @@ import numpy.typing as npt
 import pytest
 
 import hdplan.render
-from hdplan.benchmarks import benchmarks_dir
 from hdplan.errors import RenderError
+from hdplan.targets import benchmarks_dir
 
 with contextlib.suppress(RenderError):
     hdplan.render.select_backend()

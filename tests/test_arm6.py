@@ -12,7 +12,7 @@ import pytest
 import hdplan
 from conftest import HELD_ARM
 from hdplan.errors import InvalidProblem, SceneError
-from hdplan.scene import Scene
+from hdplan.mujoco.scene import Scene
 from hdplan.targets import load_target
 
 ARM6 = Path(__file__).resolve().parents[1] / "models" / "arm6" / "scene.xml"
@@ -169,7 +169,7 @@ def test_replay_turns_the_short_way_across_the_seam(tmp_path: Path) -> None:
 
 
 def test_compare_table_shows_p_refined_only_when_asked() -> None:
-    from hdplan import tables
+    from hdplan.sweeps import compare as tables
 
     occ = np.zeros((12, 12), dtype=bool)
     occ[2:10, 6] = True

@@ -1,4 +1,4 @@
-"""Array worlds read by the compiled loops themselves (hdplan.native_checks.array_checker).
+"""Array worlds read by the compiled loops themselves (hdplan.mujoco.native.array_checker).
 
 The lazy A*, BF and HD-I kernels look an :class:`hdplan.world.ArrayWorld`'s cells up in
 its array instead of coming back to Python to sense them. The reference is the same
@@ -120,7 +120,7 @@ def test_non_contiguous_arrays_and_copies() -> None:
 
 def test_the_array_lookup_is_the_array() -> None:
     """check_cells on an ARRAY checker against numpy indexing, every cell of a grid."""
-    from hdplan.native_checks import array_checker, check_cells
+    from hdplan.mujoco.native import array_checker, check_cells
 
     occ, _, _ = _problem((5, 7, 3, 4), 7)
     ck = array_checker(occ)

@@ -1,4 +1,4 @@
-"""Where a sensor-based robot's S goes (hdplan.backtrack): new ground and walks back,
+"""Where a sensor-based robot's S goes (hdplan.planners.backtrack): new ground and walks back,
 checked by hand on a small motion and against counts a real HD-I motion must obey."""
 
 from __future__ import annotations
@@ -13,10 +13,10 @@ import pytest
 import hdplan
 from conftest import MODELS
 from hdplan import maps
-from hdplan.backtrack import STEP_BACK, backtracking
 from hdplan.grid import distance
-from hdplan.sweep_summary import summarize
+from hdplan.planners.backtrack import STEP_BACK, backtracking
 from hdplan.sweeps import ProblemSource, SweepProblem, build_tasks, option_grid, run_task
+from hdplan.sweeps.summary import summarize
 
 PAPER_MAP = MODELS / "maps" / "paper512.png"
 

@@ -17,10 +17,10 @@ import numpy as np
 import pytest
 
 from conftest import MODELS, fresh_contacts, write_mjcf
-from hdplan.cellmode import check_cells
-from hdplan.certify import CellBound, Certifier
 from hdplan.errors import InvalidOption, InvalidProblem
-from hdplan.scene import BATCH_THRESHOLD, Scene
+from hdplan.mujoco.cellmode import check_cells
+from hdplan.mujoco.certify import CellBound, Certifier
+from hdplan.mujoco.scene import BATCH_THRESHOLD, Scene
 from hdplan.targets import load_target
 
 # The 3-joint arm's scenes. arm6's +-360 deg joints make cells of 22.5 and 11.25 deg at

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from hdplan.outputs import default_output_dir
+from hdplan.render.outputs import default_output_dir
 from hdplan.targets import default_scene
 
 REPO = Path(__file__).resolve().parents[1]
@@ -59,7 +59,7 @@ def test_mujoco_writes_its_log_into_the_cache_folder(tmp_path: Path) -> None:
     cwd, cache = tmp_path / "here", tmp_path / "cache"
     cwd.mkdir()
     code = (
-        "import mujoco, hdplan.scene\n"
+        "import mujoco, hdplan.mujoco.scene\n"
         "m = mujoco.MjModel.from_xml_string('<mujoco><worldbody><body><freejoint/>"
         '<geom size=".1"/></body></worldbody></mujoco>\')\n'
         "d = mujoco.MjData(m)\n"
@@ -78,7 +78,7 @@ def test_a_chosen_log_file_is_kept(tmp_path: Path) -> None:
     code = (
         "import mujoco\n"
         "c = mujoco.MjLogConfig.get(); c.logfile = 'mine.txt'; c.set()\n"
-        "from hdplan.mujoco_world import route_mujoco_log\n"
+        "from hdplan.mujoco.world import route_mujoco_log\n"
         "assert route_mujoco_log() is None\n"
         "assert mujoco.MjLogConfig.get().logfile == 'mine.txt'\n"
     )

@@ -158,7 +158,7 @@ def test_no_path_scene_exits_1_with_status(tmp_path: Path) -> None:
 
 
 def _colliding_degrees() -> str:
-    from hdplan.scene import Scene
+    from hdplan.mujoco.scene import Scene
 
     scene = Scene.from_file(DEFAULT_SCENE)
     rng = np.random.default_rng(3)

@@ -302,7 +302,7 @@ def test_on_circular_axes_every_plan_cost_equals_dijkstra_on_the_torus_belief(
     assert outcomes == {True, False} and seams > 0  # both outcomes, and seam crossings
 
 
-# -- the compiled search (planners/_dstar_kernel.py) is the Python one -------------------
+# -- the compiled search (kernels/dstar.py) is the Python one -------------------
 
 
 @pytest.mark.parametrize("shape", [(32, 32), (14, 14, 14), (6, 6, 6, 6)], ids=["2d", "3d", "4d"])

@@ -333,7 +333,7 @@ def test_limits_do_not_change_a_run_that_finishes_first() -> None:
 
 
 def test_each_output_kind_has_its_own_default_name() -> None:
-    from hdplan.outputs import default_output_names
+    from hdplan.render.outputs import default_output_names
 
     path = default_output_names("renders/scene/hdi", show="path")
     motion = default_output_names("renders/scene/hdi", show="motion")
@@ -343,7 +343,7 @@ def test_each_output_kind_has_its_own_default_name() -> None:
 
 
 def test_default_folders_differ_for_user_files_of_one_name(tmp_path: Path) -> None:
-    from hdplan.outputs import default_output_dir
+    from hdplan.render.outputs import default_output_dir
 
     a, b = tmp_path / "a" / "scene.xml", tmp_path / "b" / "scene.xml"
     assert default_output_dir(SCENE, "renders") == Path("renders/scene")
@@ -498,7 +498,7 @@ def _running(pid: int) -> bool:
 def test_sample_reports_progress_when_stderr_is_not_a_terminal(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import hdplan.mujoco_world as mw
+    import hdplan.mujoco.world as mw
 
     monkeypatch.setattr(mw, "PROGRESS_EVERY", 0.0)  # a line every batch
     rc, out, err = run_cli(["sample", "scene", "-l", "4", "--cache-dir", str(tmp_path)])
@@ -1000,7 +1000,7 @@ def hostile(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
 
     target = load_target(SCENE, resolution=4)
     result = hdplan.plan(target.world, target.start, target.goal, planner="hdi")
-    from hdplan.outputs import result_document, write_json
+    from hdplan.render.outputs import result_document, write_json
 
     doc = result_document(target, result, relative_to=d)
     write_json(d / "r.json", doc)

@@ -1,6 +1,6 @@
 """The known-grid kernels' exact parts against plain references, and FlatCells.
 
-The compiled A*/BF (:mod:`hdplan.planners._grid_kernels`) sum S_lb, S_route and P
+The compiled A*/BF (:mod:`hdplan.kernels.grid`) sum S_lb, S_route and P
 with their own exact summation, find the visit tree's lowest common ancestors with
 Tarjan's offline algorithm, and hand their visited cells over as flat ids
 (:class:`hdplan.result.FlatCells`). Each is checked here against an independent
@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 import hdplan
-from hdplan.planners import _grid_kernels as gk
+from hdplan.kernels import grid as gk
 from hdplan.result import FlatCells, PlanResult
 
 

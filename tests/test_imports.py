@@ -146,9 +146,9 @@ def _cycle_in(graph: Mapping[str, set[str]], comp: set[str]) -> list[str]:
 def test_no_import_cycle_in_hdplan() -> None:
     graph = import_graph(SRC, "hdplan")
     # The reader sees the package: known edges are there (else the test could not fail).
-    assert "hdplan.jointgrid" in graph["hdplan.scene"]
-    assert "hdplan.mujoco_world" in graph["hdplan.scene"]  # Scene.world
-    assert "hdplan.batching" in graph["hdplan.certify"]
+    assert "hdplan.jointgrid" in graph["hdplan.mujoco.scene"]
+    assert "hdplan.mujoco.world" in graph["hdplan.mujoco.scene"]  # Scene.world
+    assert "hdplan.batching" in graph["hdplan.mujoco.certify"]
     assert "hdplan.render.replay" in graph["hdplan.render.motion"]
     found = cycles(graph)
     assert not found, "import cycles: " + "; ".join(" -> ".join(c) for c in found)

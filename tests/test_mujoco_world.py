@@ -16,8 +16,8 @@ from scipy import ndimage
 from conftest import MODELS, NO_PATH_SCENE, SCENES, fresh_contacts, write_mjcf
 from hdplan.errors import InvalidOption
 from hdplan.grid import Cell
-from hdplan.mujoco_world import CACHE_FORMAT, MujocoWorld, default_cache_dir
-from hdplan.scene import BATCH_THRESHOLD, Scene
+from hdplan.mujoco.scene import BATCH_THRESHOLD, Scene
+from hdplan.mujoco.world import CACHE_FORMAT, MujocoWorld, default_cache_dir
 
 TINY = """
 <mujoco>
@@ -87,9 +87,9 @@ def test_batch_equals_plain_loop(path: Path) -> None:
 
 
 def test_batch_handles_more_than_one_chunk(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    import hdplan.scene
+    import hdplan.mujoco.scene
 
-    monkeypatch.setattr(hdplan.scene, "BATCH_SIZE", 64)
+    monkeypatch.setattr(hdplan.mujoco.scene, "BATCH_SIZE", 64)
     scene = tiny(tmp_path)
     rng = np.random.default_rng(1)
     q = scene.ranges[:, 0] + rng.random((300, 2)) * (scene.ranges[:, 1] - scene.ranges[:, 0])

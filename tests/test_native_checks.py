@@ -1,4 +1,4 @@
-"""MuJoCo's collision check called from compiled code (hdplan.native_checks).
+"""MuJoCo's collision check called from compiled code (hdplan.mujoco.native).
 
 The compiled checker must answer exactly as :meth:`hdplan.Scene.in_collision` (the
 same model with its margins, the hold pose, MuJoCo's contact filtering, ncon > 0),
@@ -19,11 +19,11 @@ import numpy as np
 import pytest
 
 from conftest import result_fields
-from hdplan import native_checks
 from hdplan.jointgrid import cell_centres
+from hdplan.mujoco import native as native_checks
+from hdplan.mujoco.scene import Scene
 from hdplan.planners import astar, bf, compiled
 from hdplan.planners.base import Problem
-from hdplan.scene import Scene
 from hdplan.sensing import Sensor
 from hdplan.targets import load_target
 from hdplan.world import ArrayWorld
@@ -185,13 +185,13 @@ def test_hdi_kernel_checking_itself_matches_python_paths(monkeypatch: pytest.Mon
 
 
 def test_planners_do_not_import_mujoco() -> None:
-    """The kernels import hdplan.native_checks; it must not import mujoco (a renderer
+    """The kernels import hdplan.mujoco.native; it must not import mujoco (a renderer
     chooses MUJOCO_GL before mujoco's first import)."""
     import subprocess
     import sys
 
     code = (
-        "import sys, hdplan, hdplan.native_checks, hdplan.planners.astar, hdplan.planners.hdi;"
+        "import sys, hdplan, hdplan.mujoco.native, hdplan.planners.astar, hdplan.planners.hdi;"
         "assert 'mujoco' not in sys.modules"
     )
     subprocess.run([sys.executable, "-c", code], check=True)

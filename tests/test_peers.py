@@ -1,4 +1,4 @@
-"""OMPL's planners with hdplan's collision check (hdplan.peers), checked against MuJoCo.
+"""OMPL's planners with hdplan's collision check (hdplan.planners.peers), checked against MuJoCo.
 
 Tests that plan need OMPL (the extra ``hdplan[peers]``): they skip without it,
 unless HDPLAN_REQUIRE_PEERS is set (CI sets it): then they fail.
@@ -17,11 +17,11 @@ import numpy as np
 import pytest
 
 from conftest import DEFAULT_SCENE, HELD_ARM, NO_PATH_SCENE, write_mjcf
-from hdplan import peers
 from hdplan.cli import main
 from hdplan.grid import distance
+from hdplan.mujoco.scene import Scene
+from hdplan.planners import peers
 from hdplan.result import Status
-from hdplan.scene import Scene
 
 RESOLUTION = 7
 SKIP_REASON = f"OMPL is not installed (the extra hdplan[peers]): {peers.INSTALL_HINT}"

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 import hdplan
-from hdplan import cli, tables
+from hdplan import cli
 from hdplan.errors import InvalidOption
 from hdplan.grid import segment_step
 from hdplan.planners import (
@@ -34,6 +34,7 @@ from hdplan.planners import (
 from hdplan.planners.base import int_option
 from hdplan.result import Status
 from hdplan.sensing import Sensor
+from hdplan.sweeps import compare as tables
 from hdplan.sweeps import option_grid
 from hdplan.world import ArrayWorld
 

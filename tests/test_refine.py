@@ -11,7 +11,7 @@ import pytest
 import hdplan
 from hdplan.planners.base import Problem
 from hdplan.planners.hdi import plan_hdi
-from hdplan.refine import refine_path, with_refined_path
+from hdplan.planners.refine import refine_path, with_refined_path
 from hdplan.result import PlanResult
 from hdplan.sensing import Sensor
 from hdplan.world import ArrayWorld

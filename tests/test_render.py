@@ -94,7 +94,7 @@ def default_scene():  # -> hdplan.Scene
 
     try:
         return hdplan.Scene.from_file(DEFAULT_SCENE)
-    except (ImportError, AttributeError) as err:  # hdplan.scene still being written
+    except (ImportError, AttributeError) as err:  # hdplan.mujoco.scene still being written
         pytest.skip(f"hdplan.Scene is not usable yet: {err}")
 
 

@@ -15,7 +15,6 @@ from scipy import ndimage
 import hdplan.reproduce as rp
 from conftest import BENCHMARKS
 from hdplan import maps
-from hdplan.benchmarks import benchmarks_dir
 from hdplan.reproduce import _common
 from hdplan.reproduce._common import ALPHA, NONE
 from hdplan.reproduce.bench import bench_astar_vs_mcp, bench_lines, bench_markdown
@@ -28,15 +27,6 @@ from hdplan.reproduce.paper_map import (
     load_paper_map,
     save_map_png,
 )
-from hdplan.reproduce.relations import (
-    MUCH,
-    PAPER_TABLE1,
-    RELATIONS,
-    Numbers,
-    Relation,
-    RelationSpec,
-    check_relations,
-)
 from hdplan.reproduce.results import write_results
 from hdplan.reproduce.sweep import alpha_sweep, plot_alpha_sweep, sweep_markdown
 from hdplan.reproduce.table_runs import (
@@ -48,7 +38,16 @@ from hdplan.reproduce.table_runs import (
     table_text,
     write_table,
 )
-from hdplan.targets import models_dir
+from hdplan.sweeps.relations import (
+    MUCH,
+    PAPER_TABLE1,
+    RELATIONS,
+    Numbers,
+    Relation,
+    RelationSpec,
+    check_relations,
+)
+from hdplan.targets import benchmarks_dir, models_dir
 from hdplan.world import ArrayWorld
 
 # -- the relation checker -------------------------------------------------------------

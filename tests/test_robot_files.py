@@ -15,9 +15,9 @@ import pytest
 
 import hdplan.render as hr
 from hdplan import cli
+from hdplan.mujoco.info import contacts_at_hold, describe_scene, never_tested_pairs
+from hdplan.mujoco.scene import Scene
 from hdplan.render.renderer import arm_geom_groups
-from hdplan.scene import Scene
-from hdplan.scene_info import contacts_at_hold, describe_scene, never_tested_pairs
 from hdplan.targets import load_target
 
 LONG = "shoulder_pan_joint_of_a_menagerie_style_arm"

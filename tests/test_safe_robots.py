@@ -23,11 +23,11 @@ import pytest
 import menagerie
 from conftest import MODELS, fresh_contacts
 from hdplan.api import plan
-from hdplan.between import check_between
-from hdplan.cellmode import check_certify_depth, default_certify_depth
 from hdplan.cli import main
 from hdplan.errors import InvalidOption, InvalidProblem
-from hdplan.scene import Scene
+from hdplan.mujoco.between import check_between
+from hdplan.mujoco.cellmode import check_certify_depth, default_certify_depth
+from hdplan.mujoco.scene import Scene
 from hdplan.targets import DEFAULT_RESOLUTION, load_target
 
 SAMPLES = int(os.environ.get("HDPLAN_SOUNDNESS_SAMPLES", "40000"))
@@ -267,10 +267,10 @@ def test_centre_path_through_the_plate_is_reported(
 def test_render_and_view_mark_the_colliding_frames() -> None:
     import math
 
-    from hdplan import view
-    from hdplan.between import colliding_segments, marked_frames
+    from hdplan.mujoco.between import colliding_segments, marked_frames
     from hdplan.render import grid_trajectory
     from hdplan.render.motion import MARK_RGB, full_qpos, render_frames
+    from hdplan.view import server as view
 
     marks = {}
     for cells in ("centre", "certified"):

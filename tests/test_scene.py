@@ -13,7 +13,7 @@ import pytest
 
 from conftest import DEFAULT_SCENE, MODELS, SCENES, write_mjcf
 from hdplan.errors import InvalidOption, InvalidProblem, SceneError, UnknownName
-from hdplan.scene import Scene
+from hdplan.mujoco.scene import Scene
 
 # A 6-hinge arm on a post, with a wall it reaches when its first joint turns.
 SIX_HINGES = """

@@ -9,7 +9,7 @@ import pytest
 
 import hdplan
 from conftest import DEFAULT_SCENE, MODELS, NO_PATH_SCENE, fresh_contacts
-from hdplan.scene import Scene
+from hdplan.mujoco.scene import Scene
 
 
 def recheck(path: Path, scene: Scene, cells: tuple[tuple[int, ...], ...], resolution: int) -> list:

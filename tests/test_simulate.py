@@ -1,4 +1,4 @@
-"""The simulated execution (hdplan.trajectory, hdplan.simulate): limits, contact stop,
+"""The simulated execution (hdplan.motion.trajectory, hdplan.motion.simulate): limits, contact stop,
 held joints, the shortcut's cells, the CLI's options and files."""
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from hdplan import cli
-from hdplan.simulate import (
+from hdplan.motion.simulate import (
     SimStatus,
     check_simulation_output,
     execute,
@@ -20,8 +20,8 @@ from hdplan.simulate import (
     npz_path_for,
     sim_model,
 )
+from hdplan.motion.trajectory import segment_cells
 from hdplan.targets import SceneTarget, load_target
-from hdplan.trajectory import segment_cells
 
 RNG = np.random.default_rng(27)
 
@@ -256,7 +256,7 @@ def test_rollout_video_plot_and_viewer_playback(
     data = load_simulation_npz(npz_path_for(out))
     # Real time: one frame per 1/fps of the record, its end included.
     assert len(frames) == math.floor(data["t"][-1] * 5 + 1e-9) + 1 + (data["t"][-1] * 5 % 1 > 1e-6)
-    from hdplan.simulate import playback_from_npz
+    from hdplan.motion.simulate import playback_from_npz
 
     pb = playback_from_npz(data, fps=20.0)
     assert pb.duration == pytest.approx(float(data["t"][-1]))

@@ -81,7 +81,7 @@ def test_known_grid_kernel_matches_python_loop(
 def test_lazy_kernel_matches_python_loop(
     planner: str, shape: tuple[int, ...], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """Lazy A*/BF on flat ids (planners/_lazy_kernels.py) against the Python heap loop
+    """Lazy A*/BF on flat ids (kernels/lazy.py) against the Python heap loop
     on tuples: the same result field by field, and the world asked about the same
     cells in the same batches (it stays lazy: nothing sensed ahead)."""
     import reference as ref

@@ -20,7 +20,6 @@ from PIL import Image
 
 from conftest import BENCHMARKS, MODELS
 from hdplan import cli
-from hdplan.sweep_summary import summarize
 from hdplan.sweeps import (
     RUN_FIELDS,
     ProblemSource,
@@ -32,6 +31,7 @@ from hdplan.sweeps import (
     run_tasks,
     scenario_problems,
 )
+from hdplan.sweeps.summary import summarize
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 
@@ -120,8 +120,8 @@ def test_distributed_classification_is_bit_for_bit_the_local_batch(
     client: Any, tmp_path: Path
 ) -> None:
     """sample on the cluster (small chunks, l = 4) caches the grid the local batch gives."""
-    from hdplan.cluster import classify_on_cluster
-    from hdplan.scene import Scene
+    from hdplan.mujoco.scene import Scene
+    from hdplan.sweeps.cluster import classify_on_cluster
 
     scene = Scene.from_file(MODELS / "hd_arm" / "scene.xml")
     local = scene.world(4, lazy=True, cache_dir=tmp_path / "local").occupancy()
@@ -138,8 +138,8 @@ def test_distributed_certified_classification_is_the_local_certified_grid(
     client: Any, tmp_path: Path
 ) -> None:
     """Certified cells on the workers (their own certifier): the local certified grid."""
-    from hdplan.cluster import classify_on_cluster
-    from hdplan.scene import Scene
+    from hdplan.mujoco.scene import Scene
+    from hdplan.sweeps.cluster import classify_on_cluster
 
     scene = Scene.from_file(MODELS / "hd_arm" / "scene_plate.xml")
     local = scene.world(5, lazy=True, cache_dir=tmp_path / "l", cells="certified").occupancy()
@@ -392,7 +392,7 @@ def test_ompl_planners_join_a_scene_sweep_and_are_left_out_on_maps(tmp_path: Pat
     """The sweep accepts OMPL's planners: rows with P, checks and the dense re-check,
     no N or S; a map target leaves them out and says so; the summary still adds up."""
     if os.environ.get("HDPLAN_REQUIRE_PEERS"):
-        from hdplan import peers
+        from hdplan.planners import peers
 
         peers.require_ompl()
     else:

@@ -17,11 +17,12 @@ import pytest
 
 import hdplan
 from conftest import MODELS
-from hdplan import cli, kernel_cache, refine
-from hdplan.planners import Problem
+from hdplan import cli
+from hdplan.kernels import cache as kernel_cache
+from hdplan.planners import Problem, refine
 from hdplan.result import PlanResult
 from hdplan.sensing import Sensor
-from hdplan.tables import Entry, format_text, legend
+from hdplan.sweeps.compare import Entry, format_text, legend
 from hdplan.world import ArrayWorld
 
 SCENE = MODELS / "hd_arm" / "scene.xml"

@@ -17,11 +17,11 @@ from packaging.version import Version
 import hdplan
 from conftest import MODELS
 from hdplan import cli
-from hdplan.outputs import load_result, result_document, write_json
+from hdplan.mujoco.versions import mujoco_version
+from hdplan.render.outputs import load_result, result_document, write_json
 from hdplan.reproduce.table_runs import run_table, table_document, table_markdown
-from hdplan.tables import default_entries, format_json
+from hdplan.sweeps.compare import default_entries, format_json
 from hdplan.targets import load_target
-from hdplan.versions import mujoco_version
 from hdplan.world import ArrayWorld
 
 REPO = Path(__file__).resolve().parents[1]

@@ -15,8 +15,8 @@ import hdplan.render as hr
 from conftest import MODELS
 from hdplan import cli
 from hdplan.errors import InvalidOption
-from hdplan.outputs import VIDEO_BOUNDS_S, VIDEO_HOLD_S, render_outputs
 from hdplan.render.mapimage import passes
+from hdplan.render.outputs import VIDEO_BOUNDS_S, VIDEO_HOLD_S, render_outputs
 from hdplan.render.strip import strip_camera
 from hdplan.targets import load_target
 
@@ -182,8 +182,8 @@ def test_the_cli_picture_of_a_two_joint_scene_is_labelled(tmp_path: Path) -> Non
     )
     out = tmp_path / "p.png"
     assert cli.main(["plan", str(xml), "--joints", "yaw,yaw2", "-l", "5", f"--picture={out}"]) == 0
-    from hdplan.outputs import _picture_scale
     from hdplan.render.mapimage import LABEL_MARGIN, LEGEND_HEIGHT
+    from hdplan.render.outputs import _picture_scale
 
     image = np.asarray(Image.open(out).convert("RGB"))
     side = 32 * _picture_scale((32, 32))

@@ -28,10 +28,10 @@ from matplotlib.colors import rgb_to_hsv
 import hdplan
 from conftest import MODELS
 from hdplan.errors import InvalidOption
-from hdplan.outputs import result_document, write_json
+from hdplan.render.outputs import result_document, write_json
 from hdplan.render.replay import scene_trajectory
 from hdplan.targets import load_target
-from hdplan.view import (
+from hdplan.view.server import (
     Playback,
     check_address,
     parse_port,
@@ -108,7 +108,7 @@ def test_playback_loops_and_steps_waypoint_by_waypoint() -> None:
 def test_viewer_model_has_start_and_goal_keyframes_at_their_times(planned: tuple) -> None:
     """The served model's keyframes are the replay's start (0 s) and goal (its end), then
     one ``collides_k`` where each segment that collides between cells begins."""
-    from hdplan.view import colliding_marks
+    from hdplan.view.server import colliding_marks
 
     _, target, result = planned
     pb = playback_from_result(target, result)
@@ -141,7 +141,7 @@ def test_replay_control_obeys_pause_speed_and_step(planned: tuple) -> None:
     """Studio's StepEvent plugin: time runs at the GUI's speed, stops when paused, steps by cell."""
     from mujoco.studio import messages, sim
 
-    from hdplan.studio import ReplayControl
+    from hdplan.view.studio import ReplayControl
 
     _, target, result = planned
     pb = playback_from_result(target, result)
@@ -198,7 +198,7 @@ def test_bad_addresses_are_refused() -> None:
 def test_request_guard_hosts() -> None:
     """Which Host headers name the viewer: its address and port (any IP of the machine
     for a wildcard bind), localhost for loopback; never a domain name."""
-    from hdplan.studio import RequestGuard
+    from hdplan.view.studio import RequestGuard
 
     loop, every = RequestGuard("t", "127.0.0.1", 8080), RequestGuard("t", "0.0.0.0", 8080)
     v6 = RequestGuard("t", "::1", 8080)

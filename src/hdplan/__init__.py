@@ -48,8 +48,8 @@ __all__ = [
 __version__ = "0.1.0"
 
 _LAZY = {
-    "Scene": "hdplan.scene",
-    "MujocoWorld": "hdplan.mujoco_world",
+    "Scene": "hdplan.mujoco.scene",
+    "MujocoWorld": "hdplan.mujoco.world",
     "sweep": "hdplan.sweeps",  # imports Dask only when a sweep runs
 }
 

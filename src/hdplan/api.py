@@ -14,9 +14,9 @@ import numpy.typing as npt
 
 from hdplan.errors import InvalidOption, InvalidProblem, TimeLimitReached, UnknownName
 from hdplan.grid import check_grid_size, validate_cell
-from hdplan.kernel_cache import startup_clock
+from hdplan.kernels.cache import startup_clock
 from hdplan.planners import PLANNERS, Problem, Trace
-from hdplan.refine import with_refined_path
+from hdplan.planners.refine import with_refined_path
 from hdplan.result import PlanResult, Status
 from hdplan.sensing import Sensor
 from hdplan.world import ArrayWorld, World
@@ -70,7 +70,7 @@ def plan(
         joints), else no circular axis.
       refine: After a successful run, also find the learned path: the shortest
         path through the cells the robot sensed as Free, with no new check
-        (:func:`hdplan.refine.refine_path`); it is the result's ``refined_path``
+        (:func:`hdplan.planners.refine.refine_path`); it is the result's ``refined_path``
         and ``P_refined``. Under a ``time_limit`` it is searched for only until
         the limit; when that runs out first, both stay empty (``P_refined`` None).
       refine_progress: Called with one line every few seconds while a long

@@ -1,6 +1,6 @@
 """How collision checks are batched: chunk sizes and threads for ``mujoco.batch``.
 
-:class:`hdplan.Scene`, :class:`hdplan.certify.Certifier` and
+:class:`hdplan.Scene`, :class:`hdplan.mujoco.certify.Certifier` and
 :class:`hdplan.MujocoWorld` share these numbers; they live here so that none of
 them imports another for a constant.
 """

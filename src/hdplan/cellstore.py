@@ -19,9 +19,9 @@ import numba
 import numpy as np
 import numpy.typing as npt
 
-from hdplan import kernel_cache
+from hdplan.kernels import cache as kernel_cache
 
-kernel_cache.install()  # numba's cache keyed on every kernel source (hdplan.kernel_cache)
+kernel_cache.install()  # numba's cache keyed on every kernel source (hdplan.kernels.cache)
 
 IdArray = npt.NDArray[np.int64]
 

@@ -177,7 +177,7 @@ class PlanResult(HasStatus):
       shape: Cells per axis of the map.
       refined_path: The learned path (``refine=True``): the shortest path from
         start to goal through cells the robot sensed as Free, found after the run
-        with no new check (:mod:`hdplan.refine`); empty when not asked for.
+        with no new check (:mod:`hdplan.planners.refine`); empty when not asked for.
       P_refined: Its length [cells] (<= P), or None when not asked for.
       startup_time: Seconds this call spent compiling hdplan's kernels or loading
         them from numba's disk cache (the first call of a process), apart from

@@ -29,7 +29,7 @@ from hdplan.grid import Cell, Periods, box_cells, in_grid, make_periods, wrap
 from hdplan.world import CompiledWorld, GridWorld, TimedGridWorld, UncheckedWorld, World
 
 if TYPE_CHECKING:
-    from hdplan.native_checks import CompiledChecker
+    from hdplan.mujoco.native import CompiledChecker
 
 
 class Sensor:
@@ -328,7 +328,7 @@ _CHUNK = 1 << 16  # cells classified per call when a world has no occupancy()
 
 
 def _classify_cells(world: World, shape: tuple[int, ...], deadline: float | None) -> np.ndarray:
-    from hdplan.mujoco_world import MEMORY_SHARE, physical_memory
+    from hdplan.mujoco.world import MEMORY_SHARE, physical_memory
 
     n = math.prod(shape)
     phys = physical_memory()

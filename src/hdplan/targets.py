@@ -17,16 +17,17 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 import numpy.typing as npt
 
-from hdplan import maps, units
+from hdplan import maps
 from hdplan.errors import InvalidProblem, MapFormatError, SceneError
 from hdplan.grid import Cell, check_grid_size, validate_cell
+from hdplan.mujoco import units
 from hdplan.numtext import parse_int
 from hdplan.world import ArrayWorld, World
 
 if TYPE_CHECKING:
     from hdplan.jointgrid import JointGrid
-    from hdplan.mujoco_world import MujocoWorld
-    from hdplan.scene import Scene
+    from hdplan.mujoco.scene import Scene
+    from hdplan.mujoco.world import MujocoWorld
 
 DEFAULT_RESOLUTION = 7  # the paper's 3-D map: 2**7 = 128 cells per joint
 DEFAULT_SCENE = "scene"
@@ -55,6 +56,18 @@ def models_dir() -> Path:
 def packaged_models_dir() -> Path:
     """Where a wheel puts the shipped models: ``models/`` beside this module."""
     return Path(__file__).resolve().parent / "models"
+
+
+#: The environment variable naming another Moving AI benchmark folder.
+BENCHMARKS_ENV = "HDPLAN_BENCHMARKS"
+
+
+def benchmarks_dir() -> Path:
+    """``$HDPLAN_BENCHMARKS``, else the shipped Moving AI maps, ``models/maps/movingai``."""
+    env = os.environ.get(BENCHMARKS_ENV)
+    if env:
+        return Path(env).expanduser()
+    return models_dir() / "maps" / "movingai"
 
 
 def shipped_scenes() -> list[Path]:
@@ -310,7 +323,7 @@ def load_target(
         with certified cells the start's and goal's cells must be certified Free.
       wrap: Scenes: planning joints of range exactly 2 pi to treat as continuous.
       certify_depth: Scenes, certified cells: the refinement depth (default
-        :func:`hdplan.cellmode.default_certify_depth`; :meth:`hdplan.Scene.world`).
+        :func:`hdplan.mujoco.cellmode.default_certify_depth`; :meth:`hdplan.Scene.world`).
     """
     path = resolve(spec)
     if maps.is_map_file(path):
@@ -355,9 +368,9 @@ def _load_scene_target(
 ) -> SceneTarget:
     # Imported here, not at the top: they import mujoco, which fixes its OpenGL back
     # end (MUJOCO_GL) on import; map targets and the CLI choose it first.
-    from hdplan.cellmode import check_cells, check_certify_depth
-    from hdplan.mujoco_world import MujocoWorld
-    from hdplan.scene import Scene
+    from hdplan.mujoco.cellmode import check_cells, check_certify_depth
+    from hdplan.mujoco.scene import Scene
+    from hdplan.mujoco.world import MujocoWorld
 
     cells = check_cells(cells)
     if certify_depth is not None:
@@ -427,8 +440,8 @@ def not_certified(
     and the least finer resolution at which the configuration's cell certifies (as
     far as they are tried), and the ``<exclude>`` for a pair that touches everywhere.
     """
-    from hdplan.certify import exclude_hint
     from hdplan.jointgrid import MAX_RESOLUTION
+    from hdplan.mujoco.certify import exclude_hint
 
     certifier = scene.certifier()
     half = grid.cell_size / 2

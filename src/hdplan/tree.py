@@ -12,11 +12,11 @@ import numba
 import numpy as np
 import numpy.typing as npt
 
-from hdplan import kernel_cache
 from hdplan.cellstore import grown
 from hdplan.grid import Cell
+from hdplan.kernels import cache as kernel_cache
 
-kernel_cache.install()  # numba's cache keyed on every kernel source (hdplan.kernel_cache)
+kernel_cache.install()  # numba's cache keyed on every kernel source (hdplan.kernels.cache)
 
 IntArray = npt.NDArray[np.intp]
 NodeArray = npt.NDArray[np.int32]
@@ -111,7 +111,7 @@ class SearchTree:
         """Room for ``size`` nodes, and lifting rows for a node at ``depth`` (None: none).
 
         For compiled code that adds nodes to the arrays itself (HD-I's expansion on
-        flat ids, :mod:`hdplan.planners._hdi_kernel`, which fills parent, depth, cost
+        flat ids, :mod:`hdplan.kernels.hdi`, which fills parent, depth, cost
         and :attr:`jump` instead of lifting rows): it keeps the cells elsewhere, so
         :attr:`cells`, :attr:`index` and ``len()`` then know only the root.
         """

@@ -19,7 +19,7 @@ Three protocols, each a capability a sensor asks for by ``isinstance``:
   ``is_obs_many`` would cost more than the cells' collision checks;
 - :class:`CompiledWorld`: a check that compiled code calls itself,
   ``compiled_checker()`` (:class:`hdplan.MujocoWorld`: MuJoCo's collision check;
-  :class:`ArrayWorld`: a lookup in its array; :mod:`hdplan.native_checks`), which the
+  :class:`ArrayWorld`: a lookup in its array; :mod:`hdplan.mujoco.native`), which the
   lazy A*, BF and HD-I loops take: they classify the cells they meet without coming
   back to Python.
 """
@@ -34,7 +34,7 @@ import numpy.typing as npt
 from hdplan.errors import InvalidProblem
 
 if TYPE_CHECKING:
-    from hdplan.native_checks import CompiledChecker
+    from hdplan.mujoco.native import CompiledChecker
 
 
 @runtime_checkable
@@ -103,7 +103,7 @@ class CompiledWorld(World, Protocol):
     """A world whose check compiled code can call itself."""
 
     def compiled_checker(self) -> CompiledChecker | None:
-        """The check for compiled code (:class:`hdplan.native_checks.CompiledChecker`),
+        """The check for compiled code (:class:`hdplan.mujoco.native.CompiledChecker`),
         or None where this world cannot offer one now."""
         ...
 
@@ -156,7 +156,7 @@ class ArrayWorld:
         each cell one check, in the order they would ask :meth:`is_obs_many`. A
         C-contiguous array is read in place; any other is copied once."""
         if self._checker is None:
-            from hdplan.native_checks import array_checker  # numba: only when planning
+            from hdplan.mujoco.native import array_checker  # numba: only when planning
 
             self._checker = array_checker(self._occ)
         return self._checker

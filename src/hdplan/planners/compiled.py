@@ -2,8 +2,8 @@
 
 Both planners run the same search either as a Python heap loop on tuples (which
 always applies: circular axes, any world, any Problem) or as a compiled loop on flat
-cell ids: :mod:`hdplan.planners._grid_kernels` when the whole grid is known,
-:mod:`hdplan.planners._lazy_kernels` when the sensor is lazy. The results are the
+cell ids: :mod:`hdplan.kernels.grid` when the whole grid is known,
+:mod:`hdplan.kernels.lazy` when the sensor is lazy. The results are the
 same field for field (``tests/test_speed_identity.py``); :func:`compiled_search`
 picks the compiled loop where one applies, and the planner runs its loop otherwise.
 """
@@ -14,8 +14,9 @@ import dataclasses
 
 import numpy as np
 
-from hdplan.planners import _grid_kernels, _lazy_kernels
-from hdplan.planners._grid_kernels import GridSearch
+from hdplan.kernels import grid as _grid_kernels
+from hdplan.kernels import lazy as _lazy_kernels
+from hdplan.kernels.grid import GridSearch
 from hdplan.planners.base import Problem, Trace, cells_of
 from hdplan.result import FlatCells
 from hdplan.sensing import Sensor
@@ -43,7 +44,7 @@ def compiled_search(planner: str, problem: Problem, sensor: Sensor) -> Trace | N
 def known_grid(problem: Problem, sensor: Sensor) -> np.ndarray | None:
     """The occupancy grid a compiled known-grid search may run on, else None.
 
-    The kernels (:mod:`hdplan.planners._grid_kernels`) need the whole grid known
+    The kernels (:mod:`hdplan.kernels.grid`) need the whole grid known
     (an eager sensor) and no circular axis (their neighbours do not wrap); under a
     time limit they stop where the Python loops read the clock. A Problem field they
     do not know (a movement rule added later) sends the search to the Python loop,
@@ -56,7 +57,7 @@ def known_grid(problem: Problem, sensor: Sensor) -> np.ndarray | None:
 
 
 def lazy_flat(problem: Problem, sensor: Sensor) -> bool:
-    """Whether the compiled lazy A*/BF (:mod:`hdplan.planners._lazy_kernels`) applies.
+    """Whether the compiled lazy A*/BF (:mod:`hdplan.kernels.lazy`) applies.
 
     It needs a lazy sensor whose cells have int64 ids (:attr:`hdplan.Sensor.can_go_flat`)
     and no circular axis (its neighbours do not wrap), and knows the Problem fields of
@@ -83,7 +84,7 @@ _KERNEL_FIELDS = {
 
 
 def known_grid_trace(found: GridSearch, visited: np.ndarray, shape: tuple[int, ...]) -> Trace:
-    """The trace of a compiled known-grid search (:mod:`hdplan.planners._grid_kernels`).
+    """The trace of a compiled known-grid search (:mod:`hdplan.kernels.grid`).
 
     Its path is also its motion. visited: flat ids of the expanded nodes.
     """

@@ -27,7 +27,7 @@ it in ``entry``, every other heap item for it is stale and skipped.
 Where it applies (:func:`compiled_applies`: no circular axis, no ``on_step`` hook, a
 padded grid that fits dense arrays) the run keeps g, rhs, the live keys and the
 belief in arrays and runs the search, the edge updates and the robot's next cell
-compiled (:class:`_CompiledDStarLite`, :mod:`hdplan.planners._dstar_kernel`), with
+compiled (:class:`_CompiledDStarLite`, :mod:`hdplan.kernels.dstar`), with
 the same results field by field; the dicts above are the reference and the fallback.
 """
 
@@ -54,7 +54,7 @@ from hdplan.grid import (
     offset_costs,
     segment_cells,
 )
-from hdplan.planners import _dstar_kernel as K
+from hdplan.kernels import dstar as K
 from hdplan.planners.base import Budget, Options, PlannerSpec, Problem, Trace, option
 from hdplan.planners.compiled import kernel_knows
 from hdplan.planners.straight import lookahead_free
@@ -649,11 +649,11 @@ class _DStarLite:
 
 
 def compiled_applies(problem: Problem, sensor: Sensor, options: DStarLiteOptions) -> bool:
-    """Whether the run takes the compiled search (:mod:`hdplan.planners._dstar_kernel`).
+    """Whether the run takes the compiled search (:mod:`hdplan.kernels.dstar`).
 
     It needs no circular axis (its moves do not cross seams), no ``on_step`` hook
     (which may look at or change the sensor between steps), a padded grid of at most
-    :data:`~hdplan.planners._dstar_kernel.MAX_CELLS` cells, and knows the Problem
+    :data:`~hdplan.kernels.dstar.MAX_CELLS` cells, and knows the Problem
     fields of the A*/BF kernels (:mod:`hdplan.planners.compiled`); anything else runs
     on the Python dicts, which always apply.
     """
@@ -669,7 +669,7 @@ def compiled_applies(problem: Problem, sensor: Sensor, options: DStarLiteOptions
 class _CompiledDStarLite(_DStarLite):
     """The same run with g, rhs, the live keys and the belief in dense arrays over the
     padded grid, and the search, the edge updates and the robot's next cell compiled
-    (:mod:`hdplan.planners._dstar_kernel`); the robot's loop and sensing as above.
+    (:mod:`hdplan.kernels.dstar`); the robot's loop and sensing as above.
 
     ``bel`` is the flags array's buffer: the belief of a cell is its low two bits.
     """

@@ -27,8 +27,9 @@ from hdplan.grid import (
     neighbour_offsets_array,
     neighbours,
 )
-from hdplan.native_checks import NO_CHECKER
-from hdplan.planners import _hdi_kernel, _select_kernel
+from hdplan.kernels import hdi as _hdi_kernel
+from hdplan.kernels import select as _select_kernel
+from hdplan.mujoco.native import NO_CHECKER
 from hdplan.planners.base import Budget, Options, PlannerSpec, Problem, Trace, option
 from hdplan.planners.straight import go_straight, lookahead_free, straight_end
 from hdplan.result import PlanResult, Status
@@ -240,7 +241,7 @@ def _search_flat(
 
     The same search as the plain loop of :func:`plan_hdi` (the tests compare the two):
     each expansion's neighbourhood is sensed in one batch and its candidates found
-    by :func:`hdplan.planners._hdi_kernel.candidates`; only the goal, a candidate
+    by :func:`hdplan.kernels.hdi.candidates`; only the goal, a candidate
     that lowers c (the look-ahead), and the robot's moves come back to tuples.
     Extends path, targets, visited and leaves (and the motion, through walk).
 
@@ -386,7 +387,7 @@ def default_alpha(ndim: int) -> float:
 def _select(tree: SearchTree, ids: np.ndarray, h: np.ndarray, alpha: float) -> int:
     """Index into ids of the OPEN node with the lowest q = alpha * m + h.
 
-    The compiled loop of :mod:`hdplan.planners._select_kernel`: the same rule and
+    The compiled loop of :mod:`hdplan.kernels.select`: the same rule and
     the same float operations as :func:`_select_numpy` (tests compare the two), with
     a cheaper exact bound that skips most of the route computations.
     """

@@ -27,7 +27,7 @@ from hdplan.errors import RenderError
 from hdplan.jointgrid import JointGrid, cell_centres
 
 # The most samples a replay trajectory holds (a safety net: the callers check their
-# own limits first, e.g. hdplan.outputs.MAX_FRAMES).
+# own limits first, e.g. hdplan.render.outputs.MAX_FRAMES).
 MAX_SAMPLES = 10_000_000
 
 __all__ = [

@@ -35,7 +35,7 @@ Modules, by concept (a module imports only modules listed above it, and ``_commo
   :class:`Numbers`, :class:`RelationSpec`, :class:`Relation`, :func:`check_relations`.
 - ``paper_map``: the Table-1 map, its generator :func:`draw_paper_map`, load and
   save, and its README text.
-- ``maze``: the maze's problem (:func:`load_maze`; the folder: :mod:`hdplan.benchmarks`).
+- ``maze``: the maze's problem (:func:`load_maze`; the folder: :mod:`hdplan.targets`).
 - ``table_runs``: one table (:func:`run_table`, :class:`TableRun`), why failed
   relations failed, the Markdown, text and JSON writers, the pictures.
 - ``sweep``: HD-I's alpha sweep (:func:`alpha_sweep`), its table and plot.

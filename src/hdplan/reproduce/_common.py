@@ -12,6 +12,9 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from hdplan.sweeps.relations import NONE as NONE
+from hdplan.sweeps.relations import number_text as _num
+from hdplan.sweeps.relations import value_text as _value
 from hdplan.targets import repo_dir
 
 Log = Callable[[str], None]
@@ -20,21 +23,6 @@ BoolGrid = npt.NDArray[np.bool_]
 # Symbols of the Markdown output, spelt as escapes (ruff RUF001: they look like ASCII).
 ALPHA = "\u03b1"  # alpha
 TIMES = "\u00d7"  # multiplication sign
-NONE = "\u2013"  # en dash: no number
-
-
-def _value(metric: str, v: float) -> str:
-    """N as a count, S and P as lengths."""
-    return str(round(v)) if metric == "N" else _num(v)
-
-
-def _num(v: float | int | None) -> str:
-    """Counts as integers; lengths with one decimal below 1000, whole above."""
-    if v is None:
-        return NONE
-    if isinstance(v, int | np.integer):
-        return str(int(v))
-    return f"{v:.0f}" if abs(v) >= 1000 else f"{v:.1f}"
 
 
 def template(name: str) -> str:
@@ -78,3 +66,18 @@ def _repo_relative(p: Path) -> Path:
         return p.resolve().relative_to(repo_dir())
     except ValueError:
         return p
+
+
+#: The number texts are the relations' (hdplan.sweeps.relations), shared here.
+__all__ = [
+    "ALPHA",
+    "NONE",
+    "TIMES",
+    "BoolGrid",
+    "Log",
+    "_num",
+    "_value",
+    "default_out_dir",
+    "prose",
+    "template",
+]

@@ -30,7 +30,7 @@ from hdplan.result import PlanResult
 from hdplan.targets import SceneTarget, load_target
 
 if TYPE_CHECKING:
-    from hdplan.scene import Scene
+    from hdplan.mujoco.scene import Scene
 
 
 def best_of(

@@ -6,8 +6,8 @@ import dataclasses
 from pathlib import Path
 
 from hdplan import maps
-from hdplan.benchmarks import benchmarks_dir
 from hdplan.reproduce._common import BoolGrid
+from hdplan.targets import benchmarks_dir
 
 MAZE_NAME = "maze512-1-1.map"
 

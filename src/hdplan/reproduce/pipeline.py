@@ -17,8 +17,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from hdplan.api import plan
-from hdplan.benchmarks import benchmarks_dir
 from hdplan.files import write_text
+from hdplan.mujoco.versions import mujoco_version
 from hdplan.reproduce._common import (
     ALPHA,
     BoolGrid,
@@ -35,7 +35,6 @@ from hdplan.reproduce.paper_map import (
     load_paper_map,
     paper_map_path,
 )
-from hdplan.reproduce.relations import PAPER_ALPHA
 from hdplan.reproduce.results import write_results
 from hdplan.reproduce.sweep import ALPHAS, SweepPoint, alpha_sweep, plot_alpha_sweep, sweep_markdown
 from hdplan.reproduce.table_runs import (
@@ -47,9 +46,9 @@ from hdplan.reproduce.table_runs import (
     with_free_cells,
     write_table,
 )
-from hdplan.tables import Entry
-from hdplan.targets import SceneTarget, load_target
-from hdplan.versions import mujoco_version
+from hdplan.sweeps.compare import Entry
+from hdplan.sweeps.relations import PAPER_ALPHA
+from hdplan.targets import SceneTarget, benchmarks_dir, load_target
 from hdplan.world import ArrayWorld
 
 if TYPE_CHECKING:

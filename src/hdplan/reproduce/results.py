@@ -14,8 +14,8 @@ from typing import Any
 
 from hdplan.files import write_text
 from hdplan.reproduce._common import ALPHA, NONE, _repo_relative, default_out_dir, prose
-from hdplan.reproduce.relations import MUCH
-from hdplan.tables import markdown_head, markdown_row
+from hdplan.sweeps.compare import markdown_head, markdown_row
+from hdplan.sweeps.relations import MUCH
 
 TABLE_ORDER = ("table1_paper", "table1_maze", "table2_scene", "table2_scene_mesh")
 

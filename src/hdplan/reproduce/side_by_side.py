@@ -4,10 +4,10 @@ For each scene, with every hinge planned (``--joints all``: the 6-joint ``arm6``
 all six): hdplan's A* on the classified grid (eager: the whole map known, as
 OMPL's planners assume; left out where that grid cannot be held in memory, as
 128^6 cells cannot) and HD-I planning lazily (it senses as it moves), each run
-once (they are deterministic), and each OMPL planner of :data:`hdplan.peers.PEERS`
+once (they are deterministic), and each OMPL planner of :data:`hdplan.planners.peers.PEERS`
 run with seeds 1..n under the same time budget. Every path is measured the same
 way: its length in the grid's cell metric (P) and in radians, and a dense MuJoCo
-re-check of the motion (:func:`hdplan.peers.dense_check`).
+re-check of the motion (:func:`hdplan.planners.peers.dense_check`).
 """
 
 from __future__ import annotations
@@ -23,10 +23,10 @@ from typing import Any
 
 import mujoco
 
-from hdplan import peers
 from hdplan.api import plan
 from hdplan.errors import InvalidOption
 from hdplan.files import write_text
+from hdplan.planners import peers
 from hdplan.reproduce._common import NONE, TIMES, Log, _quiet, default_out_dir, prose
 from hdplan.targets import DEFAULT_RESOLUTION, SceneTarget, Target, load_target, shipped_scenes
 
@@ -57,7 +57,7 @@ def run_side_by_side(
       time_limit: Each OMPL run's planning budget [s].
       hdplan_time_limit: Each hdplan run's budget [s].
       resolution: l of the grid (hdplan's map; P's cell metric for all).
-      planners: OMPL planners, keys of :data:`hdplan.peers.PEERS`.
+      planners: OMPL planners, keys of :data:`hdplan.planners.peers.PEERS`.
       cache_dir: Cache of classified grids (default ``$HDPLAN_CACHE``).
       log: Called with a line per run.
 

@@ -3,7 +3,7 @@
 One problem per table decides a relation by the luck of that problem. Here each
 table is a sweep (:mod:`hdplan.sweeps`) over many problems, and each relation is
 reported as the share of problems where it held, with the median ratio and its
-quartiles (:mod:`hdplan.sweep_summary`):
+quartiles (:mod:`hdplan.sweeps.summary`):
 
 - Table 1 (2-D, BF, A*, Class1 CW and CCW, HD-I at alpha = 0.03, corner cutting as
   the paper's digital map):
@@ -29,8 +29,6 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from hdplan.benchmarks import benchmarks_dir
-from hdplan.cluster import dask_client
 from hdplan.reproduce._common import Log, _quiet, _repo_relative, prose
 from hdplan.reproduce.paper_map import (
     PAPER_MAP_GOAL,
@@ -39,8 +37,6 @@ from hdplan.reproduce.paper_map import (
     paper_map_path,
     save_map_png,
 )
-from hdplan.reproduce.relations import RELATIONS
-from hdplan.sweep_summary import summarize, write_summary
 from hdplan.sweeps import (
     ProblemSource,
     SweepProblem,
@@ -50,16 +46,19 @@ from hdplan.sweeps import (
     read_rows,
     run_tasks,
 )
-from hdplan.tables import markdown_head, markdown_row
-from hdplan.targets import shipped_scenes
+from hdplan.sweeps.cluster import dask_client
+from hdplan.sweeps.compare import markdown_head, markdown_row
+from hdplan.sweeps.relations import RELATIONS
+from hdplan.sweeps.summary import summarize, write_summary
+from hdplan.targets import benchmarks_dir, shipped_scenes
 
 if TYPE_CHECKING:
     from distributed import Client
 
 
 def _default_cache_dir() -> Path:
-    # Local: hdplan.mujoco_world imports mujoco, which reads MUJOCO_GL once.
-    from hdplan.mujoco_world import default_cache_dir
+    # Local: hdplan.mujoco.world imports mujoco, which reads MUJOCO_GL once.
+    from hdplan.mujoco.world import default_cache_dir
 
     return default_cache_dir()
 

@@ -11,7 +11,7 @@ from hdplan.api import plan
 from hdplan.files import atomic_output
 from hdplan.grid import Cell
 from hdplan.reproduce._common import ALPHA, BoolGrid, Log, _num
-from hdplan.tables import markdown_head, markdown_row
+from hdplan.sweeps.compare import markdown_head, markdown_row
 from hdplan.world import ArrayWorld
 
 #: The alpha sweep.

@@ -21,12 +21,15 @@ import numpy as np
 import numpy.typing as npt
 
 import hdplan.render as hr
-from hdplan.backtrack import backtracking
 from hdplan.files import atomic_output, write_text
 from hdplan.grid import Cell, distance
-from hdplan.outputs import save_result_picture
+from hdplan.mujoco.versions import mujoco_version
+from hdplan.planners.backtrack import backtracking
+from hdplan.render.outputs import save_result_picture
 from hdplan.reproduce._common import NONE, BoolGrid, Log, _num, default_out_dir, prose
-from hdplan.reproduce.relations import (
+from hdplan.result import PlanResult
+from hdplan.sweeps.compare import Entry, compare, default_entries, markdown_head, markdown_row, rows
+from hdplan.sweeps.relations import (
     MUCH,
     PAPER_ALPHA,
     PAPER_CELLS,
@@ -38,10 +41,7 @@ from hdplan.reproduce.relations import (
     check_relations,
     numbers_of,
 )
-from hdplan.result import PlanResult
-from hdplan.tables import Entry, compare, default_entries, markdown_head, markdown_row, rows
 from hdplan.targets import SceneTarget
-from hdplan.versions import mujoco_version
 from hdplan.world import World
 
 if TYPE_CHECKING:
@@ -49,7 +49,7 @@ if TYPE_CHECKING:
 
 
 def _paper_entries(ndim: int, alpha: float) -> list[Entry]:
-    """The comparison's line-up (:func:`hdplan.tables.default_entries`), HD-I at alpha."""
+    """The comparison's line-up (:func:`hdplan.sweeps.compare.default_entries`), HD-I at alpha."""
     return [
         dataclasses.replace(e, options={**e.options, "alpha": alpha}) if e.planner == "hdi" else e
         for e in default_entries(ndim)

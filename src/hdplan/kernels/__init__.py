@@ -1,0 +1,1 @@
+"""The compiled kernels: numba functions on flat arrays, in and out."""

@@ -1,0 +1,1 @@
+"""Motion after planning: timed trajectories, physics, playback."""

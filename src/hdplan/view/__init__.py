@@ -1,0 +1,1 @@
+"""Watching a result in the browser: the local viewer and its MuJoCo Studio adapter."""
