@@ -996,6 +996,19 @@ def hostile(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
     assert r.returncode == 0, r.stderr
     (npz,) = cache.glob("*.npz")
     shared["cache_name"] = npz.name
+    # The kernels the cases run, compiled (or loaded) once here without the cases' tight
+    # time limit: on a cold numba cache under load a first compile alone can take a
+    # minute, and a case's timeout is there to catch a hang, not a compile.
+    for warm in (
+        ["plan", "scene", "-l", "4", "--planner", "astar", "--eager", f"--json={d}/w1.json"],
+        ["plan", str(d / "ok.map"), "--start", "0,0", "--goal", "4,4", f"--json={d}/w2.json"],
+        ["sweep", str(d / "ok.map"), "--pairs", "1", f"--out={d}/w3.jsonl"],
+    ):
+        r = subprocess.run(
+            [sys.executable, "-m", "hdplan", *warm], capture_output=True, text=True,
+            timeout=600, env={**os.environ, "HDPLAN_CACHE": str(cache)},
+        )  # fmt: skip
+        assert r.returncode == 0, r.stderr
     from hdplan.targets import load_target
 
     target = load_target(SCENE, resolution=4)
