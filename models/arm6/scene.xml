@@ -57,9 +57,13 @@
     </body>
   </worldbody>
 
-  <!-- Degrees: start (18, -70, 110, -130, -90, 0), goal (-37, -57, 98, -149, -70, -105). -->
+  <!-- Degrees: start (18, -74, 109, -130, -89, -1), goal (-36, -62, 99, -150, -70, -104).
+       Chosen by scripts/find_keyframes.py (seed 0), next to the poses of before issue #24,
+       so that their cells at the default resolution (l = 7, 5.6 deg per joint) certify as
+       Free with 5 mm to spare, with three planning joints and with all six
+       (certified cells, docs/certified.md). -->
   <keyframe>
-    <key name="start" qpos="0.314159 -1.22173 1.91986 -2.26893 -1.5708 0"/>
-    <key name="goal" qpos="-0.645772 -0.994838 1.71042 -2.60054 -1.22173 -1.8326"/>
+    <key name="start" qpos="0.314159 -1.29154 1.90241 -2.26893 -1.55334 -0.0174533"/>
+    <key name="goal" qpos="-0.628319 -1.0821 1.72788 -2.61799 -1.22173 -1.81514"/>
   </keyframe>
 </mujoco>
