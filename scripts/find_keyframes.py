@@ -138,8 +138,8 @@ def search(args: argparse.Namespace) -> tuple[RealArray, RealArray] | None:
             for g in goals[ok3]:
                 if not (line_collides(scene6, s, g) and line_collides(scene3, s[:3], g[:3])):
                     continue
-                cost = float(np.linalg.norm(np.degrees(np.concatenate([s - old["start"],
-                                                                       g - old["goal"]]))))  # fmt: skip
+                moved = np.concatenate([s - old["start"], g - old["goal"]])
+                cost = float(np.linalg.norm(np.degrees(moved)))
                 if best is None or cost < best[0]:
                     best = (cost, s, g)
                 break  # the goals are sorted by distance: the first that fits is this start's
@@ -180,8 +180,12 @@ def main() -> int:
     p.add_argument("--samples", type=int, default=2000, help="candidates per pose and spread")
     p.add_argument("-l", "--resolution", type=int, default=7)
     p.add_argument("--keep", type=int, default=60, help="closest candidates paired per pose")
-    p.add_argument("--clearance", type=float, default=0.005,
-                   help="[m] margin the cells must certify with (default 5 mm)")
+    p.add_argument(
+        "--clearance",
+        type=float,
+        default=0.005,
+        help="[m] margin the cells must certify with (default 5 mm)",
+    )
     p.add_argument("--tool-z", type=float, default=0.2, help="[m] the tool tip below this")
     args = p.parse_args()
     out = search(args)

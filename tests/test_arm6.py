@@ -1,5 +1,6 @@
-"""The shipped 6-joint arm (models/arm6): every hinge planned, lazily, by HD-I; continuous
-joints in MuJoCo scenes; and goals whose unplanned joints the hold pose overrides."""
+"""The shipped 6-joint arm (models/arm6): every hinge planned, lazily, by HD-I; its start
+and goal certified at the default resolution; continuous joints in MuJoCo scenes; and
+goals whose unplanned joints the hold pose overrides."""
 
 from __future__ import annotations
 
@@ -10,17 +11,20 @@ import numpy as np
 import pytest
 
 import hdplan
-from conftest import HELD_ARM
+from conftest import HELD_ARM, fresh_contacts
 from hdplan.errors import InvalidProblem, SceneError
+from hdplan.mujoco.between import check_between
+from hdplan.mujoco.cellmode import default_certify_depth
 from hdplan.mujoco.scene import Scene
-from hdplan.targets import load_target
+from hdplan.targets import DEFAULT_RESOLUTION, load_target
 
 ARM6 = Path(__file__).resolve().parents[1] / "models" / "arm6" / "scene.xml"
 JOINTS6 = ("shoulder_pan", "shoulder_lift", "elbow", "wrist_1", "wrist_2", "wrist_3")
 
 
 def test_arm6_needs_all_six_joints() -> None:
-    """Start and goal differ in every joint, and the straight joint-space line collides."""
+    """Start and goal differ in every joint, and the straight joint-space line collides,
+    with all six joints planned and with the first three (the wrist held at the start)."""
     scene = Scene.from_file(ARM6, joints="all")
     assert scene.joint_names == JOINTS6
     assert scene.periodic == (False,) * 6  # +-360 deg is wider than a turn: lines
@@ -30,6 +34,48 @@ def test_arm6_needs_all_six_joints() -> None:
         assert not scene.in_collision(scene.keyframe(k)), k
     line = np.linspace(start, goal, 200)
     assert scene.in_collision_many(line).any()
+    three = Scene.from_file(ARM6)
+    line3 = np.linspace(three.keyframe("start"), three.keyframe("goal"), 200)
+    assert three.in_collision_many(line3).any()
+
+
+@pytest.mark.parametrize("joints", [None, "all"], ids=["3 joints", "6 joints"])
+def test_start_and_goal_certify_at_the_default_resolution(joints: str | None) -> None:
+    """The keyframes' cells at l = 7 (5.6 deg per joint, the elbow 2.8 deg) are certified
+    Free at the default refinement depth, with three and with six planning joints (issue
+    #24; scripts/find_keyframes.py chose them). The reference: 2,000 seeded
+    configurations inside each cell, a quarter of them at its corners, are collision free
+    by plain MuJoCo (conftest.fresh_contacts)."""
+    target = load_target(ARM6, joints=joints, cells="certified")  # refuses if not
+    scene, grid = target.scene, target.grid
+    assert scene is not None and grid is not None
+    assert target.resolution == DEFAULT_RESOLUTION == 7
+    half = grid.cell_size / 2
+    ends = grid.centres([target.start, target.goal])
+    depth = default_certify_depth(scene.ndim)
+    centre, obs = scene.certifier().classify(ends, half, depth=depth)
+    assert not centre.any() and not obs.any()
+    rng = np.random.default_rng(24)
+    for c in ends:
+        u = rng.uniform(-1.0, 1.0, size=(2000, scene.ndim))
+        u[:500] = np.sign(u[:500])
+        assert not fresh_contacts(ARM6, scene.joint_names, c + u * half).any()
+
+
+@pytest.mark.parametrize("joints", [None, "all"], ids=["3 joints", "6 joints"])
+def test_hdi_plans_certified_at_the_default_resolution(joints: str | None) -> None:
+    """HD-I plans arm6 in certified cells at l = 7; the motion between the cells and to
+    the exact start and goal is clean, by check_between and by plain MuJoCo."""
+    target = load_target(ARM6, joints=joints, cells="certified")
+    r = hdplan.plan(target.world, target.start, target.goal, planner="hdi", time_limit=300)
+    assert r.success, r.status
+    found = check_between(target, r)
+    assert found.colliding == 0 and found.samples + found.certified_segments > 0
+    assert target.scene is not None
+    q = np.asarray(target.path_q_rad(r.path))
+    t = np.linspace(0.0, 1.0, 17)[:, None, None]
+    seg = (q[:-1] * (1 - t) + q[1:] * t).reshape(-1, q.shape[1])
+    assert not fresh_contacts(ARM6, target.scene.joint_names, seg).any()
 
 
 def test_hdi_plans_all_six_joints_lazily() -> None:
@@ -148,7 +194,7 @@ def test_cli_scenes_describes_a_file(capsys: pytest.CaptureFixture[str]) -> None
     pan = next(x for x in lines if x.strip().startswith("shoulder_pan"))
     assert "[-360.0, 360.0] deg" in pan and "planned (axis 1)" in pan
     assert "held" in next(x for x in lines if x.strip().startswith("wrist_2"))
-    assert any(x.strip().startswith("goal") and "-37.0, 98.0" in x for x in lines)
+    assert any(x.strip().startswith("goal") and "-36.0, 99.0" in x for x in lines)
     rc, out, _ = run_cli(capsys, "scenes")
     assert rc == 0 and "arm6" in out and "models/arm6/scene.xml" in out
 

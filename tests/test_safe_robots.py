@@ -112,18 +112,25 @@ def test_robots_certify_and_plan(robots: dict[str, Path], which: str, joints: st
     assert not fresh_contacts(robots[which], list(target.scene.joint_names), seg).any()
 
 
+#: arm6's keyframes before issue #24 [deg]: the tool 20 mm from a tray's rim at the start.
+ARM6_OLD = {"start": (18, -70, 110, -130, -90, 0), "goal": (-37, -57, 98, -149, -70, -105)}
+
+
 def test_arm6_cells_that_truly_collide_are_refused_and_certify_finer() -> None:
-    """arm6's start keyframe has its tool 20 mm from a tray's rim (and, with six joints,
-    its goal 44 mm from another): at l = 7 those cells contain colliding
+    """arm6's old start pose has its tool 20 mm from a tray's rim (and, with six joints,
+    its old goal 44 mm from another): at l = 7 those cells contain colliding
     configurations, so no rule may certify them there (the 3-joint goal certifies).
     The refusal says so and names the finer resolution at which the start certifies
-    (l = 8 with three joints, 9 with six)."""
+    (l = 8 with three joints; with six the goal needs l = 10). The shipped keyframes
+    certify (tests/test_arm6.py)."""
     for joints, bad in ((None, (True, False)), ("all", (True, True))):
         scene = Scene.from_file(ARM6, joints=joints)
         grid = scene.grid(DEFAULT_RESOLUTION)
         half = grid.cell_size / 2
         depth = default_certify_depth(scene.ndim)
-        ends = np.stack([grid.centre(grid.cell(scene.keyframe(k))) for k in ("start", "goal")])
+        spec = {k: ",".join(str(x) for x in v[: scene.ndim]) for k, v in ARM6_OLD.items()}
+        ends = np.stack([grid.centre(grid.cell(scene.parse_config(spec[k], what=k)))
+                         for k in ("start", "goal")])  # fmt: skip
         _, obs = scene.certifier().classify(ends, half, depth=depth)
         assert tuple(obs) == bad
         rng = np.random.default_rng(1)
@@ -131,11 +138,12 @@ def test_arm6_cells_that_truly_collide_are_refused_and_certify_finer() -> None:
             q = inside(rng, c[None], half, 20_000)
             assert fresh_contacts(ARM6, list(scene.joint_names), q).any()
         with pytest.raises(InvalidProblem, match=r"it certifies at resolution (\d+)") as e:
-            load_target(ARM6, joints=joints, cells="certified")
+            load_target(ARM6, joints=joints, cells="certified", **spec)
         text = str(e.value)
         assert "tool_collision with tray_left_rim_near needs" in text
         assert "The cell is not collision free (sampled inside it: tool_collision" in text
-    target = load_target(ARM6, resolution=8, cells="certified")
+    spec3 = {k: ",".join(str(x) for x in v[:3]) for k, v in ARM6_OLD.items()}
+    target = load_target(ARM6, resolution=8, cells="certified", **spec3)
     assert target.world.certify_depth == 2
 
 
