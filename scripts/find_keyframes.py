@@ -14,13 +14,17 @@ looks for a start and a goal that
     :mod:`hdplan.mujoco.certify` at the default refinement depth, with three and with
     six planning joints (docs/certified.md); with three, the goal is the goal's first
     three joints and the start's wrist, as ``hdplan plan arm6`` plans it;
-(c) stay close to the old poses: whole degrees, the closest found by a seeded random
-    search with a growing spread (the distance is the Euclidean norm in degrees).
+(c) stay close to the old poses (``OLD_DEG``): whole degrees, the closest found by a
+    seeded random search with a growing spread (the distance is the Euclidean norm in
+    degrees). Every cell is searched with a clearance margin (``--clearance``, 5 mm),
+    so that it certifies with room to spare; the pair found is checked again as the
+    CLI plans it (margin 0), and by 2,000 plain samples inside each cell.
 
 It prints the poses and the ``<key>`` lines to put in the scene file by hand; it
-writes nothing.
+writes nothing. Seed 0 gives the shipped keyframes (distance 6.9 deg from the old):
+start (18, -74, 109, -130, -89, -1), goal (-36, -62, 99, -150, -70, -104) deg.
 
-    python scripts/find_keyframes.py                 # seed 0, l = 7, ~1 min
+    python scripts/find_keyframes.py                 # seed 0, l = 7, ~20 s
     python scripts/find_keyframes.py --seed 1 --samples 4000
 """
 
@@ -46,6 +50,8 @@ RealArray = npt.NDArray[np.float64]
 #: The trays of models/arm6/scene.xml: centre (x, y) [m] and the floor's half size.
 TRAYS = {"start": (0.55, 0.3), "goal": (0.55, -0.3)}
 TRAY_HALF = (0.12, 0.10)
+#: The keyframes of before issue #24 [deg], which the search starts from.
+OLD_DEG = {"start": (18, -70, 110, -130, -90, 0), "goal": (-37, -57, 98, -149, -70, -105)}
 #: The spreads tried, one after the other [deg] (one standard deviation per joint).
 SPREADS = (1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 11.0, 15.0, 20.0)
 
@@ -109,7 +115,7 @@ def search(args: argparse.Namespace) -> tuple[RealArray, RealArray] | None:
     # the pair found is checked again at margin 0 (the CLI's default) in main().
     scene6 = Scene.from_file(SCENE, joints="all", margin=args.clearance)
     model = scene6.model
-    old = {k: scene6.keyframe(k) for k in ("start", "goal")}
+    old = {k: np.radians(np.array(v, dtype=np.float64)) for k, v in OLD_DEG.items()}
     res = args.resolution
     for spread in SPREADS:
         t0 = time.perf_counter()
