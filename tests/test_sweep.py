@@ -426,3 +426,58 @@ def test_scene_families_keep_two_scene_xml_files_apart() -> None:
     assert family_of(MODELS / "arm6" / "scene.xml") == "arm6"
     assert family_of(MODELS / "hd_arm" / "scene_mesh.xml") == "scene_mesh"
     assert family_of(Path("maps/random-0042.png")) == "random"
+
+
+def test_scene_rows_carry_between_cells_as_the_plan_json_has_them(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A scene sweep's rows carry ``between_cells``: for the keyframe problem, the same
+    as ``hdplan plan --json`` writes for the same plan (the centre path through the
+    2 mm plate at l = 5 collides there)."""
+    from hdplan.sweeps import sweep
+
+    plate = MODELS / "hd_arm" / "scene_plate.xml"
+    monkeypatch.setenv("HDPLAN_CACHE", str(tmp_path / "cache"))
+    out = tmp_path / "plate.jsonl"
+    sweep(
+        [plate], out=out, planners=["hdi"], pairs=1,
+        seed=1, keyframes=["start:goal"], resolution=5, workers=0, progress=False,
+        summary=False, cache_dir=tmp_path / "cache",
+    )  # fmt: skip
+    rows = read_rows(out).rows
+    scene_rows = [r for r in rows if r["kind"] == "scene"]
+    assert len(scene_rows) == 2 and all(r["status"] == "success" for r in scene_rows)
+    for r in scene_rows:
+        b = r["between_cells"]
+        assert 1 <= b["segments"] and 0 <= b["colliding"] <= b["segments"]
+    doc_path = tmp_path / "plan.json"
+    assert cli.main(["plan", str(plate), "-l", "5", f"--json={doc_path}"]) == 0
+    doc = json.loads(doc_path.read_text())
+    (key_row,) = [r for r in scene_rows if r["problem"] == "key:start:goal"]
+    assert [key_row[k] for k in ("N", "S", "P")] == [doc[k] for k in ("N", "S", "P")]
+    assert key_row["between_cells"] == doc["between_cells"]
+    assert key_row["between_cells"]["colliding"] >= 1  # the plate, cut between cells
+
+
+def test_rows_and_tables_say_d_star_lite_and_keep_the_planner_key(
+    small_tasks: list[Any], tmp_path: Path
+) -> None:
+    """Rows label every registry planner as the tables do ("D* Lite", "Class1 CW");
+    ``planner`` stays the machine key (``dstar_lite``). Rows written before, labelled
+    by the key, fall into the same summary group. Map rows carry no between_cells."""
+    tasks = [t for t in small_tasks if t.planner == "hdi"][:4]
+    tasks += build_tasks(
+        sorted({Path(t.target) for t in tasks}),
+        ProblemSource(pairs=2, seed=3, min_distance=12, min_hits=1),
+        option_grid(["dstar_lite"], {}),
+    )
+    out = tmp_path / "d.jsonl"
+    run_tasks(tasks, out, workers=0, progress=False)
+    rows = read_rows(out).rows
+    labels = {r["planner"]: r["label"] for r in rows}
+    assert labels == {"hdi": "HD-I", "dstar_lite": "D* Lite"}
+    assert all("between_cells" not in r for r in rows)
+    table = summarize(rows).markdown()
+    assert "D* Lite" in table and "dstar_lite" not in table
+    old = [{**r, "label": r["planner"]} if r["planner"] == "dstar_lite" else r for r in rows]
+    assert summarize(old).markdown() == table

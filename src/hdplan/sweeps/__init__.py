@@ -72,7 +72,6 @@ from hdplan.sweeps.runner import (
     sweep,
 )
 from hdplan.sweeps.tasks import (
-    PAPER_LABELS,
     ProblemSource,
     Task,
     build_tasks,
@@ -87,7 +86,6 @@ __all__ = [
     "MAX_BATCH",
     "MIN_RUN_SECONDS",
     "PAIR_BATCH",
-    "PAPER_LABELS",
     "ROW_FORMAT",
     "RUN_FIELDS",
     "WORKERS_PER_CORE",

@@ -8,7 +8,6 @@ from __future__ import annotations
 import dataclasses
 import glob
 import hashlib
-import logging
 import os
 import re
 from collections.abc import Callable, Mapping, Sequence
@@ -27,8 +26,6 @@ from hdplan.targets import _scenario_file, resolve, scene_name
 
 if TYPE_CHECKING:
     from hdplan.mujoco.scene import Scene
-
-logger = logging.getLogger("hdplan.sweeps")
 
 
 # ---------------------------------------------------------------------------------

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import logging
 import os
 from collections.abc import Iterable, Mapping
 from pathlib import Path
@@ -17,8 +16,6 @@ from hdplan.files import regular_file_or_none
 
 if TYPE_CHECKING:
     pass
-
-logger = logging.getLogger("hdplan.sweeps")
 
 
 #: Bump when a row's meaning changes: rows of another format are not reused.

@@ -32,6 +32,7 @@ from hdplan.sweeps.relations import (
     Numbers,
     check_relations,
 )
+from hdplan.sweeps.tasks import label_of
 
 METRICS = ("N", "S", "P", "checks", "time")
 #: Derived per run: S/P, how far the robot moved per unit of the path it selected
@@ -248,12 +249,23 @@ def _options_text(options: Mapping[str, Any]) -> str:
     return ", ".join(f"{k}={v}" for k, v in sorted(options.items()) if k != "direction")
 
 
+def _relabelled(row: Mapping[str, Any]) -> Mapping[str, Any]:
+    """The row, with its registry label where its label is its planner's name (rows
+    written before a sweep took every label from the registry said "dstar_lite" where
+    the tables say "D* Lite"), so that old and new rows fall into one group."""
+    planner = row.get("planner")
+    if row.get("label") != planner or not isinstance(planner, str):
+        return row
+    label = label_of(planner, row.get("sweep_options", {}))
+    return row if label == planner else {**row, "label": label}
+
+
 def summarize(rows: Sequence[Mapping[str, Any]]) -> Summary:
     """The statistics of a sweep's rows (one row per key: a repeated key counts once)."""
     unique: dict[str, Mapping[str, Any]] = {}
     for r in rows:
         unique.setdefault(str(r["key"]), r)
-    good = [r for r in unique.values() if r.get("status") != "error"]
+    good = [_relabelled(r) for r in unique.values() if r.get("status") != "error"]
     errors = len(unique) - len(good)
 
     by_planner: dict[tuple[str, str, str], list[Mapping[str, Any]]] = {}

@@ -9,7 +9,6 @@ import dataclasses
 import hashlib
 import itertools
 import json
-import logging
 import math
 import os
 from collections.abc import Callable, Mapping, Sequence
@@ -39,12 +38,6 @@ from hdplan.targets import scene_name
 
 if TYPE_CHECKING:
     from hdplan.mujoco.scene import Scene
-
-logger = logging.getLogger("hdplan.sweeps")
-
-
-#: The paper's row labels of the registry's planners (others are labelled by name).
-PAPER_LABELS = {"bf": "BF", "astar": "A*", "hdi": "HD-I"}
 
 
 # ---------------------------------------------------------------------------------
@@ -129,15 +122,20 @@ def is_peer(planner: str) -> bool:
 
 
 def label_of(planner: str, options: Mapping[str, Any]) -> str:
-    """The paper's row label ("BF", "A*", "Class1 CW", "HD-I"), or the planner's name."""
+    """A row's label, what the tables show: the registry's label ("BF", "A*", "HD-I",
+    "D* Lite"), with its compared options ("Class1 CW"); an OMPL peer's label; else
+    the planner's name.
+
+    The label is for readers; the machine key of a planner stays its registry name
+    (``planner`` in a row and in its key, ``--planners``, the option grids).
+    """
     if is_peer(planner):
         return peer(planner).label
     from hdplan.planners import PLANNERS
-    from hdplan.planners.base import compared_fields
 
-    if planner in PLANNERS and compared_fields(PLANNERS[planner].options):
-        return PLANNERS[planner].label_for(options)  # "Class1 CW", as the tables
-    return PAPER_LABELS.get(planner, planner)
+    if planner in PLANNERS:
+        return PLANNERS[planner].label_for(options)  # "Class1 CW", "D* Lite"
+    return planner
 
 
 # ---------------------------------------------------------------------------------

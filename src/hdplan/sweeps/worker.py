@@ -6,11 +6,13 @@ from __future__ import annotations
 
 import functools
 import importlib.metadata
-import logging
 import os
 import sys
 import time
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
+
+import numpy as np
 
 from hdplan import maps
 from hdplan.api import plan
@@ -22,9 +24,8 @@ from hdplan.sweeps.tasks import Task, is_peer, label_of
 from hdplan.world import ArrayWorld, World
 
 if TYPE_CHECKING:
-    pass
-
-logger = logging.getLogger("hdplan.sweeps")
+    from hdplan.mujoco.scene import Scene
+    from hdplan.result import PlanResult
 
 
 # ---------------------------------------------------------------------------------
@@ -130,7 +131,42 @@ def _run_planner(task: Task, loaded: Any) -> dict[str, Any]:
         circular = tuple(bool(p) for p in getattr(world, "periodic", ()))
         periods = tuple(n if c else 0 for n, c in zip(r.shape, circular, strict=False))
         row.update(backtracking(r.motion, r.goal, periods if any(periods) else ()).row())
+    if task.kind == "scene":
+        row["between_cells"] = _between_cells(task, loaded, world, r)
     return row
+
+
+def _between_cells(task: Task, scene: Scene, world: World, result: PlanResult) -> dict[str, Any]:
+    """What :func:`hdplan.mujoco.between.check_between` finds on the run's path and
+    motion, as ``between_cells`` of ``hdplan plan --json`` has it: from the exact
+    keyframe configurations of a keyframe problem, else from the start and goal
+    cells' centres (what the sweep planned between)."""
+    # Local: hdplan.mujoco.between imports mujoco, which reads MUJOCO_GL once.
+    from hdplan.mujoco import units
+    from hdplan.mujoco.between import check_between
+    from hdplan.mujoco.world import MujocoWorld
+    from hdplan.targets import SceneTarget
+
+    assert task.resolution is not None and isinstance(world, MujocoWorld)
+    grid = scene.grid(task.resolution)
+    keyframes = task.problem.info.get("keyframes")
+    if keyframes:
+        q_start = units.parse_config(scene, keyframes[0], what="start")
+        q_goal = units.parse_config(scene, keyframes[1], what="goal")
+    else:
+        q_start, q_goal = grid.centres(np.asarray([task.problem.start, task.problem.goal]))
+    target = SceneTarget(
+        name=task.name,
+        source=Path(task.target),
+        world=world,
+        start=task.problem.start,
+        goal=task.problem.goal,
+        scene=scene,
+        grid=grid,
+        q_start_rad=np.asarray(q_start, dtype=np.float64),
+        q_goal_rad=np.asarray(q_goal, dtype=np.float64),
+    )
+    return check_between(target, result).to_dict()
 
 
 def _run_peer(task: Task, scene: Any) -> dict[str, Any]:
