@@ -1,10 +1,20 @@
 """List, sample and score mutmut's mutants of the planning core (see README.md here).
 
   python tests/mutation/mutants.py sample --seed 9 --n 450   # names, one per line
+  python tests/mutation/mutants.py fresh --seed 9 --n 450    # the "no tests" ones, anew
   python tests/mutation/mutants.py report --seed 9 --n 450   # markdown table per module
 
 Reads mutmut's own result files (mutants/**/*.py.meta) after ``mutmut run`` has
 generated the mutants; run from the repository root.
+
+``fresh``: mutmut runs a mutant only against the tests that called its function
+after the package was imported, so a function that runs only at import (the
+registry's ``register``, the options' ``option``), or only on the Python loops the
+selection's tests leave to the compiled kernels, is "no tests". ``fresh`` runs each
+such sampled mutant in a new process, ``MUTANT_UNDER_TEST`` set before the import,
+against its module's tests (:data:`FRESH_TESTS`; ``tests/test_speed_identity.py``
+drives the Python twins), with a CPU limit; the exit codes go to
+``mutants/fresh.json`` and ``report`` counts them.
 """
 
 from __future__ import annotations
@@ -12,12 +22,36 @@ from __future__ import annotations
 import argparse
 import collections
 import json
+import os
 import random
+import resource
+import subprocess
+import sys
 from pathlib import Path
 
 from mutmut.stats import status_by_exit_code
 
 MUTANTS = Path("mutants")
+FRESH = MUTANTS / "fresh.json"
+#: CPU seconds a fresh run may take before it counts as a timeout (as mutmut's own limit).
+FRESH_CPU_S = 240
+#: The tests a fresh run of a module's mutant runs (pytest -x), fastest first;
+#: tests/test_planners.py before tests/test_speed_identity.py, which compares
+#: ``startup_time`` too and so needs the kernels loaded in its process already.
+FRESH_TESTS = {
+    "grid.py": ["tests/test_grid.py", "tests/test_grid_properties.py",
+                "tests/test_metrics_reference.py", "tests/test_planners.py",
+                "tests/test_speed_identity.py"],
+    "tree.py": ["tests/test_tree.py", "tests/test_planners.py", "tests/test_speed_identity.py"],
+    "sensing.py": ["tests/test_sensing.py", "tests/test_planners.py",
+                   "tests/test_speed_identity.py"],
+    "world.py": ["tests/test_world.py", "tests/test_mutation_kills.py"],
+    "mujoco/certify.py": ["tests/test_certified.py"],
+}  # fmt: skip
+#: Everything else (the planners): these.
+FRESH_PLANNER_TESTS = ["tests/test_planner_registry.py", "tests/test_core_edges.py",
+                       "tests/test_mutation_kills.py", "tests/test_planners.py",
+                       "tests/test_speed_identity.py"]  # fmt: skip
 
 
 def all_results() -> dict[str, int | None]:
@@ -39,13 +73,46 @@ def sample(seed: int, n: int) -> list[str]:
 
 
 def module_of(name: str) -> str:
-    """'hdplan.planners.hdi.x_plan_hdi__mutmut_3' -> 'planners/hdi.py'."""
+    """'hdplan.planners.hdi.x_plan_hdi__mutmut_3' -> 'planners/hdi.py' (a package's
+    own functions: 'planners/__init__.py')."""
     dotted = name.split(".x")[0]
-    return "/".join(dotted.split(".")[1:]) + ".py"
+    path = "/".join(dotted.split(".")[1:])
+    return f"{path}/__init__.py" if Path("src/hdplan", path).is_dir() else f"{path}.py"
+
+
+def fresh_results() -> dict[str, int]:
+    return json.loads(FRESH.read_text()) if FRESH.exists() else {}
+
+
+def fresh(seed: int, n: int) -> None:
+    """Run the sample's "no tests" mutants anew, one process each (see the module doc)."""
+    results = all_results()
+    done = fresh_results()
+    todo = [x for x in sample(seed, n) if status_by_exit_code[results[x]] == "no tests"]
+    for name in todo:
+        if name in done:
+            continue
+        tests = FRESH_TESTS.get(module_of(name), FRESH_PLANNER_TESTS)
+        env = {**os.environ, "MUTANT_UNDER_TEST": name, "PYTHONPATH": str(MUTANTS / "src")}
+        cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests]
+
+        def limit() -> None:
+            resource.setrlimit(resource.RLIMIT_CPU, (FRESH_CPU_S, FRESH_CPU_S))
+
+        run = subprocess.run(cmd, env=env, preexec_fn=limit, capture_output=True, check=False)
+        # pytest: 0 passed (survived), 1 failed (killed); killed by the CPU limit: timeout
+        # (2: a collection error, the mutant broke an import: killed)
+        code = {-24: -24, 152: -24, 2: 1}.get(run.returncode, run.returncode)
+        done[name] = code
+        FRESH.write_text(json.dumps(done, indent=1))
+        print(f"{status_by_exit_code.get(code, code)} {name}", flush=True)
 
 
 def report(seed: int, n: int) -> str:
     results = all_results()
+    for name, code in fresh_results().items():
+        if status_by_exit_code[results.get(name)] == "no tests":
+            results[name] = code
     names = sample(seed, n)
     counts: dict[str, collections.Counter[str]] = collections.defaultdict(collections.Counter)
     for name in names:
@@ -80,12 +147,14 @@ def _row(module: str, c: collections.Counter[str]) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("what", choices=["sample", "report"])
+    parser.add_argument("what", choices=["sample", "fresh", "report"])
     parser.add_argument("--seed", type=int, default=9)
     parser.add_argument("--n", type=int, default=450)
     args = parser.parse_args()
     if args.what == "sample":
         print("\n".join(sample(args.seed, args.n)))
+    elif args.what == "fresh":
+        fresh(args.seed, args.n)
     else:
         print(report(args.seed, args.n))
 
