@@ -47,15 +47,18 @@ from bench_planners import boxes_map_3d, far_apart
 Run = tuple[hdplan.PlanResult, tuple]  # the result and the cells sensed, in order
 
 
+# What the runs pass as hdplan's ``compiled`` (python_loop() makes it False).
+COMPILED = [True]
+
+
 @contextlib.contextmanager
 def python_loop() -> Iterator[None]:
-    """D* Lite on its Python loop: the dispatch says the kernel does not apply."""
-    applies = dstar_lite.compiled_applies
-    dstar_lite.compiled_applies = lambda *args: False
+    """D* Lite on its Python loop (``compiled=False``) inside."""
+    COMPILED[0] = False
     try:
         yield
     finally:
-        dstar_lite.compiled_applies = applies
+        COMPILED[0] = True
 
 
 def best_of(repeat: int, run: Callable[[], Run]) -> Run:
@@ -69,7 +72,7 @@ def on_map(
     def run() -> Run:
         sensor = Sensor(hdplan.ArrayWorld(occ), eager=eager)
         problem = Problem(occ.shape, start, goal, True)
-        return hdplan.PLANNERS[planner].run(problem, sensor), sensor.sensed
+        return hdplan.PLANNERS[planner].run(problem, sensor, compiled=COMPILED[0]), sensor.sensed
 
     return run
 
@@ -129,7 +132,7 @@ def on_scene(level: int) -> Callable[[], Run]:
         # A time limit as hdplan compare's, far enough for the Python loop (2 min at 128^3).
         problem = Problem(tuple(target.world.shape), target.start, target.goal, True,
                           time_limit=600.0)  # fmt: skip
-        return dstar_lite.DSTAR_LITE.run(problem, sensor), sensor.sensed
+        return dstar_lite.DSTAR_LITE.run(problem, sensor, compiled=COMPILED[0]), sensor.sensed
 
     return run
 

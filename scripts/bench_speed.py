@@ -46,7 +46,7 @@ import numpy as np
 
 from hdplan.api import plan
 from hdplan.grid import path_length
-from hdplan.planners import astar, bf, compiled, hdi
+from hdplan.planners import astar, bf, hdi
 from hdplan.planners.base import Problem
 from hdplan.reproduce.bench import bare_collision_loop, best_of
 from hdplan.reproduce.maze import load_maze
@@ -81,20 +81,14 @@ def hdi_run(
     corner_cutting: bool = True,
     checker: bool = True,
 ) -> tuple[PlanResult, Sensor]:
-    """HD-I lazy; ``plain``: the tuple loop with the NumPy selection (the baseline);
+    """HD-I lazy; ``plain``: its Python loop on tuples (``compiled=False``, the baseline);
     ``checker=False``: the flat path asking the world through Python at each expansion."""
     if not checker:
         world.compiled_checker = lambda: None
     shape = tuple(int(n) for n in world.shape)
     problem = Problem(shape=shape, start=start, goal=goal, corner_cutting=corner_cutting)
     sensor = Sensor(world)
-    saved = hdi._select, hdi._flat_ok
-    if plain:
-        hdi._select, hdi._flat_ok = hdi._select_numpy, lambda sensor, periods: False
-    try:
-        return hdi.plan_hdi(problem, sensor), sensor
-    finally:
-        hdi._select, hdi._flat_ok = saved
+    return hdi.HDI.run(problem, sensor, compiled=not plain), sensor
 
 
 HDI_HEADER = (
@@ -197,7 +191,7 @@ def lazy_grid_row(lev: int, planner: str, repeat: int, plain: bool) -> None:
     scene = target.scene
     assert scene is not None and scene.path is not None
     loop = bare_collision_loop(scene.path, scene.joint_names)
-    fn = {"astar": astar.plan_astar, "bf": bf.plan_bf}[planner]
+    spec = {"astar": astar.ASTAR, "bf": bf.BF}[planner]
     spent: list[float] = [0.0, 0]
 
     def run(path: str = "compiled", timed: bool = False) -> tuple[PlanResult, Sensor]:
@@ -209,7 +203,7 @@ def lazy_grid_row(lev: int, planner: str, repeat: int, plain: bool) -> None:
                 setattr(world, name, timed_call(getattr(world, name), spent))
         sensor = Sensor(world)
         problem = Problem(shape=tuple(world.shape), start=target.start, goal=target.goal)
-        return fn(problem, sensor), sensor
+        return spec.run(problem, sensor, compiled=path != "plain"), sensor
 
     c_plan, (r, sensor) = cpu_best_of(repeat, run)
     c_pyw, (r_pyw, s_pyw) = cpu_best_of(repeat, lambda: run("python world"))
@@ -233,12 +227,7 @@ def lazy_grid_row(lev: int, planner: str, repeat: int, plain: bool) -> None:
     ok = same(r, r_pyw) and s_pyw.sensed == sensor.sensed
     c_py, same_py = math.nan, "-"
     if plain:
-        saved = compiled.lazy_flat
-        compiled.lazy_flat = lambda problem, sensor: False
-        try:
-            c_py, (r_py, s_py) = cpu_best_of(1, lambda: run("plain"))
-        finally:
-            compiled.lazy_flat = saved
+        c_py, (r_py, s_py) = cpu_best_of(1, lambda: run("plain"))
         ok = ok and same(r, r_py) and s_py.sensed == sensor.sensed
     same_py = str(ok)
     say(
@@ -291,18 +280,16 @@ def bench_grid(repeat: int, plain: bool) -> None:
         t_mcp, p_mcp = cpu_best_of(repeat, mcp)
         for planner in ("astar", "bf"):
 
-            def run(planner: str = planner, grid: Any = grid, s: Any = s, g: Any = g) -> PlanResult:
-                return plan(grid, s, g, planner=planner, eager=True)
+            def run(
+                planner: str = planner, grid: Any = grid, s: Any = s, g: Any = g,
+                compiled: bool = True,
+            ) -> PlanResult:  # fmt: skip
+                return plan(grid, s, g, planner=planner, eager=True, compiled=compiled)
 
             t_k, r_k = cpu_best_of(repeat, run)
             t_py, same_py = math.nan, "-"
             if plain:
-                saved = compiled.known_grid
-                compiled.known_grid = lambda problem, sensor: None
-                try:
-                    t_py, r_py = cpu_best_of(1, run)
-                finally:
-                    compiled.known_grid = saved
+                t_py, r_py = cpu_best_of(1, lambda run=run: run(compiled=False))
                 same_py = str(same(r_k, r_py))
             say(
                 f"    {name:15s} {planner:7s} {t_k:9.3f}  {t_py:14.3f}  {t_mcp:6.3f}"

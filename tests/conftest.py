@@ -107,9 +107,11 @@ def fresh_contacts(
 
 
 def result_fields(r: Any) -> dict[str, Any]:
-    """Every field of a PlanResult but its wall time: what identical runs share."""
+    """Every field of a PlanResult but its times (wall, startup: compiling or loading
+    kernels, refine): what identical runs share."""
     d = dataclasses.asdict(r)
-    d.pop("wall_time")
+    for t in ("wall_time", "startup_time", "refine_time"):
+        d.pop(t, None)
     return d
 
 

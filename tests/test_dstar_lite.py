@@ -18,10 +18,10 @@ import reference as ref
 import torus_reference as torus
 from conftest import BENCHMARKS, identity_problem, result_fields
 from hdplan import Status, maps
-from hdplan.planners import dstar_lite
+from hdplan.planners import dstar_arrays, dstar_lite
 from hdplan.planners.base import Problem
 from hdplan.planners.dstar_lite import plan_dstar_lite, remove_loops
-from hdplan.result import PlanResult
+from hdplan.result import FlatCells, PlanResult
 from hdplan.sensing import Sensor
 from hdplan.world import ArrayWorld
 
@@ -309,7 +309,7 @@ def test_on_circular_axes_every_plan_cost_equals_dijkstra_on_the_torus_belief(
 def test_compiled_search_matches_the_python_dicts(
     shape: tuple[int, ...], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """The compiled D* Lite against the Python one (``compiled_applies`` patched off):
+    """The compiled D* Lite against the Python one (``compiled=False``):
     the same result field by field (status, motion, path, visited in order,
     expansions, hits, N, S, P, checks), the world asked about the same cells in the
     same batches, the same cells sensed in order; both corner rules, lookahead 0/1/3,
@@ -331,32 +331,29 @@ def test_compiled_search_matches_the_python_dicts(
             assert dstar_lite.compiled_applies(
                 problem, sensor, dstar_lite.DStarLiteOptions(lookahead=look)
             )
-            with monkeypatch.context() as m:
-                if fast:
-                    m.setattr(dstar_lite._CompiledDStarLite, "HEAP_ROWS", 1 + seed % 3 * 40)
-                else:
-                    m.setattr(dstar_lite, "compiled_applies", lambda *a: False)
-                r = plan_dstar_lite(problem, sensor, lookahead=look)
+            with monkeypatch.context() as m:  # a tiny first heap: it grows
+                m.setattr(dstar_arrays.CompiledRun, "HEAP_ROWS", 1 + seed % 3 * 40)
+                r = dstar_lite.DSTAR_LITE.run(problem, sensor, compiled=fast, lookahead=look)
+            assert isinstance(r.visited, FlatCells) == fast  # the kernel ran, or did not
             runs.append((result_fields(r), world.asked, world.calls, sensor.sensed))
         assert runs[0] == runs[1], (seed, problem, look, eager)
         statuses.add(runs[0][0]["status"])
     assert {Status.SUCCESS, Status.NO_PATH, Status.EXPANSION_LIMIT} <= statuses
 
 
-def test_compiled_search_on_a_sensor_that_knows_cells(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_compiled_search_on_a_sensor_that_knows_cells() -> None:
     """A second run on a sensor that already knows cells (from a run with the other
     corner rule), and a run from the goal: as the Python dicts."""
+    run = dstar_lite.DSTAR_LITE.run
     for seed in (1, 2, 3):
         occ, start, goal = identity_problem(seed, (20, 20, 20))
         runs = []
         for fast in (True, False):
             sensor = Sensor(ArrayWorld(occ))
-            with monkeypatch.context() as m:
-                if not fast:
-                    m.setattr(dstar_lite, "compiled_applies", lambda *a: False)
-                first = plan_dstar_lite(Problem(occ.shape, start, goal, True), sensor)
-                again = plan_dstar_lite(Problem(occ.shape, goal, start, False), sensor)
-                home = plan_dstar_lite(Problem(occ.shape, goal, goal, False), sensor)
+            first = run(Problem(occ.shape, start, goal, True), sensor, compiled=fast)
+            again = run(Problem(occ.shape, goal, start, False), sensor, compiled=fast)
+            home = run(Problem(occ.shape, goal, goal, False), sensor, compiled=fast)
+            assert isinstance(first.visited, FlatCells) == fast
             runs.append([result_fields(r) for r in (first, again, home)] + [sensor.sensed])
         assert runs[0] == runs[1], seed
         assert runs[0][2]["status"] is Status.SUCCESS

@@ -22,7 +22,7 @@ from conftest import result_fields
 from hdplan.jointgrid import cell_centres
 from hdplan.mujoco import native as native_checks
 from hdplan.mujoco.scene import Scene
-from hdplan.planners import astar, bf, compiled
+from hdplan.planners import astar, bf
 from hdplan.planners.base import Problem
 from hdplan.sensing import Sensor
 from hdplan.targets import load_target
@@ -138,10 +138,8 @@ def test_lazy_kernel_checking_itself_matches_python_paths(
                     m.setattr(world, "is_obs_many", _no_python_check)
                 else:
                     m.setattr(world, "compiled_checker", lambda: None)
-                if path == "plain":
-                    m.setattr(compiled, "lazy_flat", lambda problem, sensor: False)
                 sensor = Sensor(world)
-                result = spec.run(problem, sensor)
+                result = spec.run(problem, sensor, compiled=path != "plain")
             assert (sensor.store is not None) == (path != "plain")
             runs.append((result_fields(result), sensor.sensed, sensor.checks, world.checks))
         assert runs[0] == runs[1] == runs[2], problem
@@ -173,10 +171,9 @@ def test_hdi_kernel_checking_itself_matches_python_paths(monkeypatch: pytest.Mon
             with monkeypatch.context() as m:
                 if path != "compiled":
                     m.setattr(world, "compiled_checker", lambda: None)
-                if path == "plain":
-                    m.setattr(hdi, "_flat_ok", lambda sensor, periods: False)
                 sensor = Sensor(world)
-                result = hdi.HDI.run(problem, sensor, **options)
+                result = hdi.HDI.run(problem, sensor, compiled=path != "plain", **options)
+            assert (sensor.store is not None) == (path != "plain")  # the flat path ran
             runs.append((result_fields(result), sensor.sensed, sensor.checks, world.checks))
         assert runs[0] == runs[1] == runs[2], (lev, limits)
         assert runs[0][0]["status"].name == (

@@ -1,28 +1,36 @@
-"""The compiled fast paths give the same PlanResult as the plain Python/NumPy paths.
+"""The compiled paths give the same PlanResult as the Python loops, field by field.
 
-Both paths stay in the code: HD-I's expansion on flat cell ids with the selection as a
-numba loop (:func:`hdplan.planners.hdi._search_flat`, :func:`~hdplan.planners.hdi._select`)
-and the plain loop on tuples with the selection in NumPy
-(:func:`~hdplan.planners.hdi._select_numpy`);
-A* and BF on a known grid as numba kernels and as the Python heap loop (the lazy
-path). Each test runs both on seeded random maps (2-D to 4-D, both corner rules,
-several alphas and look-aheads, maps without a path) and compares every field of
-the result but the wall time, bit for bit.
+``hdplan.plan(..., compiled=True)`` (the default) runs each planner's compiled path
+where one applies (:attr:`hdplan.PlannerSpec.kernel`), ``compiled=False`` always its
+Python loop: HD-I's boundary search on flat cell ids (kernels/hdi.py) against its
+loop on tuples; A* and BF on a known grid and lazily (kernels/grid.py,
+kernels/lazy.py) against their heap loops on tuples. Each test runs both on seeded
+random maps (2-D to 4-D, both corner rules, several alphas and look-aheads, limits,
+maps without a path), checks that the compiled path did run (the sensor switched to
+flat ids, or the visits came back as flat ids) and the Python one did not, and
+compares every field of the result but the wall time, bit for bit. HD-I's choice of
+the best OPEN node (kernels/select.py, in both paths) is compared with a NumPy
+reference here.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import os
-from typing import Any
 
 import numpy as np
 import pytest
 
 import hdplan
 from conftest import identity_problem, result_fields
-from hdplan.planners import compiled, hdi
-from hdplan.result import Status
+from hdplan.errors import InvalidOption
+from hdplan.kernels import select as select_kernel
+from hdplan.planners import PLANNERS
+from hdplan.planners.base import Problem
+from hdplan.result import FlatCells, Status
+from hdplan.sensing import Sensor
+from hdplan.tree import SearchTree
+from hdplan.world import ArrayWorld
 
 SHAPES = [(32, 32), (14, 14, 14), (6, 6, 6, 6)]
 # Seeds per shape; HDPLAN_IDENTITY_SEEDS=200 for the long check (scripts/bench_speed.py).
@@ -30,26 +38,62 @@ SEEDS = int(os.environ.get("HDPLAN_IDENTITY_SEEDS", "10"))
 
 
 @pytest.mark.parametrize("shape", SHAPES, ids=lambda s: f"{len(s)}d")
-def test_hdi_compiled_selection_matches_numpy(
-    shape: tuple[int, ...], monkeypatch: pytest.MonkeyPatch
-) -> None:
-    """HD-I on flat ids with the numba selection against the plain tuple loop with the
-    NumPy selection: same status, motion, path, N, S, P, checks."""
+def test_hdi_compiled_matches_python_loop(shape: tuple[int, ...]) -> None:
+    """HD-I compiled (flat ids) against its Python loop (tuples): same status, motion,
+    path, N, S, P, checks, and the same cells sensed in order."""
     statuses = set()
     for seed in range(SEEDS):
         occ, start, goal = identity_problem(seed, shape)
         alpha = [0.03, 0.2, 0.5, 0.9][seed % 4]
         look = [0, 1, 3][seed % 3]
-        cc = seed % 2 == 0
-        kw = dict(planner="hdi", alpha=alpha, lookahead=look, corner_cutting=cc)
-        fast = hdplan.plan(occ, start, goal, **kw)
-        with monkeypatch.context() as m:
-            m.setattr(hdi, "_select", hdi._select_numpy)
-            m.setattr(hdi, "_flat_ok", lambda sensor, periods: False)
-            plain = hdplan.plan(occ, start, goal, **kw)
+        problem = Problem(shape, start, goal, corner_cutting=seed % 2 == 0)
+        runs = []
+        for compiled in (True, False):
+            sensor = Sensor(ArrayWorld(occ))
+            r = PLANNERS["hdi"].run(problem, sensor, compiled=compiled, alpha=alpha, lookahead=look)
+            assert (sensor.store is not None) == compiled  # the flat path ran, or did not
+            runs.append((result_fields(r), sensor.sensed))
+        assert runs[0] == runs[1], (seed, alpha, look)
+        kw = dict(planner="hdi", alpha=alpha, lookahead=look, corner_cutting=seed % 2 == 0)
+        fast, plain = (hdplan.plan(occ, start, goal, compiled=c, **kw) for c in (True, False))
         assert result_fields(fast) == result_fields(plain), (seed, kw)
         statuses.add(fast.status)
     assert Status.SUCCESS in statuses and Status.NO_PATH in statuses
+
+
+def _select_reference(tree: SearchTree, ids: np.ndarray, h: np.ndarray, alpha: float) -> int:
+    """HD-I's choice (docs/design.md, 8) in NumPy, scoring all of OPEN: the lowest
+    q = alpha * m + h (m: the tree route from the anchor), scores within 1e-9 of it
+    a tie, broken by the lower h, then the lower node."""
+    q = alpha * tree.anchor_route_lengths(ids) + h
+    best = np.flatnonzero(q <= q.min() + 1e-9)
+    order = np.lexsort((ids[best], h[best]))
+    return int(best[order[0]])
+
+
+def test_selection_kernel_matches_numpy_reference() -> None:
+    """kernels/select.py on random trees and OPEN sets (many near-ties in h, anchors
+    anywhere, fewer and more nodes than its 64 seeds) against the NumPy reference."""
+    rng = np.random.default_rng(11)
+    for trial in range(60):
+        tree = SearchTree((0,), capacity=8)
+        n = int(rng.integers(2, 400))
+        for i in range(1, n):
+            p = i - 1 if rng.random() < 0.7 else int(rng.integers(0, i))
+            tree.add((i,), p, float(rng.choice([1.0, np.sqrt(2.0), np.sqrt(3.0)])))
+        tree.move_anchor(int(rng.integers(0, n)))
+        k = int(rng.integers(1, n + 1))
+        ids = np.sort(rng.choice(n, size=k, replace=False)).astype(np.intp)
+        rng.shuffle(ids)
+        h = np.round(rng.random(k) * 20, int(rng.integers(0, 3)))  # rounded: ties in h
+        alpha = float(rng.choice([0.03, 0.5, 0.9]))
+        seed = int(np.argmin(h))
+        up = tree.up
+        got = select_kernel.select(
+            ids, h, alpha, tree.anchor, tree.on_path, up, tree.cost, 64, 1e-9, seed,
+            up[0], up[0], False,
+        )  # fmt: skip
+        assert int(got) == _select_reference(tree, ids, h, alpha), trial
 
 
 GRID_SHAPES = [(48, 48), (20, 20, 20), (8, 8, 8, 8)]
@@ -57,20 +101,16 @@ GRID_SHAPES = [(48, 48), (20, 20, 20), (8, 8, 8, 8)]
 
 @pytest.mark.parametrize("planner", ["astar", "bf"])
 @pytest.mark.parametrize("shape", GRID_SHAPES, ids=lambda s: f"{len(s)}d")
-def test_known_grid_kernel_matches_python_loop(
-    planner: str, shape: tuple[int, ...], monkeypatch: pytest.MonkeyPatch
-) -> None:
-    """A*/BF on a known grid through numba: the same result as the Python heap loop."""
-
+def test_known_grid_kernel_matches_python_loop(planner: str, shape: tuple[int, ...]) -> None:
+    """A*/BF on a known grid compiled: the same result as the Python heap loop."""
     statuses = set()
     for seed in range(SEEDS):
         occ, start, goal = identity_problem(seed, shape)
         limit = 3 if seed % 7 == 3 else None
         kw = dict(planner=planner, eager=True, corner_cutting=seed % 2 == 0, max_expansions=limit)
-        fast = hdplan.plan(occ, start, goal, **kw)
-        with monkeypatch.context() as m:
-            m.setattr(compiled, "known_grid", lambda problem, sensor: None)
-            plain = hdplan.plan(occ, start, goal, **kw)
+        fast = hdplan.plan(occ, start, goal, compiled=True, **kw)
+        plain = hdplan.plan(occ, start, goal, compiled=False, **kw)
+        assert isinstance(fast.visited, FlatCells) and not isinstance(plain.visited, FlatCells)
         assert result_fields(fast) == result_fields(plain), (seed, kw)
         statuses.add(fast.status)
     assert {Status.SUCCESS, Status.NO_PATH, Status.EXPANSION_LIMIT} <= statuses
@@ -78,46 +118,33 @@ def test_known_grid_kernel_matches_python_loop(
 
 @pytest.mark.parametrize("planner", ["astar", "bf"])
 @pytest.mark.parametrize("shape", GRID_SHAPES, ids=lambda s: f"{len(s)}d")
-def test_lazy_kernel_matches_python_loop(
-    planner: str, shape: tuple[int, ...], monkeypatch: pytest.MonkeyPatch
-) -> None:
+def test_lazy_kernel_matches_python_loop(planner: str, shape: tuple[int, ...]) -> None:
     """Lazy A*/BF on flat ids (kernels/lazy.py) against the Python heap loop
     on tuples: the same result field by field, and the world asked about the same
     cells in the same batches (it stays lazy: nothing sensed ahead)."""
     import reference as ref
-    from hdplan.planners import astar, bf
-    from hdplan.planners.base import Problem
-    from hdplan.sensing import Sensor
 
-    spec = astar.ASTAR if planner == "astar" else bf.BF
+    spec = PLANNERS[planner]
     statuses = set()
     for seed in range(SEEDS):
         occ, start, goal = identity_problem(seed, shape)
         limit = 3 if seed % 7 == 3 else None
         problem = Problem(shape, start, goal, corner_cutting=seed % 2 == 0, max_expansions=limit)
         runs = []
-        for flat in (True, False):
+        for compiled in (True, False):
             world = ref.RecordingWorld(occ)
             sensor = Sensor(world)
-            with monkeypatch.context() as m:
-                if not flat:
-                    m.setattr(compiled, "lazy_flat", lambda problem, sensor: False)
-                result = spec.run(problem, sensor)
-            assert (sensor.store is not None) == flat  # the flat path ran, or did not
+            result = spec.run(problem, sensor, compiled=compiled)
+            assert (sensor.store is not None) == compiled  # the flat path ran, or did not
             runs.append((result_fields(result), world.asked, world.calls, sensor.sensed))
         assert runs[0] == runs[1], (seed, problem)
         statuses.add(runs[0][0]["status"])
     assert {Status.SUCCESS, Status.NO_PATH, Status.EXPANSION_LIMIT} <= statuses
 
 
-def test_lazy_kernel_on_a_sensor_that_knows_cells(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_lazy_kernel_on_a_sensor_that_knows_cells() -> None:
     """Lazy A*/BF on flat ids with a sensor that already knows cells (a second search on
     it, the other corner rule), start == goal and a limit of 0: as the Python loop."""
-    from hdplan.planners import astar, bf
-    from hdplan.planners.base import Problem
-    from hdplan.sensing import Sensor
-    from hdplan.world import ArrayWorld
-
     occ, start, goal = identity_problem(1, (12, 12, 12))
     problems = [
         Problem(occ.shape, start, goal),
@@ -125,40 +152,31 @@ def test_lazy_kernel_on_a_sensor_that_knows_cells(monkeypatch: pytest.MonkeyPatc
         Problem(occ.shape, goal, goal),
         Problem(occ.shape, start, goal, max_expansions=0),
     ]
-    for spec in (astar.ASTAR, bf.BF):
+    for name in ("astar", "bf"):
         runs = []
-        for flat in (True, False):
+        for compiled in (True, False):
             sensor = Sensor(ArrayWorld(occ))
-            with monkeypatch.context() as m:
-                if not flat:
-                    m.setattr(compiled, "lazy_flat", lambda problem, sensor: False)
-                results = [result_fields(spec.run(p, sensor)) for p in problems]
+            results = [result_fields(PLANNERS[name].run(p, sensor, compiled=compiled))
+                       for p in problems]  # fmt: skip
+            assert (sensor.store is not None) == compiled
             runs.append((results, sensor.sensed, sensor.checks))
-        assert runs[0] == runs[1], spec.name
+        assert runs[0] == runs[1], name
         assert runs[0][0][0]["status"] is Status.SUCCESS
 
 
 @pytest.mark.parametrize("planner", ["astar", "bf"])
-def test_lazy_kernel_time_limit(planner: str, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_lazy_kernel_time_limit(planner: str) -> None:
     """Lazy A*/BF on flat ids under a time limit: a limit already past stops both paths
     at the first clock read (TIME_LIMIT, nothing visited, nothing sensed); a generous
     one changes nothing (the same result as without a limit, through the kernel)."""
-    from hdplan.planners import astar, bf
-    from hdplan.planners.base import Problem
-    from hdplan.sensing import Sensor
-    from hdplan.world import ArrayWorld
-
-    spec = astar.ASTAR if planner == "astar" else bf.BF
+    spec = PLANNERS[planner]
     occ, start, goal = identity_problem(2, (20, 20, 20))
     free = Problem(occ.shape, start, goal)
     past = dataclasses.replace(free, time_limit=1e-9)
     runs = []
-    for flat in (True, False):
-        with monkeypatch.context() as m:
-            if not flat:
-                m.setattr(compiled, "lazy_flat", lambda problem, sensor: False)
-            sensor = Sensor(ArrayWorld(occ))
-            runs.append((result_fields(spec.run(past, sensor)), sensor.checks))
+    for compiled in (True, False):
+        sensor = Sensor(ArrayWorld(occ))
+        runs.append((result_fields(spec.run(past, sensor, compiled=compiled)), sensor.checks))
     assert runs[0] == runs[1]
     assert runs[0][0]["status"] is Status.TIME_LIMIT and runs[0][0]["N"] == runs[0][1] == 0
     sensor = Sensor(ArrayWorld(occ))
@@ -168,26 +186,13 @@ def test_lazy_kernel_time_limit(planner: str, monkeypatch: pytest.MonkeyPatch) -
 
 
 @pytest.mark.parametrize("planner", ["astar", "bf"])
-def test_known_grid_kernel_time_limit(planner: str, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_known_grid_kernel_time_limit(planner: str) -> None:
     """A*/BF on a known grid under a time limit run compiled too: a limit already past
     stops the kernel and the Python loop at the first clock read (TIME_LIMIT, nothing
     visited); a generous one changes nothing, alone or with an expansion limit (that
     is not a multiple of the clock's 8 expansions), against the loop and against no
     limit."""
-    from hdplan.planners import astar, bf
-    from hdplan.planners.base import Problem
-    from hdplan.sensing import Sensor
-    from hdplan.world import ArrayWorld
-
-    spec = astar.ASTAR if planner == "astar" else bf.BF
-    calls = []
-    real = compiled._grid_kernels.search
-
-    def counted(*args: Any) -> Any:
-        calls.append(1)
-        return real(*args)
-
-    monkeypatch.setattr(compiled._grid_kernels, "search", counted)
+    spec = PLANNERS[planner]
     for seed, shape in ((4, (40, 40)), (6, (14, 14, 14))):
         occ, start, goal = identity_problem(seed, shape)
         free = Problem(occ.shape, start, goal, corner_cutting=seed % 4 == 0)
@@ -197,13 +202,10 @@ def test_known_grid_kernel_time_limit(planner: str, monkeypatch: pytest.MonkeyPa
             dataclasses.replace(free, time_limit=600.0, max_expansions=21),
         ):
             runs = []
-            for kernel in (True, False):
-                with monkeypatch.context() as m:
-                    if not kernel:
-                        m.setattr(compiled, "known_grid", lambda problem, sensor: None)
-                    before = len(calls)
-                    r = spec.run(problem, Sensor(ArrayWorld(occ), eager=True))
-                    assert (len(calls) > before) == kernel  # the kernel ran, or did not
+            for compiled in (True, False):
+                r = spec.run(problem, Sensor(ArrayWorld(occ), eager=True), compiled=compiled)
+                if r.N:  # the kernel's visits are flat ids, the loop's tuples
+                    assert isinstance(r.visited, FlatCells) == compiled
                 runs.append(result_fields(r))
             assert runs[0] == runs[1], (seed, problem)
             if problem.time_limit == 1e-9:
@@ -214,6 +216,16 @@ def test_known_grid_kernel_time_limit(planner: str, monkeypatch: pytest.MonkeyPa
             else:
                 assert runs[0]["status"] is Status.EXPANSION_LIMIT
                 assert runs[0]["expansions"] == 21
+
+
+def test_compiled_must_be_a_bool() -> None:
+    """compiled=1 is refused before any work, as the other flags are."""
+    occ = np.zeros((4, 4), dtype=bool)
+    with pytest.raises(InvalidOption, match="compiled must be True or False"):
+        hdplan.plan(occ, (0, 0), (3, 3), compiled=1)
+    with pytest.raises(InvalidOption, match="compiled must be True or False"):
+        PLANNERS["astar"].run(Problem((4, 4), (0, 0), (3, 3)), Sensor(ArrayWorld(occ)),
+                              compiled="no")  # fmt: skip
 
 
 def test_known_grid_kernel_start_is_goal() -> None:

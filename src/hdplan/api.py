@@ -36,6 +36,7 @@ def plan(
     periodic: Sequence[bool] | None = None,
     refine: bool = False,
     refine_progress: Callable[[str], None] | None = None,
+    compiled: bool = True,
     **options: Any,
 ) -> PlanResult:
     """Plan from start to goal in a world the planner learns only by sensing.
@@ -75,6 +76,15 @@ def plan(
         the limit; when that runs out first, both stay empty (``P_refined`` None).
       refine_progress: Called with one line every few seconds while a long
         learned-path search runs (None: silent).
+      compiled: True: each planner runs its compiled path (numba) where one applies
+        to the problem (:attr:`hdplan.PlannerSpec.kernel`; A* and BF, HD-I's
+        boundary search, D* Lite, the learned path), and its Python loop elsewhere
+        (circular axes, hooks, grids too large for flat ids). False: always the
+        Python loop, the reference of the compiled path. Both give the same result,
+        bit for bit (status, path, motion, N, S, P, checks, the cells sensed in
+        order); only ``wall_time`` differs. Class1 has no compiled path; HD-I's
+        Python loop keeps the compiled choice of the best OPEN node
+        (:mod:`hdplan.kernels.select`), whose NumPy reference is in the tests.
       **options: The planner's options, the fields of its options class
         (``PLANNERS[planner].options``): ``alpha``, ``lookahead`` (hdi);
         ``direction``, ``lookahead`` (class1); ``lookahead`` (dstar_lite).
@@ -84,13 +94,15 @@ def plan(
 
     Raises:
       InvalidOption: A limit or flag of the wrong type or out of range (NaN, a
-        negative or zero limit, ``max_expansions=2.5``, ``corner_cutting="no"``).
+        negative or zero limit, ``max_expansions=2.5``, ``corner_cutting="no"``,
+        ``compiled=1``).
     """
     with startup_clock() as clock:
         result, refining = _plan(
             world, start, goal, planner=planner, corner_cutting=corner_cutting, eager=eager,
             max_expansions=max_expansions, time_limit=time_limit,
-            check_endpoints=check_endpoints, periodic=periodic, options=options,
+            check_endpoints=check_endpoints, periodic=periodic, compiled=compiled,
+            options=options,
         )  # fmt: skip
         planning_startup = clock.seconds
         result = dataclasses.replace(
@@ -103,8 +115,9 @@ def plan(
         problem, sensor, deadline = refining
         t1 = time.perf_counter()
         refined = with_refined_path(
-            result, problem, sensor, deadline=deadline, progress=refine_progress
-        )
+            result, problem, sensor, deadline=deadline, progress=refine_progress,
+            compiled=compiled,
+        )  # fmt: skip
         spent = time.perf_counter() - t1 - (clock.seconds - planning_startup)
         return dataclasses.replace(refined, refine_time=max(0.0, spent), startup_time=clock.seconds)
 
@@ -124,13 +137,15 @@ def _plan(
     time_limit: float | None,
     check_endpoints: bool,
     periodic: Sequence[bool] | None,
+    compiled: bool,
     options: dict[str, Any],
 ) -> tuple[PlanResult, _Refining | None]:
     """:func:`plan` without the learned path: the result, and what the learned path's
     search needs (the problem, the sensor, the deadline), or None when it has no
     path to refine."""
     t0 = time.perf_counter()
-    _check_flags(corner_cutting=corner_cutting, eager=eager, check_endpoints=check_endpoints)
+    _check_flags(corner_cutting=corner_cutting, eager=eager, check_endpoints=check_endpoints,
+                 compiled=compiled)  # fmt: skip
     max_expansions = _check_max_expansions(max_expansions)
     time_limit = _check_time_limit(time_limit)
     if not isinstance(world, World):
@@ -177,7 +192,7 @@ def _plan(
     spec.check_dimension(problem, [n for n, o in PLANNERS.items() if o.applies_to(problem.ndim)
                                    and o.sensor_based == spec.sensor_based])  # fmt: skip
     if not eager:
-        return spec.run(problem, sensor, **options), (problem, sensor, deadline)
+        return spec.run(problem, sensor, compiled=compiled, **options), (problem, sensor, deadline)
     # Eager: the planner gets what is left of the time limit, and its wall time
     # includes the classification.
     before = time.perf_counter() - t0
@@ -186,7 +201,7 @@ def _plan(
         if left <= 0:
             return _invalid(spec.name, problem, sensor, Status.TIME_LIMIT, started=t0), None
         problem = dataclasses.replace(problem, time_limit=left)
-    result = spec.run(problem, sensor, **options)
+    result = spec.run(problem, sensor, compiled=compiled, **options)
     result = dataclasses.replace(result, wall_time=result.wall_time + before)
     return result, (problem, sensor, deadline)
 

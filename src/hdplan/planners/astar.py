@@ -35,9 +35,6 @@ def search_astar(problem: Problem, sensor: Sensor, options: Options) -> Trace:
     rule is kept). Ties in f prefer the lower h (deeper node), then generation order.
     Cells are sensed when generated (lazily) unless the sensor is eager.
     """
-    compiled = compiled_search("astar", problem, sensor)  # the same search, compiled
-    if compiled is not None:
-        return compiled
     start, goal = problem.start, problem.goal
     per = problem.periods  # () unless an axis is circular (hdplan.grid)
     budget = Budget(problem, wrap_up=0.2)  # S_route: the tree of every visit
@@ -96,9 +93,16 @@ def search_astar(problem: Problem, sensor: Sensor, options: Options) -> Trace:
     )
 
 
+def kernel_astar(problem: Problem, sensor: Sensor, options: Options) -> Trace | None:
+    """:func:`search_astar` compiled (:func:`hdplan.planners.compiled.compiled_search`),
+    or None where no kernel applies."""
+    return compiled_search("astar", problem, sensor)
+
+
 ASTAR = PlannerSpec(
     name="astar",
     search=search_astar,
+    kernel=kernel_astar,
     summary="A*: shortest path on the 3^m - 1 grid (model-based)",
     label="A*",
     sensor_based=False,

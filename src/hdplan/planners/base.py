@@ -97,6 +97,16 @@ class Trace:
     P: float | None = None
 
 
+#: A planner's compiled path (:attr:`PlannerSpec.kernel`): the trace of its search,
+#: or None where no kernel applies to the problem and sensor.
+KernelFn = Callable[[Problem, Sensor, Any], "Trace | None"]
+
+
+def no_kernel(problem: Problem, sensor: Sensor, options: Any) -> Trace | None:
+    """The :attr:`PlannerSpec.kernel` of a planner without a compiled path: None."""
+    return None
+
+
 def option(
     default: Any,
     *,
@@ -189,6 +199,11 @@ class PlannerSpec:
         S is S_route, the robot's motion; a model-based planner's S is S_lb.
       options: Its options class (:class:`Options`): names, defaults, checks.
       max_dim: Highest dimension it plans in (None: any m >= 2).
+      kernel: Its compiled path, ``kernel(problem, sensor, options) -> Trace | None``:
+        the same search as ``search`` (bit for bit: N, S, P, checks, the order of
+        sensing), or None where no kernel applies (circular axes, hooks, grids too
+        large for flat ids, ...); ``search`` then runs. :meth:`run` with
+        ``compiled=False`` never calls it. Default: :func:`no_kernel`.
     """
 
     name: str
@@ -198,6 +213,7 @@ class PlannerSpec:
     sensor_based: bool
     options: type[Options] = Options
     max_dim: int | None = None
+    kernel: KernelFn = no_kernel
 
     def __post_init__(self) -> None:
         if not (isinstance(self.options, type) and issubclass(self.options, Options)):
@@ -250,13 +266,23 @@ class PlannerSpec:
             + (f"; use planner {instead} for {problem.ndim}-D" if instead else "")
         )
 
-    def run(self, problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
-        """Plan: validate the options, search, and assemble the result (a :data:`PlannerFn`)."""
+    def run(
+        self, problem: Problem, sensor: Sensor, /, *, compiled: bool = True, **options: Any
+    ) -> PlanResult:
+        """Plan: validate the options, search, and assemble the result (a :data:`PlannerFn`).
+
+        compiled: True: its :attr:`kernel` where one applies, else its Python loop
+        (:attr:`search`); False: always the Python loop. The result is the same.
+        """
+        if not isinstance(compiled, bool | np.bool_):
+            raise InvalidOption(f"compiled must be True or False, got {compiled!r}")
         opts = self.make_options(options)
         self.check_dimension(problem)
         opts = opts.resolve(problem)
         started = time.perf_counter()
-        trace = self.search(problem, sensor, opts)
+        trace = self.kernel(problem, sensor, opts) if compiled else None
+        if trace is None:
+            trace = self.search(problem, sensor, opts)
         return self.result(problem, sensor, trace, started=started, options=opts.record())
 
     def result(

@@ -33,9 +33,6 @@ def search_bf(problem: Problem, sensor: Sensor, options: Options) -> Trace:
     Cells are sensed when generated (lazily) unless the sensor is eager.
     Ties in h are broken by generation order.
     """
-    compiled = compiled_search("bf", problem, sensor)  # the same search, compiled
-    if compiled is not None:
-        return compiled
     start, goal = problem.start, problem.goal
     per = problem.periods  # () unless an axis is circular (hdplan.grid)
     budget = Budget(problem, wrap_up=0.2)  # S_route: the tree of every visit
@@ -78,9 +75,16 @@ def search_bf(problem: Problem, sensor: Sensor, options: Options) -> Trace:
     )
 
 
+def kernel_bf(problem: Problem, sensor: Sensor, options: Options) -> Trace | None:
+    """:func:`search_bf` compiled (:func:`hdplan.planners.compiled.compiled_search`),
+    or None where no kernel applies."""
+    return compiled_search("bf", problem, sensor)
+
+
 BF = PlannerSpec(
     name="bf",
     search=search_bf,
+    kernel=kernel_bf,
     summary="greedy best-first on the piecewise L2 distance to the goal (model-based)",
     label="BF",
     sensor_based=False,

@@ -38,7 +38,8 @@ from hdplan.tree import SearchTree
 
 
 def search_hdi(problem: Problem, sensor: Sensor, options: HdiOptions) -> Trace:
-    """HD-I in an m-dimensional unknown map (m >= 2), with :class:`HdiOptions`.
+    """HD-I in an m-dimensional unknown map (m >= 2), with :class:`HdiOptions`: the
+    Python loop on tuples (its compiled twin: :func:`kernel_hdi`).
 
     A candidate n_i of an expanded node n_p is a Free neighbour of n_p (that the
     robot may step to) which is itself a neighbour of an Obs neighbour of n_p
@@ -51,6 +52,21 @@ def search_hdi(problem: Problem, sensor: Sensor, options: HdiOptions) -> Trace:
     the traced one, blocked it (docs/design.md, 8). "No path" is reported only when
     the whole boundary was searched and nothing came closer than the hit node.
     """
+    return _search(problem, sensor, options, flat=False)
+
+
+def kernel_hdi(problem: Problem, sensor: Sensor, options: HdiOptions) -> Trace | None:
+    """:func:`search_hdi` with each boundary search on flat cell ids, compiled
+    (:func:`_search_flat`, :mod:`hdplan.kernels.hdi`): the same trace; None where it
+    does not apply (an eager sensor, a circular axis, a grid too large for int64 ids)."""
+    if not _flat_ok(sensor, problem.periods):
+        return None
+    return _search(problem, sensor, options, flat=True)
+
+
+def _search(problem: Problem, sensor: Sensor, options: HdiOptions, *, flat: bool) -> Trace:
+    """:func:`search_hdi` (flat False) or :func:`kernel_hdi` (flat True, where
+    :func:`_flat_ok`)."""
     alpha, lookahead = options.alpha, options.lookahead
     assert alpha is not None, "HdiOptions.resolve fills in the paper's alpha"
     start, goal, cc = problem.start, problem.goal, problem.corner_cutting
@@ -88,7 +104,7 @@ def search_hdi(problem: Problem, sensor: Sensor, options: HdiOptions) -> Trace:
         c = min(c, distance(cur, goal, per))
 
         # Steps 3-6: modified best-first around the obstacle, rooted at the hit node.
-        if _flat_ok(sensor, per):  # cells as flat ids, compiled expansion
+        if flat:  # cells as flat ids, compiled expansion
             status, cur, c, expansions = _search_flat(
                 sensor, cur, goal, c, cc, alpha, lookahead, budget, expansions,
                 walk, path, targets, visited, leaves,
@@ -209,6 +225,7 @@ def plan_hdi(problem: Problem, sensor: Sensor, **options: Any) -> PlanResult:
 HDI = PlannerSpec(
     name="hdi",
     search=search_hdi,
+    kernel=kernel_hdi,
     summary="HD-I: straight moves and best-first boundary search (sensor-based, any m)",
     label="HD-I",
     sensor_based=True,
@@ -387,42 +404,20 @@ def default_alpha(ndim: int) -> float:
 def _select(tree: SearchTree, ids: np.ndarray, h: np.ndarray, alpha: float) -> int:
     """Index into ids of the OPEN node with the lowest q = alpha * m + h.
 
-    The compiled loop of :mod:`hdplan.kernels.select`: the same rule and
-    the same float operations as :func:`_select_numpy` (tests compare the two), with
-    a cheaper exact bound that skips most of the route computations.
+    The compiled loop of :mod:`hdplan.kernels.select` on the tree's lifting table (the
+    flat search's kernel calls it on the jump pointers): the rule of docs/design.md,
+    8, scoring only the nodes that can win. Its reference, the rule in NumPy, is in
+    the tests (``tests/reference_hdi.py``), which compare the two.
     """
     if len(ids) == 1:
         return 0
     up = tree.up  # the lifting table (jump pointers are the flat search's)
-    low_h = int(np.argmin(h))  # the first of the lowest, as _select_numpy's seed
+    low_h = int(np.argmin(h))  # the first of the lowest: a seed that bounds q tightly
     k = _select_kernel.select(
         ids, h, alpha, tree.anchor, tree.on_path, up, tree.cost, _SEEDS, _TIE,
         low_h, up[0], up[0], False,
     )  # fmt: skip
     return int(k)
-
-
-def _select_numpy(tree: SearchTree, ids: np.ndarray, h: np.ndarray, alpha: float) -> int:
-    """Index into ids of the OPEN node with the lowest q = alpha * m + h (NumPy).
-
-    m is the tree route from the robot (the tree's anchor). Equivalent to scoring
-    all of OPEN, but only the nodes that can win are scored: since m >= 0, q >= h,
-    so once some node scores q0, a node with h > q0 cannot reach the lowest q (nor
-    tie with it). The seeds are the lowest-h node and the most recently opened
-    nodes (the robot's surroundings, where m is small).
-    """
-    n = len(ids)
-    if n == 1:
-        return 0
-    seeds = np.append(np.arange(max(0, n - _SEEDS), n), np.argmin(h))
-    q0 = float((alpha * tree.anchor_route_lengths(ids[seeds]) + h[seeds]).min())
-    cand = np.flatnonzero(h <= q0 + _TIE)
-    q = alpha * tree.anchor_route_lengths(ids[cand]) + h[cand]
-    best = cand[q <= q.min() + _TIE]
-    if len(best) == 1:
-        return int(best[0])
-    order = np.lexsort((ids[best], h[best]))
-    return int(best[order[0]])
 
 
 # Scores closer than this are a tie (sums of 1, sqrt 2, sqrt 3 times alpha).

@@ -283,16 +283,17 @@ def with_refined_path(
     *,
     deadline: float | None = None,
     progress: Callable[[str], None] | None = None,
+    compiled: bool = True,
 ) -> PlanResult:
     """The result with ``refined_path`` and ``P_refined`` set.
 
     Unchanged unless successful, or when the ``deadline`` (as for
     :func:`refine_path`) passes before the learned path is found: its fields then
-    stay empty (``P_refined`` None).
+    stay empty (``P_refined`` None). compiled: as for :func:`refine_path`.
     """
     if not result.success:
         return result
-    path = refine_path(problem, sensor, deadline=deadline, progress=progress)
+    path = refine_path(problem, sensor, deadline=deadline, progress=progress, compiled=compiled)
     if not path:  # the deadline passed (after a success the selected path is known Free)
         return result
     return dataclasses.replace(result, refined_path=path, P_refined=path_length(path))
