@@ -1,7 +1,8 @@
-"""The known-grid kernels' exact parts against plain references, and FlatCells.
+"""The compiled searches' exact parts against plain references, and FlatCells.
 
-The compiled A*/BF (:mod:`hdplan.kernels.grid`) sum S_lb, S_route and P
-with their own exact summation, find the visit tree's lowest common ancestors with
+The compiled A*/BF on a known grid (:mod:`hdplan.kernels.lazy`) sum P with its own
+exact summation (:mod:`hdplan.kernels.metric`), find the visit tree's lowest common
+ancestors with
 Tarjan's offline algorithm, and hand their visited cells over as flat ids
 (:class:`hdplan.result.FlatCells`). Each is checked here against an independent
 reference: ``math.fsum``, a naive walk up the tree, the tuple of the cells.
@@ -18,7 +19,7 @@ import numpy as np
 import pytest
 
 import hdplan
-from hdplan.kernels import grid as gk
+from hdplan.kernels import metric
 from hdplan.result import FlatCells, PlanResult
 
 
@@ -54,9 +55,9 @@ def test_fsum_kernel_is_math_fsum() -> None:
     """The kernels' exact sum rounds as math.fsum does, sign of zero included."""
     for a in _hard_sums(np.random.default_rng(12)):
         want = math.fsum(a.tolist())
-        got = gk._fsum(a)
+        got = metric.fsum(a)
         assert got == want and math.copysign(1, got) == math.copysign(1, want), a.tolist()
-    assert math.isnan(gk._fsum(np.array([1.0, math.inf])))
+    assert math.isnan(metric.fsum(np.array([1.0, math.inf])))
 
 
 def _naive_lca(parent: list[int], a: int, b: int) -> int:
@@ -84,7 +85,7 @@ def test_consecutive_lcas_match_a_naive_walk(seed: int) -> None:
         want = [_naive_lca(parent, i, i + 1) for i in range(n - 1)]
         for index in (np.int32, np.int64):
             work = np.empty((3, n), dtype=index)
-            got = gk._consecutive_lcas(np.asarray(parent, dtype=np.int64), work).tolist()
+            got = metric.consecutive_lcas(np.asarray(parent, dtype=np.int64), work).tolist()
             assert got == want, (seed, n, index)
 
 

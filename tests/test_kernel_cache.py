@@ -13,7 +13,7 @@ from numba.core.registry import CPUDispatcher
 
 from hdplan.kernels import cache as kernel_cache
 
-SRC = Path(kernel_cache.__file__).resolve().parent
+SRC = kernel_cache.PACKAGE  # src/hdplan
 # Modules the kernels' modules import only for Python-side code (types, the planners'
 # API), never compiled in.
 PYTHON_SIDE = {"hdplan.planners.base", "hdplan.sensing", "hdplan.mujoco.scene", "hdplan.planners"}
@@ -91,7 +91,7 @@ def test_the_stamp_changes_with_any_kernel_source(
         before = kernel_cache.source_stamp()
         assert len(before) == 64
         stamps = {before}
-        for name in ("mujoco/native.py", "kernels/grid.py"):
+        for name in ("mujoco/native.py", "kernels/lazy.py"):
             with (copy / name).open("a") as f:
                 f.write("\n# an edit\n")
             kernel_cache.source_stamp.cache_clear()

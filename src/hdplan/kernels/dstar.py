@@ -1,16 +1,17 @@
 """D* Lite's search as compiled loops (numba), vertex for vertex the Python one.
 
-:class:`hdplan.planners.dstar_lite._DStarLite` keeps g, rhs, the queue's live keys and
+:class:`hdplan.planners.dstar_loop.DStarLiteRun` keeps g, rhs, the queue's live keys and
 the belief in dicts; on a grid whose padded cells fit dense arrays (:data:`MAX_CELLS`)
-:class:`hdplan.planners.dstar_lite._CompiledDStarLite` keeps them in arrays over the
+:class:`hdplan.planners.dstar_arrays.CompiledRun` keeps them in arrays over the
 padded grid and runs ComputeShortestPath (:func:`compute`), the edge updates after a
 sensing (:func:`update_edges`, with the plan test :meth:`blocks_plan
-<hdplan.planners.dstar_lite._DStarLite.blocks_plan>`) and the robot's next cell
+<hdplan.planners.dstar_loop.DStarLiteRun.blocks_plan>`) and the robot's next cell
 (:func:`best_move`) here; the robot's loop and its sensing stay in Python.
 
 Every cost is an integer (units of 2^-32 cell) in both, so the keys are the same
 numbers; infinity is :data:`INF`, and a sum with it stays :data:`INF` where the Python
-sum with ``math.inf`` does. The queue is a binary heap of rows (k1, k2, vertex);
+sum with ``math.inf`` does. The queue is the binary heap of :mod:`hdplan.kernels.heap`,
+rows (k1, k2, vertex, vertex);
 a row is live when it equals the vertex's live key (``vert[u, K1] - 1, vert[u, K2]``), where the
 Python loop asks for the very tuple stored in ``entry``. The two agree: a live key
 is always in the heap, and rows with the same values belong to one vertex and are
@@ -26,7 +27,9 @@ A call returns DONE, ROOM (the heap needs room for one more expansion: the calle
 grows it and calls again), CLOCK (with a time limit, before the expansions at which
 the Python loop reads the clock: the caller asks the Budget and calls again, the
 expansion then goes on) or LIMIT (the expansion limit). Compiled once and cached on
-disk (``cache=True``).
+disk (``cache=True``). The Python twin (``hdplan.plan(..., compiled=False)``) is
+:class:`~hdplan.planners.dstar_loop.DStarLiteRun`; the njit code is not measured by
+coverage, the twin is.
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ import numba
 import numpy as np
 
 from hdplan.kernels import cache as kernel_cache
+from hdplan.kernels import heap as H
 
 kernel_cache.install()  # numba's cache keyed on every kernel source (hdplan.kernels.cache)
 
@@ -110,7 +114,7 @@ def _set_cell(st, geo, u):  # type: ignore[no-untyped-def]  # pragma: no cover
 
 @numba.njit(cache=True, nogil=True)
 def _h_near(st, geo, offs, k):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """The metric (``dstar_lite._metric``) from the robot's cell to the cell at offset
+    """The metric (``dstar_loop._metric``) from the robot's cell to the cell at offset
     ``offs[k]`` from the CU cell (:func:`_set_cell`; k = -1: that cell itself), without
     a division: the neighbours of an expanded cell are measured from its coordinates."""
     m = geo[NDIM]
@@ -132,53 +136,6 @@ def _h_near(st, geo, offs, k):  # type: ignore[no-untyped-def]  # pragma: no cov
     return total
 
 
-@numba.njit(cache=True, nogil=True, inline="always")
-def _less(a1, a2, a3, b1, b2, b3):  # type: ignore[no-untyped-def]  # pragma: no cover
-    return a1 < b1 or (a1 == b1 and (a2 < b2 or (a2 == b2 and a3 < b3)))
-
-
-@numba.njit(cache=True, nogil=True)
-def _push(heap, n, k1, k2, u):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """Put row (k1, k2, u) into the heap of n rows (room for n + 1)."""
-    pos = n
-    while pos > 0:
-        up = (pos - 1) >> 1
-        if _less(k1, k2, u, heap[up, 0], heap[up, 1], heap[up, 2]):
-            heap[pos, 0], heap[pos, 1], heap[pos, 2] = heap[up, 0], heap[up, 1], heap[up, 2]
-            pos = up
-        else:
-            break
-    heap[pos, 0], heap[pos, 1], heap[pos, 2] = k1, k2, u
-
-
-@numba.njit(cache=True, nogil=True)
-def _sift_down(heap, n, k1, k2, u):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """Put row (k1, k2, u) at the top of the heap of n rows and sift it down."""
-    pos = 0
-    while True:
-        a = 2 * pos + 1
-        if a >= n:
-            break
-        if a + 1 < n and _less(
-            heap[a + 1, 0], heap[a + 1, 1], heap[a + 1, 2], heap[a, 0], heap[a, 1], heap[a, 2]
-        ):
-            a += 1
-        if _less(heap[a, 0], heap[a, 1], heap[a, 2], k1, k2, u):
-            heap[pos, 0], heap[pos, 1], heap[pos, 2] = heap[a, 0], heap[a, 1], heap[a, 2]
-            pos = a
-        else:
-            break
-    heap[pos, 0], heap[pos, 1], heap[pos, 2] = k1, k2, u
-
-
-@numba.njit(cache=True, nogil=True)
-def _pop(heap, n):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """Remove the top row of the heap of n rows; n - 1 remain."""
-    n -= 1
-    if n > 0:
-        _sift_down(heap, n, heap[n, 0], heap[n, 1], heap[n, 2])
-
-
 @numba.njit(cache=True, nogil=True)
 def _update_vertex(st, vert, heap, n, geo, offs, u, k):  # type: ignore[no-untyped-def]  # pragma: no cover
     """UpdateVertex(u): its live key (pushed) when g != rhs, none otherwise; the new n.
@@ -188,7 +145,7 @@ def _update_vertex(st, vert, heap, n, geo, offs, u, k):  # type: ignore[no-untyp
         mu = gu if gu < ru else ru
         k1 = mu + _h_near(st, geo, offs, k) + st[KM]
         vert[u, K1], vert[u, K2] = k1 + 1, mu
-        _push(heap, n, k1, mu, u)
+        H.push(heap, n, k1, mu, u, u)
         return n + 1
     vert[u, K1] = 0
     return n
@@ -224,7 +181,7 @@ def compute(st, vert, flags, heap, visits, moves, offs, geo):  # type: ignore[no
             break
         t1, t2, u = heap[0, 0], heap[0, 1], heap[0, 2]
         if vert[u, K1] != t1 + 1 or vert[u, K2] != t2:
-            _pop(heap, n)  # stale
+            H.pop(heap, n)  # stale
             n -= 1
             continue
         gs, rs = _get(vert, s, G), _get(vert, s, RHS)
@@ -238,7 +195,7 @@ def compute(st, vert, flags, heap, visits, moves, offs, geo):  # type: ignore[no
         k1 = INF if mu == INF else mu + _h_near(st, geo, offs, -1) + km
         if t1 < k1 or (t1 == k1 and t2 < mu):  # k_old < k_new: U.Update(u, k_new)
             vert[u, K1], vert[u, K2] = k1 + 1, mu
-            _sift_down(heap, n, k1, mu, u)
+            H.sift_down(heap, n, k1, mu, u, u)
             continue
         e = st[EXPANSIONS]
         if st[LIMIT] >= 0 and e >= st[LIMIT]:
@@ -257,7 +214,7 @@ def compute(st, vert, flags, heap, visits, moves, offs, geo):  # type: ignore[no
         if not f & G_SET:
             st[G_COUNT] += 1
         flags[u] = f | VISITED | G_SET
-        _pop(heap, n)
+        H.pop(heap, n)
         n -= 1
         vert[u, K1] = 0
         if gu > ru:  # overconsistent: g(u) = rhs(u), relax the predecessors
@@ -275,7 +232,7 @@ def compute(st, vert, flags, heap, visits, moves, offs, geo):  # type: ignore[no
                     m2 = g2 if g2 < v else v
                     k2 = m2 + _h_near(st, geo, offs, k) + km
                     vert[s2, K1], vert[s2, K2] = k2 + 1, m2
-                    _push(heap, n, k2, m2, s2)
+                    H.push(heap, n, k2, m2, s2, s2)
                     n += 1
                 else:
                     vert[s2, K1] = 0

@@ -15,8 +15,10 @@ Python then resumes it at that candidate.
 
 The operations are those of the plain loop (the tests compare the two): the same
 candidate order (neighbour offsets in lexicographic order), the same floats
-(``hdplan.grid.distance`` as ``_grid_kernels._metric``, move costs from
-``hdplan.grid.move_cost``, tree costs cost(parent) + step).
+(``hdplan.grid.distance`` as :func:`hdplan.kernels.metric.metric`, move costs from
+``hdplan.grid.move_cost``, tree costs cost(parent) + step). Its Python twin is the
+plain loop of :func:`hdplan.planners.hdi.search_hdi` (``hdplan.plan(...,
+compiled=False)``); the njit code is not measured by coverage, the twin is.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ import numpy as np
 from hdplan.cellstore import FREE, OBS, find_slot, lookup_one, reserve_many
 from hdplan.grid import move_cost, neighbour_offsets
 from hdplan.kernels import cache as kernel_cache
-from hdplan.kernels.grid import _metric
+from hdplan.kernels.metric import metric
 from hdplan.kernels.select import select
 from hdplan.mujoco.native import ENABLED, MAX_CELLS, check_cells
 from hdplan.tree import _move_anchor
@@ -427,7 +429,7 @@ def _candidates(
             return GOAL
         for a in range(m):
             diff[a] = nb_cells[j, a] - goal_cell[a]
-        d = _metric(diff)
+        d = metric(diff)
         if j != mark and d < c - tol:
             st[J], st[OPEN] = j, n_open
             fl[1] = d

@@ -2,7 +2,7 @@
 
 The search of the Python loop, pop for pop: the same heap keys (f, h, a counter),
 the same stale-entry and improvement tests, the same float operations (h is
-:func:`hdplan.grid.distances` computed as :func:`hdplan.kernels.grid._metric`
+:func:`hdplan.grid.distances` computed as :func:`hdplan.kernels.metric.metric`
 computes it). Its nodes are the records of the sensor's own
 :class:`~hdplan.cellstore.CellStore` (found through its hash table: a probe a
 neighbour, where the Python loop searches a sorted index); the records that are not
@@ -11,7 +11,9 @@ path is the Python loop's, cell for cell. It returns to Python every
 :data:`hdplan.planners.refine.CLOCK_EVERY` pops when there is a deadline (the Python loop
 reads the clock there), when the heap needs room, and at the end; the state lives
 in arrays, so a call resumes the last. ``tests/test_refine.py`` compares the two
-paths.
+paths; the Python loop is reached with ``refine_path(..., compiled=False)`` or
+``hdplan.plan(..., refine=True, compiled=False)``. The njit code is not measured by
+coverage, the twin is.
 """
 
 from __future__ import annotations
@@ -21,7 +23,8 @@ import numpy as np
 
 from hdplan.cellstore import FREE, find_slot
 from hdplan.kernels import cache as kernel_cache
-from hdplan.kernels import grid as G
+from hdplan.kernels import heap as H
+from hdplan.kernels import metric
 
 kernel_cache.install()  # numba's cache keyed on every kernel source (hdplan.kernels.cache)
 
@@ -47,7 +50,7 @@ def search(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     inside the grid);
     box: (K, K) the box table (:func:`hdplan.planners.refine._box_table`), (0, 0) with corner
     cutting; tols: LENGTH_TOL, IMPROVEMENT_TOL; g, parent, closed per record; heap:
-    rows (f, h, counter, record) of :func:`hdplan.kernels.grid._row_push`;
+    rows (f, h, counter, record) of :mod:`hdplan.kernels.heap`;
     pos, free, diff, cell: scratch of K, K, m, m entries.
     """
     m, k_all = len(shape), len(costs)
@@ -66,7 +69,7 @@ def search(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
         st[CODE] = RUNNING
         st[POPS] += 1
         f, h, i = heap[0, 0], heap[0, 1], int(heap[0, 3])
-        G._row_pop(heap, st[HEAP])
+        H.pop(heap, st[HEAP])
         st[HEAP] -= 1
         if closed[i] or f > g[i] + h + length_tol:
             continue  # a stale heap entry
@@ -74,7 +77,7 @@ def search(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
             st[CODE] = FOUND
             return
         closed[i] = True
-        G._decode(keys[i], shape, cell)
+        metric.decode(keys[i], shape, cell)
         interior = True  # every neighbour inside the grid, none wrapped
         for a in range(m):
             if cell[a] == 0 or cell[a] == shape[a] - 1:
@@ -114,16 +117,16 @@ def search(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
             gn = gi + costs[k]
             if not (gn < g[j] - improvement_tol) or closed[j]:
                 continue
-            G._decode(keys[j], shape, diff)
+            metric.decode(keys[j], shape, diff)
             for a in range(m):
                 d = abs(diff[a] - goal[a])
                 if periods[a] > 0 and periods[a] - d < d:
                     d = periods[a] - d
                 diff[a] = d
-            hh = G._metric(diff)
+            hh = metric.metric(diff)
             g[j] = gn
             parent[j] = i
-            G._row_push(heap, st[HEAP], gn + hh, hh, float(st[COUNTER]), float(j))
+            H.push(heap, st[HEAP], gn + hh, hh, float(st[COUNTER]), float(j))
             st[HEAP] += 1
             st[COUNTER] += 1
 

@@ -1,7 +1,9 @@
 """HD-I's selection of the best OPEN node as one compiled loop (numba).
 
-The same rule, in the same floating-point operations, as the NumPy version in
-:func:`hdplan.planners.hdi._select_numpy`: bound the lowest q = alpha * m + h by
+It has no Python twin in the library: both of HD-I's paths (``compiled=True`` and
+``False``) call it, and its reference, the rule in NumPy scoring all of OPEN, is in
+``tests/test_speed_identity.py``. The same rule, in the same floating-point
+operations, as that NumPy version: bound the lowest q = alpha * m + h by
 scoring the seeds (the last ``seeds`` opened nodes and the given lowest-h one), then
 score only the nodes whose h does not exceed that bound (q >= h since m >= 0), and
 among the scores within ``tie`` of the lowest take the lower h, then the earlier

@@ -71,7 +71,7 @@ class CompiledRun(DStarLiteRun):
         st[K.LIMIT] = -1 if problem.max_expansions is None else problem.max_expansions
         if self.budget.deadline is not None:
             st[K.CLOCK_EVERY] = Budget.EXPANSIONS_PER_CHECK
-        self.rows = np.zeros((self.HEAP_ROWS, 3), dtype=np.int64)
+        self.rows = np.zeros((self.HEAP_ROWS, 4), dtype=np.int64)
         self.visits = np.zeros(size, dtype=np.int64)
         self.visits[0] = self.start
         st[K.N_VISITS] = 1
@@ -89,7 +89,7 @@ class CompiledRun(DStarLiteRun):
         """Room for ``more`` rows in the heap (``rows``; doubling)."""
         n = int(self.st[K.HEAP_N])
         if n + more > len(self.rows):
-            rows = np.zeros((2 * (n + more), 3), dtype=np.int64)
+            rows = np.zeros((2 * (n + more), 4), dtype=np.int64)
             rows[:n] = self.rows[:n]
             self.rows = rows
 
@@ -101,7 +101,7 @@ class CompiledRun(DStarLiteRun):
         # g(goal) is INF and rhs(goal) 0: the key is (h + k_m, 0), as push().
         k1 = self.h(self.start_cell, self.cell(self.goal)) + self.km
         self.vert[self.goal, K.K1 :] = k1 + 1, 0
-        self.rows[n] = k1, 0, self.goal
+        self.rows[n] = k1, 0, self.goal, self.goal
         self.st[K.HEAP_N] = n + 1
 
     def start_cost(self) -> float:
