@@ -1,8 +1,8 @@
 """The compiled searches' exact parts against plain references, and FlatCells.
 
-The compiled A*/BF on a known grid (:mod:`hdplan.kernels.lazy`) sum P with its own
-exact summation (:mod:`hdplan.kernels.metric`), find the visit tree's lowest common
-ancestors with
+The compiled A*/BF on a known grid (:mod:`hdplan.kernels.grid`) sum S_lb, S_route
+and P with their own exact summation (:mod:`hdplan.kernels.metric`), find the visit
+tree's lowest common ancestors with
 Tarjan's offline algorithm, and hand their visited cells over as flat ids
 (:class:`hdplan.result.FlatCells`). Each is checked here against an independent
 reference: ``math.fsum``, a naive walk up the tree, the tuple of the cells.

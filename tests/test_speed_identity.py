@@ -40,7 +40,7 @@ SEEDS = int(os.environ.get("HDPLAN_IDENTITY_SEEDS", "10"))
 @pytest.mark.parametrize("shape", SHAPES, ids=lambda s: f"{len(s)}d")
 def test_hdi_compiled_matches_python_loop(shape: tuple[int, ...]) -> None:
     """HD-I compiled (flat ids) against its Python loop (tuples): same status, motion,
-    path, N, S, P, checks, and the same cells sensed in order."""
+    path, N, S, P, checks, the same cells sensed in order, and the same learned path."""
     statuses = set()
     for seed in range(SEEDS):
         occ, start, goal = identity_problem(seed, shape)
@@ -55,7 +55,9 @@ def test_hdi_compiled_matches_python_loop(shape: tuple[int, ...]) -> None:
             runs.append((result_fields(r), sensor.sensed))
         assert runs[0] == runs[1], (seed, alpha, look)
         kw = dict(planner="hdi", alpha=alpha, lookahead=look, corner_cutting=seed % 2 == 0)
-        fast, plain = (hdplan.plan(occ, start, goal, compiled=c, **kw) for c in (True, False))
+        # Through hdplan.plan, with the learned path (compiled, or its Python loop) too.
+        fast, plain = (hdplan.plan(occ, start, goal, compiled=c, refine=True, **kw)
+                       for c in (True, False))  # fmt: skip
         assert result_fields(fast) == result_fields(plain), (seed, kw)
         statuses.add(fast.status)
     assert Status.SUCCESS in statuses and Status.NO_PATH in statuses

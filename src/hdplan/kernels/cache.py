@@ -1,9 +1,10 @@
 """numba's disk cache for hdplan's compiled kernels, valid for exactly this source.
 
 numba keys a cached function on the content of its own file only. hdplan's kernels
-inline functions and freeze constants from other modules (the A*/BF loop inlines
-:func:`hdplan.mujoco.native.check_cells`, the heap of ``kernels/heap.py`` and the
-metric of ``kernels/metric.py``; HD-I's kernel the tree's and the store's probes), so
+inline functions and freeze constants from other modules (the lazy A*/BF loop inlines
+:func:`hdplan.mujoco.native.check_cells`, the A*/BF loops the heap of
+``kernels/heap.py`` and the metric of ``kernels/metric.py``; HD-I's kernel the tree's
+and the store's probes), so
 an edit of one of those would leave the others' cached machine code stale: after a
 ``git pull`` that changed only ``mujoco/native.py``, the searches would still run
 the old checks, silently. Here every hdplan kernel's cache entry is stamped with one
@@ -40,6 +41,7 @@ KERNEL_SOURCES = (
     "jointgrid.py",
     "kernels/cache.py",
     "kernels/dstar.py",
+    "kernels/grid.py",
     "kernels/hdi.py",
     "kernels/heap.py",
     "kernels/lazy.py",

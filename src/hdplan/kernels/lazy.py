@@ -1,62 +1,47 @@
-"""A* and BF as one compiled loop (numba), on a known grid or with lazy sensing.
+"""A* and BF with lazy sensing as compiled loops that come back to Python to sense.
 
 The searches of :func:`hdplan.planners.astar.search_astar` and
-:func:`hdplan.planners.bf.search_bf` (their Python twins, ``hdplan.plan(...,
-compiled=False)``), cell for cell, in one loop (:func:`_search`) parametrised by the
-priority rule (A*: f = g + h, a goal test when popped, improved nodes redirected; BF:
-h, a goal test when generated, nodes never re-opened) and by the sensing:
+:func:`hdplan.planners.bf.search_bf`, cell for cell, on flat C-order cell ids
+(:mod:`hdplan.cellstore`). One compiled call runs expansions until one meets
+neighbours the robot does not know: it reserves them in the sensor's store
+(:meth:`hdplan.Sensor.flat_store`) and returns; Python asks the world about them in
+one call (:meth:`hdplan.Sensor.answers_for`, one check each, in the order the plain
+loop's ``sensor.sense`` asks) and calls again, and the kernel resumes that
+expansion. On a world with a compiled checker (:mod:`hdplan.mujoco.native`, a lazy
+:class:`hdplan.MujocoWorld`) the kernel checks up to 64 such cells itself and goes on.
+It returns also when an array needs room, under a time limit before the expansions
+at which the Python loops read the clock, and at the end.
 
-- lazy sensing, on flat C-order cell ids (:mod:`hdplan.cellstore`): one compiled call
-  runs expansions until one meets neighbours the robot does not know; it reserves
-  them in the sensor's store (:meth:`hdplan.Sensor.flat_store`) and returns; Python
-  asks the world about them in one call (:meth:`hdplan.Sensor.answers_for`, one check
-  each, in the order the plain loop's ``sensor.sense`` asks) and calls again, and the
-  kernel resumes that expansion. On a world with a compiled checker
-  (:mod:`hdplan.mujoco.native`, a lazy :class:`hdplan.MujocoWorld`) the kernel checks
-  up to 64 such cells itself and goes on. The search's nodes are a second
-  :class:`~hdplan.cellstore.CellStore` (record i: node i's cell id; its state byte:
-  CLOSED) with g, parent and first-visit index per node.
-- a known grid (an eager sensor): the grid padded with one cell of Obs, whose padded
-  cells are the nodes (dense g, links and state per cell; pages mapped only where
-  written, so a short search in a large grid touches little), a neighbour the id plus
-  a delta; nothing goes back to Python.
-
-It returns also when an array needs room, under a time limit before the expansions at
-which the Python loops read the clock, and at the end. Heap keys ((f, h, generation)
-for A*, (h, 0, generation) for BF, :mod:`hdplan.kernels.heap`), tie rules and float
-operations (:mod:`hdplan.kernels.metric`) are those of the Python loops, so the
-results are identical; ``tests/test_speed_identity.py`` compares the two paths field
-by field. The njit code is not measured by coverage; its Python twins are.
+The search's nodes are a second :class:`~hdplan.cellstore.CellStore` (record i:
+node i's cell id; its state byte: CLOSED) with g, parent and first-visit index per
+node. Heap keys, tie rules and float operations are those of the Python loops (the
+heap of :mod:`hdplan.kernels.heap` and the metric of :mod:`hdplan.kernels.metric`,
+which :mod:`hdplan.kernels.grid` shares), so the results are identical;
+``tests/test_speed_identity.py`` compares the two paths field by field. The Python
+loops are reached with ``hdplan.plan(..., compiled=False)``; the njit code is not
+measured by coverage, its twins are.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numba
 import numpy as np
-import numpy.typing as npt
 
 from hdplan.cellstore import FREE, OBS, CellStore, find_slot, grown, reserve_one
-from hdplan.grid import LENGTH_TOL, neighbour_offsets_array, offset_costs
+from hdplan.grid import LENGTH_TOL, Cell, neighbour_offsets_array, offset_costs
 from hdplan.kernels import cache as kernel_cache
+from hdplan.kernels import grid as G
 from hdplan.kernels import heap as H
 from hdplan.kernels import metric
 from hdplan.mujoco.native import ENABLED, MAX_CELLS, NO_CHECKER, check_cells
 from hdplan.planners.base import Budget, Problem, Trace, cells_of
-from hdplan.result import FlatCells, Status
+from hdplan.result import Status
 from hdplan.sensing import Sensor
 
 kernel_cache.install()  # numba's cache keyed on every kernel source (hdplan.kernels.cache)
 
-# How a search ended (st[STATUS]).
-NO_PATH, SUCCESS, EXPANSION_LIMIT = 0, 1, 2
-STATUS_OF = {
-    NO_PATH: Status.NO_PATH,
-    SUCCESS: Status.SUCCESS,
-    EXPANSION_LIMIT: Status.EXPANSION_LIMIT,
-}
 # What a call returns.
 DONE, SENSE, ROOM, CLOCK = 0, 1, 2, 3
 # Fields of the state (the first NST entries of the work array). CLOCK_EVERY: with a
@@ -67,23 +52,17 @@ CLOCK_EVERY, CLOCKED = 9, 10
 # Cells the kernel checked itself (a world's compiled checker, hdplan.mujoco.native).
 CHECKED = 11
 NST = 16
-# Entries of the problem array: the goal's id, the corner rule, A* (else BF), a known
-# grid (else lazy sensing), m, then the shape and the goal cell (a known grid: padded).
-GOAL_ID, CORNER_CUTTING, ASTAR, KNOWN, NDIM, SHAPE = range(6)
-# A node's state bits: CLOSED; SEEN (a known grid, where every padded cell is a node:
-# generated).
-_CLOSED, _SEEN = 1, 2
+# Entries of the problem array: the goal's id, the corner rule, A* (else BF), m, then
+# the shape and the goal cell.
+GOAL_ID, CORNER_CUTTING, ASTAR, NDIM, SHAPE = range(5)
+_CLOSED = 1
 
 
-def search(
-    planner: str, problem: Problem, sensor: Sensor, occ: npt.NDArray[np.bool_] | None = None
-) -> Trace:
-    """A* (``planner="astar"``) or BF (``"bf"``, start != goal): on a lazy sensor whose
-    cells have flat ids (occ None; :func:`hdplan.planners.compiled.lazy_flat` says
-    when), or on the known grid occ (True = Obs; nothing is sensed, the sensor is
-    eager), through the one compiled loop :func:`_search`."""
+def search(planner: str, problem: Problem, sensor: Sensor) -> Trace:
+    """A* (``planner="astar"``) or BF (``"bf"``, start != goal) on a lazy sensor whose
+    cells have flat ids (:func:`hdplan.planners.compiled.lazy_flat` says when)."""
     budget = Budget(problem, wrap_up=0.2)  # as the Python loops
-    ws = _Workspace(planner, problem, sensor, occ)
+    ws = _Workspace(planner, problem, sensor)
     st, pend, ans, pcells, args = ws.st, ws.pend, ws.ans, ws.pcells, ws.args
     if budget.deadline is not None:
         st[CLOCK_EVERY] = Budget.EXPANSIONS_PER_CHECK
@@ -105,44 +84,26 @@ def search(
             else:
                 break
     finally:  # the cells the kernel checked itself are in the store: count them
-        if occ is None:
-            sensor.count_compiled(int(st[CHECKED]))
+        sensor.count_compiled(int(st[CHECKED]))
     n_vis = int(st[VISITS])
-    # The visits' cell ids (a known grid: padded ids, in the padded shape).
-    visits = ws.vis[:n_vis, 0] if occ is not None else ws.nodes.keys[ws.vis[:n_vis, 0]]
+    keys = ws.nodes.keys
+    visits = keys[ws.vis[:n_vis, 0]]
     vpar = np.ascontiguousarray(ws.vis[:n_vis, 1])
-    ids_shape = ws.prob[SHAPE : SHAPE + problem.ndim]
-    dist, route = metric.visit_metrics(visits, vpar, ids_shape, ws.sqrt)
-    status = stopped or STATUS_OF[int(st[STATUS])]
+    dist, route = metric.visit_metrics(visits, vpar, ws.prob[SHAPE : SHAPE + problem.ndim], ws.sqrt)
+    status = stopped or G._STATUS[int(st[STATUS])]
+    path: list[Cell] = []
+    if status is Status.SUCCESS:
+        path = cells_of(keys[_trace(ws.link, int(st[NODE]))], problem.shape)
     expansions = int(st[EXPANSIONS])
-    seen = visits[:expansions] if planner == "bf" else visits
-    nodes = _trace(ws.link, int(st[NODE])) if status is Status.SUCCESS else visits[:0]
-    s_lb, s_route = math.fsum(dist.tolist()), math.fsum(route.tolist()) if n_vis >= 2 else 0.0
-    if occ is None:
-        path = cells_of(ws.nodes.keys[nodes], problem.shape)
-        return Trace(status=status, path=path, motion=path, expansions=expansions,
-                     visited=cells_of(seen, problem.shape), S_lb=s_lb, S_route=s_route)  # fmt: skip
-    # A known grid: its cells and visits as ids in the grid itself, the path's length here.
-    co = metric.coords(nodes, ids_shape)
-    steps = ws.sqrt[np.count_nonzero(np.diff(co, axis=0), axis=1)]
-    path = cells_of(_unpadded(nodes, ids_shape), problem.shape)
-    visited = _unpadded(seen, ids_shape)
     return Trace(
         status=status,
         path=path,
         motion=path,
-        visited=FlatCells(visited, problem.shape) if len(visited) else (),
+        visited=cells_of(visits[:expansions] if planner == "bf" else visits, problem.shape),
         expansions=expansions,
-        S_lb=s_lb,
-        S_route=s_route,
-        P=float(metric.fsum(np.ascontiguousarray(steps, dtype=np.float64))),
+        S_lb=math.fsum(dist.tolist()),
+        S_route=math.fsum(route.tolist()) if n_vis >= 2 else 0.0,
     )
-
-
-def _unpadded(ids: npt.NDArray[np.int64], padded: npt.NDArray[np.int64]) -> npt.NDArray[np.int64]:
-    """Flat ids of a padded grid (one cell of Obs around) as ids of the grid inside."""
-    cells = np.unravel_index(ids, tuple(int(n) for n in padded))
-    return np.ravel_multi_index(tuple(c - 1 for c in cells), tuple(int(n) - 2 for n in padded))
 
 
 class _Workspace:
@@ -153,51 +114,30 @@ class _Workspace:
       work: int64 scratch: the state (NST), the expansion's neighbour ids (K), the
         records to sense (K), Obs per neighbour (K), the world's answers (K), each
         neighbour's record in the store (K), the cells to sense (K x m), two cells (2 x m).
-      table: (K, m + W + 2) int64 per move: its offset, the neighbour indices of its
-        box cells (the corner rule), their number, its change of a padded cell's id.
-      prob: int64: GOAL_ID, CORNER_CUTTING, ASTAR, KNOWN, NDIM, the shape, the goal cell.
+      table: (K, m + W + 1) int64 per move: its offset, the neighbour indices of its
+        box cells (the corner rule), their number.
+      prob: int64: GOAL_ID, CORNER_CUTTING, ASTAR, NDIM, the shape, the goal cell.
       fl: float: the two tolerances, the move costs (K).
       g, link (parent node, first-visit index + 1), vis (node, visit index of its
-        parent), heap (rows f, h, generation, node; float64, :mod:`hdplan.kernels.heap`):
-        per node, visit, entry. A lazy search's nodes are a :class:`CellStore`
-        (:attr:`nodes`, node i: record i); a known grid's are its padded cells, with
-        dense arrays over them, and its grid (1: Obs) is the checker's array.
+        parent), heap (rows f, h, generation, node; float64, :mod:`hdplan.kernels.heap`): per
+        node, visit, entry.
     """
 
-    def __init__(
-        self,
-        planner: str,
-        problem: Problem,
-        sensor: Sensor,
-        occ: npt.NDArray[np.bool_] | None = None,
-    ) -> None:
+    def __init__(self, planner: str, problem: Problem, sensor: Sensor) -> None:
         m = problem.ndim
         offs = neighbour_offsets_array(m).astype(np.int64)
         k = self.k = len(offs)
-        self.known = occ is not None
-        if occ is not None:  # Obs one cell wide around: no bounds tests
-            padded = np.ones(tuple(n + 2 for n in occ.shape), dtype=np.uint8)
-            padded[(slice(1, -1),) * m] = occ
-            shape = padded.shape
-            goal = tuple(x + 1 for x in problem.goal)
-            start_id, goal_id = (int(np.ravel_multi_index(tuple(x + 1 for x in c), shape))
-                                 for c in (problem.start, problem.goal))  # fmt: skip
-        else:
-            shape, goal = problem.shape, problem.goal
-            start_id, goal_id = sensor.flat_id(problem.start), sensor.flat_id(problem.goal)
-        strides = np.cumprod((1, *shape[:0:-1]), dtype=np.int64)[::-1]
         boxes = _box_neighbours(offs.tolist())
         width = max(1, max(map(len, boxes)))
-        self.table = np.zeros((k, m + width + 2), dtype=np.int64)
+        self.table = np.zeros((k, m + width + 1), dtype=np.int64)
         self.table[:, :m] = offs
         for i, b in enumerate(boxes):
             self.table[i, m : m + len(b)] = b
-            self.table[i, m + width] = len(b)
-        self.table[:, -1] = offs @ strides
+            self.table[i, -1] = len(b)
         self.prob = np.asarray(
-            [goal_id, problem.corner_cutting, planner == "astar", self.known, m, *shape, *goal],
-            dtype=np.int64,
-        )
+            [sensor.flat_id(problem.goal), problem.corner_cutting, planner == "astar", m,
+             *problem.shape, *problem.goal], dtype=np.int64,
+        )  # fmt: skip
         self.fl = np.concatenate([[LENGTH_TOL, LENGTH_TOL * 1e-3], offset_costs(m)])
         self.sqrt = np.sqrt(np.arange(m + 1, dtype=np.float64))
         self.sensor = sensor
@@ -206,48 +146,33 @@ class _Workspace:
         self.pend = self.work[NST + k : NST + 2 * k]
         self.ans = self.work[NST + 3 * k : NST + 4 * k]
         self.pcells = self.work[NST + 5 * k : NST + 5 * k + k * m].reshape(k, m)
-        self.nodes = CellStore(1 if self.known else 1024)
-        self.store = CellStore(1) if self.known else sensor.flat_store()
-        if occ is not None:
-            # Per padded cell (zeroed memory is mapped where first written: a short
-            # search in a large grid touches little): g, the links, the state.
-            size = padded.size
-            self.g = np.empty(size)
-            self.link = np.zeros((size, 2), dtype=np.int64)
-            self.states = np.zeros(size, dtype=np.int8)
-            start = start_id
-            self.states[start] = _SEEN
-            self.checker = dataclasses.replace(NO_CHECKER, occ=padded.reshape(-1))
-        else:
-            self.nodes.reserve(np.array([start_id], dtype=np.int64))
-            n = len(self.nodes.keys)
-            self.g = np.zeros(n)
-            self.link = np.zeros((n, 2), dtype=np.int64)
-            start = 0
-            self.store.reserve_room(k)
-            # The world's check for the kernel to call itself, else it returns SENSE.
-            self.checker = sensor.compiled_checker() or NO_CHECKER
-        self.g[start] = 0.0
-        self.link[start, 0] = -1  # the root has no parent
+        self.nodes = CellStore()
+        self.nodes.reserve(np.array([sensor.flat_id(problem.start)], dtype=np.int64))
+        n = len(self.nodes.keys)
+        self.g = np.zeros(n)
+        self.link = np.zeros((n, 2), dtype=np.int64)
+        self.link[0, 0] = -1  # the root has no parent
         self.vis = np.zeros((1024, 2), dtype=np.int64)
         self.heap = np.zeros((1024, 4))
         h0 = metric.metric(np.subtract(problem.start, problem.goal, dtype=np.int64))
         # The heap's keys: (f, h, generation) for A*, (h, 0, generation) for BF; the
-        # start is generation 0.
-        self.heap[0] = h0, h0 if planner == "astar" else 0.0, 0.0, start
+        # start is generation 0, node 0.
+        self.heap[0, :2] = h0, h0 if planner == "astar" else 0.0
         self.st[HEAP], self.st[COUNTER] = 1, 1
         self.st[LIMIT] = -1 if problem.max_expansions is None else problem.max_expansions
+        sensor.flat_store().reserve_room(k)
+        # The world's check for the kernel to call itself, else it returns SENSE.
+        self.checker = sensor.compiled_checker() or NO_CHECKER
         self._build()
 
     def make_room(self) -> None:
         """Room for one more expansion in every array (doubling where short)."""
         st, k = self.st, self.k
-        if not self.known:
-            self.store.reserve_room(k)
-            self.nodes.reserve_room(k)
-            n = len(self.nodes.keys)
-            if n > len(self.g):
-                self.g, self.link = grown(self.g, n), _grown_rows(self.link, n)
+        self.sensor.flat_store().reserve_room(k)
+        self.nodes.reserve_room(k)
+        n = len(self.nodes.keys)
+        if n > len(self.g):
+            self.g, self.link = grown(self.g, n), _grown_rows(self.link, n)
         if st[HEAP] + k > len(self.heap):
             self.heap = _grown_rows(self.heap, 2 * (int(st[HEAP]) + k))
         if st[VISITS] + 2 > len(self.vis):
@@ -255,11 +180,10 @@ class _Workspace:
         self._build()
 
     def _build(self) -> None:
-        s, nd = self.store, self.nodes
-        states = self.states if self.known else nd.states
+        s, nd = self.sensor.flat_store(), self.nodes
         self.args = (
             self.work, self.table, self.prob, self.fl,
-            s.slots, s.keys, s.states, s.count, nd.slots, nd.keys, states, nd.count,
+            s.slots, s.keys, s.states, s.count, nd.slots, nd.keys, nd.states, nd.count,
             self.g, self.link, self.vis, self.heap,
             self.checker.ints, self.checker.floats, self.checker.qpos, self.checker.occ,
         )  # fmt: skip
@@ -313,7 +237,7 @@ def _views(work, table, prob):  # type: ignore[no-untyped-def]  # pragma: no cov
     """The parts of the work, move and problem arrays (see :class:`_Workspace`)."""
     k = table.shape[0]
     m = prob[NDIM]
-    width = table.shape[1] - m - 2
+    width = table.shape[1] - m - 1
     st = work[:NST]
     nb = work[NST : NST + k]
     pend = work[NST + k : NST + 2 * k]
@@ -323,17 +247,13 @@ def _views(work, table, prob):  # type: ignore[no-untyped-def]  # pragma: no cov
     pcells = work[NST + 5 * k : NST + 5 * k + k * m].reshape((k, m))
     coords = work[NST + 5 * k + k * m : NST + 5 * k + k * m + 2 * m].reshape((2, m))
     offsets, boxes, box_n = table[:, :m], table[:, m : m + width], table[:, m + width]
-    deltas = table[:, m + width + 1]
     shape, goal = prob[SHAPE : SHAPE + m], prob[SHAPE + m : SHAPE + 2 * m]
-    return st, nb, pend, obs, ans, rec, pcells, coords, offsets, boxes, box_n, deltas, shape, goal
+    return st, nb, pend, obs, ans, rec, pcells, coords, offsets, boxes, box_n, shape, goal
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _room(st, k, known, s_keys, s_slots, s_count, n_slots, n_count, g, heap, vis):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """Whether every array has room for one more expansion (a known grid's per-cell
-    arrays have room for every cell)."""
-    if known:
-        return st[HEAP] + k <= heap.shape[0] and st[VISITS] + 2 <= vis.shape[0]
+def _room(st, k, s_keys, s_slots, s_count, n_slots, n_count, g, heap, vis):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Whether every array has room for one more expansion."""
     if s_count[0] + k > s_keys.shape[0] or 2 * (s_count[0] + k) > s_slots.shape[0]:
         return False
     if n_count[0] + k > g.shape[0] or 2 * (n_count[0] + k) > n_slots.shape[0]:
@@ -442,30 +362,26 @@ def _search(  # type: ignore[no-untyped-def]  # pragma: no cover
     """A* or BF (prob[ASTAR]) until it must sense (SENSE), needs room (ROOM) or ends
     (DONE, st[STATUS]). BF: start != goal; on success the goal is its last visit.
     With a compiled checker (ck_ints[ENABLED]) it checks up to ck_ints[MAX_CELLS]
-    unknown cells itself (st[CHECKED] counts them) and returns SENSE only for more.
-    On a known grid (prob[KNOWN]) node i is padded cell i (n_states: per cell, SEEN
-    when generated), ck_occ is the padded grid (1: Obs) and nothing is sensed."""
-    st, nb, pend, obs, ans, rec, pcells, coords, offsets, boxes, box_n, deltas, shape, goal = (
-        _views(work, table, prob)
+    unknown cells itself (st[CHECKED] counts them) and returns SENSE only for more."""
+    st, nb, pend, obs, ans, rec, pcells, coords, offsets, boxes, box_n, shape, goal = _views(
+        work, table, prob
     )
     k_all, goal_id, cc = offsets.shape[0], prob[GOAL_ID], prob[CORNER_CUTTING] != 0
-    astar, known = prob[ASTAR] != 0, prob[KNOWN] != 0
-    seen = _SEEN if known else 0  # a generated node's state while OPEN
+    astar = prob[ASTAR] != 0
     tol, tol_improve, costs = fl[0], fl[1], fl[2:]
     while True:
         if st[PHASE] == 0:
             if st[HEAP] == 0:
-                st[STATUS] = NO_PATH
+                st[STATUS] = G.NO_PATH
                 return DONE
             if st[LIMIT] >= 0 and st[EXPANSIONS] >= st[LIMIT]:
-                st[STATUS] = EXPANSION_LIMIT
+                st[STATUS] = G.EXPANSION_LIMIT
                 return DONE
             e = st[EXPANSIONS]
             if st[CLOCK_EVERY] > 0 and e % st[CLOCK_EVERY] == 0 and st[CLOCKED] != e + 1:
                 st[CLOCKED] = e + 1
                 return CLOCK  # Python reads the clock, then calls again
-            if not _room(st, k_all, known, s_keys, s_slots, s_count, n_slots, n_count, g, heap,
-                         vis):  # fmt: skip
+            if not _room(st, k_all, s_keys, s_slots, s_count, n_slots, n_count, g, heap, vis):
                 return ROOM
             f, hp, p = heap[0, 0], heap[0, 1], int(heap[0, 3])
             H.pop(heap, st[HEAP])
@@ -476,17 +392,12 @@ def _search(  # type: ignore[no-untyped-def]  # pragma: no cover
             st[EXPANSIONS] += 1
             if link[p, 1] == 0:  # BF expands a node once, A* may again
                 _visit(p, st, link, vis)
-            if (p if known else n_keys[p]) == goal_id:  # A* only: BF stops at generation
-                st[STATUS], st[NODE] = SUCCESS, p
+            if n_keys[p] == goal_id:  # A* only: BF stops when it generates the goal
+                st[STATUS], st[NODE] = G.SUCCESS, p
                 return DONE
             st[NODE] = p
-            if known:  # the neighbours' padded ids and cells, read in the grid
-                metric.decode(p, shape, coords[0])
-                for k in range(k_all):
-                    nb[k] = p + deltas[k]
-                    obs[k] = ck_occ[nb[k]] != 0
-            elif _neighbours(p, st, nb, rec, pend, pcells, coords, offsets, shape,
-                             s_slots, s_keys, s_states, s_count, n_keys):  # fmt: skip
+            if _neighbours(p, st, nb, rec, pend, pcells, coords, offsets, shape,
+                           s_slots, s_keys, s_states, s_count, n_keys):  # fmt: skip
                 n = st[PENDING_N]
                 if ck_ints[ENABLED] == 0 or n > ck_ints[MAX_CELLS]:
                     st[PHASE] = 1
@@ -495,18 +406,14 @@ def _search(  # type: ignore[no-untyped-def]  # pragma: no cover
                 st[CHECKED] += n
         st[PHASE] = 0
         p = st[NODE]
-        if not known:
-            _classify(st, rec, obs, pend, ans, s_states)
+        _classify(st, rec, obs, pend, ans, s_states)
         gp = g[p]
         for k in range(k_all):
             # The move rule, then the node (the Python loops test BF's "seen" first:
             # both are plain tests, so either order gives the same generation).
             if not _can_move(k, obs, boxes, box_n, cc):
                 continue
-            if known:
-                j = nb[k] if n_states[nb[k]] & _SEEN else -1
-            else:
-                j = _node(n_slots, n_keys, nb[k])
+            j = _node(n_slots, n_keys, nb[k])
             if astar:  # g + step, a node reached more cheaply redirected
                 gn = gp + costs[k]
                 if j >= 0 and g[j] <= gn + tol_improve:
@@ -514,20 +421,16 @@ def _search(  # type: ignore[no-untyped-def]  # pragma: no cover
             elif j >= 0:
                 continue  # BF: a node is generated once
             if j < 0:
-                if known:
-                    j = nb[k]
-                    n_states[j] = _SEEN
-                else:
-                    j = _add_node(n_slots, n_keys, n_states, n_count, j, nb[k])
+                j = _add_node(n_slots, n_keys, n_states, n_count, j, nb[k])
             link[j, 0] = p
             if not astar and nb[k] == goal_id:
-                st[STATUS], st[NODE] = SUCCESS, j
+                st[STATUS], st[NODE] = G.SUCCESS, j
                 _visit(j, st, link, vis)
                 return DONE
             hn = _h_of(coords, k, offsets, goal)
             if astar:
                 g[j] = gn
-                n_states[j] = seen  # re-opens an improved CLOSED node
+                n_states[j] = 0  # re-opens an improved CLOSED node
                 H.push(heap, st[HEAP], gn + hn, hn, st[COUNTER], j)
             else:
                 H.push(heap, st[HEAP], hn, 0.0, st[COUNTER], j)
