@@ -1,26 +1,32 @@
-"""A* and BF on a known grid as compiled loops (numba), cell for cell the Python ones.
+"""A* and BF on a known grid as one compiled loop (numba), cell for cell the Python ones.
 
 When the whole occupancy grid is known (an eager sensor) nothing has to go back
-to Python during the search, so :func:`hdplan.planners.astar.plan_astar` and
-:func:`hdplan.planners.bf.plan_bf` hand it to these kernels; the Python heap loops
-stay for lazy sensing. Cells are flat C-order ids; the neighbours of a cell come in
-:func:`hdplan.grid.neighbour_offsets` order, the heap orders entries by the same
-keys as the Python tuples ((f, h, generation) for A*, (h, generation) for BF, all
-distinct, so any heap pops them in the same order), and every float is computed by
-the same operations in the same order (:func:`hdplan.grid.distance`, g + step, the
-route lengths of the visit tree; S_lb, S_route and P rounded as ``math.fsum``), so
-the results are identical: the tests compare both paths on seeded maps.
+to Python during the search, so :func:`hdplan.planners.astar.search_astar` and
+:func:`hdplan.planners.bf.search_bf` hand it to :func:`_best_first`, one loop for both
+(the priority rule a flag: A*'s f = g + h, BF's h); lazy sensing runs in the loop of
+:mod:`hdplan.kernels.lazy`, and the Python heap loops are the twins of both
+(``hdplan.plan(..., compiled=False)``). Cells are flat C-order ids of the grid padded
+by one cell of Obs; the neighbours of a cell come in
+:func:`hdplan.grid.neighbour_offsets` order, the heap (:mod:`hdplan.kernels.heap`)
+orders entries by the same keys as the Python tuples ((f, h, generation) for A*, (h,
+generation) for BF, all distinct, so any heap pops them in the same order), and every
+float is computed by the same operations in the same order (:mod:`hdplan.kernels.metric`:
+:func:`hdplan.grid.distance`, g + step, the route lengths of the visit tree; S_lb,
+S_route and P rounded as ``math.fsum``), so the results are identical: the tests
+compare both paths on seeded maps. (The lazy loop's nodes live in a hash store; here
+every padded cell is a node in dense arrays, which the lazy loop cannot afford, and
+which is 1.5-2.5x faster than running the lazy loop on the known grid.)
 
 Memory: per grid cell reached 17 bytes for A* (g, the parent's visit index, the
 cell's own, state bits; 5 for BF; pages are mapped only when written, so a short
 search in a large grid touches little), 16 per visit (about 70 more while the
 metrics are computed), and a padded copy of the grid (1 byte per cell). Index arrays
-are int32 below 2^31 cells. Compiled once and cached on disk (``cache=True``).
+are int32 below 2^31 cells. Compiled once and cached on disk (``cache=True``); the
+njit code is not measured by coverage, its Python twins are.
 """
 
 from __future__ import annotations
 
-import math
 from typing import Any, NamedTuple
 
 import numba
@@ -29,6 +35,8 @@ import numpy.typing as npt
 
 from hdplan.grid import LENGTH_TOL, neighbour_offsets_array, offset_costs
 from hdplan.kernels import cache as kernel_cache
+from hdplan.kernels import heap as H
+from hdplan.kernels import metric
 from hdplan.planners.base import Budget, Problem
 from hdplan.result import Status
 
@@ -94,9 +102,10 @@ def search(planner: str, occ: npt.NDArray[np.bool_], problem: Problem) -> GridSe
     vpar = np.empty_like(visits)
     geometry = g.packed
     heap, st = np.empty((1024, 4)), np.zeros(4, dtype=np.int64)
-    if planner == "astar":
-        g_cost, vis = np.empty(size), np.empty(size, dtype=index)
-    counted = _EXPANDED if planner == "astar" else _VISITS  # what the limits count
+    astar = planner == "astar"
+    # g and the cells' own visit index: A*'s (BF's are empty).
+    g_cost, vis = np.empty(size if astar else 0), np.empty(size if astar else 0, dtype=index)
+    counted = _EXPANDED if astar else _VISITS  # what the limits count
     stopped: Status | None = None
     while True:
         stop_at = limit
@@ -108,11 +117,9 @@ def search(planner: str, occ: npt.NDArray[np.bool_], problem: Problem) -> GridSe
             every = Budget.EXPANSIONS_PER_CHECK
             clock = (done // every + 1) * every  # the next expansion count read
             stop_at = clock if limit < 0 else min(limit, clock)
-        if planner == "astar":
-            found = _astar(geometry, g.costs, cc, stop_at, LENGTH_TOL, LENGTH_TOL * 1e-3,
-                           g_cost, pvis, vis, state, visits, vpar, heap, st)  # fmt: skip
-        else:
-            found = _bf(geometry, cc, stop_at, pvis, state, visits, vpar, heap, st)
+        found = _best_first(geometry, g.costs, astar, cc, stop_at, LENGTH_TOL,
+                            LENGTH_TOL * 1e-3, g_cost, pvis, vis, state, visits, vpar, heap,
+                            st)  # fmt: skip
         status, n_visits, expansions, heap = found
         if budget is None or status != EXPANSION_LIMIT:
             break
@@ -185,97 +192,6 @@ class _Geometry:
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _decode(i: int, shape: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover
-    for k in range(shape.shape[0] - 1, -1, -1):
-        out[k] = i % shape[k]
-        i //= shape[k]
-
-
-@numba.njit(cache=True, nogil=True, inline="always")
-def _metric(diff: np.ndarray) -> float:  # pragma: no cover
-    """hdplan.grid.distance of |diff| (sorted decreasing in place), the same operations."""
-    m = diff.shape[0]
-    for k in range(m):
-        diff[k] = abs(diff[k])
-    for k in range(1, m):  # insertion sort, decreasing
-        v = diff[k]
-        j = k - 1
-        while j >= 0 and diff[j] < v:
-            diff[j + 1] = diff[j]
-            j -= 1
-        diff[j + 1] = v
-    total = 0.0
-    for k in range(m):
-        nxt = diff[k + 1] if k + 1 < m else 0
-        total += math.sqrt(k + 1) * (diff[k] - nxt)
-    return total
-
-
-@numba.njit(cache=True, nogil=True, inline="always")
-def _row_less(H, i, j):  # type: ignore[no-untyped-def]  # pragma: no cover
-    if H[i, 0] != H[j, 0]:
-        return H[i, 0] < H[j, 0]
-    if H[i, 1] != H[j, 1]:
-        return H[i, 1] < H[j, 1]
-    return H[i, 2] < H[j, 2]
-
-
-@numba.njit(cache=True, nogil=True, inline="always")
-def _row_push(H, n, fi, hi, ci, vi):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """Put entry (fi, hi, ci, vi) into the heap of n rows (room for n + 1).
-
-    A row is (f, h, generation, cell) of one float64 array, one row a move (1.5x
-    faster than four arrays on maze512); rows are ordered by f, then h, then
-    generation. Generations and cell ids are integers below 2^53, exact as floats."""
-    pos = n
-    while pos > 0:
-        up = (pos - 1) >> 1
-        fu = H[up, 0]
-        if fi < fu or (fi == fu and (hi < H[up, 1] or (hi == H[up, 1] and ci < H[up, 2]))):
-            H[pos, 0], H[pos, 1], H[pos, 2], H[pos, 3] = fu, H[up, 1], H[up, 2], H[up, 3]
-            pos = up
-        else:
-            break
-    H[pos, 0], H[pos, 1], H[pos, 2], H[pos, 3] = fi, hi, ci, vi
-
-
-@numba.njit(cache=True, nogil=True, inline="always")
-def _row_pop(H, n):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """Remove the top row of the heap of n rows (it is read before); n - 1 remain."""
-    n -= 1
-    if n == 0:
-        return
-    fi, hi, ci, vi = H[n, 0], H[n, 1], H[n, 2], H[n, 3]
-    pos = 0
-    while True:
-        a = 2 * pos + 1
-        if a >= n:
-            break
-        s = a + 1 if a + 1 < n and _row_less(H, a + 1, a) else a
-        fs = H[s, 0]
-        if fs < fi or (fs == fi and (H[s, 1] < hi or (H[s, 1] == hi and H[s, 2] < ci))):
-            H[pos, 0], H[pos, 1], H[pos, 2], H[pos, 3] = fs, H[s, 1], H[s, 2], H[s, 3]
-            pos = s
-        else:
-            break
-    H[pos, 0], H[pos, 1], H[pos, 2], H[pos, 3] = fi, hi, ci, vi
-
-
-@numba.njit(cache=True, nogil=True)
-def _grow_rows(a: np.ndarray) -> np.ndarray:  # pragma: no cover
-    out = np.empty((2 * a.shape[0], a.shape[1]), dtype=a.dtype)
-    out[: a.shape[0]] = a
-    return out
-
-
-@numba.njit(cache=True, nogil=True)
-def _grow_f(a: np.ndarray) -> np.ndarray:  # pragma: no cover
-    out = np.empty(2 * a.shape[0], dtype=a.dtype)
-    out[: a.shape[0]] = a
-    return out
-
-
-@numba.njit(cache=True, nogil=True, inline="always")
 def _cut(p, k, occ, boxes, box_n):  # type: ignore[no-untyped-def]  # pragma: no cover
     """Whether the corner rule forbids move k from p: a cell of its box is Obs."""
     for j in range(box_n[k]):
@@ -297,7 +213,7 @@ def _h_step(dp, offsets, k, diff):  # type: ignore[no-untyped-def]  # pragma: no
     """d(n, goal) of the neighbour k of a cell that lies dp from the goal."""
     for a in range(dp.shape[0]):
         diff[a] = dp[a] + offsets[k, a]
-    return _metric(diff)
+    return metric.metric(diff)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -312,16 +228,17 @@ def _start(start, shape, goal_coords, h_key, pvis, state, heap, st):  # type: ig
         pvis[start] = -1
         state[start] = _SEEN
         _to_goal(start, shape, goal_coords, diff)
-        h0 = _metric(diff)
+        h0 = metric.metric(diff)
         heap[0, 0], heap[0, 1], heap[0, 2], heap[0, 3] = h0, h0 if h_key else 0.0, 0.0, start
         st[_COUNTER], st[_HEAP] = 1, 1
     return dp, diff
 
 
 @numba.njit(cache=True, nogil=True)
-def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
+def _best_first(  # type: ignore[no-untyped-def]  # pragma: no cover
     geometry,
     costs,
+    astar,
     corner_cutting,
     stop_at,
     tol,
@@ -335,42 +252,52 @@ def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
     heap,
     st,
 ):
-    """A* from the state st (a fresh one: from the start) until it ends or has made
-    stop_at expansions in all (EXPANSION_LIMIT; -1: no stop), when a call with the same
-    arrays goes on; fills visits/vpar (flat ids, parent visit) and returns (status,
-    visits, expansions, heap). geometry: :attr:`_Geometry.packed`; g, pvis, vis: read
-    only where state says SEEN / VISITED; st: :data:`_COUNTER`, ... (int64)."""
+    """A* (astar: f = g + h, the goal test when popped, an improved node redirected and
+    re-opened) or BF (h, the goal test when generated, nodes never re-opened) from the
+    state st (a fresh one: from the start) until it ends or has made stop_at
+    expansions in all (EXPANSION_LIMIT; -1: no stop), when a call with the same arrays
+    goes on; fills visits/vpar (flat ids, parent visit) and returns (status, visits,
+    expansions, heap). geometry: :attr:`_Geometry.packed`; g, pvis, vis: read only
+    where state says SEEN / VISITED (A*; BF: state SEEN only, g and vis unused, the
+    goal its last visit); st: :data:`_COUNTER`, ... (int64)."""
     occ, shape, deltas, offsets, boxes, box_n, start, goal, goal_coords = geometry
     fresh = st[_COUNTER] == 0
-    dp, diff = _start(start, shape, goal_coords, True, pvis, state, heap, st)
-    if fresh:
+    dp, diff = _start(start, shape, goal_coords, astar, pvis, state, heap, st)
+    if fresh and astar:
         g[start] = 0.0
     counter, n_heap, n_visits, expansions = st[_COUNTER], st[_HEAP], st[_VISITS], st[_EXPANDED]
     status = NO_PATH
-    while n_heap > 0:
-        if stop_at >= 0 and expansions >= stop_at:
+    while status == NO_PATH and n_heap > 0:
+        if stop_at >= 0 and (expansions if astar else n_visits) >= stop_at:
             status = EXPANSION_LIMIT
             break
         f, hp, p = heap[0, 0], heap[0, 1], np.int64(heap[0, 3])
-        _row_pop(heap, n_heap)
+        H.pop(heap, n_heap)
         n_heap -= 1
-        sp = state[p]
-        if sp & _CLOSED or f > g[p] + hp + tol:
-            continue
-        expansions += 1
-        if sp & _VISITED:
-            me = vis[p]
+        gp = 0.0
+        if astar:
+            sp = state[p]
+            if sp & _CLOSED or f > g[p] + hp + tol:
+                continue
+            expansions += 1
+            if sp & _VISITED:
+                me = vis[p]
+            else:
+                me = n_visits
+                vis[p] = me
+                visits[me] = p
+                vpar[me] = pvis[p]
+                n_visits += 1
+            state[p] = sp | _CLOSED | _VISITED
+            if p == goal:
+                status = SUCCESS
+                break
+            gp = g[p]
         else:
             me = n_visits
-            vis[p] = me
             visits[me] = p
             vpar[me] = pvis[p]
             n_visits += 1
-        state[p] = sp | _CLOSED | _VISITED
-        if p == goal:
-            status = SUCCESS
-            break
-        gp = g[p]
         _to_goal(p, shape, goal_coords, dp)
         for k in range(deltas.shape[0]):
             n = p + deltas[k]
@@ -378,64 +305,40 @@ def _astar(  # type: ignore[no-untyped-def]  # pragma: no cover
                 continue
             if not corner_cutting and _cut(p, k, occ, boxes, box_n):
                 continue
-            gn = gp + costs[k]
             sn = state[n]
-            if sn & _SEEN and g[n] <= gn + tol_improve:
-                continue
-            g[n] = gn
-            pvis[n] = me
-            state[n] = (sn & _VISITED) | _SEEN  # re-opens an improved CLOSED cell
-            hn = _h_step(dp, offsets, k, diff)
-            if n_heap == heap.shape[0]:
-                heap = _grow_rows(heap)
-            _row_push(heap, n_heap, gn + hn, hn, counter, n)
-            counter += 1
-            n_heap += 1
-    st[_COUNTER], st[_HEAP], st[_VISITS], st[_EXPANDED] = counter, n_heap, n_visits, expansions
-    return status, n_visits, expansions, heap
-
-
-@numba.njit(cache=True, nogil=True)
-def _bf(geometry, corner_cutting, stop_at, pvis, state, visits, vpar, heap, st):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """Best-first; as :func:`_astar` (state: SEEN only; the goal is the last visit)."""
-    occ, shape, deltas, offsets, boxes, box_n, start, goal, goal_coords = geometry
-    dp, diff = _start(start, shape, goal_coords, False, pvis, state, heap, st)
-    counter, n_heap, n_visits = st[_COUNTER], st[_HEAP], st[_VISITS]
-    status = NO_PATH
-    while status == NO_PATH and n_heap > 0:
-        if stop_at >= 0 and n_visits >= stop_at:
-            status = EXPANSION_LIMIT
-            break
-        p = np.int64(heap[0, 3])
-        _row_pop(heap, n_heap)
-        n_heap -= 1
-        me = n_visits
-        visits[me] = p
-        vpar[me] = pvis[p]
-        n_visits += 1
-        _to_goal(p, shape, goal_coords, dp)
-        for k in range(deltas.shape[0]):
-            n = p + deltas[k]
-            if occ[n] or state[n]:
-                continue
-            if not corner_cutting and _cut(p, k, occ, boxes, box_n):
-                continue
-            state[n] = _SEEN
-            pvis[n] = me
-            if n == goal:
-                status = SUCCESS
-                break
-            if n_heap == heap.shape[0]:
-                heap = _grow_rows(heap)
-            _row_push(heap, n_heap, _h_step(dp, offsets, k, diff), 0.0, counter, n)
+            if astar:
+                gn = gp + costs[k]
+                if sn & _SEEN and g[n] <= gn + tol_improve:
+                    continue
+                g[n] = gn
+                pvis[n] = me
+                state[n] = (sn & _VISITED) | _SEEN  # re-opens an improved CLOSED cell
+                hn = _h_step(dp, offsets, k, diff)
+                if n_heap == heap.shape[0]:
+                    heap = H.grown(heap)
+                H.push(heap, n_heap, gn + hn, hn, counter, n)
+            else:
+                if sn:
+                    continue  # BF: a cell is generated once
+                state[n] = _SEEN
+                pvis[n] = me
+                if n == goal:
+                    status = SUCCESS
+                    break
+                if n_heap == heap.shape[0]:
+                    heap = H.grown(heap)
+                H.push(heap, n_heap, _h_step(dp, offsets, k, diff), 0.0, counter, n)
             counter += 1
             n_heap += 1
     st[_COUNTER], st[_HEAP], st[_VISITS] = counter, n_heap, n_visits
-    expansions = n_visits
-    if status == SUCCESS:  # the goal is the last visit
-        visits[n_visits] = goal
-        vpar[n_visits] = pvis[goal]
-        n_visits += 1
+    if astar:
+        st[_EXPANDED] = expansions
+    else:
+        expansions = n_visits
+        if status == SUCCESS:  # the goal is the last visit
+            visits[n_visits] = goal
+            vpar[n_visits] = pvis[goal]
+            n_visits += 1
     return status, n_visits, expansions, heap
 
 
@@ -444,9 +347,9 @@ def _finish(success, visits, vpar, pvis, goal, shape, sqrt):  # type: ignore[no-
     """From a search's visits (padded flat ids): their flat ids in the grid itself, the
     path's (start..goal through the parents' visits; empty without success), S_lb,
     S_route and the path's length, as hdplan computes them."""
-    co = _coords(visits, shape)
+    co = metric.coords(visits, shape)
     work = np.empty((3, visits.shape[0]), dtype=pvis.dtype)  # int32 below 2^31 cells
-    dist, route = _tree_metrics(co, vpar, sqrt, work)
+    dist, route = metric.tree_metrics(co, vpar, sqrt, work)
     ids = _unpadded(co, shape)
     n = 0
     if success:
@@ -461,7 +364,7 @@ def _finish(success, visits, vpar, pvis, goal, shape, sqrt):  # type: ignore[no-
         path[k] = i
         if k > 0:
             i = visits[pvis[i]]
-    pco = _coords(path, shape)
+    pco = metric.coords(path, shape)
     steps = np.empty(max(0, n - 1))
     for k in range(n - 1):
         changed = 0
@@ -469,20 +372,7 @@ def _finish(success, visits, vpar, pvis, goal, shape, sqrt):  # type: ignore[no-
             if pco[k, a] != pco[k + 1, a]:
                 changed += 1
         steps[k] = sqrt[changed]
-    return ids, _unpadded(pco, shape), _fsum(dist), _fsum(route), _fsum(steps)
-
-
-@numba.njit(cache=True, nogil=True)
-def _coords(ids, shape):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """(n, m) cells of flat C-order ids."""
-    m = shape.shape[0]
-    out = np.empty((ids.shape[0], m), dtype=np.int64)
-    for i in range(ids.shape[0]):
-        x = ids[i]
-        for k in range(m - 1, -1, -1):
-            out[i, k] = x % shape[k]
-            x //= shape[k]
-    return out
+    return ids, _unpadded(pco, shape), metric.fsum(dist), metric.fsum(route), metric.fsum(steps)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -495,163 +385,3 @@ def _unpadded(co, shape):  # type: ignore[no-untyped-def]  # pragma: no cover
             x = x * (shape[k] - 2) + co[i, k] - 1
         out[i] = x
     return out
-
-
-@numba.njit(cache=True, nogil=True)
-def _visit_metrics(visits, vpar, shape, sqrt):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """d(v_i, v_i+1) and the visit-tree route v_i -> v_i+1, as hdplan computes them.
-
-    visits: flat ids in a grid of this shape; vpar: each visit's parent visit (-1:
-    the root, visit 0)."""
-    work = np.empty((3, visits.shape[0]), dtype=np.int64)
-    return _tree_metrics(_coords(visits, shape), vpar, sqrt, work)
-
-
-@numba.njit(cache=True, nogil=True)
-def _tree_metrics(co, vpar, sqrt, work):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """:func:`_visit_metrics` of the visits' cells co (n, m); work: as for
-    :func:`_consecutive_lcas`."""
-    n, m = co.shape
-    cost = np.zeros(n)
-    for i in range(1, n):
-        p = vpar[i]
-        changed = 0
-        for k in range(m):
-            if co[i, k] != co[p, k]:
-                changed += 1
-        cost[i] = cost[p] + sqrt[changed]
-    lca = _consecutive_lcas(vpar, work)
-    diff = np.empty(m, dtype=np.int64)
-    dist = np.empty(max(0, n - 1))
-    route = np.empty(max(0, n - 1))
-    for i in range(n - 1):
-        for k in range(m):
-            diff[k] = co[i, k] - co[i + 1, k]
-        dist[i] = _metric(diff)
-        route[i] = cost[i] + cost[i + 1] - 2.0 * cost[lca[i]]
-    return dist, route
-
-
-@numba.njit(cache=True, nogil=True)
-def _consecutive_lcas(vpar, work):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """lca[i]: the lowest common ancestor of visits i and i + 1 in the visit tree
-    (vpar: each visit's parent, -1 for the root, visit 0; parents come first).
-
-    Tarjan's offline algorithm (1979) in one depth-first walk along first-child /
-    next-sibling links: a finished visit points toward its parent (path halving),
-    so it leads to its deepest unfinished ancestor; when a visit finishes, its lca
-    with a finished neighbour in visit order is where that neighbour leads.
-    Near-linear time; work: (3, n) scratch of any integer type (int32 is faster).
-    """
-    n = vpar.shape[0]
-    lca = np.empty(max(0, n - 1), dtype=np.int64)
-    if n < 2:
-        return lca
-    first, sib, up = work[0], work[1], work[2]
-    first[:n] = -1
-    for i in range(n - 1, 0, -1):
-        p = vpar[i]
-        sib[i] = first[p]
-        first[p] = i
-    for i in range(n):
-        up[i] = i  # itself while unfinished
-    u = 0
-    while first[u] >= 0:
-        u = first[u]
-    while True:  # u: finished
-        for w in (u - 1, u + 1):
-            if 0 <= w < n and up[w] != w:
-                r = w
-                while up[up[r]] != up[r]:
-                    up[r] = up[up[r]]
-                    r = up[r]
-                lca[min(u, w)] = up[r]
-        if u == 0:
-            return lca
-        p = vpar[u]
-        up[u] = p
-        if sib[u] >= 0:
-            u = sib[u]
-            while first[u] >= 0:
-                u = first[u]
-        else:
-            u = p
-
-
-@numba.njit(cache=True, nogil=True)
-def _fsum(xs):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """math.fsum of an array of finite floats: the exact sum, rounded once (half to
-    even), as math.fsum rounds it (tests compare the two on hard cases).
-
-    The sum is kept exact as an integer count of 2^-1074 (the least subnormal) in
-    32-bit limbs held in int64 (carries propagated every 2^28 terms): each term adds
-    its 53-bit mantissa, shifted by its exponent, to three limbs. NaN if a term is
-    not finite."""
-    bits = xs.view(np.int64)
-    acc = np.zeros(_LIMBS, dtype=np.int64)
-    for i in range(bits.shape[0]):
-        b = bits[i]
-        e = (b >> 52) & 0x7FF
-        mant = b & 0xFFFFFFFFFFFFF
-        if e == 0x7FF:
-            return np.nan
-        if e:  # normal: (2^52 + fraction) * 2^(e - 1075)
-            mant |= 1 << 52
-            e -= 1
-        k, r = e >> 5, e & 31
-        lo = (mant & 0xFFFFFFFF) << r
-        hi = (mant >> 32) << r
-        c0, c1, c2 = lo & 0xFFFFFFFF, (lo >> 32) + (hi & 0xFFFFFFFF), hi >> 32
-        if b < 0:
-            acc[k] -= c0
-            acc[k + 1] -= c1
-            acc[k + 2] -= c2
-        else:
-            acc[k] += c0
-            acc[k + 1] += c1
-            acc[k + 2] += c2
-        if (i & 0xFFFFFFF) == 0xFFFFFFF:
-            _carry(acc)
-    _carry(acc)
-    sign = 1.0
-    if acc[-1] < 0:
-        sign = -1.0
-        acc = -acc
-        _carry(acc)
-    t = _LIMBS - 1
-    while t >= 0 and acc[t] == 0:
-        t -= 1
-    if t < 0:
-        return 0.0
-    top = 31
-    while (acc[t] >> top) & 1 == 0:
-        top -= 1
-    high = 32 * t + top  # the highest bit set
-    if high <= 52:  # exact
-        v = 0
-        for k in range(t, -1, -1):
-            v = (v << 32) | acc[k]
-        return sign * math.ldexp(float(v), -1074)
-    mant = 0
-    for pos in range(high, high - 53, -1):
-        mant = (mant << 1) | ((acc[pos >> 5] >> (pos & 31)) & 1)
-    g = high - 53
-    guard = (acc[g >> 5] >> (g & 31)) & 1
-    sticky = (acc[g >> 5] & ((1 << (g & 31)) - 1)) != 0
-    for k in range(g >> 5):
-        sticky = sticky or acc[k] != 0
-    if guard and (sticky or mant & 1):
-        mant += 1
-    return sign * math.ldexp(float(mant), high - 52 - 1074)
-
-
-_LIMBS = 72  # 2^-1074 .. 2^1024 and room for the carries
-
-
-@numba.njit(cache=True, nogil=True, inline="always")
-def _carry(acc):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """Limbs 0..-2 into [0, 2^32), the rest carried up (the last keeps the sign)."""
-    for k in range(acc.shape[0] - 1):
-        c = acc[k] >> 32
-        acc[k] -= c << 32
-        acc[k + 1] += c

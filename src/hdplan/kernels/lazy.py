@@ -14,9 +14,12 @@ at which the Python loops read the clock, and at the end.
 
 The search's nodes are a second :class:`~hdplan.cellstore.CellStore` (record i:
 node i's cell id; its state byte: CLOSED) with g, parent and first-visit index per
-node. Heap keys, tie rules and float operations are those of the Python loops
-(:mod:`hdplan.kernels.grid` shares them), so the results are identical;
-``tests/test_speed_identity.py`` compares the two paths field by field.
+node. Heap keys, tie rules and float operations are those of the Python loops (the
+heap of :mod:`hdplan.kernels.heap` and the metric of :mod:`hdplan.kernels.metric`,
+which :mod:`hdplan.kernels.grid` shares), so the results are identical;
+``tests/test_speed_identity.py`` compares the two paths field by field. The Python
+loops are reached with ``hdplan.plan(..., compiled=False)``; the njit code is not
+measured by coverage, its twins are.
 """
 
 from __future__ import annotations
@@ -30,6 +33,8 @@ from hdplan.cellstore import FREE, OBS, CellStore, find_slot, grown, reserve_one
 from hdplan.grid import LENGTH_TOL, Cell, neighbour_offsets_array, offset_costs
 from hdplan.kernels import cache as kernel_cache
 from hdplan.kernels import grid as G
+from hdplan.kernels import heap as H
+from hdplan.kernels import metric
 from hdplan.mujoco.native import ENABLED, MAX_CELLS, NO_CHECKER, check_cells
 from hdplan.planners.base import Budget, Problem, Trace, cells_of
 from hdplan.result import Status
@@ -84,7 +89,7 @@ def search(planner: str, problem: Problem, sensor: Sensor) -> Trace:
     keys = ws.nodes.keys
     visits = keys[ws.vis[:n_vis, 0]]
     vpar = np.ascontiguousarray(ws.vis[:n_vis, 1])
-    dist, route = G._visit_metrics(visits, vpar, ws.prob[SHAPE : SHAPE + problem.ndim], ws.sqrt)
+    dist, route = metric.visit_metrics(visits, vpar, ws.prob[SHAPE : SHAPE + problem.ndim], ws.sqrt)
     status = stopped or G._STATUS[int(st[STATUS])]
     path: list[Cell] = []
     if status is Status.SUCCESS:
@@ -114,7 +119,7 @@ class _Workspace:
       prob: int64: GOAL_ID, CORNER_CUTTING, ASTAR, NDIM, the shape, the goal cell.
       fl: float: the two tolerances, the move costs (K).
       g, link (parent node, first-visit index + 1), vis (node, visit index of its
-        parent), heap (rows f, h, generation, node; float64, :func:`G._row_push`): per
+        parent), heap (rows f, h, generation, node; float64, :mod:`hdplan.kernels.heap`): per
         node, visit, entry.
     """
 
@@ -149,7 +154,7 @@ class _Workspace:
         self.link[0, 0] = -1  # the root has no parent
         self.vis = np.zeros((1024, 2), dtype=np.int64)
         self.heap = np.zeros((1024, 4))
-        h0 = G._metric(np.subtract(problem.start, problem.goal, dtype=np.int64))
+        h0 = metric.metric(np.subtract(problem.start, problem.goal, dtype=np.int64))
         # The heap's keys: (f, h, generation) for A*, (h, 0, generation) for BF; the
         # start is generation 0, node 0.
         self.heap[0, :2] = h0, h0 if planner == "astar" else 0.0
@@ -265,7 +270,7 @@ def _neighbours(  # type: ignore[no-untyped-def]  # pragma: no cover
     store into rec, its cell into coords[0]; the unknown ones reserved as
     :func:`hdplan.cellstore.reserve_many` does (pend, their cells pcells); True if any."""
     m = shape.shape[0]
-    G._decode(n_keys[node], shape, coords[0])
+    metric.decode(n_keys[node], shape, coords[0])
     for k in range(offsets.shape[0]):
         nid = 0
         for a in range(m):
@@ -286,7 +291,7 @@ def _neighbours(  # type: ignore[no-untyped-def]  # pragma: no cover
             rec[k] = j
             continue
         rec[k] = pend[n] = -1 - j
-        G._decode(nid, shape, pcells[n])
+        metric.decode(nid, shape, pcells[n])
         n += 1
     st[PENDING_N] = n
     return n > 0
@@ -336,7 +341,7 @@ def _h_of(coords, k, offsets, goal):  # type: ignore[no-untyped-def]  # pragma: 
     """d(neighbour k of the cell in coords[0], goal): hdplan.grid.distance."""
     for a in range(goal.shape[0]):
         coords[1, a] = coords[0, a] + offsets[k, a] - goal[a]
-    return G._metric(coords[1])
+    return metric.metric(coords[1])
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -379,7 +384,7 @@ def _search(  # type: ignore[no-untyped-def]  # pragma: no cover
             if not _room(st, k_all, s_keys, s_slots, s_count, n_slots, n_count, g, heap, vis):
                 return ROOM
             f, hp, p = heap[0, 0], heap[0, 1], int(heap[0, 3])
-            G._row_pop(heap, st[HEAP])
+            H.pop(heap, st[HEAP])
             st[HEAP] -= 1
             if astar and (n_states[p] & _CLOSED or f > g[p] + hp + tol):
                 continue  # a stale heap entry
@@ -426,8 +431,8 @@ def _search(  # type: ignore[no-untyped-def]  # pragma: no cover
             if astar:
                 g[j] = gn
                 n_states[j] = 0  # re-opens an improved CLOSED node
-                G._row_push(heap, st[HEAP], gn + hn, hn, st[COUNTER], j)
+                H.push(heap, st[HEAP], gn + hn, hn, st[COUNTER], j)
             else:
-                G._row_push(heap, st[HEAP], hn, 0.0, st[COUNTER], j)
+                H.push(heap, st[HEAP], hn, 0.0, st[COUNTER], j)
             st[COUNTER] += 1
             st[HEAP] += 1

@@ -1,11 +1,14 @@
 """The compiled paths of A* and BF, and when a problem takes them.
 
-Both planners run the same search either as a Python heap loop on tuples (which
-always applies: circular axes, any world, any Problem) or as a compiled loop on flat
-cell ids: :mod:`hdplan.kernels.grid` when the whole grid is known,
-:mod:`hdplan.kernels.lazy` when the sensor is lazy. The results are the
-same field for field (``tests/test_speed_identity.py``); :func:`compiled_search`
-picks the compiled loop where one applies, and the planner runs its loop otherwise.
+Both planners run the same search either as a Python heap loop on tuples (their
+``search``, which always applies: circular axes, any world, any Problem) or as a
+compiled loop on flat cell ids, one for both planners in each case:
+:mod:`hdplan.kernels.grid` when the whole grid is known, :mod:`hdplan.kernels.lazy`
+when the sensor is lazy. The results are the same field for field
+(``tests/test_speed_identity.py`` runs ``hdplan.plan(..., compiled=False)`` against
+``compiled=True``); :func:`compiled_search` is the planners'
+:attr:`~hdplan.planners.base.PlannerSpec.kernel`: the compiled loop where one
+applies, else None (the planner's Python loop then runs).
 """
 
 from __future__ import annotations
