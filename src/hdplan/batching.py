@@ -15,6 +15,10 @@ import os
 # configuration for the shipped arm: a sensor's 26 neighbours are cheaper in the loop.
 BATCH_THRESHOLD = 64
 
+# A compiled checker (hdplan.mujoco.native) checks a batch of at least this many
+# cells on all its threads (one MjData each), fewer on one. MEASURED: see below.
+THREADS_MIN_CELLS = 32
+
 # Simulations in the batch: the largest chunk classified in one batch call.
 BATCH_SIZE = 1 << 15
 

@@ -25,6 +25,20 @@ validated when it is made: its answers, and the word it reads, against the scene
 own check on seeded cells. Anything that does not hold (no library, no offset, a
 disagreement) means no checker, and the planners ask the world through Python as
 before.
+
+Threads: a checker holds one MjData per thread (:func:`check_threads`: numba's
+``NUMBA_NUM_THREADS``; one where that is 1), and :func:`check_cells` checks a batch
+of at least :data:`hdplan.batching.THREADS_MIN_CELLS` cells (HD-I's 3^m - 1
+neighbours in 5-D and up) on all of them at once (:func:`check_on_threads`: a numba
+``prange`` over the threads, thread t taking cells t, t + T, t + 2T, ... on its own
+MjData, no GIL); fewer cells, or one thread, stay in the plain loop on the first
+MjData. Each answer depends on its cell alone (the planning joints are written,
+every other joint stays at the hold pose, nothing of the previous check is read), so
+the answers, and the order the caller stores and counts them in, are those of the
+one-thread loop. numba's threading layer runs the threads (omp where an OpenMP
+runtime loads, else workqueue: that one is not safe for two Python threads checking
+at once; tbb where installed); ``numba.set_num_threads`` lowers their number for the
+next batch.
 """
 
 from __future__ import annotations
@@ -44,11 +58,20 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
-from hdplan.batching import BATCH_THRESHOLD
+# numba.get_num_threads() as compiled code calls it, minus its ctypes fallback (a
+# dynamic global, which numba's disk cache refuses): the threading layer's own count.
+from numba.np.ufunc.parallel import _iget_num_threads, _launch_threads
+
+from hdplan.batching import THREADS_MIN_CELLS
 from hdplan.jointgrid import JointGrid, cell_centres
 from hdplan.kernels import cache as kernel_cache
 
 kernel_cache.install()  # numba's cache keyed on every kernel source (hdplan.kernels.cache)
+# Every kernel that calls check_cells links check_on_threads, and the threading layer's
+# symbols it calls are defined only once the layer is loaded: a kernel loaded from
+# numba's disk cache before that would crash on its first call (numba reloads the
+# layer for a cached parallel function, not for its callers). 15-40 ms, once.
+_launch_threads()
 
 if TYPE_CHECKING:
     import mujoco
@@ -56,8 +79,11 @@ if TYPE_CHECKING:
     from hdplan.mujoco.scene import Scene
 
 # Entries of CompiledChecker.ints (after them: the planning joints' qpos addresses, or
-# an array checker's strides).
-ENABLED, KINEMATICS, COLLISION, MODEL, DATA, NCON, MAX_CELLS, QADR = range(8)
+# an array checker's strides; then, for MuJoCo's, each thread's MjData and qpos
+# addresses, thread 0's those of DATA).
+ENABLED, KINEMATICS, COLLISION, MODEL, DATA, NCON, MAX_CELLS, THREADS, MIN_CELLS, QADR = (
+    range(10)
+)
 # What ints[ENABLED] says: no checker, MuJoCo's check, a lookup in an occupancy array.
 OFF, MUJOCO, ARRAY = 0, 1, 2
 
@@ -74,14 +100,16 @@ class CompiledChecker:
     Attributes:
       ints: int64: ENABLED (1), the addresses of mj_kinematics, mj_collision, the
         model and the data, ncon's byte offset in the data, MAX_CELLS (more cells
-        than this at once go back to Python, where MuJoCo's batch runs them on all
-        cores), then the planning joints' qpos addresses.
+        than this at once go back to Python: none for MuJoCo's checker), THREADS
+        (MjDatas, one per thread), MIN_CELLS (the smallest batch checked on several
+        threads), the planning joints' qpos addresses, then per thread the
+        addresses of its MjData and of that one's qpos.
       floats: float64: the grid's lows, then its cell sizes [rad] (a cell's centre
         is lows + (k + 0.5)·size, :func:`hdplan.jointgrid.cell_centres`).
       qpos: The data's qpos (a view into the mjData struct the kernel writes).
       occ: uint8, an array world's occupancy in C order (1 = Obs) for an ARRAY
         checker (:func:`array_checker`); one unused byte for MuJoCo's.
-      owner: The MjModel and MjData the addresses point into (kept alive here).
+      owner: The MjModel and the MjDatas the addresses point into (kept alive here).
     """
 
     ints: npt.NDArray[np.int64]
@@ -196,27 +224,47 @@ def ncon_offset() -> int | None:
     return 4 * index if again == 0x2A5B3C4D else None
 
 
-def make_checker(scene: Scene, grid: JointGrid) -> CompiledChecker | None:
-    """A checker for cells of ``grid`` (the scene's) on its own MjData at the scene's
-    hold pose, validated against the scene's check on the scene's first checker (None
-    when anything does not hold)."""
+def check_threads() -> int:
+    """The threads (and MjDatas) a new checker checks a large batch on: numba's
+    ``NUMBA_NUM_THREADS`` (by default the CPUs this process may run on; hdplan
+    refuses a value below 1), 1 where that is 1."""
+    return max(1, int(numba.config.NUMBA_NUM_THREADS))
+
+
+def make_checker(
+    scene: Scene, grid: JointGrid, threads: int | None = None
+) -> CompiledChecker | None:
+    """A checker for cells of ``grid`` (the scene's) on MjDatas of its own at the
+    scene's hold pose, one per thread (``threads``, default :func:`check_threads`),
+    validated against the scene's check on the scene's first checker (None when
+    anything does not hold). By default a grid whose neighbourhood (3^m - 1 cells,
+    the most a kernel checks at once) is below the threshold gets one thread."""
     import mujoco
+
+    if threads is None:
+        threads = check_threads() if 3**grid.ndim - 1 >= THREADS_MIN_CELLS else 1
 
     lib, off = _library(), ncon_offset()
     if lib is None or off is None:
         return None
     model = scene.collision_model
-    data = mujoco.MjData(model)
-    if scene.hold_key >= 0:
-        mujoco.mj_resetDataKeyframe(model, data, scene.hold_key)
-    else:
-        mujoco.mj_resetData(model, data)
-    qpos = data.qpos
-    if not (qpos.flags.c_contiguous and qpos.flags.writeable and qpos.dtype == np.float64):
-        return None
+    datas = []
+    for _ in range(max(1, threads)):
+        d = mujoco.MjData(model)
+        if scene.hold_key >= 0:
+            mujoco.mj_resetDataKeyframe(model, d, scene.hold_key)
+        else:
+            mujoco.mj_resetData(model, d)
+        q = d.qpos
+        if not (q.flags.c_contiguous and q.flags.writeable and q.dtype == np.float64):
+            return None
+        datas.append(d)
+    data, qpos = datas[0], datas[0].qpos
+    per_thread = [a for d in datas for a in (d._address, d.qpos.ctypes.data)]
     ints = np.asarray(
         [MUJOCO, _address(lib.mj_kinematics), _address(lib.mj_collision), model._address,
-         data._address, off, BATCH_THRESHOLD, *scene.qpos_adr.tolist()], dtype=np.int64,
+         data._address, off, np.iinfo(np.int64).max, len(datas), THREADS_MIN_CELLS,
+         *scene.qpos_adr.tolist(), *per_thread], dtype=np.int64,
     )  # fmt: skip
     lows, size = grid.ranges[:, 0], grid.cell_size
     checker = CompiledChecker(
@@ -224,26 +272,31 @@ def make_checker(scene: Scene, grid: JointGrid) -> CompiledChecker | None:
         floats=np.ascontiguousarray(np.concatenate([lows, size]), dtype=np.float64),
         qpos=qpos,
         occ=NO_CHECKER.occ,
-        owner=(model, data),
+        owner=(model, *datas),
     )
-    ok = _VALIDATED.get(scene, {}).get(off)
+    key = (off, len(datas) > 1)
+    ok = _VALIDATED.get(scene, {}).get(key)
     if ok is None:  # once per scene: what it validates is the model's and the library's
         rng = np.random.default_rng(VALIDATE)
         cells = rng.integers(0, grid.cells_per_axis, size=(VALIDATE, grid.ndim))
         ok = _agrees(checker, scene, data, cells)
-        _VALIDATED.setdefault(scene, {})[off] = ok
+        _VALIDATED.setdefault(scene, {})[key] = ok
     return checker if ok else None
 
 
-# Per scene: whether its checkers passed validation, per ncon offset (one per process).
-_VALIDATED: weakref.WeakKeyDictionary[Scene, dict[int, bool]] = weakref.WeakKeyDictionary()
+# Per scene: whether its checkers passed validation, per ncon offset (one per process)
+# and whether they have several threads.
+_VALIDATED: weakref.WeakKeyDictionary[Scene, dict[tuple[int, bool], bool]] = (
+    weakref.WeakKeyDictionary()
+)
 
 
 def _agrees(
     checker: CompiledChecker, scene: Scene, data: mujoco.MjData, cells: npt.NDArray[np.int64]
 ) -> bool:
     """Whether the checker's answers, and the ncon word it reads after each, match the
-    scene's own check (:meth:`hdplan.Scene.in_collision_unchecked`) and ``data.ncon``."""
+    scene's own check (:meth:`hdplan.Scene.in_collision_unchecked`) and ``data.ncon``;
+    with several threads, also its answers on all of them at once."""
     n, m = cells.shape
     out = np.zeros(n, dtype=np.int64)
     address = int(checker.ints[DATA] + checker.ints[NCON])
@@ -254,7 +307,14 @@ def _agrees(
         if ctypes.c_int32.from_address(address).value != data.ncon:
             return False
     want = scene.in_collision_unchecked(cell_centres(checker.floats[:m], checker.floats[m:], cells))
-    return bool(np.array_equal(out != 0, want))
+    if not np.array_equal(out != 0, want):
+        return False
+    threads = int(checker.ints[THREADS])
+    if threads > 1:
+        both = np.zeros(n, dtype=np.int64)
+        check_on_threads(checker.ints, checker.floats, cells, n, both, threads)
+        return bool(np.array_equal(both != 0, want))
+    return True
 
 
 # -- compiled parts -------------------------------------------------------------------
@@ -286,11 +346,43 @@ def load_int32(typingctx, address):  # type: ignore[no-untyped-def]  # pragma: n
     return sig, codegen
 
 
+@intrinsic
+def store_float64(typingctx, address, value):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Write the float64 value at an address."""
+    sig = types.void(types.int64, types.float64)
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        builder.store(args[1], builder.inttoptr(args[0], ir.DoubleType().as_pointer()))
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def check_on_threads(ints, floats, cells, n, out, threads):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """:func:`check_cells` for a MuJoCo checker on ``threads`` threads (at most
+    ints[THREADS]): thread t checks cells t, t + threads, ... on the t-th MjData."""
+    m = cells.shape[1]
+    fk, fc, model, off = ints[KINEMATICS], ints[COLLISION], ints[MODEL], ints[NCON]
+    base = QADR + m
+    for t in numba.prange(threads):
+        data, qp = ints[base + 2 * t], ints[base + 2 * t + 1]
+        for i in range(t, n, threads):
+            for a in range(m):
+                store_float64(
+                    qp + 8 * ints[QADR + a], floats[a] + (cells[i, a] + 0.5) * floats[m + a]
+                )
+            call_model_data(fk, model, data)
+            call_model_data(fc, model, data)
+            out[i] = load_int32(data + off) > 0
+
+
 @numba.njit(cache=True, nogil=True)
 def check_cells(ints, floats, qpos, occ, cells, n, out):  # type: ignore[no-untyped-def]  # pragma: no cover
     """out[i] = whether the arm collides at the centre of cells[i] (i < n; out bool or int):
     :meth:`hdplan.Scene.in_collision` at :func:`hdplan.jointgrid.cell_centres`; for an
-    ARRAY checker, whether cells[i] is Obs in ``occ``."""
+    ARRAY checker, whether cells[i] is Obs in ``occ``. A MuJoCo checker checks
+    ints[MIN_CELLS] cells or more on its threads (:func:`check_on_threads`)."""
     m = cells.shape[1]
     if ints[ENABLED] == ARRAY:
         for i in range(n):
@@ -299,6 +391,11 @@ def check_cells(ints, floats, qpos, occ, cells, n, out):  # type: ignore[no-unty
                 key += cells[i, a] * ints[QADR + a]
             out[i] = occ[key] != 0
         return
+    if n >= ints[MIN_CELLS] and ints[THREADS] > 1:
+        threads = min(ints[THREADS], _iget_num_threads())  # numba.set_num_threads's
+        if threads > 1:
+            check_on_threads(ints, floats, cells, n, out, threads)
+            return
     fk, fc, model, data = ints[KINEMATICS], ints[COLLISION], ints[MODEL], ints[DATA]
     ncon = data + ints[NCON]
     for i in range(n):
