@@ -116,8 +116,9 @@ def bench_hdi_scene(levels: list[int], repeat: int) -> None:
 
 def bench_hdi_arm6(levels: list[int], repeat: int, plain_levels: list[int]) -> None:
     say("[1c] HD-I lazy, shipped 6-joint arm (models/arm6, all six joints planned)")
-    say("    MuJoCo checks batches of more than 64 cells on all cores (mujoco.batch): the")
-    say("    CPU ratio counts every thread, the wall ratio compares with one thread")
+    say("    the compiled checks run a neighbourhood's 728 cells on all numba threads (one")
+    say("    MjData each; scripts/bench_threads.py): the CPU ratio counts every thread, the")
+    say("    wall ratio compares with one thread")
     say(HDI_HEADER)
     for lev in levels:
         hdi_scene_row("arm6", lev, repeat, plain=lev in plain_levels)

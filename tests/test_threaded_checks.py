@@ -126,7 +126,8 @@ def test_numba_num_threads_sets_the_checkers_threads(threads: int) -> None:
         f"s = Scene.from_file({str(MODELS / 'arm6/scene.xml')!r}, joints='all');"
         f"t = Scene.from_file({str(MODELS / 'hd_arm/scene.xml')!r});"
         "c, d = s.world(4).compiled_checker(), t.world(5).compiled_checker();"
-        "print(native.check_threads(), c.ints[native.THREADS], len(c.owner), d.ints[native.THREADS])"
+        "print(native.check_threads(), c.ints[native.THREADS], len(c.owner),"
+        " d.ints[native.THREADS])"
     )
     env = {**os.environ, "NUMBA_NUM_THREADS": str(threads)}
     out = subprocess.run(
@@ -146,9 +147,7 @@ def test_six_joint_hdi_on_threads_matches_one_thread_and_python(
         target = load_target("arm6", resolution=lev, joints="all")
         assert target.scene is not None
         s, g = (target.goal, target.start) if reverse else (target.start, target.goal)
-        problem = Problem(
-            target.world.shape, s, g, corner_cutting=False, max_expansions=limit
-        )
+        problem = Problem(target.world.shape, s, g, corner_cutting=False, max_expansions=limit)
         runs = []
         for threads in (2, 1, 0):
             world = target.scene.world(lev)

@@ -81,9 +81,7 @@ if TYPE_CHECKING:
 # Entries of CompiledChecker.ints (after them: the planning joints' qpos addresses, or
 # an array checker's strides; then, for MuJoCo's, each thread's MjData and qpos
 # addresses, thread 0's those of DATA).
-ENABLED, KINEMATICS, COLLISION, MODEL, DATA, NCON, MAX_CELLS, THREADS, MIN_CELLS, QADR = (
-    range(10)
-)
+ENABLED, KINEMATICS, COLLISION, MODEL, DATA, NCON, MAX_CELLS, THREADS, MIN_CELLS, QADR = range(10)
 # What ints[ENABLED] says: no checker, MuJoCo's check, a lookup in an occupancy array.
 OFF, MUJOCO, ARRAY = 0, 1, 2
 
@@ -228,7 +226,7 @@ def check_threads() -> int:
     """The threads (and MjDatas) a new checker checks a large batch on: numba's
     ``NUMBA_NUM_THREADS`` (by default the CPUs this process may run on; hdplan
     refuses a value below 1), 1 where that is 1."""
-    return max(1, int(numba.config.NUMBA_NUM_THREADS))
+    return max(1, int(numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
 
 
 def make_checker(
