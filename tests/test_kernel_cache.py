@@ -13,7 +13,7 @@ from numba.core.registry import CPUDispatcher
 
 from hdplan.kernels import cache as kernel_cache
 
-SRC = Path(kernel_cache.__file__).resolve().parent
+SRC = Path(kernel_cache.__file__).resolve().parents[1]  # src/hdplan
 # Modules the kernels' modules import only for Python-side code (types, the planners'
 # API), never compiled in.
 PYTHON_SIDE = {"hdplan.planners.base", "hdplan.sensing", "hdplan.mujoco.scene", "hdplan.planners"}
@@ -110,3 +110,67 @@ def test_functions_outside_hdplan_keep_numbas_locators(tmp_path: Path) -> None:
         assert cls.from_function(namespace["f"], str(other)) is None
     classes = kernel_cache._numba("CacheImpl")._locator_classes
     assert classes[: len(kernel_cache.LOCATORS)] == list(kernel_cache.LOCATORS)
+
+
+def test_a_cache_folder_is_probed_again_once_it_is_gone(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """numba probes a cache folder (makes it, writes a file) per kernel; hdplan's locators
+    probe each folder once, but again when it has gone."""
+    from numba.core import config
+
+    from hdplan.mujoco import native
+
+    monkeypatch.setattr(config, "CACHE_DIR", str(tmp_path / "numba"))
+    py_func = native.check_cells.py_func
+    first = kernel_cache.UserProvidedKernelLocator.from_function(py_func, native.__file__)
+    assert first is not None
+    folder = Path(first.get_cache_path())
+    assert folder.is_dir()
+    shutil.rmtree(folder)
+    again = kernel_cache.UserProvidedKernelLocator.from_function(py_func, native.__file__)
+    assert again is not None and folder.is_dir()
+
+
+_BLAS_CHECK = """
+import sys
+import numpy as np
+import numba
+from hdplan.kernels import cache
+cache.install()
+assert "scipy.linalg" not in sys.modules
+blas = sys.modules["scipy.linalg.cython_blas"]
+from numba.np import arraymath  # numba's check for a BLAS
+assert arraymath._HAVE_BLAS
+
+@numba.njit(cache=False)
+def dot(a, b):
+    return np.dot(a, b)
+
+rng = np.random.default_rng(5)
+a, b = rng.random((7, 5)), rng.random((5, 3))
+assert np.allclose(dot(a, b), a @ b, rtol=1e-12, atol=0)  # through SciPy's BLAS table
+import scipy.linalg
+import scipy.linalg.cython_blas
+assert scipy.linalg.cython_blas is blas
+from scipy.linalg import cython_blas
+assert cython_blas is blas
+x = scipy.linalg.solve(np.diag([2.0, 4.0]), np.array([1.0, 1.0]))
+assert np.allclose(x, [0.5, 0.25])
+print("ok")
+"""
+
+
+def test_the_blas_table_loads_without_scipy_linalg_and_serves_numba(tmp_path: Path) -> None:
+    """:func:`hdplan.kernels.cache.load_blas_table`: numba's BLAS check and a compiled
+    ``np.dot`` use the module it loaded; ``scipy.linalg``, imported later, has it as
+    its attribute and works."""
+    import subprocess
+    import sys
+
+    done = subprocess.run(
+        [sys.executable, "-c", _BLAS_CHECK], cwd=tmp_path, capture_output=True, text=True,
+        timeout=600, check=False,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "ok"

@@ -43,10 +43,6 @@ from hdplan.render.outputs import (
     result_document,
     write_json,
 )
-from hdplan.sweeps import check_workers, read_rows, sweep
-from hdplan.sweeps import compare as tables
-from hdplan.sweeps.cluster import check_scheduler, classify_on_cluster, dask_client
-from hdplan.sweeps.summary import summarize, summary_paths, write_summary
 from hdplan.targets import (
     DEFAULT_RESOLUTION,
     MapTarget,
@@ -862,6 +858,8 @@ def _render(
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
+    from hdplan.sweeps import compare as tables  # here: the sweeps load only when used
+
     if args.planners is not None and not _names(args.planners):
         raise InvalidOption(
             f"--planners {args.planners!r} names no planner; give some, e.g. "
@@ -946,6 +944,8 @@ def _peer_names(args: argparse.Namespace) -> list[str]:
 
 
 def _run_peers(args: argparse.Namespace, target: Target, names: Sequence[str]) -> list[Any]:
+    from hdplan.sweeps import compare as tables
+
     assert isinstance(target, SceneTarget)
     out = []
     for n in names:
@@ -961,6 +961,7 @@ def _run_peers(args: argparse.Namespace, target: Target, names: Sequence[str]) -
 def _cmd_sample(args: argparse.Namespace) -> int:
     # Local: hdplan.mujoco.scene imports mujoco, which reads MUJOCO_GL once.
     from hdplan.mujoco.scene import Scene
+    from hdplan.sweeps.cluster import classify_on_cluster, dask_client
 
     path = resolve(args.scene)
     if maps.is_map_file(path):
@@ -1024,6 +1025,9 @@ def _cluster_args(p: argparse.ArgumentParser, *, default: str) -> None:
 
 
 def _check_cluster_args(args: argparse.Namespace) -> None:
+    from hdplan.sweeps import check_workers
+    from hdplan.sweeps.cluster import check_scheduler
+
     if args.scheduler is not None:
         check_scheduler(args.scheduler)
     if args.workers is not None and args.workers < 0:
@@ -1147,6 +1151,9 @@ def _sweep_parser(sub: Any) -> argparse.ArgumentParser:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
+    from hdplan.sweeps import read_rows, sweep
+    from hdplan.sweeps.summary import summarize, summary_paths, write_summary
+
     if args.summary is not None:
         if args.targets or args.out:
             raise InvalidOption("--summary RESULTS only summarises; give no targets or --out")
@@ -1340,8 +1347,6 @@ def _sim_values(args: argparse.Namespace) -> tuple[float, float, float]:
 
 def _check_sim_args(args: argparse.Namespace) -> None:
     """The simulation's options, before any work."""
-    from hdplan.motion.trajectory import check_limit_options
-
     simulating = getattr(args, "simulate", True)
     given = [f"--{k.replace('_', '-')}" for k in ("vmax", "amax", "tracking_tol")
              if getattr(args, k, None) is not None]  # fmt: skip
@@ -1349,6 +1354,8 @@ def _check_sim_args(args: argparse.Namespace) -> None:
         raise InvalidOption(f"{', '.join(given)} shape the simulation: add --simulate")
     if not simulating:
         return
+    from hdplan.motion.trajectory import check_limit_options  # only when simulating
+
     vmax, amax, tol = _sim_values(args)
     check_limit_options(vmax, amax)
     if not (math.isfinite(tol) and tol > 0):

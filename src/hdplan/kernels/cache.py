@@ -8,11 +8,17 @@ an edit of one of those would leave the others' cached machine code stale: after
 ``git pull`` that changed only ``mujoco/native.py``, the searches would still run
 the old checks, silently. Here every hdplan kernel's cache entry is stamped with one
 hash of all the sources that are compiled into kernels (:data:`KERNEL_SOURCES`), so
-a change to any of them recompiles them all (20-40 s each, once) and nothing stale
-is ever loaded.
+a change to any of them recompiles them all (10-15 s of CPU a planner, once) and
+nothing stale is ever loaded.
 
 Every module that defines cached kernels calls :func:`install` before them (it is
 idempotent). Functions outside hdplan keep numba's own locators.
+
+Start-up (issue 28; docs/design.md section 12, "The compiled twins"): importing the
+kernels' modules loads none of them (numba loads a kernel on its first call, so a run
+loads only those it uses); a cache folder is probed for writing once per process, not
+once per kernel; and SciPy's BLAS table, which numba looks for when it loads its first
+kernel, is loaded without the rest of ``scipy.linalg`` (:func:`load_blas_table`).
 """
 
 from __future__ import annotations
@@ -20,6 +26,10 @@ from __future__ import annotations
 import contextlib
 import functools
 import hashlib
+import importlib.machinery
+import importlib.util
+import os
+import sys
 import threading
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -60,6 +70,7 @@ def source_stamp() -> str:
     return h.hexdigest()
 
 
+@functools.cache
 def _in_package(py_file: str) -> bool:
     try:
         return Path(py_file).resolve().is_relative_to(PACKAGE)
@@ -67,11 +78,24 @@ def _in_package(py_file: str) -> bool:
         return False
 
 
+# Cache folders found writable in this process. numba probes a folder for each kernel it
+# decorates (a temporary file made and removed: ~60 probes at ``import hdplan``); one
+# probe a folder is enough, as long as the folder is still there.
+_WRITABLE: set[str] = set()
+
+
 class _Stamped:
     """A numba cache locator for hdplan's files, stamped with :func:`source_stamp`."""
 
     def get_source_stamp(self) -> str:
         return source_stamp()
+
+    def ensure_cache_path(self) -> None:
+        path = self.get_cache_path()  # type: ignore[attr-defined]
+        if path in _WRITABLE and os.path.isdir(path):
+            return
+        super().ensure_cache_path()  # type: ignore[misc]
+        _WRITABLE.add(path)
 
     @classmethod
     def from_function(cls, py_func: Any, py_file: str) -> Any:
@@ -101,19 +125,95 @@ LOCATORS = (UserProvidedKernelLocator, InTreeKernelLocator, UserWideKernelLocato
 
 
 def install() -> None:
-    """Put hdplan's locators first in numba's list, in numba's own order of preference."""
+    """Put hdplan's locators first in numba's list, in numba's own order of preference
+    (and load SciPy's BLAS table the short way, :func:`load_blas_table`)."""
     classes = _numba("CacheImpl")._locator_classes
     for cls in reversed(LOCATORS):
         if cls not in classes:
             classes.insert(0, cls)
+    load_blas_table()
+
+
+# -- SciPy's BLAS table, without scipy.linalg --------------------------------------------
+
+BLAS_MODULE = "scipy.linalg.cython_blas"
+
+
+def load_blas_table() -> None:
+    """Load ``scipy.linalg.cython_blas`` without running ``scipy.linalg``'s package.
+
+    The first kernel a process loads from numba's disk cache makes numba import all of
+    its implementations; one of them (``numba.np.arraymath``) checks that a BLAS is
+    there by importing ``scipy.linalg.cython_blas``, which first runs ``scipy.linalg``'s
+    ``__init__`` (0.15-0.4 s of a warm ``hdplan plan``: SciPy's array API layer, its
+    decompositions), none of which hdplan's kernels use. Here the extension module is
+    loaded from the file that ``import`` would load, under its own name, before numba
+    asks: numba then finds it in ``sys.modules`` and takes from it exactly what it took
+    before (its function table, when a kernel calls ``np.dot``). Should
+    ``scipy.linalg`` be imported later, it gets the module as its attribute, as after
+    an ordinary import (:class:`_AttachBlas`). Nothing is done where ``scipy.linalg``
+    is imported already or the module is not a plain extension file (numba then
+    imports it its own way).
+    """
+    if "scipy.linalg" in sys.modules or BLAS_MODULE in sys.modules:
+        return
+    try:
+        package = importlib.util.find_spec("scipy.linalg")
+        where = None if package is None else package.submodule_search_locations
+        spec = (
+            None
+            if where is None
+            else importlib.machinery.PathFinder.find_spec(BLAS_MODULE, list(where))
+        )
+        if spec is None or not isinstance(spec.loader, importlib.machinery.ExtensionFileLoader):
+            return
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[BLAS_MODULE] = module
+        spec.loader.exec_module(module)
+    except Exception:  # an unusual SciPy (or none): numba's own import decides
+        sys.modules.pop(BLAS_MODULE, None)
+        return
+    sys.meta_path.insert(0, _AttachBlas(module))
+
+
+class _AttachBlas:
+    """An import hook that sets ``scipy.linalg.cython_blas`` on ``scipy.linalg`` when
+    that package is imported after :func:`load_blas_table` (Python sets a submodule's
+    attribute only when it imports the submodule itself). It finds nothing itself:
+    the package's own spec is returned, its loader of the same class."""
+
+    def __init__(self, blas: Any) -> None:
+        self.blas = blas
+        self.done = False
+
+    def find_spec(self, name: str, path: Any, target: Any = None) -> Any:
+        if name != "scipy.linalg" or self.done:
+            return None
+        self.done = True
+        spec = importlib.machinery.PathFinder.find_spec(name, path)
+        plain = importlib.machinery.SourceFileLoader | importlib.machinery.SourcelessFileLoader
+        if spec is None or not isinstance(spec.loader, plain):
+            return spec
+        loader = spec.loader
+        blas = self.blas
+
+        class Loader(type(loader)):  # type: ignore[misc]
+            def exec_module(self, module: Any) -> None:
+                super().exec_module(module)
+                if not hasattr(module, "cython_blas"):
+                    module.cython_blas = blas
+
+        spec.loader = Loader(loader.name, loader.path)
+        return spec
 
 
 # -- startup: compiling the kernels or loading them, apart from planning ---------------
 
-#: What compiling one planner's kernels takes on a first run, measured on a loaded
-#: 2-core machine with an empty numba cache (python scripts/run_scene.py on a fresh
-#: clone: HD-I 26.9 s, BF and A* 17.9 s, D* Lite 16.5 s).
-FIRST_COMPILE_S = "20-30"
+#: What compiling one planner's kernels takes on a first run: CPU seconds numba spent
+#: compiling, with an empty numba cache (``hdplan plan --planner P``, each in a fresh
+#: cache, on the shared 2-core machine: HD-I 10.3 s, A* 10.9 s). On a loaded machine
+#: the wall time stretches with the load (python scripts/bench_startup.py --cold).
+FIRST_COMPILE_S = "10-15"
 
 
 class StartupClock:

@@ -630,12 +630,16 @@ class Certifier:
                     break
         return hit
 
-    def _batch(self) -> list[mujoco.batch.Batch]:
-        if self._batches is None:
+    def _batch(self, n: int) -> list[mujoco.batch.Batch]:
+        # Sized for n rows (the next power of two, at most batch_size) and grown when a
+        # larger chunk comes: a few boxes (check_between's segments) do not pay for
+        # making and resetting a full batch of MjData.
+        size = min(self.batch_size, 1 << max(0, n - 1).bit_length())
+        if self._batches is None or self._batches[0].nsim < size:
             key = self.scene.hold_key
             self._batches = []
             for m in self.models:
-                b = mujoco.batch.Batch(m, self.batch_size, nthread=usable_cpus())
+                b = mujoco.batch.Batch(m, size, nthread=usable_cpus())
                 b.reset(keyframe=key, stage=mujoco.mjtStage.mjSTAGE_NONE)
                 # Outputs are copied out only once bound: bind before the first call.
                 b.bind("ncon")
@@ -645,8 +649,8 @@ class Certifier:
         return self._batches
 
     def _classify_chunk(self, q: RealArray, hw: RealArray) -> tuple[BoolArray, BoolArray]:
-        batches = self._batch()
         k = len(q)
+        batches = self._batch(k)
         b0 = batches[0]
         qpos = b0.bind("qpos")
         qpos[:k] = self._qpos(q)

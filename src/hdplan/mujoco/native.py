@@ -245,7 +245,9 @@ def _agrees(
     """Whether the checker's answers, and the ncon word it reads after each, match the
     scene's own check (:meth:`hdplan.Scene.in_collision_unchecked`) and ``data.ncon``."""
     n, m = cells.shape
-    out = np.zeros(n, dtype=np.int64)
+    # bool answers, as HD-I's kernel passes them: the default plan then compiles (on a
+    # first run) and loads one specialisation of check_cells, not two.
+    out = np.zeros(n, dtype=np.bool_)
     address = int(checker.ints[DATA] + checker.ints[NCON])
     for i in range(n):
         check_cells(
@@ -254,7 +256,7 @@ def _agrees(
         if ctypes.c_int32.from_address(address).value != data.ncon:
             return False
     want = scene.in_collision_unchecked(cell_centres(checker.floats[:m], checker.floats[m:], cells))
-    return bool(np.array_equal(out != 0, want))
+    return bool(np.array_equal(out, want))
 
 
 # -- compiled parts -------------------------------------------------------------------
