@@ -296,7 +296,9 @@ def _agrees(
     scene's own check (:meth:`hdplan.Scene.in_collision_unchecked`) and ``data.ncon``;
     with several threads, also its answers on all of them at once."""
     n, m = cells.shape
-    out = np.zeros(n, dtype=np.int64)
+    # bool answers, as HD-I's kernel passes them: the default plan then compiles (on a
+    # first run) and loads one specialisation of check_cells, not two.
+    out = np.zeros(n, dtype=np.bool_)
     address = int(checker.ints[DATA] + checker.ints[NCON])
     for i in range(n):
         check_cells(
@@ -305,13 +307,13 @@ def _agrees(
         if ctypes.c_int32.from_address(address).value != data.ncon:
             return False
     want = scene.in_collision_unchecked(cell_centres(checker.floats[:m], checker.floats[m:], cells))
-    if not np.array_equal(out != 0, want):
+    if not np.array_equal(out, want):
         return False
     threads = int(checker.ints[THREADS])
     if threads > 1:
-        both = np.zeros(n, dtype=np.int64)
+        both = np.zeros(n, dtype=np.bool_)
         check_on_threads(checker.ints, checker.floats, cells, n, both, threads)
-        return bool(np.array_equal(both != 0, want))
+        return bool(np.array_equal(both, want))
     return True
 
 
