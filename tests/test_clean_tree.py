@@ -78,7 +78,7 @@ def test_a_chosen_log_file_is_kept(tmp_path: Path) -> None:
     code = (
         "import mujoco\n"
         "c = mujoco.MjLogConfig.get(); c.logfile = 'mine.txt'; c.set()\n"
-        "from hdplan.mujoco.world import route_mujoco_log\n"
+        "from hdplan.mujoco.mjcf import route_mujoco_log\n"
         "assert route_mujoco_log() is None\n"
         "assert mujoco.MjLogConfig.get().logfile == 'mine.txt'\n"
     )

@@ -16,7 +16,12 @@ from hdplan.kernels import cache as kernel_cache
 SRC = Path(kernel_cache.__file__).resolve().parent
 # Modules the kernels' modules import only for Python-side code (types, the planners'
 # API), never compiled in.
-PYTHON_SIDE = {"hdplan.planners.base", "hdplan.sensing", "hdplan.mujoco.scene", "hdplan.planners"}
+PYTHON_SIDE = {
+    "hdplan.planners.base",
+    "hdplan.sensing",
+    "hdplan.mujoco.collision",
+    "hdplan.planners",
+}
 
 
 def _module_name(path: Path) -> str:

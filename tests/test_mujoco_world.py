@@ -87,9 +87,9 @@ def test_batch_equals_plain_loop(path: Path) -> None:
 
 
 def test_batch_handles_more_than_one_chunk(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    import hdplan.mujoco.scene
+    import hdplan.mujoco.collision
 
-    monkeypatch.setattr(hdplan.mujoco.scene, "BATCH_SIZE", 64)
+    monkeypatch.setattr(hdplan.mujoco.collision, "BATCH_SIZE", 64)
     scene = tiny(tmp_path)
     rng = np.random.default_rng(1)
     q = scene.ranges[:, 0] + rng.random((300, 2)) * (scene.ranges[:, 1] - scene.ranges[:, 0])

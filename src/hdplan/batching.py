@@ -1,4 +1,5 @@
-"""How collision checks are batched: chunk sizes and threads for ``mujoco.batch``.
+"""How collision checks are batched: chunk sizes and threads for ``mujoco.batch``,
+and how much of the machine's memory an eager grid may take.
 
 :class:`hdplan.Scene`, :class:`hdplan.mujoco.certify.Certifier` and
 :class:`hdplan.MujocoWorld` share these numbers; they live here so that none of
@@ -30,3 +31,15 @@ def usable_cpus() -> int:
         return len(os.sched_getaffinity(0))
     except (AttributeError, OSError):
         return 0
+
+
+# An eager grid may take at most this share of physical memory.
+MEMORY_SHARE = 0.25
+
+
+def physical_memory() -> int | None:
+    """Physical memory [bytes], or None where the OS does not say."""
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))
+    except (AttributeError, ValueError, OSError):
+        return None

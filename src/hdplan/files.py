@@ -39,6 +39,7 @@ __all__ = [
     "atomic_output",
     "check_output_file",
     "check_regular_input",
+    "default_cache_dir",
     "file_kind",
     "read_regular",
     "remove_stale_temporaries",
@@ -349,6 +350,12 @@ def regular_file_or_none(path: str | os.PathLike[str]) -> str | None:
     except OSError:
         return None
     return None if stat.S_ISREG(st.st_mode) else file_kind(st.st_mode)
+
+
+def default_cache_dir() -> Path:
+    """``$HDPLAN_CACHE`` if set, else ``~/.cache/hdplan``."""
+    env = os.environ.get("HDPLAN_CACHE")
+    return Path(env).expanduser() if env else Path.home() / ".cache" / "hdplan"
 
 
 def _mib(n: int) -> str:

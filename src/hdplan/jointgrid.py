@@ -9,7 +9,9 @@ upper limit belongs to the last cell.
 
 An axis may be circular (a continuous joint, range one turn): its values are
 taken modulo 2 pi into [θmin, θmin + 2 pi) before they are cut into cells
-(:func:`wrap_periodic`).
+(:func:`wrap_periodic`), and a step along it goes the short way round
+(:func:`circular_steps`). Straight joint-space motions are sampled densely by
+:func:`dense_samples` (the one-cell check, the shortcut, the peers' re-check).
 
 The grid knows nothing of MuJoCo or of scenes: a :class:`hdplan.Scene` hands one
 out (``scene.grid(l)``) to the world, the targets and the renderer.
@@ -80,6 +82,46 @@ def wrap_periodic(q_rad: RealArray, lows: RealArray, periodic: Sequence[bool]) -
         lo = lows[per]
         q[..., per] = lo + np.mod(q[..., per] - lo, 2 * math.pi)
     return q
+
+
+def circular_steps(dq_rad: npt.ArrayLike, periodic: Sequence[bool]) -> RealArray:
+    """Joint-space steps with each circular axis's step taken the short way, in [-pi, pi).
+
+    Args:
+      dq_rad: (k, m) float, differences between consecutive waypoints [rad].
+      periodic: (m,) bool, True for each circular axis; () for none.
+    """
+    dq = np.array(dq_rad, dtype=np.float64)
+    per = np.asarray(periodic, dtype=bool)
+    if per.any():
+        dq[:, per] = np.mod(dq[:, per] + math.pi, 2 * math.pi) - math.pi
+    return dq
+
+
+def dense_samples(
+    path_rad: npt.ArrayLike, step_rad: npt.ArrayLike, periodic: Sequence[bool] = ()
+) -> RealArray:
+    """Samples of a joint-space path no farther apart than ``step_rad`` on any axis.
+
+    Args:
+      path_rad: (k, m) float, waypoints joined by straight motions [rad], k >= 1.
+      step_rad: (m,) float > 0, the largest step on each axis [rad].
+      periodic: (m,) bool, True for each circular axis, whose motions go the short
+        way round (samples past the seam are not wrapped back); () for none.
+
+    Returns:
+      (n, m) float: every waypoint, and evenly spaced points on each motion.
+    """
+    q = np.asarray(path_rad, dtype=np.float64)
+    step = np.asarray(step_rad, dtype=np.float64)
+    steps = circular_steps(np.diff(q, axis=0), periodic)
+    parts = []
+    for a, d in zip(q[:-1], steps, strict=True):
+        k = max(1, math.ceil(float(np.max(np.abs(d) / step))))
+        t = np.arange(k, dtype=np.float64)[:, None] / k
+        parts.append(a + t * d)
+    parts.append(q[-1:])
+    return np.concatenate(parts, axis=0)
 
 
 @dataclasses.dataclass(frozen=True)

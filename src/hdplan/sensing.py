@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from hdplan import cellstore
+from hdplan.batching import MEMORY_SHARE, physical_memory
 from hdplan.cellstore import FREE, OBS, OUTSIDE, UNKNOWN, CellStore, flat_ids_fit
 from hdplan.errors import InvalidOption, InvalidProblem, TimeLimitReached
 from hdplan.grid import Cell, Periods, box_cells, in_grid, make_periods, wrap
@@ -328,8 +329,6 @@ _CHUNK = 1 << 16  # cells classified per call when a world has no occupancy()
 
 
 def _classify_cells(world: World, shape: tuple[int, ...], deadline: float | None) -> np.ndarray:
-    from hdplan.mujoco.world import MEMORY_SHARE, physical_memory
-
     n = math.prod(shape)
     phys = physical_memory()
     if phys is not None and n > MEMORY_SHARE * phys:

@@ -1465,7 +1465,7 @@ def _with_sim_columns(args: argparse.Namespace, target: Target, extra: Any) -> A
 def _cmd_scenes(args: argparse.Namespace) -> int:
     import mujoco
 
-    from hdplan.mujoco.world import route_mujoco_log
+    from hdplan.mujoco.mjcf import route_mujoco_log
 
     route_mujoco_log()  # MuJoCo's warnings into the cache folder, not this one
 

@@ -49,8 +49,7 @@ import numpy.typing as npt
 
 from hdplan.errors import InvalidOption
 from hdplan.grid import Cell
-from hdplan.jointgrid import JointGrid, wrap_periodic
-from hdplan.planners.peers import dense_samples
+from hdplan.jointgrid import JointGrid, dense_samples, wrap_periodic
 
 if TYPE_CHECKING:
     from hdplan.targets import SceneTarget

@@ -43,8 +43,8 @@ import mujoco
 import numpy as np
 import numpy.typing as npt
 
+from hdplan.jointgrid import circular_steps
 from hdplan.mujoco.certify import CellBound
-from hdplan.planners.peers import circular_steps
 
 if TYPE_CHECKING:
     from hdplan.mujoco.scene import Scene

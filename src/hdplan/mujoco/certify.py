@@ -135,7 +135,7 @@ from hdplan.errors import InvalidOption, SceneError
 from hdplan.mujoco.cellmode import check_certify_depth  # the options, without MuJoCo
 
 if TYPE_CHECKING:
-    from hdplan.mujoco.scene import Scene
+    from hdplan.mujoco.collision import CollisionModel
 
 RealArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
@@ -412,7 +412,7 @@ class Certifier:
     """
 
     def __init__(
-        self, scene: Scene, *, batch_size: int, batch_threshold: int, core: str = "hull"
+        self, scene: CollisionModel, *, batch_size: int, batch_threshold: int, core: str = "hull"
     ) -> None:
         self.scene = scene
         base = scene.collision_model

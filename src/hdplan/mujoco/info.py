@@ -17,7 +17,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from hdplan.mujoco.scene import Scene, format_joint_range, hinge_ids, wrap_deg
+from hdplan.mujoco.joints import format_joint_range, hinge_ids, wrap_deg
+from hdplan.mujoco.scene import Scene
 from hdplan.render.renderer import arm_geom_groups
 
 

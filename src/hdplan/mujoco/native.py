@@ -53,7 +53,7 @@ kernel_cache.install()  # numba's cache keyed on every kernel source (hdplan.ker
 if TYPE_CHECKING:
     import mujoco
 
-    from hdplan.mujoco.scene import Scene
+    from hdplan.mujoco.collision import CollisionModel
 
 # Entries of CompiledChecker.ints (after them: the planning joints' qpos addresses, or
 # an array checker's strides).
@@ -196,7 +196,7 @@ def ncon_offset() -> int | None:
     return 4 * index if again == 0x2A5B3C4D else None
 
 
-def make_checker(scene: Scene, grid: JointGrid) -> CompiledChecker | None:
+def make_checker(scene: CollisionModel, grid: JointGrid) -> CompiledChecker | None:
     """A checker for cells of ``grid`` (the scene's) on its own MjData at the scene's
     hold pose, validated against the scene's check on the scene's first checker (None
     when anything does not hold)."""
@@ -236,11 +236,14 @@ def make_checker(scene: Scene, grid: JointGrid) -> CompiledChecker | None:
 
 
 # Per scene: whether its checkers passed validation, per ncon offset (one per process).
-_VALIDATED: weakref.WeakKeyDictionary[Scene, dict[int, bool]] = weakref.WeakKeyDictionary()
+_VALIDATED: weakref.WeakKeyDictionary[CollisionModel, dict[int, bool]] = weakref.WeakKeyDictionary()
 
 
 def _agrees(
-    checker: CompiledChecker, scene: Scene, data: mujoco.MjData, cells: npt.NDArray[np.int64]
+    checker: CompiledChecker,
+    scene: CollisionModel,
+    data: mujoco.MjData,
+    cells: npt.NDArray[np.int64],
 ) -> bool:
     """Whether the checker's answers, and the ncon word it reads after each, match the
     scene's own check (:meth:`hdplan.Scene.in_collision_unchecked`) and ``data.ncon``."""

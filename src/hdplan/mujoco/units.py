@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -17,12 +17,23 @@ import numpy.typing as npt
 from hdplan.errors import InvalidProblem, UnknownName
 from hdplan.numtext import parse_float
 
-if TYPE_CHECKING:
-    from hdplan.mujoco.scene import Scene
+
+class NamedJoints(Protocol):
+    """What reading a configuration asks of a scene: a :class:`hdplan.Scene`, whose
+    :meth:`~hdplan.Scene.parse_config` comes here (so this module stands below it)."""
+
+    @property
+    def ndim(self) -> int: ...
+    @property
+    def joint_names(self) -> tuple[str, ...]: ...
+    @property
+    def keyframe_names(self) -> tuple[str, ...]: ...
+    def keyframe(self, name: str) -> npt.NDArray[np.float64]: ...
+    def check_range(self, q_rad: npt.ArrayLike, *, what: str = ...) -> None: ...
 
 
 def parse_config(
-    scene: Scene, spec: str | Sequence[float], *, what: str = "start"
+    scene: NamedJoints, spec: str | Sequence[float], *, what: str = "start"
 ) -> npt.NDArray[np.float64]:
     """A configuration from a keyframe name or joint values in degrees.
 

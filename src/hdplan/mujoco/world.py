@@ -21,76 +21,31 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import mujoco
 import numpy as np
 import numpy.typing as npt
 
-from hdplan.batching import BATCH_SIZE
+from hdplan.batching import BATCH_SIZE, MEMORY_SHARE, physical_memory
 from hdplan.errors import InvalidOption, TimeLimitReached
-from hdplan.files import atomic_output, regular_file_or_none
+from hdplan.files import atomic_output, default_cache_dir, regular_file_or_none
 from hdplan.grid import Cell
 from hdplan.jointgrid import JointGrid, cell_centres
 from hdplan.mujoco.cellmode import RULE, check_cells, check_certify_depth
 from hdplan.mujoco.native import CompiledChecker, make_checker
 
 if TYPE_CHECKING:
-    from hdplan.mujoco.scene import Scene
+    from hdplan.mujoco.certify import Certifier
+    from hdplan.mujoco.collision import CollisionModel
 
 logger = logging.getLogger(__name__)
 
 # Bump when the cache file's layout or the meaning of its contents changes.
 CACHE_FORMAT = 1
 
-# An eager grid may take at most this share of physical memory.
-MEMORY_SHARE = 0.25
-
 # Seconds between progress lines when stderr is not a terminal (progress_lines).
 PROGRESS_EVERY = 10.0
-
-
-def default_cache_dir() -> Path:
-    """``$HDPLAN_CACHE`` if set, else ``~/.cache/hdplan``."""
-    env = os.environ.get("HDPLAN_CACHE")
-    return Path(env).expanduser() if env else Path.home() / ".cache" / "hdplan"
-
-
-#: MuJoCo's own default log file: MUJOCO_LOG.TXT in the current folder.
-MUJOCO_DEFAULT_LOG = "MUJOCO_LOG.TXT"
-
-
-def route_mujoco_log() -> Path | None:
-    """Point MuJoCo's log file (``mjLogConfig.logfile``, by default MUJOCO_LOG.TXT in
-    the current folder) into the cache folder: ``<cache>/MUJOCO_LOG.TXT``.
-
-    Only while it is MuJoCo's default, so that a program that chose its own log file
-    keeps it. Returns the log file now used, or None where it stays MuJoCo's choice
-    (the cache folder cannot be made, or another file was chosen).
-    """
-    config = mujoco.MjLogConfig.get()
-    if config.logfile != MUJOCO_DEFAULT_LOG:
-        return None if config.logfile != str(_routed_log()) else _routed_log()
-    path = _routed_log()
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-    except OSError:
-        return None
-    config.logfile = str(path)
-    config.set()
-    return path
-
-
-def _routed_log() -> Path:
-    return (default_cache_dir() / MUJOCO_DEFAULT_LOG).resolve()
-
-
-def physical_memory() -> int | None:
-    """Physical memory [bytes], or None where the OS does not say."""
-    try:
-        return int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))
-    except (AttributeError, ValueError, OSError):
-        return None
 
 
 def _format_bytes(n: float) -> str:
@@ -101,13 +56,36 @@ def _format_bytes(n: float) -> str:
     raise AssertionError  # unreachable
 
 
+class WorldScene(Protocol):
+    """What a :class:`MujocoWorld` asks of its scene: a :class:`hdplan.Scene`, which
+    makes its worlds (:meth:`hdplan.Scene.world`), so this module stands below it
+    and names only what it uses."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def path(self) -> Path | None: ...
+    @property
+    def hold(self) -> str | None: ...
+    @property
+    def joint_names(self) -> tuple[str, ...]: ...
+    @property
+    def margin(self) -> float: ...
+    @property
+    def collision(self) -> CollisionModel: ...
+    def grid(self, resolution: int) -> JointGrid: ...
+    def cell(self, q_rad: npt.ArrayLike, resolution: int, *, what: str = ...) -> Cell: ...
+    def certifier(self) -> Certifier: ...
+
+
 class MujocoWorld:
     """The digital map of a :class:`hdplan.Scene` on one grid.
 
     Build it with :meth:`hdplan.Scene.world`, or ``MujocoWorld(scene, scene.grid(l))``.
 
     Args:
-      scene: The scene (its collision checks; this module never imports it).
+      scene: The scene (:class:`WorldScene`): its grids, its cells' range check, its
+        collision model and certifier.
       grid: The grid over the scene's planning joints, ``scene.grid(l)``.
       lazy: Check cells when asked (True), or classify the whole grid now (False).
       cache_dir: Directory of cached eager grids; default :func:`default_cache_dir`.
@@ -146,7 +124,7 @@ class MujocoWorld:
 
     def __init__(
         self,
-        scene: Scene,
+        scene: WorldScene,
         grid: JointGrid,
         *,
         lazy: bool = True,
@@ -233,7 +211,7 @@ class MujocoWorld:
         self.classified += n
         q = cell_centres(self._lows, self._size, cells)
         if self.cells == "centre":
-            return self.scene.in_collision_unchecked(q)
+            return self.scene.collision.in_collision_unchecked(q)
         return self._classify(q)
 
     def compiled_checker(self) -> CompiledChecker | None:
@@ -245,7 +223,7 @@ class MujocoWorld:
         if self._grid is not None or self.cells != "centre":
             return None
         if self._checker is False:
-            self._checker = make_checker(self.scene, self.grid)
+            self._checker = make_checker(self.scene.collision, self.grid)
         assert not isinstance(self._checker, bool)
         return self._checker
 
@@ -263,7 +241,7 @@ class MujocoWorld:
 
     def _classify(self, q: npt.NDArray[np.float64]) -> npt.NDArray[np.bool_]:
         if self.cells == "centre":
-            return self.scene.in_collision_many(q)
+            return self.scene.collision.in_collision_unchecked(q)
         half = self.grid.cell_size / 2
         certifier = self.scene.certifier()
         before = certifier.extra_checks
@@ -326,7 +304,7 @@ class MujocoWorld:
 
     def cache_key(self) -> str:
         """sha256 (hex) of everything that decides the eager grid."""
-        s = self.scene
+        s = self.scene.collision
         h = hashlib.sha256()
         for part in (
             f"hdplan-occupancy-v{CACHE_FORMAT}",
@@ -340,7 +318,7 @@ class MujocoWorld:
             h.update(part.encode() + b"\0")
         h.update(np.ascontiguousarray(self.grid.ranges, dtype="<f8").tobytes())
         h.update(np.ascontiguousarray(s.hold_qpos, dtype="<f8").tobytes())
-        h.update(s.collision_model_bytes())
+        h.update(s.model_bytes())
         return h.hexdigest()
 
     def check_memory(self, *, what: str = "an eager grid") -> None:

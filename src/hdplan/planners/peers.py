@@ -54,6 +54,7 @@ import numpy.typing as npt
 
 from hdplan.errors import HdplanError, InvalidOption, UnknownName
 from hdplan.grid import metric_lengths
+from hdplan.jointgrid import circular_steps, dense_samples
 from hdplan.planners.base import Options, option
 from hdplan.result import HasStatus, PlanResult, Status
 
@@ -333,46 +334,6 @@ def path_lengths(scene: Scene, path_rad: npt.ArrayLike, resolution: int) -> tupl
     rad = math.fsum(np.linalg.norm(dq, axis=1))
     cells = math.fsum(metric_lengths(dq / scene.grid(resolution).cell_size))
     return rad, cells
-
-
-def circular_steps(dq_rad: npt.ArrayLike, periodic: Sequence[bool]) -> RealArray:
-    """Joint-space steps with each circular axis's step taken the short way, in [-pi, pi).
-
-    Args:
-      dq_rad: (k, m) float, differences between consecutive waypoints [rad].
-      periodic: (m,) bool, True for each circular axis; () for none.
-    """
-    dq = np.array(dq_rad, dtype=np.float64)
-    per = np.asarray(periodic, dtype=bool)
-    if per.any():
-        dq[:, per] = np.mod(dq[:, per] + math.pi, 2 * math.pi) - math.pi
-    return dq
-
-
-def dense_samples(
-    path_rad: npt.ArrayLike, step_rad: npt.ArrayLike, periodic: Sequence[bool] = ()
-) -> RealArray:
-    """Samples of a joint-space path no farther apart than ``step_rad`` on any axis.
-
-    Args:
-      path_rad: (k, m) float, waypoints joined by straight motions [rad], k >= 1.
-      step_rad: (m,) float > 0, the largest step on each axis [rad].
-      periodic: (m,) bool, True for each circular axis, whose motions go the short
-        way round (samples past the seam are not wrapped back); () for none.
-
-    Returns:
-      (n, m) float: every waypoint, and evenly spaced points on each motion.
-    """
-    q = np.asarray(path_rad, dtype=np.float64)
-    step = np.asarray(step_rad, dtype=np.float64)
-    steps = circular_steps(np.diff(q, axis=0), periodic)
-    parts = []
-    for a, d in zip(q[:-1], steps, strict=True):
-        k = max(1, math.ceil(float(np.max(np.abs(d) / step))))
-        t = np.arange(k, dtype=np.float64)[:, None] / k
-        parts.append(a + t * d)
-    parts.append(q[-1:])
-    return np.concatenate(parts, axis=0)
 
 
 def dense_check(

@@ -29,6 +29,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from hdplan.files import default_cache_dir
 from hdplan.reproduce._common import Log, _quiet, _repo_relative, prose
 from hdplan.reproduce.paper_map import (
     PAPER_MAP_GOAL,
@@ -54,13 +55,6 @@ from hdplan.targets import benchmarks_dir, shipped_scenes
 
 if TYPE_CHECKING:
     from distributed import Client
-
-
-def _default_cache_dir() -> Path:
-    # Local: hdplan.mujoco.world imports mujoco, which reads MUJOCO_GL once.
-    from hdplan.mujoco.world import default_cache_dir
-
-    return default_cache_dir()
 
 
 @dataclasses.dataclass(frozen=True)
@@ -203,7 +197,7 @@ def run_statistics(
     done: dict[str, Any] = {}
     with dask_client(scheduler=scheduler, workers=workers) as client:
         for k in tables:
-            maps_dir = _default_cache_dir() / "paper-maps"
+            maps_dir = default_cache_dir() / "paper-maps"
             if k == 1:
                 tasks = table1_tasks(scale, maps_dir, client)
             elif k == 2:
