@@ -18,7 +18,8 @@ from pathlib import Path
 from hdplan.files import write_text
 from hdplan.reproduce.maze import load_maze
 from hdplan.reproduce.pipeline import table1_maze, table1_paper, table2_scene
-from hdplan.reproduce.table_runs import DSTAR, table_markdown
+from hdplan.reproduce.table_outputs import table_markdown
+from hdplan.reproduce.table_runs import DSTAR
 from hdplan.sweeps.compare import Entry
 from hdplan.sweeps.relations import PAPER_ALPHA
 from hdplan.targets import load_target

@@ -36,7 +36,7 @@ from hdplan import reproduce
 from hdplan.files import write_text
 from hdplan.reproduce import statistics
 from hdplan.reproduce.sweep import sweep_markdown
-from hdplan.reproduce.table_runs import table_text
+from hdplan.reproduce.table_outputs import table_text
 
 
 def main() -> None:

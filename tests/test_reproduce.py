@@ -29,15 +29,8 @@ from hdplan.reproduce.paper_map import (
 )
 from hdplan.reproduce.results import write_results
 from hdplan.reproduce.sweep import alpha_sweep, plot_alpha_sweep, sweep_markdown
-from hdplan.reproduce.table_runs import (
-    TableRun,
-    map_pictures,
-    run_table,
-    table1_entries,
-    table_markdown,
-    table_text,
-    write_table,
-)
+from hdplan.reproduce.table_outputs import map_pictures, table_markdown, table_text, write_table
+from hdplan.reproduce.table_runs import TableRun, run_table, table1_entries
 from hdplan.sweeps.relations import (
     MUCH,
     PAPER_TABLE1,

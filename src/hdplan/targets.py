@@ -519,7 +519,7 @@ def _hold_warnings(scene: Scene, specs: dict[str, str]) -> list[str]:
 
 def _drawn_warnings(scene: Scene) -> list[str]:
     """A warning when the pictures must draw the arm's collision geoms (no visual ones)."""
-    from hdplan.render.renderer import arm_geom_groups
+    from hdplan.mujoco.visual import arm_geom_groups
 
     groups, count, fallback = arm_geom_groups(scene.model)
     if not fallback:

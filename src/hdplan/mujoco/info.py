@@ -19,7 +19,7 @@ import numpy as np
 
 from hdplan.mujoco.joints import format_joint_range, hinge_ids, wrap_deg
 from hdplan.mujoco.scene import Scene
-from hdplan.render.renderer import arm_geom_groups
+from hdplan.mujoco.visual import arm_geom_groups
 
 
 def describe_scene(

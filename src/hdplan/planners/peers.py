@@ -40,32 +40,68 @@ machine's speed.
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
-import importlib
 import math
 import time
-from collections.abc import Callable, Iterator, Sequence
-from types import MappingProxyType, ModuleType
+from collections.abc import Callable, Sequence
+from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
 
-from hdplan.errors import HdplanError, InvalidOption, UnknownName
+from hdplan.errors import InvalidOption, UnknownName
 from hdplan.grid import metric_lengths
 from hdplan.jointgrid import circular_steps, dense_samples
 from hdplan.planners.base import Options, option
+from hdplan.planners.ompl_bridge import (
+    EXTRA,
+    INSTALL_HINT,
+    CountingChecker,
+    MissingExtra,
+    StateLayout,
+    have_ompl,
+    make_simple_setup,
+    ompl_modules,
+    planner_status,
+    quiet,
+    require_ompl,
+)
 from hdplan.result import HasStatus, PlanResult, Status
 
 if TYPE_CHECKING:
     from hdplan.mujoco.scene import Scene
 
+__all__ = [
+    "DEFAULT_SEED",
+    "DEFAULT_TIME_LIMIT",
+    "DENSE_STEP_CELLS",
+    "EXTRA",
+    "INSTALL_HINT",
+    "MOTION_RESOLUTION",
+    "PEERS",
+    "PEER_NAMES",
+    "CountingChecker",
+    "DenseCheck",
+    "MissingExtra",
+    "PeerOptions",
+    "PeerResult",
+    "PeerSpec",
+    "StateLayout",
+    "check_options",
+    "dense_check",
+    "grid_columns",
+    "grid_path_rad",
+    "have_ompl",
+    "path_lengths",
+    "peer",
+    "plan_peer",
+    "require_ompl",
+    "simple_setup",
+]
+
 RealArray = npt.NDArray[np.float64]
 
-# What installs OMPL's Python bindings.
-EXTRA = "peers"
-INSTALL_HINT = 'pip install -e ".[peers]"'
 
 # OMPL's motion validator checks a motion every this fraction of the space's
 # maximum extent (OMPL's default is 0.01; 0.005 is about one cell at l = 7 on the
@@ -78,10 +114,6 @@ DENSE_STEP_CELLS = 0.25
 
 DEFAULT_TIME_LIMIT = 1.0  # [s]
 DEFAULT_SEED = 1
-
-
-class MissingExtra(HdplanError):
-    """An optional dependency is not installed; the message names the extra."""
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -139,39 +171,6 @@ PEERS: MappingProxyType[str, PeerSpec] = MappingProxyType(
 )  # fmt: skip
 
 PEER_NAMES: tuple[str, ...] = tuple(PEERS)
-
-
-def have_ompl() -> bool:
-    """Whether OMPL's Python bindings can be imported."""
-    try:
-        require_ompl()
-    except MissingExtra:
-        return False
-    return True
-
-
-def require_ompl() -> None:
-    """Raise unless OMPL's Python bindings can be imported.
-
-    Raises:
-      MissingExtra: Naming the extra and the command that installs it.
-    """
-    _ompl()
-
-
-def _ompl() -> tuple[ModuleType, ModuleType, ModuleType]:
-    """``ompl.base``, ``ompl.geometric``, ``ompl.util``, or a clear error."""
-    try:
-        ob = importlib.import_module("ompl.base")
-        og = importlib.import_module("ompl.geometric")
-        ou = importlib.import_module("ompl.util")
-    except ImportError as exc:
-        raise MissingExtra(
-            f"the OMPL peers need OMPL's Python bindings (the optional extra "
-            f"hdplan[{EXTRA}]), which are not installed ({exc}); install them with: "
-            f"{INSTALL_HINT}"
-        ) from None
-    return ob, og, ou
 
 
 def peer(name: str) -> PeerSpec:
@@ -397,74 +396,6 @@ def _as_path(scene: Scene, path_rad: npt.ArrayLike) -> RealArray:
 # -- planning --------------------------------------------------------------------------------
 
 
-class CountingChecker:
-    """The scene's single-configuration collision check as OMPL's validity checker.
-
-    Attributes:
-      calls: States checked so far.
-    """
-
-    def __init__(self, scene: Scene, layout: StateLayout | None = None) -> None:
-        self.scene = scene
-        self.m = scene.ndim
-        self.layout = layout
-        self.calls = 0
-
-    def __call__(self, state: Any) -> bool:
-        self.calls += 1
-        if self.layout is not None:
-            return not self.scene.in_collision(self.layout.read(state))
-        q = np.fromiter((state[i] for i in range(self.m)), dtype=np.float64, count=self.m)
-        return not self.scene.in_collision(q)
-
-
-class StateLayout:
-    """Where each planning joint sits in OMPL's compound state (continuous joints).
-
-    Each continuous joint is an ``SO2StateSpace`` of its own (angle in [-pi, pi], the
-    joint's value minus the middle of its range); the other joints share one
-    ``RealVectorStateSpace``, in joint order, after the circles.
-    """
-
-    def __init__(self, ob: ModuleType, scene: Scene) -> None:
-        self.scene = scene
-        per = np.asarray(scene.periodic, dtype=bool)
-        self.circles = [int(i) for i in np.flatnonzero(per)]
-        self.lines = [int(i) for i in np.flatnonzero(~per)]
-        self.middle = scene.ranges.mean(axis=1)
-        self.space = ob.CompoundStateSpace()
-        for _ in self.circles:
-            self.space.addSubspace(ob.SO2StateSpace(), 1.0)
-        if self.lines:
-            rv = ob.RealVectorStateSpace(len(self.lines))
-            bounds = ob.RealVectorBounds(len(self.lines))
-            for k, i in enumerate(self.lines):
-                bounds.setLow(k, float(scene.ranges[i, 0]))
-                bounds.setHigh(k, float(scene.ranges[i, 1]))
-            rv.setBounds(bounds)
-            self.space.addSubspace(rv, 1.0)
-
-    def read(self, state: Any) -> RealArray:
-        """(m,) the joint values of a state [rad], circular ones inside their range."""
-        q = np.empty(len(self.middle))
-        for k, i in enumerate(self.circles):
-            q[i] = self.middle[i] + state[k].value
-        if self.lines:
-            line = state[len(self.circles)]
-            for k, i in enumerate(self.lines):
-                q[i] = line[k]
-        return self.scene.wrap_config(q)
-
-    def write(self, q_rad: RealArray, state: Any) -> None:
-        """Set a state from (m,) joint values [rad]."""
-        for k, i in enumerate(self.circles):
-            state[k].value = float(math.remainder(q_rad[i] - self.middle[i], 2 * math.pi))
-        if self.lines:
-            line = state[len(self.circles)]
-            for k, i in enumerate(self.lines):
-                line[k] = float(q_rad[i])
-
-
 def simple_setup(
     scene: Scene,
     start_rad: npt.ArrayLike,
@@ -491,61 +422,10 @@ def simple_setup(
       MissingExtra: OMPL is not installed.
     """
     spec = peer(planner)
-    ob, og, ou = _ompl()
+    ob, og, ou = ompl_modules()
     q0, q1 = scene._as_config(start_rad), scene._as_config(goal_rad)
-    with _quiet(ou):
-        return _simple_setup(ob, og, scene, spec, q0, q1, motion_resolution)
-
-
-@contextlib.contextmanager
-def _quiet(ou: ModuleType) -> Iterator[None]:
-    """OMPL's log off (it writes to stdout); hdplan reports through its results."""
-    level = ou.getLogLevel()
-    ou.setLogLevel(ou.LOG_NONE)
-    try:
-        yield
-    finally:
-        ou.setLogLevel(level)
-
-
-def _simple_setup(
-    ob: ModuleType,
-    og: ModuleType,
-    scene: Scene,
-    spec: PeerSpec,
-    q0: RealArray,
-    q1: RealArray,
-    motion_resolution: float,
-) -> tuple[Any, CountingChecker]:
-    m = scene.ndim
-    layout = StateLayout(ob, scene) if any(scene.periodic) else None
-    if layout is None:
-        space = ob.RealVectorStateSpace(m)
-        bounds = ob.RealVectorBounds(m)
-        for i, (lo, hi) in enumerate(scene.ranges):
-            bounds.setLow(i, float(lo))
-            bounds.setHigh(i, float(hi))
-        space.setBounds(bounds)
-    else:
-        space = layout.space
-    ss = og.SimpleSetup(space)
-    checker = CountingChecker(scene, layout)
-    ss.setStateValidityChecker(checker)
-    si = ss.getSpaceInformation()
-    si.setStateValidityCheckingResolution(float(motion_resolution))
-    start, goal = space.allocState(), space.allocState()
-    if layout is None:
-        for i in range(m):
-            start[i] = float(q0[i])
-            goal[i] = float(q1[i])
-    else:
-        layout.write(q0, start)
-        layout.write(q1, goal)
-    ss.setStartAndGoalStates(start, goal)
-    ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
-    ss.setPlanner(getattr(og, spec.ompl_class)(si))
-    ss.setup()
-    return ss, checker
+    with quiet(ou):
+        return make_simple_setup(ob, og, scene, spec.ompl_class, q0, q1, motion_resolution)
 
 
 def plan_peer(
@@ -592,9 +472,9 @@ def plan_peer(
     scene.check_range(q0, what="start")
     scene.check_range(q1, what="goal")
     scene.grid(resolution)  # validates the resolution before planning
-    ob, _, ou = _ompl()
+    ob, _, ou = ompl_modules()
 
-    with _quiet(ou):
+    with quiet(ou):
         # Every generator OMPL creates from here on is seeded from this seed.
         ou.RNG.setSeed(int(seed))
         m = scene.ndim
@@ -629,7 +509,7 @@ def plan_peer(
                 dtype=np.float64,
             )
         checks_simplify = checker.calls - checks
-        result_status = _status(ob, kind, exact)
+        result_status = planner_status(ob, kind, exact)
 
     options = {
         "time_limit": float(time_limit),
@@ -653,18 +533,6 @@ def plan_peer(
         dense=dense_check(scene, path, resolution, step_cells=dense_step_cells),
         resolution=resolution,
     )  # fmt: skip
-
-
-def _status(ob: ModuleType, kind: Any, exact: bool) -> Status:
-    if exact:
-        return Status.SUCCESS
-    if kind == ob.PlannerStatus.INVALID_START:
-        return Status.INVALID_START
-    if kind == ob.PlannerStatus.INVALID_GOAL:
-        return Status.INVALID_GOAL
-    # Timeout, approximate solution (not a path to the goal), or anything else:
-    # no exact path within the budget.
-    return Status.TIME_LIMIT
 
 
 def check_options(time_limit: float, seed: int, motion_resolution: float) -> None:

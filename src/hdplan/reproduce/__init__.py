@@ -37,7 +37,8 @@ Modules, by concept (a module imports only modules listed above it, and ``_commo
   save, and its README text.
 - ``maze``: the maze's problem (:func:`load_maze`; the folder: :mod:`hdplan.targets`).
 - ``table_runs``: one table (:func:`run_table`, :class:`TableRun`), why failed
-  relations failed, the Markdown, text and JSON writers, the pictures.
+  relations failed.
+- ``table_outputs``: a table's Markdown, text and JSON writers, and its pictures.
 - ``sweep``: HD-I's alpha sweep (:func:`alpha_sweep`), its table and plot.
 - ``results``: ``RESULTS.md`` from the JSON files (:func:`write_results`).
 - ``pipeline``: the tables on the shipped maps and scenes, and :func:`reproduce`.

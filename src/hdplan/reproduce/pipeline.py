@@ -37,15 +37,8 @@ from hdplan.reproduce.paper_map import (
 )
 from hdplan.reproduce.results import write_results
 from hdplan.reproduce.sweep import ALPHAS, SweepPoint, alpha_sweep, plot_alpha_sweep, sweep_markdown
-from hdplan.reproduce.table_runs import (
-    TableRun,
-    cspace_pictures,
-    map_facts,
-    map_pictures,
-    run_table,
-    with_free_cells,
-    write_table,
-)
+from hdplan.reproduce.table_outputs import cspace_pictures, map_pictures, write_table
+from hdplan.reproduce.table_runs import TableRun, map_facts, run_table, with_free_cells
 from hdplan.sweeps.compare import Entry
 from hdplan.sweeps.relations import PAPER_ALPHA
 from hdplan.targets import SceneTarget, benchmarks_dir, load_target
