@@ -19,7 +19,7 @@ BATCH_THRESHOLD = 64
 # Simulations in the batch: the largest chunk classified in one batch call.
 BATCH_SIZE = 1 << 15
 
-# The smallest batch built (Scene._batch_arrays grows it to the next power of two a
+# The smallest batch built (CollisionModel._batch_arrays grows it to the next power of two a
 # call needs, up to BATCH_SIZE): a small call, under a time limit, does not pay for
 # allocating a full batch.
 MIN_BATCH = 1 << 11

@@ -76,6 +76,8 @@ class WorldScene(Protocol):
     def grid(self, resolution: int) -> JointGrid: ...
     def cell(self, q_rad: npt.ArrayLike, resolution: int, *, what: str = ...) -> Cell: ...
     def certifier(self) -> Certifier: ...
+    def in_collision_many(self, q_rad: npt.ArrayLike) -> npt.NDArray[np.bool_]: ...
+    def in_collision_unchecked(self, q: npt.NDArray[np.float64]) -> npt.NDArray[np.bool_]: ...
 
 
 class MujocoWorld:
@@ -211,7 +213,7 @@ class MujocoWorld:
         self.classified += n
         q = cell_centres(self._lows, self._size, cells)
         if self.cells == "centre":
-            return self.scene.collision.in_collision_unchecked(q)
+            return self.scene.in_collision_unchecked(q)
         return self._classify(q)
 
     def compiled_checker(self) -> CompiledChecker | None:
@@ -241,7 +243,7 @@ class MujocoWorld:
 
     def _classify(self, q: npt.NDArray[np.float64]) -> npt.NDArray[np.bool_]:
         if self.cells == "centre":
-            return self.scene.collision.in_collision_unchecked(q)
+            return self.scene.in_collision_many(q)
         half = self.grid.cell_size / 2
         certifier = self.scene.certifier()
         before = certifier.extra_checks
