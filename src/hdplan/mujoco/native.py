@@ -76,7 +76,7 @@ _launch_threads()
 if TYPE_CHECKING:
     import mujoco
 
-    from hdplan.mujoco.scene import Scene
+    from hdplan.mujoco.collision import CollisionModel
 
 # Entries of CompiledChecker.ints (after them: the planning joints' qpos addresses, or
 # an array checker's strides; then, for MuJoCo's, each thread's MjData and qpos
@@ -230,7 +230,7 @@ def check_threads() -> int:
 
 
 def make_checker(
-    scene: Scene, grid: JointGrid, threads: int | None = None
+    scene: CollisionModel, grid: JointGrid, threads: int | None = None
 ) -> CompiledChecker | None:
     """A checker for cells of ``grid`` (the scene's) on MjDatas of its own at the
     scene's hold pose, one per thread (``threads``, default :func:`check_threads`),
@@ -284,13 +284,16 @@ def make_checker(
 
 # Per scene: whether its checkers passed validation, per ncon offset (one per process)
 # and whether they have several threads.
-_VALIDATED: weakref.WeakKeyDictionary[Scene, dict[tuple[int, bool], bool]] = (
+_VALIDATED: weakref.WeakKeyDictionary[CollisionModel, dict[tuple[int, bool], bool]] = (
     weakref.WeakKeyDictionary()
 )
 
 
 def _agrees(
-    checker: CompiledChecker, scene: Scene, data: mujoco.MjData, cells: npt.NDArray[np.int64]
+    checker: CompiledChecker,
+    scene: CollisionModel,
+    data: mujoco.MjData,
+    cells: npt.NDArray[np.int64],
 ) -> bool:
     """Whether the checker's answers, and the ncon word it reads after each, match the
     scene's own check (:meth:`hdplan.Scene.in_collision_unchecked`) and ``data.ncon``;
