@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import re
+import time
 from pathlib import Path
 
 import mujoco
@@ -17,7 +18,8 @@ import numpy as np
 import pytest
 
 from conftest import MODELS, fresh_contacts, write_mjcf
-from hdplan.errors import InvalidOption, InvalidProblem
+from hdplan.api import plan
+from hdplan.errors import InvalidOption, InvalidProblem, TimeLimitReached
 from hdplan.mujoco.cellmode import check_cells
 from hdplan.mujoco.certify import CellBound, Certifier
 from hdplan.mujoco.scene import BATCH_THRESHOLD, Scene
@@ -169,9 +171,106 @@ def test_segments_between_certified_path_cells_are_free() -> None:
 
 # -- the same answers on every path ------------------------------------------------------
 
+# FOLDING with an explicit <pair> (its own threshold in pass 2) and a mesh on the arm.
+FOLDING_PAIR = FOLDING.replace(
+    '<geom name="g3" type="sphere" size="0.04" pos="0.15 0 0"/>',
+    '<geom name="g3" type="sphere" size="0.04" pos="0.15 0 0"/>'
+    '<geom name="tip" type="mesh" mesh="tet" pos="0.25 0 0" contype="0" conaffinity="0"/>',
+).replace(
+    "<worldbody>",
+    '<asset><mesh name="tet" vertex="0 0 0  .05 0 0  0 .05 0  0 0 .05"/></asset>'
+    '<contact><pair geom1="tip" geom2="plate"/></contact><worldbody>',
+)
 
-def test_loop_equals_batch_and_centre_is_unchanged(folding: Scene) -> None:
+
+def _compare_paths(scene: Scene, resolution: int, depth: int, n: int, seed: int) -> np.ndarray:
+    """Classify n seeded random cells with the compiled certificate and with the Python
+    passes (Certifier.compiled, the public switch): the same answers cell by cell and the
+    same counts. Returns the centres of the cells called Free."""
+    rng = np.random.default_rng(seed)
+    cells = rng.integers(0, 1 << resolution, size=(n, scene.ndim))
+    q, half = scene.configs(cells, resolution), scene.cell_size(resolution) / 2
+    out = []
+    for compiled in (False, True):
+        c = Certifier(scene, batch_size=256, batch_threshold=16)
+        c.compiled = compiled
+        got = c.classify(q, half, depth=depth)
+        out.append((got, c.checks, c.extra_checks, c.computed))
+    (py, py_checks, py_extra, py_computed), (fast, checks, extra, computed) = out
+    np.testing.assert_array_equal(fast[0], py[0])
+    np.testing.assert_array_equal(fast[1], py[1])
+    assert (checks, extra) == (py_checks, py_extra)
+    assert computed <= py_computed == py_checks
+    np.testing.assert_array_equal(fast[0], scene.in_collision_many(q))
+    return np.asarray(q[~fast[1]])
+
+
+@pytest.mark.parametrize(
+    ("which", "resolution", "depth"),
+    [("scene", 5, 0), ("scene", 5, 2), ("scene", 7, 2), ("folding", 5, 2),
+     ("folding_pair", 5, 2), ("arm6", 6, 1)],
+)  # fmt: skip
+def test_compiled_certificate_equals_the_python_passes(
+    folding: Scene, tmp_path: Path, which: str, resolution: int, depth: int
+) -> None:
+    """The compiled certificate against the Python passes on seeded random cells, and
+    plain MuJoCo sampled densely inside the cells it calls Free."""
+    if which == "folding":
+        scene, path = folding, folding.path
+    elif which == "folding_pair":
+        path = write_mjcf(tmp_path, FOLDING_PAIR, "folding_pair.xml")
+        scene = Scene.from_file(path, joints=["a", "b", "c"])
+        assert scene.collision_model.npair == 1 and scene.certifier()._has_self_pairs
+    else:
+        path = MODELS / ("hd_arm" if which == "scene" else "arm6") / "scene.xml"
+        scene = Scene.from_file(path)
+    assert scene.certifier().compiled  # MuJoCo's library is found here
+    free = _compare_paths(scene, resolution, depth, 1500, seed=resolution + 10 * depth)
+    assert len(free) > 50
+    rng = np.random.default_rng(depth)
+    q = inside(rng, free, scene.cell_size(resolution) / 2, 6_000)
+    assert path is not None
+    assert not fresh_contacts(path, list(scene.joint_names), q).any()
+
+
+def test_a_deadline_stops_a_big_certified_classify_call() -> None:
+    """One classify call of many refined cells looks at its deadline on both paths."""
+    scene = Scene.from_file(MODELS / "arm6" / "scene.xml", joints="all")
+    rng = np.random.default_rng(4)
+    q = scene.configs(rng.integers(0, 32, size=(40_000, 6)), 5)
+    half = scene.cell_size(5) / 2
+    for compiled in (True, False):
+        c = Certifier(scene, batch_size=1024, batch_threshold=64)
+        c.compiled = compiled
+        c.classify(q[:4], half, depth=1)  # warm: kernel or batches made
+        t0 = time.perf_counter()
+        with pytest.raises(TimeLimitReached, match=r"certified .* of 40,000 cells"):
+            c.classify(q, half, depth=1, deadline=t0 + 0.2)
+        assert time.perf_counter() - t0 < 3.0
+
+
+@pytest.mark.parametrize("compiled", [False, True], ids=["python", "compiled"])
+def test_time_limit_on_an_eager_certified_grid(tmp_path: Path, compiled: bool) -> None:
+    """A small time limit on an eager certified grid far too big to classify in time:
+    the TimeLimitReached status, promptly (a chunk of the grid's refined cells takes
+    seconds), no path, and nothing cached."""
+    scene = Scene.from_file(MODELS / "arm6" / "scene.xml", joints="all")
+    scene.certifier().compiled = compiled
+    world = scene.world(4, cells="certified", certify_depth=2, cache_dir=tmp_path)
+    start = scene.cell(scene.keyframe("start"), 4)
+    goal = scene.cell(scene.keyframe("goal"), 4)
+    t0 = time.perf_counter()
+    r = plan(world, start, goal, planner="astar", eager=True, time_limit=0.5)
+    assert time.perf_counter() - t0 < 2.5
+    assert r.status.value == "time_limit" and not r.success and not r.path
+    assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("compiled", [False, True], ids=["python", "compiled"])
+def test_loop_equals_batch_and_centre_is_unchanged(folding: Scene, compiled: bool) -> None:
     scene = Scene.from_file(MODELS / "hd_arm" / "scene.xml")
+    folding.certifier().compiled = compiled
+    scene.certifier().compiled = compiled
     for s in (scene, folding):
         rng = np.random.default_rng(2)
         resolution = 6
@@ -200,8 +299,11 @@ def test_batch_chunks(folding: Scene) -> None:
     cells = all_cells((16, 16, 16))
     q = folding.configs(cells, 4)
     half = folding.cell_size(4) / 2
+    folding.certifier().compiled = False
     whole = folding.certifier().classify(q, half)
-    chunked = Certifier(folding, batch_size=700, batch_threshold=10).classify(q, half)
+    chunked = Certifier(folding, batch_size=700, batch_threshold=10)
+    chunked.compiled = False
+    chunked = chunked.classify(q, half)
     np.testing.assert_array_equal(whole[1], chunked[1])
     np.testing.assert_array_equal(whole[0], chunked[0])
 

@@ -45,6 +45,7 @@ KERNEL_SOURCES = (
     "kernels/lazy.py",
     "kernels/refine.py",
     "kernels/select.py",
+    "mujoco/certkernel.py",
     "mujoco/native.py",
     "result.py",
     "tree.py",

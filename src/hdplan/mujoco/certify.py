@@ -8,69 +8,6 @@ each geom pair held apart by a sound bound on how far the two geoms can move
 relative to each other while the configuration stays in the closed cell; a cell
 that fails is split into its 2^m children, down to a depth (``certify_depth``).
 
-The bound
----------
-Let c be a cell's centre and q any configuration in the closed cell:
-``|q_i - c_i| <= δ_i`` for each planning joint i, where δ_i is half the cell's width
-[rad]; every other joint is held and does not move. Let p be a point fixed to a
-body b of the arm, and J(b) the planning joints among b's and its ancestors' joints,
-in MuJoCo's joint order (a tree's joints are numbered from the root outwards, and a
-body's own joints in the order they are applied).
-
-Go from c to q one joint at a time, root first: q^0 = c, and q^k takes q's value
-for the first k joints of J(b) and c's for the others. Step k turns only joint
-j = j_k, by t = q_j - c_j, so p turns about j's axis (where it lies at q^(k-1)) by
-t and moves by the chord ``2 r sin(|t|/2) <= 2 r sin(δ_j/2)`` (δ_j <= π), where r
-is p's distance from that axis at q^(k-1).
-
-That distance is r at the centre c. The axis of j is fixed in the frame just
-before j; where p lies in that frame depends only on j and the joints after it,
-which at q^(k-1) still have their centre values (joints before j have moved, but
-they move that frame and p together, rigidly, and rigid motions keep distances;
-held joints are constant; planning joints that are not ancestors of b do not move
-p). So r is exactly ``r_j(p, c)``, p's distance from j's axis at the centre, and
-by the triangle inequality along the steps
-
-    |p(q) - p(c)| <= Σ_{j in J(b)} 2 sin(δ_j / 2) · r_j(p, c).
-
-For a geom g, take core points e_1..e_k fixed in its frame and an inflation radius
-s_g such that every point of g is within s_g of the core points' convex hull: a
-sphere's centre and radius, a capsule's or cylinder's two end centres and radius, a
-box's (or an ellipsoid's bounding box's) 8 corners and 0, else the frame origin and
-``geom_rbound`` (the sphere MuJoCo's own broad phase trusts). A point's distance
-from a line is convex, so over the hull it is largest at a core point, and every
-point p of g has ``r_j(p, c) <= max_k r_j(e_k, c) + s_g``. Joint j contributes
-
-    D_{g,j}(c) = 2 sin(δ_j / 2) · (max_k r_j(e_k, c) + s_g)
-
-to the motion of g, and no point of g moves farther than ``D_g = Σ_{j in J(g)} D_{g,j}``.
-
-Pairs: only relative motion counts
-----------------------------------
-The distance between two geoms A and B depends only on their relative pose. The
-planning joints that are ancestors of both (J(A) ∩ J(B)) move A and B together,
-rigidly: set them to their centre values and the distance does not change. What
-is left, q', differs from c only in the joints that are ancestors of exactly one of
-the two bodies, and the steps above (with the common joints' steps of length 0)
-give
-
-    dist(A, B)(q) = dist(A, B)(q') >= dist(A, B)(c) - D_{A|B} - D_{B|A},
-    D_{A|B} = Σ_{j in J(A) \\ J(B)} D_{A,j}(c).
-
-With the clearance margin m (0 by default) a configuration collides when two geoms
-come closer than m; so the cell is certified Free when, at its centre, every pair
-of geoms that MuJoCo would test is at least ``D_{A|B} + D_{B|A} + m`` apart. Three
-cases:
-
-- an obstacle (a geom no planning joint moves) against A: J(obstacle) is empty,
-  so A pays its whole motion D_A (all of A's planned ancestors);
-- two arm geoms with no planning joint between them (two links past the last
-  planned joint, a wrist held still): the threshold is m, the centre check itself;
-- two arm geoms with joints between them: only those joints' terms count.
-
-(``CellBound(core="sphere")``, the frame origin and ``geom_rbound`` for every geom, is
-sound too and looser; scripts/check_certified.py measures both.)
-
 Refinement
 ----------
 A cell whose centre is collision free but whose certificate fails may still be
@@ -120,9 +57,9 @@ configurations inside certified-Free cells densely and finds none that collides.
 from __future__ import annotations
 
 import copy
-import dataclasses
 import itertools
 import math
+import time
 from typing import TYPE_CHECKING
 
 import mujoco
@@ -131,267 +68,47 @@ import numpy as np
 import numpy.typing as npt
 
 from hdplan.batching import usable_cpus
-from hdplan.errors import InvalidOption, SceneError
+from hdplan.errors import SceneError, TimeLimitReached
+from hdplan.mujoco import certkernel
+from hdplan.mujoco.bound import CellBound, sum_over_joints
 from hdplan.mujoco.cellmode import check_certify_depth  # the options, without MuJoCo
+from hdplan.mujoco.pairs import (
+    BITMASK,
+    EXCLUDED,
+    PARENT,
+    SAME_BODY,
+    TESTED,
+    Blocking,
+    exclude_hint,
+    pair_filter,
+    tested_pairs,
+)
 
 if TYPE_CHECKING:
     from hdplan.mujoco.scene import Scene
+
+__all__ = [
+    "BITMASK",
+    "EXCLUDED",
+    "PARENT",
+    "SAME_BODY",
+    "TESTED",
+    "WORK_PER_CALL",
+    "Blocking",
+    "CellBound",
+    "Certifier",
+    "exclude_hint",
+    "pair_filter",
+    "tested_pairs",
+]
 
 RealArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
 IntArray = npt.NDArray[np.intp]
 
-
-class CellBound:
-    """How far each geom of a scene's model can move inside a cell: D_{g,j}(c).
-
-    Each collidable geom that a planning joint moves is described by a few core
-    points in its frame and an inflation radius: every point of the geom lies within
-    the inflation radius of the core points' convex hull. A point's distance from a
-    line is a convex function, so its maximum over that hull is at a core point: the
-    geom's points are at most ``max_k r_j(core_k) + inflation`` from joint j's axis.
-    Spheres: the centre and the radius; capsules and cylinders: the two end centres
-    and the radius; boxes and ellipsoids: the 8 corners of the (bounding) box, and 0;
-    meshes and others: the frame origin and ``geom_rbound`` (``core="sphere"`` uses
-    that for every geom: the plain bounding-sphere bound, looser).
-
-    Args:
-      model: The collision model (a :class:`hdplan.Scene`'s private copy).
-      joint_ids: (m,) the planning joints' ids in the model.
-      core: ``"hull"`` (default) or ``"sphere"``, as above.
-
-    Attributes:
-      moving: (ngeom,) bool, collidable geoms that some planning joint moves (the
-        others never need a bound: D = 0).
-      moved_by: (m, ngeom) bool, whether planning joint i moves geom g.
-      geoms: (G,) the moving geoms' ids; :meth:`contributions` is over them.
-      index: (ngeom,) each geom's position in ``geoms``, or G for a geom that does
-        not move (a zero column of :meth:`contributions`, padded).
-    """
-
-    def __init__(
-        self, model: mujoco.MjModel, joint_ids: npt.ArrayLike, *, core: str = "hull"
-    ) -> None:
-        if core not in ("hull", "sphere"):
-            raise InvalidOption(f"core must be 'hull' or 'sphere', got {core!r}")
-        self.joint_ids = np.asarray(joint_ids, dtype=np.intp)
-        ngeom = model.ngeom
-        self.moved_by = _moved_by(model, self.joint_ids)
-        collidable = (model.geom_contype != 0) | (model.geom_conaffinity != 0)
-        collidable[np.asarray(model.pair_geom1, dtype=np.intp)] = True
-        collidable[np.asarray(model.pair_geom2, dtype=np.intp)] = True
-        self.moved_by &= collidable[None, :]
-        self.moving: BoolArray = np.asarray(self.moved_by.any(axis=0), dtype=bool)
-        self.geoms = np.flatnonzero(self.moving)
-        self.index = np.full(ngeom, len(self.geoms), dtype=np.intp)
-        self.index[self.geoms] = np.arange(len(self.geoms))
-        cores = [_core(model, int(g), core) for g in self.geoms]
-        k = max((len(c[0]) for c in cores), default=1)
-        # (G, k, 3) core points, padded with the first; (G,) inflation radii
-        self.core = np.zeros((len(cores), k, 3))
-        self.inflation = np.zeros(len(cores))
-        for i, (pts, infl) in enumerate(cores):
-            self.core[i] = np.concatenate([pts, np.repeat(pts[:1], k - len(pts), axis=0)])
-            self.inflation[i] = infl
-
-    def contributions(
-        self,
-        geom_xpos: RealArray,
-        geom_xmat: RealArray,
-        xanchor: RealArray,
-        xaxis: RealArray,
-        half_width_rad: RealArray,
-    ) -> RealArray:
-        """D_{g,j}(c) at n centres: how far planning joint j can move geom g in the cell.
-
-        Args:
-          geom_xpos: (n, ngeom, 3) geom frame origins at the centres [m].
-          geom_xmat: (n, ngeom, 9) geom frame orientations at the centres.
-          xanchor: (n, njnt, 3) joint anchors at the centres [m].
-          xaxis: (n, njnt, 3) joint axes (unit) at the centres.
-          half_width_rad: (m,) δ_i, half the cell's width of each planning joint [rad].
-
-        Returns:
-          (n, m, G + 1) float [m] over :attr:`geoms` and a last column of zeros (for
-          geoms that do not move, :attr:`index`); 0 where joint j does not move g.
-        """
-        n = geom_xpos.shape[0]
-        ng = len(self.geoms)
-        out = np.zeros((n, len(self.joint_ids), ng + 1), dtype=np.float64)
-        if not ng:
-            return out
-        # Core points in the world, (n, G, k, 3); written out element by element so
-        # that every caller (batch or loop) gets the same bits.
-        x = geom_xpos[:, self.geoms, None, :]
-        r = geom_xmat[:, self.geoms, None, :]
-        c = self.core[None]
-        pts = np.stack(
-            [x[..., a] + r[..., 3 * a] * c[..., 0] + r[..., 3 * a + 1] * c[..., 1]
-             + r[..., 3 * a + 2] * c[..., 2] for a in range(3)],
-            axis=-1,
-        )  # fmt: skip
-        for i, j in enumerate(self.joint_ids):
-            sel = self.moved_by[i, self.geoms]
-            if not sel.any():
-                continue
-            chord = 2.0 * math.sin(min(float(half_width_rad[i]), math.pi) / 2.0)
-            v = pts[:, sel] - xanchor[:, j, None, None, :]
-            u = xaxis[:, j, None, None, :]
-            cx = v[..., 1] * u[..., 2] - v[..., 2] * u[..., 1]
-            cy = v[..., 2] * u[..., 0] - v[..., 0] * u[..., 2]
-            cz = v[..., 0] * u[..., 1] - v[..., 1] * u[..., 0]
-            far = np.sqrt(cx * cx + cy * cy + cz * cz).max(axis=-1)  # |v x u|: from the axis
-            out[:, i, np.flatnonzero(sel)] = chord * (far + self.inflation[sel])
-        return out
-
-    def displacement(
-        self,
-        geom_xpos: RealArray,
-        geom_xmat: RealArray,
-        xanchor: RealArray,
-        xaxis: RealArray,
-        half_width_rad: RealArray,
-    ) -> RealArray:
-        """D_g(c) at n centres: no point of geom g moves farther inside the cell.
-
-        Args: as :meth:`contributions`.
-
-        Returns:
-          (n, ngeom) float [m], 0 for geoms that no planning joint moves.
-        """
-        part = self.contributions(geom_xpos, geom_xmat, xanchor, xaxis, half_width_rad)
-        out = np.zeros((geom_xpos.shape[0], geom_xpos.shape[1]), dtype=np.float64)
-        out[:, self.geoms] = part[:, :, :-1].sum(axis=1)
-        return out
-
-    def relative(self, g1: IntArray, g2: IntArray) -> tuple[BoolArray, BoolArray]:
-        """(P, m) bool each: the planning joints that move g1 but not g2, and g2 not g1."""
-        a, b = self.moved_by[:, g1].T, self.moved_by[:, g2].T
-        return a & ~b, b & ~a
-
-    def pair_thresholds(
-        self,
-        part: RealArray,
-        g1: IntArray,
-        g2: IntArray,
-        rel1: BoolArray,
-        rel2: BoolArray,
-        margin: float,
-    ) -> RealArray:
-        """D_{1|2} + D_{2|1} + margin for P pairs at n centres, (n, P) [m].
-
-        Args:
-          part: (n, m, G + 1) :meth:`contributions`.
-          g1, g2: (P,) geom ids; rel1, rel2: (P, m) :meth:`relative`.
-        """
-        i1, i2 = self.index[g1], self.index[g2]
-        d1 = np.einsum("nmp,pm->np", part[:, :, i1], rel1.astype(np.float64))
-        d2 = np.einsum("nmp,pm->np", part[:, :, i2], rel2.astype(np.float64))
-        return np.asarray(d1 + d2 + margin, dtype=np.float64)
-
-
-def _moved_by(model: mujoco.MjModel, joint_ids: IntArray) -> BoolArray:
-    """(m, ngeom) bool: planning joint i is among geom g's body's or its ancestors' joints."""
-    moved_by = np.zeros((len(joint_ids), model.ngeom), dtype=bool)
-    body_of_joint = model.jnt_bodyid[joint_ids]
-    for g in range(model.ngeom):
-        b = int(model.geom_bodyid[g])
-        while b > 0:  # b and its ancestors, up to the world
-            moved_by[:, g] |= body_of_joint == b
-            b = int(model.body_parentid[b])
-    return moved_by
-
-
-def _core(model: mujoco.MjModel, g: int, core: str) -> tuple[RealArray, float]:
-    """A geom's core points (k, 3) in its frame and inflation radius [m]."""
-    t = int(model.geom_type[g])
-    size = model.geom_size[g]
-    if core == "hull":
-        if t == int(mujoco.mjtGeom.mjGEOM_SPHERE):
-            return np.zeros((1, 3)), float(size[0])
-        if t in (int(mujoco.mjtGeom.mjGEOM_CAPSULE), int(mujoco.mjtGeom.mjGEOM_CYLINDER)):
-            return np.array([[0.0, 0.0, -size[1]], [0.0, 0.0, size[1]]]), float(size[0])
-        if t in (int(mujoco.mjtGeom.mjGEOM_BOX), int(mujoco.mjtGeom.mjGEOM_ELLIPSOID)):
-            signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
-            return signs * size[None, :3], 0.0
-    return np.zeros((1, 3)), float(model.geom_rbound[g])
-
-
-# What MuJoCo's dynamic pair filter decides for a geom pair (:func:`pair_filter`):
-# tested, or the first reason it is not: the bitmasks never touch, an <exclude> of
-# their bodies, one weld body, weld parent and child.
-TESTED, BITMASK, EXCLUDED, SAME_BODY, PARENT = range(5)
-
-
-def pair_filter(model: mujoco.MjModel, a: int, others: IntArray) -> IntArray:
-    """Per geom of ``others``: TESTED where MuJoCo's dynamic pair filter lets geom a
-    meet it, else why not (BITMASK, EXCLUDED, SAME_BODY, PARENT, in that order).
-
-    The filters of ``mj_collision`` (engine_collision_driver.c): contype/conaffinity,
-    ``<exclude>`` body pairs, not the same weld body, and the parent filter (weld
-    parent and child, unless filterparent is disabled; the world is exempt).
-    Explicit ``<pair>`` elements are not seen here (they are checked as such).
-    """
-    others = np.asarray(others, dtype=np.intp)
-    ct, ca = model.geom_contype, model.geom_conaffinity
-    body = model.geom_bodyid
-    weld = model.body_weldid[body]
-    parent_weld = model.body_weldid[model.body_parentid[weld]]
-    out = np.full(len(others), TESTED, dtype=np.intp)
-    if not (model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_FILTERPARENT):
-        parent = (
-            (weld[a] != 0)
-            & (weld[others] != 0)
-            & ((weld[a] == parent_weld[others]) | (weld[others] == parent_weld[a]))
-        )
-        out[parent] = PARENT
-    out[weld[others] == weld[a]] = SAME_BODY
-    if model.nexclude:
-        excluded = {int(s) for s in model.exclude_signature}
-        b1 = np.minimum(body[a], body[others])
-        b2 = np.maximum(body[a], body[others])
-        out[np.isin((b1 << 16) + b2, list(excluded))] = EXCLUDED
-    out[((ct[a] & ca[others]) == 0) & ((ct[others] & ca[a]) == 0)] = BITMASK
-    return out
-
-
-def tested_pairs(model: mujoco.MjModel, a: int, others: IntArray) -> IntArray:
-    """The geoms of ``others`` (other than a) that MuJoCo's dynamic pair filter lets
-    geom a meet (:func:`pair_filter`)."""
-    others = np.asarray(others, dtype=np.intp)
-    others = others[others != a]
-    return others[pair_filter(model, a, others) == TESTED]
-
-
-@dataclasses.dataclass(frozen=True)
-class Blocking:
-    """A geom pair that keeps a cell from being certified Free.
-
-    Attributes:
-      geom1, geom2: The geoms' names (unnamed ones as ``<body>/geom<id>``).
-      body1, body2: Their bodies' names.
-      needed_m: The distance the certificate needs at the cell's centre [m]: the
-        pair's relative motion bound plus the margin.
-      available_m: Their distance at the centre [m] (< 0: penetrating).
-      joints: The planning joints that move them relative to each other.
-      ids: The geoms' ids in the model.
-    """
-
-    geom1: str
-    geom2: str
-    body1: str
-    body2: str
-    needed_m: float
-    available_m: float
-    joints: tuple[str, ...]
-    ids: tuple[int, int] = (-1, -1)
-
-    def describe(self) -> str:
-        """One phrase: the pair, what it needs and what it has, in mm."""
-        return (
-            f"{self.geom1} with {self.geom2} needs {1000 * self.needed_m:.1f} mm, has "
-            f"{1000 * self.available_m:.1f} mm"
-        )
+#: Certificates one compiled call may take at most in the worst case (every child of
+#: every cell classified), so that a deadline is looked at every few tens of ms.
+WORK_PER_CALL = 4096
 
 
 class Certifier:
@@ -405,6 +122,13 @@ class Certifier:
         tests that some planning joint moves relative to each other.
       checks: Cell centres classified (children of refined cells included).
       extra_checks: Of those, the children that refinement classified.
+      computed: Certificates computed: :attr:`checks` on the Python passes; fewer on
+        the compiled ones, which stop a refined cell at its first child that decides
+        it (the counts above are the Python passes' all the same).
+      compiled: Whether :meth:`classify` runs the compiled certificate
+        (:mod:`hdplan.mujoco.certkernel`; True where MuJoCo's library is found) or
+        the Python passes over arrays (False: the reference it is tested against).
+        Both give the same answers and counts.
 
     Raises:
       SceneError: A moving geom is a plane or height field (no bounding radius), or
@@ -457,6 +181,12 @@ class Certifier:
         self._datas = [mujoco.MjData(m) for m in self.models]
         self._scratch = mujoco.MjData(base)  # pass 3's geom frames
         self._batches: list[mujoco.batch.Batch] | None = None
+        # The compiled certificate (hdplan.mujoco.certkernel), made on first use.
+        self.compiled = certkernel.available()
+        self._kernel: certkernel.Kernel | None = None
+        self._kernel_data: mujoco.MjData | None = None
+        self._levels: dict[tuple[bytes, int], tuple[RealArray, RealArray, RealArray]] = {}
+        self.computed = 0
 
     # -- models ----------------------------------------------------------------------
 
@@ -490,7 +220,7 @@ class Certifier:
         """
         n = part.shape[0]
         geom = np.full((n, self.scene.collision_model.ngeom), self.margin)
-        geom[:, self.bound.geoms] += part[:, :, :-1].sum(axis=1)
+        geom[:, self.bound.geoms] += sum_over_joints(part[:, :, :-1])
         g1, g2 = self._user_pairs
         pair = self.bound.pair_thresholds(part, g1, g2, *self._user_rel, self.margin)
         return geom, pair
@@ -503,7 +233,12 @@ class Certifier:
     # -- classification ----------------------------------------------------------------
 
     def classify(
-        self, q_rad: npt.ArrayLike, half_width_rad: npt.ArrayLike, *, depth: int = 0
+        self,
+        q_rad: npt.ArrayLike,
+        half_width_rad: npt.ArrayLike,
+        *,
+        depth: int = 0,
+        deadline: float | None = None,
     ) -> tuple[BoolArray, BoolArray]:
         """Centre and certified classification of cells given by their centres.
 
@@ -512,9 +247,15 @@ class Certifier:
           half_width_rad: (m,) float, half a cell's width per planning joint [rad].
           depth: Refinement depth K >= 0: a cell that fails is split into its 2^m
             children, recursively, K levels down (module doc, "Refinement").
+          deadline: A ``time.perf_counter()`` value: stop when it passes (looked at
+            every :data:`WORK_PER_CALL` certificates or so, and after each batch).
 
         Returns:
           (centre_obs, certified_obs): (n,) bool each; certified_obs >= centre_obs.
+
+        Raises:
+          TimeLimitReached: The deadline passed before every cell was classified (the
+            cells classified so far are counted in :attr:`checks`).
         """
         q = np.asarray(q_rad, dtype=np.float64)
         hw = np.asarray(half_width_rad, dtype=np.float64)
@@ -523,18 +264,26 @@ class Certifier:
         if hw.shape != (self.scene.ndim,) or not np.all(hw >= 0):
             raise ValueError(f"half_width_rad must be ({self.scene.ndim},) float >= 0")
         depth = check_certify_depth(depth, self.scene.ndim)
-        centre, cert = self._classify_flat(q, hw)
+        if self.compiled and depth and _worst_work(q.shape[1], depth) <= WORK_PER_CALL:
+            return self._classify_compiled(q, hw, depth, deadline)
+        centre, cert = self._classify_flat(q, hw, deadline)
         if depth == 0:
             return centre, cert
-        return centre, self._refine(q, hw, centre, cert, depth)
+        return centre, self._refine(q, hw, centre, cert, depth, deadline)
 
     def _refine(
-        self, q: RealArray, hw: RealArray, centre: BoolArray, cert: BoolArray, depth: int
+        self,
+        q: RealArray,
+        hw: RealArray,
+        centre: BoolArray,
+        cert: BoolArray,
+        depth: int,
+        deadline: float | None,
     ) -> BoolArray:
         """Certified classification after refinement (module doc, "Refinement")."""
         m = q.shape[1]
         out = cert.copy()
-        signs = np.array(list(itertools.product((-1.0, 1.0), repeat=m)))  # (2^m, m)
+        signs = _signs(m)
         owner = np.flatnonzero(cert & ~centre)  # each pending piece's cell
         pieces = q[owner]
         h = hw
@@ -545,7 +294,7 @@ class Certifier:
             kids = (pieces[:, None, :] + signs[None] * h).reshape(-1, m)
             kid_owner = np.repeat(owner, len(signs))
             self.extra_checks += len(kids)
-            k_centre, k_cert = self._classify_flat(kids, h)
+            k_centre, k_cert = self._classify_flat(kids, h, deadline)
             live = np.unique(kid_owner)
             dead = np.unique(kid_owner[k_centre])  # a collision in the cell: Obs
             keep = k_cert & ~k_centre & ~np.isin(kid_owner, dead)
@@ -554,9 +303,14 @@ class Certifier:
             out[done] = False  # every leaf certified
         return out
 
-    def _classify_flat(self, q: RealArray, hw: RealArray) -> tuple[BoolArray, BoolArray]:
+    def _classify_flat(
+        self, q: RealArray, hw: RealArray, deadline: float | None = None
+    ) -> tuple[BoolArray, BoolArray]:
         n = len(q)
+        if self.compiled:
+            return self._classify_compiled(q, hw, 0, deadline)
         self.checks += n
+        self.computed += n
         if n <= self.batch_threshold:
             return self._classify_loop(q, hw)
         centre = np.empty(n, dtype=bool)
@@ -564,7 +318,75 @@ class Certifier:
         for lo in range(0, n, self.batch_size):
             hi = min(n, lo + self.batch_size)
             centre[lo:hi], cert[lo:hi] = self._classify_chunk(q[lo:hi], hw)
+            _check_deadline(deadline, hi, n)
         return centre, cert
+
+    # -- the compiled certificate (hdplan.mujoco.certkernel) ---------------------------
+
+    def _classify_compiled(
+        self, q: RealArray, hw: RealArray, depth: int, deadline: float | None
+    ) -> tuple[BoolArray, BoolArray]:
+        """:meth:`classify` cell by cell in compiled code, the same answers and counts
+        (:mod:`hdplan.mujoco.certkernel`), in calls of at most :data:`WORK_PER_CALL`
+        certificates each in the worst case, the deadline looked at after each."""
+        n, m = q.shape
+        kernel = self._compiled_kernel()
+        q = np.ascontiguousarray(q)
+        key = (hw.tobytes(), depth)
+        levels = self._levels.get(key)
+        if levels is None:
+            half = [hw]
+            for _ in range(depth):
+                half.append(half[-1] / 2)  # as _refine halves them
+            chord = [[2.0 * math.sin(min(float(x), math.pi) / 2.0) for x in h] for h in half]
+            levels = (np.ascontiguousarray(chord, dtype=np.float64),
+                      np.ascontiguousarray(half, dtype=np.float64), _signs(m))  # fmt: skip
+            if len(self._levels) > 64:
+                self._levels.clear()
+            self._levels[key] = levels
+        chords, halves, signs = levels
+        centre = np.empty(n, dtype=bool)
+        cert = np.empty(n, dtype=bool)
+        counts = np.zeros(2, dtype=np.int64)
+        step = max(1, WORK_PER_CALL // _worst_work(m, depth))
+        try:
+            for lo in range(0, n, step):
+                hi = min(n, lo + step)
+                certkernel.classify_cells(kernel, q[lo:hi], chords, halves, signs, depth,
+                                          centre[lo:hi], cert[lo:hi], counts)  # fmt: skip
+                self.checks += hi - lo
+                _check_deadline(deadline, hi, n)
+        finally:
+            self.checks += int(counts[0])
+            self.extra_checks += int(counts[0])
+            self.computed += int(counts[1])
+        return centre, cert
+
+    def _compiled_kernel(self) -> certkernel.Kernel:
+        if self._kernel is None:
+            base, inflated = self.models
+            g = self.bound.geoms
+            index = self.bound.index
+
+            def positions(g1: IntArray, g2: IntArray) -> npt.NDArray[np.int64]:
+                return np.stack([index[g1], index[g2], g1, g2], axis=1).reshape(-1, 4)
+
+            def rel(r1: BoolArray, r2: BoolArray) -> RealArray:
+                return np.stack([r1, r2], axis=1).astype(np.float64).reshape(len(r1), 2, m)
+
+            sp, m = self.pair_geoms, len(self.bound.joint_ids)
+            parts = {
+                "geoms": g, "core": self.bound.core, "inflation": self.bound.inflation,
+                "joints": self.bound.joint_ids, "moved": self.bound.moved_by[:, g],
+                "user_pairs": positions(*self._user_pairs), "user_rel": rel(*self._user_rel),
+                "self_pairs": positions(sp[:, 0], sp[:, 1]), "self_rel": rel(*self._rel),
+            }  # fmt: skip
+            self._kernel_data = mujoco.MjData(base)  # as the loop's: fresh, then qpos set
+            self._kernel = certkernel.make_kernel(
+                base, inflated, self._kernel_data, self.scene.hold_qpos, self.scene.qpos_adr,
+                parts, self.margin,
+            )  # fmt: skip
+        return self._kernel
 
     def _qpos(self, q: RealArray) -> RealArray:
         qpos = np.repeat(self.scene.hold_qpos[None], len(q), axis=0)
@@ -753,6 +575,16 @@ class Certifier:
         return None
 
 
-def exclude_hint(body1: str, body2: str) -> str:
-    """The MJCF that stops MuJoCo from testing two bodies' geoms against each other."""
-    return f'<contact><exclude body1="{body1}" body2="{body2}"/></contact>'
+def _signs(m: int) -> RealArray:
+    """(2^m, m) ±1.0: the directions of a cell's children (itertools.product's order)."""
+    return np.array(list(itertools.product((-1.0, 1.0), repeat=m)), dtype=np.float64)
+
+
+def _worst_work(m: int, depth: int) -> int:
+    """Certificates one cell may take at most: itself and every child, K levels down."""
+    return 1 + sum(1 << (m * k) for k in range(1, depth + 1))
+
+
+def _check_deadline(deadline: float | None, done: int, n: int) -> None:
+    if deadline is not None and done < n and time.perf_counter() > deadline:
+        raise TimeLimitReached(f"certified {done:,} of {n:,} cells")

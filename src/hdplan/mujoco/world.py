@@ -261,14 +261,18 @@ class MujocoWorld:
         self.checks += n
         self.classified += n
 
-    def _classify(self, q: npt.NDArray[np.float64]) -> npt.NDArray[np.bool_]:
+    def _classify(
+        self, q: npt.NDArray[np.float64], deadline: float | None = None
+    ) -> npt.NDArray[np.bool_]:
         if self.cells == "centre":
             return self.scene.in_collision_many(q)
         half = self.grid.cell_size / 2
         certifier = self.scene.certifier()
         before = certifier.extra_checks
-        obs = certifier.classify(q, half, depth=self.certify_depth)[1]
-        self.extra_checks += certifier.extra_checks - before
+        try:  # a certified call can be long (refinement): it looks at the deadline itself
+            obs = certifier.classify(q, half, depth=self.certify_depth, deadline=deadline)[1]
+        finally:
+            self.extra_checks += certifier.extra_checks - before
         return obs
 
     # -- eager classification ----------------------------------------------------------
@@ -388,7 +392,7 @@ class MujocoWorld:
                 hi = min(n, lo + chunk)
                 cells = np.stack(np.unravel_index(np.arange(lo, hi), self.shape), axis=1)
                 q = self.grid.centres(cells)
-                flat[lo:hi] = self._classify(q)
+                flat[lo:hi] = self._classify(q, deadline)
                 self.classified += hi - lo
                 bar.update(hi - lo)
                 now = time.perf_counter()
