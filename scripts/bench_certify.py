@@ -15,8 +15,16 @@ resolution l, on a seeded subset of cells:
 - the cost: seconds per cell against the centre check's on the same cells, and the
   extra checks refinement made (children classified per cell).
 
+First (``--hdi-only``: only) the cost that users wait for: lazy HD-I on the default
+scene at its default resolution (``hdplan plan`` vs ``hdplan plan --cells certified``),
+per check, certified (compiled and the Python passes, at the default refinement depth
+and at depth 0) against centre, in one process, each the fastest of ``--repeats``
+runs taken in turns. "per check" divides by the planner's checks (the cells it
+sensed); "per certificate" by those plus refinement's children (``extra_checks``).
+
     nice -n 10 python scripts/bench_certify.py                 # l = 5..8, ~10 min on 2 cores
     python scripts/bench_certify.py --resolutions 5,6 --cells 500
+    nice -n 10 python scripts/bench_certify.py --hdi-only      # the HD-I figure, ~1 min
 """
 
 from __future__ import annotations
@@ -32,9 +40,11 @@ from typing import Any
 
 import numpy as np
 
+from hdplan.api import plan
 from hdplan.batching import BATCH_SIZE, BATCH_THRESHOLD
 from hdplan.mujoco.cellmode import default_certify_depth
 from hdplan.mujoco.scene import Scene
+from hdplan.targets import DEFAULT_RESOLUTION, default_scene, load_target
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "tests"))
@@ -101,6 +111,51 @@ def case(
     }  # fmt: skip
 
 
+def hdi_run(cells: str, depth: int | None, compiled: bool) -> dict[str, Any]:
+    """One lazy HD-I plan on the default scene: seconds, checks, extra checks, result."""
+    extra = {} if cells == "centre" else {"certify_depth": depth}
+    target = load_target(default_scene(), resolution=DEFAULT_RESOLUTION, cells=cells, **extra)
+    world = target.world
+    if cells == "certified":
+        world.scene.certifier().compiled = compiled
+    t = time.perf_counter()
+    r = plan(world, target.start, target.goal, planner="hdi")
+    s = time.perf_counter() - t
+    return {"s": s, "checks": world.checks, "extra": world.extra_checks,
+            "result": (r.status.value, len(r.path), r.checks)}  # fmt: skip
+
+
+def lazy_hdi(repeats: int) -> None:
+    """Per-check cost of lazy HD-I, certified against centre (module doc)."""
+    k = default_certify_depth(3)
+    runs = {
+        "centre": ("centre", None, True),
+        f"certified K={k}": ("certified", k, True),
+        f"certified K={k}, Python passes": ("certified", k, False),
+        "certified K=0": ("certified", 0, True),
+        "certified K=0, Python passes": ("certified", 0, False),
+    }
+    for args in runs.values():
+        hdi_run(*args)  # warm: kernels loaded, checkers made
+    best: dict[str, dict[str, Any]] = {}
+    for _ in range(repeats):
+        for name, args in runs.items():
+            r = hdi_run(*args)
+            if name not in best or r["s"] < best[name]["s"]:
+                best[name] = r
+            assert r["result"] == best[name]["result"]  # the same plan every time
+    base = best["centre"]["s"] / best["centre"]["checks"]
+    print(f"lazy HD-I, default scene, l = {DEFAULT_RESOLUTION}, fastest of {repeats}: "
+          "time per check and per certificate, and the ratio to centre's per check")  # fmt: skip
+    for name, r in best.items():
+        per = r["s"] / r["checks"]
+        per_cert = r["s"] / (r["checks"] + r["extra"])
+        print(f"  {name:<32} {r['s']:7.3f} s  {r['checks']:>6} checks + {r['extra']:>6} extra  "
+              f"{1e6 * per:8.1f} us/check ({per / base:5.2f}x)  "
+              f"{1e6 * per_cert:6.1f} us/certificate ({per_cert / base:5.2f}x)",
+              flush=True)  # fmt: skip
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--resolutions", default="5,6,7,8", help="comma-separated l (default 5..8)")
@@ -112,7 +167,12 @@ def main(argv: list[str] | None = None) -> int:
                    help="certify.py of the rule before (default: this checkout's)")  # fmt: skip
     p.add_argument("--skip", default="", help="cases to leave out, comma-separated")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--repeats", type=int, default=5, help="HD-I runs of each kind")
+    p.add_argument("--hdi-only", action="store_true", help="only the lazy HD-I figure")
     args = p.parse_args(argv)
+    lazy_hdi(args.repeats)
+    if args.hdi_only:
+        return 0
     before = load_before(args.before)
     if before is None:
         print(f"no rule before: {args.before} not found; its columns are nan")

@@ -1,7 +1,12 @@
 """Certified cells, checked by sampling: soundness, conservativeness, cost.
 
-For each shipped scene and resolution l it classifies cells in both modes (the whole
-grid at l=5, a seeded random sample of cells above), then
+The rule checked is the current one (``hdplan.mujoco.cellmode.RULE``): each geom pair
+held apart by the bound on their relative motion (only the planned joints between
+them count), and a cell that fails split into its 2^m children down to the default
+refinement depth (``default_certify_depth(m)``; ``--depth`` for another), Free iff
+every leaf certifies; the compiled certificate (``Certifier.compiled``), as the
+planners run it. For each shipped scene and resolution l it classifies cells in both
+modes (the whole grid at l=5, a seeded random sample of cells above), then
 
 - samples configurations inside certified-Free cells (uniformly, and a quarter at
   the cells' corners) and counts those that collide (the claim: none);
@@ -10,13 +15,14 @@ grid at l=5, a seeded random sample of cells above), then
 - reports the conservativeness: the share of centre-Free cells that certified calls
   Obs, and the part of it that is real (a collision found by sampling inside the
   cell, so the cell is not whole-cell Free in truth);
-- times both modes on the same cells with the same batch machinery (ratio).
+- times both modes on the same cells (ratio: certified, refinement included, to the
+  centre check ``Scene.in_collision_many``), and counts refinement's extra checks.
 
 Collisions are checked with Scene.in_collision_many: MuJoCo's mj_kinematics +
 mj_collision on the scene's model, the centre-mode check (tests/test_mujoco_world.py
 pins it to a plain MuJoCo loop).
 
-    python scripts/check_certified.py              # every scene, l = 5..8 (4-5 min, 2 cores)
+    nice -n 10 python scripts/check_certified.py   # every scene, l = 5..8
     python scripts/check_certified.py --json renders/certified/check.json
 """
 
@@ -34,6 +40,7 @@ import numpy as np
 from hdplan.api import plan
 from hdplan.errors import InvalidProblem
 from hdplan.files import write_text
+from hdplan.mujoco.cellmode import RULE, check_certify_depth
 from hdplan.mujoco.scene import Scene
 from hdplan.targets import load_target, shipped_scenes
 
@@ -46,8 +53,9 @@ def inside(rng: np.random.Generator, centres: np.ndarray, half: np.ndarray, n: i
 
 
 def check_grid(
-    scene: Scene, resolution: int, rng: np.random.Generator, ncells: int, nsamples: int
-) -> dict[str, Any]:
+    scene: Scene, resolution: int, rng: np.random.Generator, ncells: int, nsamples: int,
+    depth: int,
+) -> dict[str, Any]:  # fmt: skip
     side = 1 << resolution
     total = side**scene.ndim
     if total <= ncells:
@@ -57,13 +65,15 @@ def check_grid(
     q = scene.configs(cells, resolution)
     half = scene.cell_size(resolution) / 2
     certifier = scene.certifier()
-    certifier.classify(q[:100], half)  # warm: batches made
+    certifier.classify(q[:100], half, depth=depth)  # warm: kernel and batches made
     scene.in_collision_many(q[:100])
     t0 = time.perf_counter()
     centre_again = scene.in_collision_many(q)
     t1 = time.perf_counter()
-    centre, cert = certifier.classify(q, half)
+    extra = certifier.extra_checks
+    centre, cert = certifier.classify(q, half, depth=depth)
     t2 = time.perf_counter()
+    extra = certifier.extra_checks - extra
     assert (centre == centre_again).all()
     free = q[~cert]
     samples = inside(rng, free, half, nsamples) if len(free) else np.empty((0, scene.ndim))
@@ -77,6 +87,8 @@ def check_grid(
     centre_free = int((~centre).sum())
     return {
         "cells": len(cells),
+        "depth": depth,
+        "extra_checks": extra,
         "whole_grid": total <= ncells,
         "centre_free": centre_free,
         "certified_free": int((~cert).sum()),
@@ -117,31 +129,35 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--path-resolutions", default="5,7", help="l at which paths are planned")
     p.add_argument("--per-step", type=int, default=64, help="samples per path step")
     p.add_argument("--time-limit", type=float, default=20.0, help="per plan [s]")
+    p.add_argument("--depth", type=int, help="refinement depth (default: the default's)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", help="also write the figures as JSON")
     args = p.parse_args(argv)
     rng = np.random.default_rng(args.seed)
     grids: dict[str, Any] = {}
     paths: dict[str, Any] = {}
-    report: dict[str, Any] = {"grids": grids, "paths": paths}
+    report: dict[str, Any] = {"rule": RULE, "grids": grids, "paths": paths}
     total_samples = total_hits = 0
     t_centre = t_cert = 0.0
-    print(f"{'scene':<12} {'l':>2} {'cells':>8} {'centre Free':>11} {'cert Free':>9} "
-          f"{'conserv.':>8} {'real >=':>7} {'samples':>8} {'coll.':>5} {'cost':>5}")  # fmt: skip
+    print(f"{'scene':<12} {'l':>2} {'K':>1} {'cells':>8} {'centre Free':>11} {'cert Free':>9} "
+          f"{'conserv.':>8} {'real >=':>7} {'samples':>8} {'coll.':>5} {'cost':>5} "
+          f"{'extra':>7}")  # fmt: skip
     for path in shipped_scenes():
         scene = Scene.from_file(path)
+        depth = check_certify_depth(args.depth, scene.ndim)
         for res in (int(x) for x in args.resolutions.split(",")):
-            g = check_grid(scene, res, rng, args.cells, args.samples)
+            g = check_grid(scene, res, rng, args.cells, args.samples, depth)
             grids[f"{path.stem}/l{res}"] = g
             total_samples += int(g["samples"])
             total_hits += int(g["collisions"])
             t_centre += float(g["centre_s"])
             t_cert += float(g["certified_s"])
             ratio = float(g["certified_s"]) / float(g["centre_s"])
-            print(f"{path.stem:<12} {res:>2} {g['cells']:>8} {g['centre_free']:>11} "
+            print(f"{path.stem:<12} {res:>2} {depth:>1} {g['cells']:>8} {g['centre_free']:>11} "
                   f"{g['certified_free']:>9} {100 * g['conservative']:>7.1f}% "
                   f"{100 * g['conservative_real_at_least']:>6.1f}% {g['samples']:>8} "
-                  f"{g['collisions']:>5} {ratio:>4.1f}x", flush=True)  # fmt: skip
+                  f"{g['collisions']:>5} {ratio:>4.1f}x {g['extra_checks']:>7}",
+                  flush=True)  # fmt: skip
         for res in (int(x) for x in args.path_resolutions.split(",")):
             r = check_path(path, res, args.per_step, args.time_limit)
             paths[f"{path.stem}/l{res}"] = r
@@ -158,7 +174,7 @@ def main(argv: list[str] | None = None) -> int:
     report["cost_ratio"] = t_cert / t_centre
     print(f"total: {total_samples} sampled configurations, {total_hits} collide; certified "
           f"classification took {t_cert / t_centre:.2f}x the centre classification "
-          f"({t_cert:.1f} s vs {t_centre:.1f} s, same cells, same batch machinery)")  # fmt: skip
+          f"({t_cert:.1f} s vs {t_centre:.1f} s, same cells, refinement included)")  # fmt: skip
     if args.json:
         print(f"wrote {write_text(args.json, json.dumps(report, indent=1) + chr(10))}")
     return 0 if total_hits == 0 else 1

@@ -49,6 +49,10 @@ bounding margins are compile-time constants that per-cell geom margins would lea
 stale); pass 2 runs only on cells pass 1 found Free, pass 3 only on cells pass 2
 found Free.
 
+The same passes run compiled, cell by cell (:mod:`hdplan.mujoco.certkernel`;
+:attr:`Certifier.compiled`), with the same answers and counts. The bound itself is
+:mod:`hdplan.mujoco.bound`; the pair filter and refusals, :mod:`hdplan.mujoco.pairs`.
+
 The answer is as exact as MuJoCo's colliders (their distance tolerance is ~1e-6 m
 or better for the shipped primitives); scripts/check_certified.py samples
 configurations inside certified-Free cells densely and finds none that collides.

@@ -2,7 +2,7 @@
 
 :class:`hdplan.mujoco.certify.Certifier` classifies cells in three passes over
 arrays (the centre check, arm against obstacles, arm against arm) and refines the
-cells that fail level by level (docs/design.md, "Certified cells"; docs/certified.md).
+cells that fail level by level (docs/design.md section 1, the digital map; docs/certified.md).
 Here the same passes run per cell in a numba loop that calls MuJoCo itself, the way
 :mod:`hdplan.mujoco.native` runs the centre check:
 
