@@ -139,35 +139,36 @@ def main(argv: list[str] | None = None) -> int:
     report: dict[str, Any] = {"rule": RULE, "grids": grids, "paths": paths}
     total_samples = total_hits = 0
     t_centre = t_cert = 0.0
-    print(f"{'scene':<12} {'l':>2} {'K':>1} {'cells':>8} {'centre Free':>11} {'cert Free':>9} "
+    print(f"{'scene':<18} {'l':>2} {'K':>1} {'cells':>8} {'centre Free':>11} {'cert Free':>9} "
           f"{'conserv.':>8} {'real >=':>7} {'samples':>8} {'coll.':>5} {'cost':>5} "
           f"{'extra':>7}")  # fmt: skip
     for path in shipped_scenes():
         scene = Scene.from_file(path)
+        name = f"{path.parent.name}/{path.stem}"  # hd_arm/scene and arm6/scene both exist
         depth = check_certify_depth(args.depth, scene.ndim)
         for res in (int(x) for x in args.resolutions.split(",")):
             g = check_grid(scene, res, rng, args.cells, args.samples, depth)
-            grids[f"{path.stem}/l{res}"] = g
+            grids[f"{name}/l{res}"] = g
             total_samples += int(g["samples"])
             total_hits += int(g["collisions"])
             t_centre += float(g["centre_s"])
             t_cert += float(g["certified_s"])
             ratio = float(g["certified_s"]) / float(g["centre_s"])
-            print(f"{path.stem:<12} {res:>2} {depth:>1} {g['cells']:>8} {g['centre_free']:>11} "
+            print(f"{name:<18} {res:>2} {depth:>1} {g['cells']:>8} {g['centre_free']:>11} "
                   f"{g['certified_free']:>9} {100 * g['conservative']:>7.1f}% "
                   f"{100 * g['conservative_real_at_least']:>6.1f}% {g['samples']:>8} "
                   f"{g['collisions']:>5} {ratio:>4.1f}x {g['extra_checks']:>7}",
                   flush=True)  # fmt: skip
         for res in (int(x) for x in args.path_resolutions.split(",")):
             r = check_path(path, res, args.per_step, args.time_limit)
-            paths[f"{path.stem}/l{res}"] = r
+            paths[f"{name}/l{res}"] = r
             if r is None:
-                print(f"{path.stem:<12} {res:>2} path: start or goal not certified Free")
+                print(f"{name:<18} {res:>2} path: start or goal not certified Free")
                 continue
             total_samples += int(r["samples"])
             total_hits += int(r["collisions"])
             status = f"{r['cells']} cells" if r["success"] else r["status"]
-            print(f"{path.stem:<12} {res:>2} path (HD-I, certified): {status}, "
+            print(f"{name:<18} {res:>2} path (HD-I, certified): {status}, "
                   f"{r['samples']} samples on its motions, {r['collisions']} collide")  # fmt: skip
     report["total_samples"] = total_samples
     report["total_collisions"] = total_hits

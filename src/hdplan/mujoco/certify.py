@@ -189,8 +189,9 @@ class Certifier:
         self.compiled = certkernel.available()
         self._kernel: certkernel.Kernel | None = None
         self._kernel_data: mujoco.MjData | None = None
-        self._levels: dict[tuple[bytes, int], tuple[RealArray, RealArray, RealArray]] = {}
+        self._levels: dict[tuple[bytes, int], tuple[RealArray, RealArray, RealArray, int]] = {}
         self.computed = 0
+        self._depth_ok = -1  # the last depth checked
 
     # -- models ----------------------------------------------------------------------
 
@@ -263,12 +264,15 @@ class Certifier:
         """
         q = np.asarray(q_rad, dtype=np.float64)
         hw = np.asarray(half_width_rad, dtype=np.float64)
-        if q.ndim != 2 or q.shape[1] != self.scene.ndim:
-            raise ValueError(f"q_rad must be (n, {self.scene.ndim}) float, got shape {q.shape}")
-        if hw.shape != (self.scene.ndim,) or not np.all(hw >= 0):
-            raise ValueError(f"half_width_rad must be ({self.scene.ndim},) float >= 0")
-        depth = check_certify_depth(depth, self.scene.ndim)
-        if self.compiled and depth and _worst_work(q.shape[1], depth) <= WORK_PER_CALL:
+        m = self.scene.ndim
+        if q.ndim != 2 or q.shape[1] != m:
+            raise ValueError(f"q_rad must be (n, {m}) float, got shape {q.shape}")
+        if hw.shape != (m,) or not (hw >= 0).all():
+            raise ValueError(f"half_width_rad must be ({m},) float >= 0")
+        if type(depth) is not int or depth != self._depth_ok:
+            depth = check_certify_depth(depth, m)
+            self._depth_ok = depth
+        if self.compiled and (depth == 0 or _worst_work(m, depth) <= WORK_PER_CALL):
             return self._classify_compiled(q, hw, depth, deadline)
         centre, cert = self._classify_flat(q, hw, deadline)
         if depth == 0:
@@ -333,38 +337,50 @@ class Certifier:
         """:meth:`classify` cell by cell in compiled code, the same answers and counts
         (:mod:`hdplan.mujoco.certkernel`), in calls of at most :data:`WORK_PER_CALL`
         certificates each in the worst case, the deadline looked at after each."""
-        n, m = q.shape
-        kernel = self._compiled_kernel()
+        n = len(q)
+        kernel = self._kernel or self._compiled_kernel()
         q = np.ascontiguousarray(q)
         key = (hw.tobytes(), depth)
         levels = self._levels.get(key)
         if levels is None:
-            half = [hw]
-            for _ in range(depth):
-                half.append(half[-1] / 2)  # as _refine halves them
-            chord = [[2.0 * math.sin(min(float(x), math.pi) / 2.0) for x in h] for h in half]
-            levels = (np.ascontiguousarray(chord, dtype=np.float64),
-                      np.ascontiguousarray(half, dtype=np.float64), _signs(m))  # fmt: skip
+            levels = self._levels_for(hw, depth)
             if len(self._levels) > 64:
                 self._levels.clear()
             self._levels[key] = levels
-        chords, halves, signs = levels
-        centre = np.empty(n, dtype=bool)
-        cert = np.empty(n, dtype=bool)
+        chords, halves, signs, step = levels
+        out = np.empty((2, n), dtype=bool)  # centre, cert
+        centre, cert = out[0], out[1]
         counts = np.zeros(2, dtype=np.int64)
-        step = max(1, WORK_PER_CALL // _worst_work(m, depth))
         try:
-            for lo in range(0, n, step):
-                hi = min(n, lo + step)
-                certkernel.classify_cells(kernel, q[lo:hi], chords, halves, signs, depth,
-                                          centre[lo:hi], cert[lo:hi], counts)  # fmt: skip
-                self.checks += hi - lo
-                _check_deadline(deadline, hi, n)
+            if n <= step:  # a sensor's few cells: one call
+                certkernel.classify_cells(kernel, q, chords, halves, signs, depth, centre, cert,
+                                          counts)  # fmt: skip
+                self.checks += n
+            else:
+                for lo in range(0, n, step):
+                    hi = min(n, lo + step)
+                    certkernel.classify_cells(kernel, q[lo:hi], chords, halves, signs, depth,
+                                              centre[lo:hi], cert[lo:hi], counts)  # fmt: skip
+                    self.checks += hi - lo
+                    _check_deadline(deadline, hi, n)
         finally:
             self.checks += int(counts[0])
             self.extra_checks += int(counts[0])
             self.computed += int(counts[1])
         return centre, cert
+
+    @staticmethod
+    def _levels_for(hw: RealArray, depth: int) -> tuple[RealArray, RealArray, RealArray, int]:
+        """Each level's chords 2 sin(δ / 2) and half widths δ, the children's signs, and
+        how many cells one compiled call takes (:data:`WORK_PER_CALL`)."""
+        half = [hw]
+        for _ in range(depth):
+            half.append(half[-1] / 2)  # as _refine halves them
+        chord = [[2.0 * math.sin(min(float(x), math.pi) / 2.0) for x in h] for h in half]
+        m = len(hw)
+        step = max(1, WORK_PER_CALL // _worst_work(m, depth))
+        return (np.ascontiguousarray(chord, dtype=np.float64),
+                np.ascontiguousarray(half, dtype=np.float64), _signs(m), step)  # fmt: skip
 
     def _compiled_kernel(self) -> certkernel.Kernel:
         if self._kernel is None:

@@ -186,6 +186,7 @@ class MujocoWorld:
         # The centres' formula's parts, for is_obs_unchecked (jointgrid.cell_centres).
         self._lows = np.ascontiguousarray(grid.ranges[:, 0])
         self._size = np.ascontiguousarray(grid.cell_size)
+        self._half = self._size / 2  # certified cells: half a cell's width [rad]
         self._checker: CompiledChecker | bool | None = False  # False: not made yet
         if not lazy:
             self.occupancy()
@@ -266,7 +267,7 @@ class MujocoWorld:
     ) -> npt.NDArray[np.bool_]:
         if self.cells == "centre":
             return self.scene.in_collision_many(q)
-        half = self.grid.cell_size / 2
+        half = self._half
         certifier = self.scene.certifier()
         before = certifier.extra_checks
         try:  # a certified call can be long (refinement): it looks at the deadline itself
