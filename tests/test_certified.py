@@ -242,11 +242,12 @@ def test_a_deadline_stops_a_big_certified_classify_call() -> None:
     for compiled in (True, False):
         c = Certifier(scene, batch_size=1024, batch_threshold=64)
         c.compiled = compiled
-        c.classify(q[:4], half, depth=1)  # warm: kernel or batches made
+        c.classify(q[:100], half, depth=1)  # warm: kernel or batches made
         t0 = time.perf_counter()
         with pytest.raises(TimeLimitReached, match=r"certified .* of 40,000 cells"):
             c.classify(q, half, depth=1, deadline=t0 + 0.2)
-        assert time.perf_counter() - t0 < 3.0
+        # without the deadline this call takes ~15 s compiled, minutes in Python
+        assert time.perf_counter() - t0 < 2.0, compiled
 
 
 @pytest.mark.parametrize("compiled", [False, True], ids=["python", "compiled"])
@@ -259,6 +260,8 @@ def test_time_limit_on_an_eager_certified_grid(tmp_path: Path, compiled: bool) -
     world = scene.world(4, cells="certified", certify_depth=2, cache_dir=tmp_path)
     start = scene.cell(scene.keyframe("start"), 4)
     goal = scene.cell(scene.keyframe("goal"), 4)
+    q = scene.configs(np.zeros((100, 6), dtype=np.intp), 4)
+    scene.certifier().classify(q, scene.cell_size(4) / 2)  # warm: kernel or batches made
     t0 = time.perf_counter()
     r = plan(world, start, goal, planner="astar", eager=True, time_limit=0.5)
     assert time.perf_counter() - t0 < 2.5
