@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 import pytest
 
+import menagerie
 from conftest import MODELS, fresh_contacts, write_mjcf
 from hdplan.api import plan
 from hdplan.errors import InvalidOption, InvalidProblem, TimeLimitReached
@@ -208,7 +209,7 @@ def _compare_paths(scene: Scene, resolution: int, depth: int, n: int, seed: int)
 @pytest.mark.parametrize(
     ("which", "resolution", "depth"),
     [("scene", 5, 0), ("scene", 5, 2), ("scene", 7, 2), ("folding", 5, 2),
-     ("folding_pair", 5, 2), ("arm6", 6, 1)],
+     ("folding_pair", 5, 2), ("arm6", 6, 1), ("ur5e", 6, 2)],
 )  # fmt: skip
 def test_compiled_certificate_equals_the_python_passes(
     folding: Scene, tmp_path: Path, which: str, resolution: int, depth: int
@@ -217,6 +218,9 @@ def test_compiled_certificate_equals_the_python_passes(
     plain MuJoCo sampled densely inside the cells it calls Free."""
     if which == "folding":
         scene, path = folding, folding.path
+    elif which == "ur5e":  # meshes, a base welded to the world, the wrist held
+        path = menagerie.ur5e_scene(tmp_path / "ur5e")
+        scene = Scene.from_file(path)
     elif which == "folding_pair":
         path = write_mjcf(tmp_path, FOLDING_PAIR, "folding_pair.xml")
         scene = Scene.from_file(path, joints=["a", "b", "c"])
