@@ -58,6 +58,7 @@ KERNEL_SOURCES = (
     "kernels/metric.py",
     "kernels/refine.py",
     "kernels/select.py",
+    "mujoco/certkernel.py",
     "mujoco/native.py",
     "result.py",
     "tree.py",
