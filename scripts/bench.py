@@ -52,7 +52,7 @@ def main() -> None:
     # MuJoCo reads MUJOCO_GL once, at its first import: choose the back end first.
     with contextlib.suppress(RenderError):
         hdplan.render.select_backend()
-    from hdplan.reproduce import bench
+    from hdplan.reproduce import bench, default_out_dir
 
     doc = bench.run_bench(
         scene_spec=args.scene,
@@ -65,7 +65,7 @@ def main() -> None:
     )
     print()
     print("\n".join(bench.bench_lines(doc)))
-    for p in bench.write_bench(doc, args.out):
+    for p in bench.write_bench(doc, default_out_dir() if args.out is None else args.out):
         print(f"wrote {p}")
     if not args.no_peers:
         from hdplan.planners import peers

@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 
 from hdplan.errors import HdplanError
+from hdplan.reproduce import default_out_dir
 from hdplan.reproduce import side_by_side as sbs
 
 
@@ -42,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     print()
     print(sbs.side_by_side_markdown(doc))
-    for p in sbs.write_side_by_side(doc, args.out):
+    for p in sbs.write_side_by_side(doc, default_out_dir() if args.out is None else args.out):
         print(f"wrote {p}")
     return 0
 

@@ -15,10 +15,14 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from hdplan.cli.job import run_scene
 from hdplan.errors import HdplanError
-from hdplan.targets import DEFAULT_RESOLUTION
+from hdplan.targets import DEFAULT_RESOLUTION, resolve, scene_name
+
+#: The folder of a scene's outputs without --out: renders/<scene name>/.
+RENDERS = Path("renders")
 
 
 def main() -> int:
@@ -36,9 +40,10 @@ def main() -> int:
     p.add_argument("--gl", choices=("egl", "osmesa"), help="OpenGL back end (default auto)")
     args = p.parse_args()
     try:
+        out = args.out if args.out is not None else RENDERS / scene_name(resolve(args.scene))
         files = run_scene(
             args.scene,
-            out_dir=args.out,
+            out_dir=out,
             resolution=args.resolution,
             compare=not args.no_compare,
             gl=args.gl,

@@ -1000,7 +1000,7 @@ def hostile(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
 
     target = load_target(SCENE, resolution=4)
     result = hdplan.plan(target.world, target.start, target.goal, planner="hdi")
-    from hdplan.render.outputs import result_document, write_json
+    from hdplan.render.document import result_document, write_json
 
     doc = result_document(target, result, relative_to=d)
     write_json(d / "r.json", doc)

@@ -21,7 +21,7 @@ from hdplan.errors import InvalidOption, InvalidProblem, TimeLimitReached
 from hdplan.jointgrid import MAX_RESOLUTION, JointGrid, check_resolution
 from hdplan.mujoco.scene import Scene
 from hdplan.mujoco.world import MujocoWorld
-from hdplan.render.outputs import load_result, result_document, write_json
+from hdplan.render.document import load_result, result_document, write_json
 from hdplan.sensing import Sensor
 from hdplan.targets import MapTarget, SceneTarget, load_target
 from hdplan.world import ArrayWorld, GridWorld, TimedGridWorld, World

@@ -18,7 +18,7 @@ import hdplan
 from conftest import MODELS
 from hdplan import cli
 from hdplan.mujoco.versions import mujoco_version
-from hdplan.render.outputs import load_result, result_document, write_json
+from hdplan.render.document import load_result, result_document, write_json
 from hdplan.reproduce.table_runs import run_table, table_document, table_markdown
 from hdplan.sweeps.compare import default_entries, format_json
 from hdplan.targets import load_target

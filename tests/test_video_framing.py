@@ -16,6 +16,7 @@ from conftest import MODELS
 from hdplan import cli
 from hdplan.errors import InvalidOption
 from hdplan.render.mapimage import passes
+from hdplan.render.options import RenderOptions
 from hdplan.render.outputs import VIDEO_BOUNDS_S, VIDEO_HOLD_S, render_outputs
 from hdplan.render.strip import strip_camera
 from hdplan.targets import load_target
@@ -48,8 +49,8 @@ def test_a_short_motion_is_slowed_to_the_lower_bound_and_held(
 ) -> None:
     target, result = planned
     out = tmp_path / "v.mp4"
-    render_outputs(target, result, video=out, width=96, height=72, fps=FPS, gl=gl,
-                   joint_speed_deg=900.0)  # fmt: skip
+    opts = RenderOptions(width=96, height=72, fps=FPS, gl=gl, joint_speed_deg=900.0)
+    render_outputs(target, result, opts, video=out)
     frames = _frames(out)
     hold = round(VIDEO_HOLD_S * FPS)
 
@@ -73,19 +74,19 @@ def test_a_short_motion_is_slowed_to_the_lower_bound_and_held(
 def test_duration_sets_the_motion_length(gl: str, planned: tuple, tmp_path: Path) -> None:
     target, result = planned
     out = tmp_path / "d.mp4"
-    render_outputs(target, result, video=out, width=64, height=48, fps=FPS, gl=gl,
-                   video_duration=2.0)  # fmt: skip
+    opts = RenderOptions(width=64, height=48, fps=FPS, gl=gl, duration=2.0)
+    render_outputs(target, result, opts, video=out)
     hold = round(VIDEO_HOLD_S * FPS)
     assert len(_frames(out)) - 2 * hold in (21, 22)  # 2 s at 10 fps, both ends shown
     with pytest.raises(InvalidOption, match="--duration must be a number of seconds > 0"):
-        render_outputs(target, result, video=out, fps=FPS, video_duration=0.0)
+        render_outputs(target, result, RenderOptions(fps=FPS, duration=0.0), video=out)
 
 
 def test_a_given_joint_speed_is_kept(gl: str, planned: tuple, tmp_path: Path) -> None:
     target, result = planned
     out = tmp_path / "s.mp4"
-    render_outputs(target, result, video=out, width=64, height=48, fps=FPS, gl=gl,
-                   joint_speed_deg=90.0, video_bounds=False)  # fmt: skip
+    opts = RenderOptions(width=64, height=48, fps=FPS, gl=gl, joint_speed_deg=90.0, bounds=False)
+    render_outputs(target, result, opts, video=out)
     natural = hr.grid_trajectory(target.grid, list(result.path), joint_speed=math.radians(90),
                                  fps=FPS, q_start_rad=target.q_start_rad,
                                  q_goal_rad=target.q_goal_rad)  # fmt: skip

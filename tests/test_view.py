@@ -28,7 +28,7 @@ from matplotlib.colors import rgb_to_hsv
 import hdplan
 from conftest import MODELS
 from hdplan.errors import InvalidOption
-from hdplan.render.outputs import result_document, write_json
+from hdplan.render.document import result_document, write_json
 from hdplan.render.replay import scene_trajectory
 from hdplan.targets import load_target
 from hdplan.view.server import (

@@ -13,7 +13,9 @@ import hdplan.render as hr
 from hdplan.api import plan
 from hdplan.files import write_text
 from hdplan.kernels import cache as kernel_cache
-from hdplan.render.outputs import render_outputs, result_document, write_json
+from hdplan.render.document import result_document, write_json
+from hdplan.render.options import RenderOptions
+from hdplan.render.outputs import render_outputs
 from hdplan.sweeps import compare as tables
 from hdplan.targets import DEFAULT_RESOLUTION, load_target
 
@@ -21,7 +23,7 @@ from hdplan.targets import DEFAULT_RESOLUTION, load_target
 def run_scene(
     scene: str | os.PathLike[str] | None = None,
     *,
-    out_dir: str | os.PathLike[str] | None = None,
+    out_dir: str | os.PathLike[str],
     resolution: int = DEFAULT_RESOLUTION,
     compare: bool = True,
     gl: str | None = None,
@@ -34,7 +36,7 @@ def run_scene(
 
     Args:
       scene: An MJCF scene or shipped scene name; None: the default scene.
-      out_dir: Output folder; default ``renders/<scene name>/``.
+      out_dir: Output folder (``scripts/run_scene.py``: ``renders/<scene name>/``).
       resolution: l, 2**l cells per joint.
       compare: Also run BF and A* and write the comparison table.
       gl: OpenGL back end ("egl", "osmesa"; default auto).
@@ -50,7 +52,7 @@ def run_scene(
     hr.select_backend(gl)  # before the scene imports mujoco
     kernel_cache.announce_compilation(log)
     target = load_target(scene, resolution=resolution, joints=joints, hold=hold)
-    out = Path(out_dir) if out_dir is not None else Path("renders") / target.name
+    out = Path(out_dir)
     for w in target.warnings:
         log(f"warning: {w}")
     log(target.describe())
@@ -59,16 +61,14 @@ def run_scene(
     doc = result_document(target, result, relative_to=out)
     written = [write_json(out / "hdi.json", doc)]
     if result.success:
+        path, motion = RenderOptions(gl=gl), RenderOptions(show="motion", gl=gl)
         written += render_outputs(
-            target, result, video=out / "hdi.mp4", strip=out / "hdi_strip.png", gl=gl
+            target, result, path, video=out / "hdi.mp4", strip=out / "hdi_strip.png"
         )
-        written += render_outputs(
-            target, result, video=out / "hdi_motion.mp4", show="motion", gl=gl
-        )
+        written += render_outputs(target, result, motion, video=out / "hdi_motion.mp4")
         if result.refined_path:
-            written += render_outputs(
-                target, result, video=out / "hdi_refined.mp4", show="refined", gl=gl
-            )
+            refined = RenderOptions(show="refined", gl=gl)
+            written += render_outputs(target, result, refined, video=out / "hdi_refined.mp4")
     if compare:  # before the grid is classified, so that times include lazy checks
         results = tables.compare(
             target.world,

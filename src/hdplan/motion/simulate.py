@@ -834,7 +834,7 @@ def record_simulation(
 ) -> list[Path]:
     """Write ``<stem>.sim.npz`` beside the result JSON, then the JSON with its
     ``simulation`` object (both atomically); return the files written."""
-    from hdplan.render.outputs import write_json
+    from hdplan.render.document import write_json
 
     npz = npz_path_for(json_path)
     info = {**sim.to_dict(), "trajectory_file": npz.name}

@@ -18,8 +18,9 @@ checks every relation of the paper on each (:func:`check_relations`; "≫" means
 ratio of at least :data:`MUCH`), sweeps HD-I's alpha, and draws the pictures
 (Fig. 2-6 and Fig. 10 styles).
 
-The entry points: :func:`reproduce` runs everything and writes ``renders/tables/``
-(:func:`write_results` assembles ``RESULTS.md`` from the JSON files there);
+The entry points: :func:`reproduce` runs everything and writes the folder it is given
+(the scripts give :func:`default_out_dir`, ``renders/tables/``; :func:`write_results`
+assembles ``RESULTS.md`` from the JSON files there);
 :func:`run_bench` measures hdplan against its peers (a bare MuJoCo loop,
 scikit-image's MCP, classifying the whole grid first, rendering speed) and
 :func:`write_bench` writes it; :func:`draw_paper_map` draws the Table-1 map.

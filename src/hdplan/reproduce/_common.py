@@ -52,7 +52,9 @@ def prose(key: str, /, **fields: Any) -> str:
 
 
 def default_out_dir() -> Path:
-    """``renders/tables`` in the repository."""
+    """``renders/tables`` in the repository: where the scripts write by default and
+    where the shipped statistics are read from (the library writes only into the
+    folder its caller names)."""
     return repo_dir() / "renders" / "tables"
 
 

@@ -24,7 +24,7 @@ from hdplan.errors import RenderError
 from hdplan.files import write_text
 from hdplan.grid import LENGTH_TOL, Cell, path_length
 from hdplan.render.renderer import gl_renderer_name
-from hdplan.reproduce._common import BoolGrid, Log, _quiet, default_out_dir
+from hdplan.reproduce._common import BoolGrid, Log, _quiet
 from hdplan.reproduce.results import write_results
 from hdplan.result import PlanResult
 from hdplan.targets import SceneTarget, load_target
@@ -370,11 +370,10 @@ def bench_markdown(doc: Mapping[str, Any]) -> str:
     )
 
 
-def write_bench(
-    doc: Mapping[str, Any], out_dir: str | os.PathLike[str] | None = None
-) -> list[Path]:
-    """Write ``bench.md`` and ``bench.json`` and refresh ``RESULTS.md``."""
-    d = Path(out_dir) if out_dir is not None else default_out_dir()
+def write_bench(doc: Mapping[str, Any], out_dir: str | os.PathLike[str]) -> list[Path]:
+    """Write ``bench.md`` and ``bench.json`` into out_dir and refresh its ``RESULTS.md``
+    (``scripts/bench.py``: ``renders/tables``)."""
+    d = Path(out_dir)
     d.mkdir(parents=True, exist_ok=True)
     return [
         write_text(d / "bench.md", bench_markdown(doc)),

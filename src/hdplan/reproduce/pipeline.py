@@ -25,7 +25,6 @@ from hdplan.reproduce._common import (
     Log,
     _quiet,
     _repo_relative,
-    default_out_dir,
     prose,
 )
 from hdplan.reproduce.maze import MAZE_NAME, MazeProblem, load_maze
@@ -190,7 +189,7 @@ def table2_scene(
 
 
 def reproduce(
-    out_dir: str | os.PathLike[str] | None = None,
+    out_dir: str | os.PathLike[str],
     *,
     maze: bool = True,
     pictures: bool = True,
@@ -202,7 +201,7 @@ def reproduce(
     """Run Tables 1 and 2, the alpha sweep and the pictures; write them to out_dir.
 
     Args:
-      out_dir: Default ``renders/tables``.
+      out_dir: The folder written (``scripts/reproduce_tables.py``: ``renders/tables``).
       maze: Also Table 1 on the Moving AI maze (skipped with a message when absent).
       pictures: Map pictures (Fig. 2-6) and C-space views (Fig. 10).
       scenes: The shipped scenes of Table 2 (the first is also swept).
@@ -210,7 +209,7 @@ def reproduce(
       log: Called with each progress line.
     """
     say: Log = log if log is not None else _quiet
-    d = Path(out_dir) if out_dir is not None else default_out_dir()
+    d = Path(out_dir)
     d.mkdir(parents=True, exist_ok=True)
     t_all = time.perf_counter()
     times: dict[str, float] = {}

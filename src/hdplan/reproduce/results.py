@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from hdplan.files import write_text
-from hdplan.reproduce._common import ALPHA, NONE, _repo_relative, default_out_dir, prose
+from hdplan.reproduce._common import ALPHA, NONE, _repo_relative, prose
 from hdplan.sweeps.compare import markdown_head, markdown_row
 from hdplan.sweeps.relations import MUCH
 
@@ -94,13 +94,13 @@ def _relation_summary(docs: Mapping[str, Any]) -> list[str]:
     return [*out, ""]
 
 
-def write_results(out_dir: str | os.PathLike[str] | None = None) -> Path:
+def write_results(out_dir: str | os.PathLike[str]) -> Path:
     """Assemble ``RESULTS.md`` (the README's Results section) from the JSON files in out_dir.
 
     Either script may run first; what has not been made yet is named with the
     command that makes it.
     """
-    d = Path(out_dir) if out_dir is not None else default_out_dir()
+    d = Path(out_dir)
     rel = _repo_relative(d)
     run_doc = _read_json(d / "run.json") or {}
     times = run_doc.get("times_s", {})

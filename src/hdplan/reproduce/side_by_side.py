@@ -27,7 +27,7 @@ from hdplan.api import plan
 from hdplan.errors import InvalidOption
 from hdplan.files import write_text
 from hdplan.planners import peers
-from hdplan.reproduce._common import NONE, TIMES, Log, _quiet, default_out_dir, prose
+from hdplan.reproduce._common import NONE, TIMES, Log, _quiet, prose
 from hdplan.targets import DEFAULT_RESOLUTION, SceneTarget, Target, load_target, shipped_scenes
 
 DEFAULT_SEEDS = 10
@@ -227,9 +227,10 @@ def side_by_side_markdown(doc: Mapping[str, Any]) -> str:
     return "\n".join(out)
 
 
-def write_side_by_side(doc: Mapping[str, Any], out: Path | None = None) -> list[Path]:
-    """Write ``peers.md`` and ``peers.json`` (atomically) into ``out`` (renders/tables)."""
-    folder = default_out_dir() if out is None else Path(out)
+def write_side_by_side(doc: Mapping[str, Any], out: str | os.PathLike[str]) -> list[Path]:
+    """Write ``peers.md`` and ``peers.json`` (atomically) into ``out``
+    (``scripts/bench_peers.py``: ``renders/tables``)."""
+    folder = Path(out)
     return [
         write_text(folder / "peers.md", side_by_side_markdown(doc)),
         write_text(folder / "peers.json", json.dumps(doc, indent=1) + "\n"),
