@@ -369,6 +369,7 @@ def _load_scene_target(
     # Imported here, not at the top: they import mujoco, which fixes its OpenGL back
     # end (MUJOCO_GL) on import; map targets and the CLI choose it first.
     from hdplan.mujoco.cellmode import check_cells, check_certify_depth
+    from hdplan.mujoco.endpoints import free_cell, hold_warnings, not_certified
     from hdplan.mujoco.scene import Scene
     from hdplan.mujoco.world import MujocoWorld
 
@@ -388,8 +389,8 @@ def _load_scene_target(
     )
     q_start = units.parse_config(scene, start_spec, what="start")
     q_goal = units.parse_config(scene, goal_spec, what="goal")
-    s = _free_cell(scene, q_start, start_spec, grid, "start")
-    g = _free_cell(scene, q_goal, goal_spec, grid, "goal")
+    s = free_cell(scene, q_start, start_spec, grid, "start")
+    g = free_cell(scene, q_goal, goal_spec, grid, "goal")
     one_cell = scene.check_one_cell(q_start, q_goal, grid)  # raises if it collides
     depth = check_certify_depth(certify_depth, scene.ndim)
     world = MujocoWorld(scene, grid, lazy=lazy, cache_dir=cache_dir, progress=progress,
@@ -423,98 +424,11 @@ def _load_scene_target(
         },
         warnings=(
             *scene.load_warnings,
-            *_hold_warnings(scene, {"start": start_spec, "goal": goal_spec}),
+            *hold_warnings(scene, {"start": start_spec, "goal": goal_spec}),
             *_drawn_warnings(scene),
             *([one_cell] if one_cell else []),
         ),
     )
-
-
-def not_certified(
-    scene: Scene, grid: JointGrid, what: str, cell: Cell, q: npt.NDArray[np.float64], depth: int
-) -> str:
-    """Why a start or goal cell is not certified Free, and what would certify it.
-
-    Names the geom pairs that block it at the cell's centre (the distance the
-    certificate needs against the distance they have), the least refinement depth
-    and the least finer resolution at which the configuration's cell certifies (as
-    far as they are tried), and the ``<exclude>`` for a pair that touches everywhere.
-    """
-    from hdplan.jointgrid import MAX_RESOLUTION
-    from hdplan.mujoco.certify import exclude_hint
-
-    certifier = scene.certifier()
-    half = grid.cell_size / 2
-    centre = grid.centre(cell)
-    blocking = certifier.blocking(centre, half)[:3]
-    res = grid.resolution
-    parts = [f"the {what}'s cell {cell} at resolution {res} is not certified Free "
-             f"(refinement depth {depth})"]  # fmt: skip
-    if blocking:
-        parts.append(
-            "; at its centre "
-            + "; ".join(
-                f"{b.describe()} (moved apart by {', '.join(b.joints) or 'no planned joint'})"
-                for b in blocking
-            )
-        )
-    hints = []
-    rng = np.random.default_rng(0)
-    inside = centre + rng.uniform(-1.0, 1.0, size=(2000, len(half))) * half
-    collides = np.flatnonzero(scene.in_collision_many(inside))
-    if collides.size:
-        pairs = scene.colliding_geoms(inside[collides[0]])
-        hints.append(
-            "the cell is not collision free (sampled inside it: "
-            + ", ".join(f"{a} with {b}" for a, b in pairs[:2])
-            + "), so no depth certifies it"
-        )
-    deeper = None if collides.size else certifier.depth_needed(centre, half)
-    if deeper is not None and deeper > depth:
-        hints.append(f"it certifies at --certify-depth {deeper} (certify_depth={deeper})")
-    for finer in range(res + 1, min(res + 3, MAX_RESOLUTION) + 1):
-        fine = scene.grid(finer)
-        c = fine.centre(fine.cell(q))
-        if not certifier.classify(c[None], fine.cell_size / 2, depth=depth)[1][0]:
-            hints.append(f"it certifies at resolution {finer} (-l {finer})")
-            break
-    for b in blocking:
-        if b.ids[0] >= 0 and b.ids[1] >= 0 and scene.touching_everywhere(*b.ids):
-            hints.append(
-                f"{b.body1} and {b.body2} touch at every configuration tried: add "
-                f"{exclude_hint(b.body1, b.body2)} to the MJCF"
-            )
-    hints.append(
-        "or choose a configuration further from obstacles, or centre cells (--cells centre)"
-    )
-    text = "; ".join(hints)
-    return "".join(parts) + ". " + text[:1].upper() + text[1:]
-
-
-def _hold_label(scene: Scene) -> str:
-    return f"keyframe {scene.hold!r}" if scene.hold is not None else "qpos0 (no hold keyframe)"
-
-
-def _hold_warnings(scene: Scene, specs: dict[str, str]) -> list[str]:
-    """A warning for each held joint outside its range, and for each keyframe endpoint
-    whose unplanned joints differ from the hold pose."""
-    out = [
-        f"{line} in the hold pose ({_hold_label(scene)}); hold it inside (another --hold "
-        "keyframe, or fix the model's qpos0/keyframe)"
-        for line in scene.held_out_of_range()
-    ]
-    for what, spec in specs.items():
-        if spec not in scene.keyframe_names or spec == scene.hold:
-            continue
-        differ = scene.held_differences(spec)
-        if differ:
-            out.append(
-                f"the {what} keyframe {spec!r} sets joint(s) {', '.join(differ)} that are not "
-                f"planned: they stay at the hold pose ({_hold_label(scene)}), so the arm will "
-                f"not reach {spec!r} exactly; plan them too (--joints all) or hold them there "
-                f"(--hold {spec})"
-            )
-    return out
 
 
 def _drawn_warnings(scene: Scene) -> list[str]:
@@ -530,30 +444,6 @@ def _drawn_warnings(scene: Scene) -> list[str]:
         f"are group 2): videos and strips draw its {count} collision geom(s) of group(s) "
         f"{listed} instead"
     ]
-
-
-def _free_cell(scene: Scene, q: npt.NDArray[np.float64], spec: str, grid: JointGrid,
-               what: str) -> Cell:  # fmt: skip
-    """scene.free_cell, with a collision the hold pose causes said so."""
-    try:
-        return scene.free_cell(q, grid, what=what)
-    except InvalidProblem as e:
-        held = scene.held_joints()
-        if not held or "in collision" not in str(e):
-            raise
-        note = (
-            f" The joints that are not planned ({', '.join(held)}) are held at "
-            f"{_hold_label(scene)}."
-        )
-        if spec in scene.keyframe_names and spec != scene.hold:
-            differ = scene.held_differences(spec)
-            if differ and not scene.keyframe_collides(spec):
-                note += (
-                    f" Keyframe {spec!r} itself is collision free: the collision comes from "
-                    f"holding {', '.join(differ)} at the hold pose; plan them too "
-                    f"(--joints all) or choose another --hold."
-                )
-        raise InvalidProblem(str(e) + note) from None
 
 
 def _load_map_target(
