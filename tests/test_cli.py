@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -278,3 +279,38 @@ def test_a_very_long_walk_gets_a_note_before_planning(capsys: pytest.CaptureFixt
     assert "cells apart" not in capsys.readouterr().err
     cli._warn(argparse.Namespace(command="plan", time_limit=None), load_target(DEFAULT_SCENE))
     assert "cells apart" not in capsys.readouterr().err  # l = 7: nothing to say
+
+
+def test_the_cli_imports_no_heavy_library() -> None:
+    """``import hdplan.cli`` and its parser leave mujoco (MUJOCO_GL and --gl are read on
+    its first import), Dask, matplotlib, trimesh, scikit-image and MuJoCo Studio to
+    the commands that use them."""
+    heavy = ("mujoco", "mujoco.studio", "dask", "distributed", "matplotlib", "trimesh",
+             "skimage")  # fmt: skip
+    code = (
+        "import sys, hdplan.cli; hdplan.cli.build_parser(); "
+        f"print(','.join(m for m in {heavy!r} if m in sys.modules))"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert r.stdout.strip() == "", f"import hdplan.cli imported {r.stdout.strip()}"
+
+
+@pytest.mark.parametrize(
+    ("values", "message"),
+    [
+        ({"width": 0}, "--width must be a number > 0, got 0"),
+        ({"height": 9000}, "--height must be at most 8192 pixels, got 9000"),
+        ({"fps": float("nan")}, "--fps must be a number > 0, got nan"),
+        ({"joint_speed_deg": -1.0}, "--joint-speed must be a number > 0, got -1.0"),
+        ({"duration": 0.0}, "--duration must be a number of seconds > 0"),
+        ({"duration": 4000.0, "fps": 30.0}, "at most 100,000 frames at 30 fps, got 4000.0"),
+        ({"show": "sideways"}, "show must be one of 'path', 'motion', 'refined'"),
+    ],
+)
+def test_render_options_are_checked_when_made(values: dict, message: str) -> None:
+    from hdplan.errors import InvalidOption
+    from hdplan.render.options import RenderOptions
+
+    with pytest.raises(InvalidOption, match=re.escape(message)):
+        RenderOptions(**values)
+    RenderOptions(duration=3333.0, fps=30.0)  # 99,990 frames: within the limit
