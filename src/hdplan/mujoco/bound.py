@@ -71,6 +71,7 @@ sound too and looser; scripts/check_certified.py measures both.)
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import mujoco
@@ -230,6 +231,32 @@ class CellBound:
         d1 = sum_over_joints(part[:, :, i1] * rel1.T.astype(np.float64)[None])
         d2 = sum_over_joints(part[:, :, i2] * rel2.T.astype(np.float64)[None])
         return np.asarray(d1 + d2 + margin, dtype=np.float64)
+
+
+def child_signs(m: int) -> RealArray:
+    """(2^m, m) ±1.0: the directions of a cell's children (itertools.product's order)."""
+    return np.array(list(itertools.product((-1.0, 1.0), repeat=m)), dtype=np.float64)
+
+
+def worst_work(m: int, depth: int) -> int:
+    """Certificates one cell may take at most: itself and every child, K levels down."""
+    return 1 + sum(1 << (m * k) for k in range(1, depth + 1))
+
+
+def cell_levels(
+    hw: RealArray, depth: int, work_per_call: int
+) -> tuple[RealArray, RealArray, RealArray, int]:
+    """Each refinement level's chords 2 sin(δ / 2) and half widths δ (halved per
+    level, as the children's), the children's signs, and how many cells one compiled
+    call of at most ``work_per_call`` certificates takes."""
+    half = [hw]
+    for _ in range(depth):
+        half.append(half[-1] / 2)
+    chord = [[2.0 * math.sin(min(float(x), math.pi) / 2.0) for x in h] for h in half]
+    m = len(hw)
+    step = max(1, work_per_call // worst_work(m, depth))
+    return (np.ascontiguousarray(chord, dtype=np.float64),
+            np.ascontiguousarray(half, dtype=np.float64), child_signs(m), step)  # fmt: skip
 
 
 def sum_over_joints(x: RealArray) -> RealArray:

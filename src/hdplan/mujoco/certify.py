@@ -61,8 +61,6 @@ configurations inside certified-Free cells densely and finds none that collides.
 from __future__ import annotations
 
 import copy
-import itertools
-import math
 import time
 from typing import TYPE_CHECKING
 
@@ -74,7 +72,7 @@ import numpy.typing as npt
 from hdplan.batching import usable_cpus
 from hdplan.errors import SceneError, TimeLimitReached
 from hdplan.mujoco import certkernel
-from hdplan.mujoco.bound import CellBound, sum_over_joints
+from hdplan.mujoco.bound import CellBound, cell_levels, child_signs, sum_over_joints, worst_work
 from hdplan.mujoco.cellmode import check_certify_depth  # the options, without MuJoCo
 from hdplan.mujoco.pairs import (
     BITMASK,
@@ -272,7 +270,7 @@ class Certifier:
         if type(depth) is not int or depth != self._depth_ok:
             depth = check_certify_depth(depth, m)
             self._depth_ok = depth
-        if self.compiled and (depth == 0 or _worst_work(m, depth) <= WORK_PER_CALL):
+        if self.compiled and (depth == 0 or worst_work(m, depth) <= WORK_PER_CALL):
             return self._classify_compiled(q, hw, depth, deadline)
         centre, cert = self._classify_flat(q, hw, deadline)
         if depth == 0:
@@ -291,7 +289,7 @@ class Certifier:
         """Certified classification after refinement (module doc, "Refinement")."""
         m = q.shape[1]
         out = cert.copy()
-        signs = _signs(m)
+        signs = child_signs(m)
         owner = np.flatnonzero(cert & ~centre)  # each pending piece's cell
         pieces = q[owner]
         h = hw
@@ -343,7 +341,7 @@ class Certifier:
         key = (hw.tobytes(), depth)
         levels = self._levels.get(key)
         if levels is None:
-            levels = self._levels_for(hw, depth)
+            levels = cell_levels(hw, depth, WORK_PER_CALL)
             if len(self._levels) > 64:
                 self._levels.clear()
             self._levels[key] = levels
@@ -368,19 +366,6 @@ class Certifier:
             self.extra_checks += int(counts[0])
             self.computed += int(counts[1])
         return centre, cert
-
-    @staticmethod
-    def _levels_for(hw: RealArray, depth: int) -> tuple[RealArray, RealArray, RealArray, int]:
-        """Each level's chords 2 sin(δ / 2) and half widths δ, the children's signs, and
-        how many cells one compiled call takes (:data:`WORK_PER_CALL`)."""
-        half = [hw]
-        for _ in range(depth):
-            half.append(half[-1] / 2)  # as _refine halves them
-        chord = [[2.0 * math.sin(min(float(x), math.pi) / 2.0) for x in h] for h in half]
-        m = len(hw)
-        step = max(1, WORK_PER_CALL // _worst_work(m, depth))
-        return (np.ascontiguousarray(chord, dtype=np.float64),
-                np.ascontiguousarray(half, dtype=np.float64), _signs(m), step)  # fmt: skip
 
     def _compiled_kernel(self) -> certkernel.Kernel:
         if self._kernel is None:
@@ -597,16 +582,6 @@ class Certifier:
             if not cert[0]:
                 return k
         return None
-
-
-def _signs(m: int) -> RealArray:
-    """(2^m, m) ±1.0: the directions of a cell's children (itertools.product's order)."""
-    return np.array(list(itertools.product((-1.0, 1.0), repeat=m)), dtype=np.float64)
-
-
-def _worst_work(m: int, depth: int) -> int:
-    """Certificates one cell may take at most: itself and every child, K levels down."""
-    return 1 + sum(1 << (m * k) for k in range(1, depth + 1))
 
 
 def _check_deadline(deadline: float | None, done: int, n: int) -> None:
