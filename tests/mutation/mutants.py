@@ -46,7 +46,7 @@ FRESH_TESTS = {
     "sensing.py": ["tests/test_sensing.py", "tests/test_planners.py",
                    "tests/test_speed_identity.py"],
     "world.py": ["tests/test_world.py", "tests/test_mutation_kills.py"],
-    "mujoco/certify.py": ["tests/test_certified.py"],
+    "mujoco/bound.py": ["tests/test_certified.py"],
 }  # fmt: skip
 #: Everything else (the planners): these.
 FRESH_PLANNER_TESTS = ["tests/test_planner_registry.py", "tests/test_core_edges.py",
