@@ -66,9 +66,12 @@ def say(line: str) -> None:
 
 
 def same(a: PlanResult, b: PlanResult) -> bool:
+    """Every field but the clocks (wall time, and the kernel loading that the first
+    plan of a process pays)."""
     da, db = dataclasses.asdict(a), dataclasses.asdict(b)
-    da.pop("wall_time")
-    db.pop("wall_time")
+    for clock in ("wall_time", "startup_time"):
+        da.pop(clock)
+        db.pop(clock)
     return da == db
 
 
