@@ -16,6 +16,10 @@ loaded: the load average is printed before each part):
 3. Scaling over ``--threads``: the compiled checks alone (the sensed cells of [2] in
    728-cell batches, as HD-I asks them) and HD-I itself.
 
+``--ur5e`` adds [2] and [3] on the Menagerie-style UR5e of the tests
+(``tests/menagerie.py``: included robot file, visual meshes, collision capsules and
+one convex mesh, welded base), all six joints planned.
+
 numba's pool is started with max(4, usable cores) threads (unless NUMBA_NUM_THREADS
 is set) and each row lowers it with ``numba.set_num_threads``.
 """
@@ -28,6 +32,7 @@ import os
 os.environ.setdefault("NUMBA_NUM_THREADS", str(max(4, len(os.sched_getaffinity(0)))))
 
 import argparse
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -162,6 +167,7 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument("--no-threshold", action="store_true")
     parser.add_argument("--no-capsule", action="store_true")
+    parser.add_argument("--ur5e", action="store_true", help="also the tests' Menagerie-style UR5e")
     args = parser.parse_args(argv)
     if max(args.threads) > numba.config.NUMBA_NUM_THREADS:
         parser.error(f"NUMBA_NUM_THREADS={numba.config.NUMBA_NUM_THREADS} is below --threads")
@@ -180,6 +186,13 @@ def main(argv: list[str] | None = None) -> None:
             path = Path(tmp) / "capsule-arm-6.xml"
             path.write_text(capsule_arm_xml(6))
             hdi_rows("capsule arm (bench_speed)", str(path), args.level, args.repeat, args.threads)
+    if args.ur5e:
+        sys.path.insert(0, str(REPO / "tests"))
+        from menagerie import ur5e_scene
+
+        with tempfile.TemporaryDirectory() as tmp:
+            path = ur5e_scene(Path(tmp) / "ur5e")
+            hdi_rows("Menagerie-style UR5e", str(path), args.level, args.repeat, args.threads)
     print(load())
 
 

@@ -2,6 +2,7 @@
 
   python tests/mutation/mutants.py sample --seed 9 --n 450   # names, one per line
   python tests/mutation/mutants.py fresh --seed 9 --n 450    # the "no tests" ones, anew
+  python tests/mutation/mutants.py recheck --seed 9 --n 450  # the survivors against the kill tests
   python tests/mutation/mutants.py report --seed 9 --n 450   # markdown table per module
 
 Reads mutmut's own result files (mutants/**/*.py.meta) after ``mutmut run`` has
@@ -15,6 +16,12 @@ such sampled mutant in a new process, ``MUTANT_UNDER_TEST`` set before the impor
 against its module's tests (:data:`FRESH_TESTS`; ``tests/test_speed_identity.py``
 drives the Python twins), with a CPU limit; the exit codes go to
 ``mutants/fresh.json`` and ``report`` counts them.
+
+``recheck``: the sampled mutants that survived (or had no tests, also after
+``fresh``) run the same way against the tests written to kill survivors
+(:data:`KILL_TESTS`, ``tests/test_mutation_kills*.py``), which mutmut's own mapping of
+tests to functions has not seen yet; the exit codes go to ``mutants/recheck.json``,
+and ``report`` counts a mutant they kill as killed.
 """
 
 from __future__ import annotations
@@ -27,12 +34,16 @@ import random
 import resource
 import subprocess
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 from mutmut.stats import status_by_exit_code
 
 MUTANTS = Path("mutants")
 FRESH = MUTANTS / "fresh.json"
+RECHECK = MUTANTS / "recheck.json"
+#: The tests written against surviving mutants (fast; ``recheck`` runs them all).
+KILL_TESTS = sorted(str(p) for p in Path("tests").glob("test_mutation_kills*.py"))
 #: CPU seconds a fresh run may take before it counts as a timeout (as mutmut's own limit).
 FRESH_CPU_S = 240
 #: The tests a fresh run of a module's mutant runs (pytest -x), fastest first;
@@ -80,39 +91,59 @@ def module_of(name: str) -> str:
     return f"{path}/__init__.py" if Path("src/hdplan", path).is_dir() else f"{path}.py"
 
 
-def fresh_results() -> dict[str, int]:
-    return json.loads(FRESH.read_text()) if FRESH.exists() else {}
+def _run_mutant(name: str, tests: list[str]) -> int:
+    """mutmut's exit code for one mutant run in a new process against ``tests``."""
+    env = {**os.environ, "MUTANT_UNDER_TEST": name, "PYTHONPATH": str(MUTANTS / "src")}
+    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests]
+
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_CPU, (FRESH_CPU_S, FRESH_CPU_S))
+
+    run = subprocess.run(cmd, env=env, preexec_fn=limit, capture_output=True, check=False)
+    # pytest: 0 passed (survived), 1 failed (killed); killed by the CPU limit: timeout
+    # (2: a collection error, the mutant broke an import: killed)
+    return {-24: -24, 152: -24, 2: 1}.get(run.returncode, run.returncode)
+
+
+def _run_all(todo: list[str], path: Path, tests_of: Callable[[str], list[str]]) -> None:
+    """Run each of ``todo`` not yet in ``path`` (a JSON of exit codes), saving as it goes."""
+    done = json.loads(path.read_text()) if path.exists() else {}
+    for name in todo:
+        if name in done:
+            continue
+        done[name] = code = _run_mutant(name, tests_of(name))
+        path.write_text(json.dumps(done, indent=1))
+        print(f"{status_by_exit_code.get(code, code)} {name}", flush=True)
 
 
 def fresh(seed: int, n: int) -> None:
     """Run the sample's "no tests" mutants anew, one process each (see the module doc)."""
     results = all_results()
-    done = fresh_results()
     todo = [x for x in sample(seed, n) if status_by_exit_code[results[x]] == "no tests"]
-    for name in todo:
-        if name in done:
-            continue
-        tests = FRESH_TESTS.get(module_of(name), FRESH_PLANNER_TESTS)
-        env = {**os.environ, "MUTANT_UNDER_TEST": name, "PYTHONPATH": str(MUTANTS / "src")}
-        cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests]
+    _run_all(todo, FRESH, lambda name: FRESH_TESTS.get(module_of(name), FRESH_PLANNER_TESTS))
 
-        def limit() -> None:
-            resource.setrlimit(resource.RLIMIT_CPU, (FRESH_CPU_S, FRESH_CPU_S))
 
-        run = subprocess.run(cmd, env=env, preexec_fn=limit, capture_output=True, check=False)
-        # pytest: 0 passed (survived), 1 failed (killed); killed by the CPU limit: timeout
-        # (2: a collection error, the mutant broke an import: killed)
-        code = {-24: -24, 152: -24, 2: 1}.get(run.returncode, run.returncode)
-        done[name] = code
-        FRESH.write_text(json.dumps(done, indent=1))
-        print(f"{status_by_exit_code.get(code, code)} {name}", flush=True)
+def recheck(seed: int, n: int) -> None:
+    """Run the sample's survivors against the kill tests, one process each."""
+    results = _merged(all_results(), FRESH)
+    todo = [x for x in sample(seed, n) if status_by_exit_code[results[x]] in _ALIVE]
+    _run_all(todo, RECHECK, lambda _name: KILL_TESTS)
+
+
+_ALIVE = ("survived", "no tests")
+
+
+def _merged(results: dict[str, int | None], path: Path) -> dict[str, int | None]:
+    """``results`` with the exit codes of ``path`` in place of the mutants still alive."""
+    if path.exists():
+        for name, code in json.loads(path.read_text()).items():
+            if status_by_exit_code[results.get(name)] in _ALIVE:
+                results[name] = code
+    return results
 
 
 def report(seed: int, n: int) -> str:
-    results = all_results()
-    for name, code in fresh_results().items():
-        if status_by_exit_code[results.get(name)] == "no tests":
-            results[name] = code
+    results = _merged(_merged(all_results(), FRESH), RECHECK)
     names = sample(seed, n)
     counts: dict[str, collections.Counter[str]] = collections.defaultdict(collections.Counter)
     for name in names:
@@ -147,7 +178,7 @@ def _row(module: str, c: collections.Counter[str]) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("what", choices=["sample", "fresh", "report"])
+    parser.add_argument("what", choices=["sample", "fresh", "recheck", "report"])
     parser.add_argument("--seed", type=int, default=9)
     parser.add_argument("--n", type=int, default=450)
     args = parser.parse_args()
@@ -155,6 +186,8 @@ def main() -> None:
         print("\n".join(sample(args.seed, args.n)))
     elif args.what == "fresh":
         fresh(args.seed, args.n)
+    elif args.what == "recheck":
+        recheck(args.seed, args.n)
     else:
         print(report(args.seed, args.n))
 
