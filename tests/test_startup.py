@@ -96,3 +96,18 @@ def test_importing_loads_and_compiles_no_kernel(tmp_path: Path) -> None:
     """Importing the CLI and every kernel module loads no kernel from numba's cache and
     compiles none: each is loaded on its first call, by the run that uses it."""
     _modules(_LOADED_KERNELS, tmp_path)
+
+
+def test_a_centre_plan_leaves_the_certificate_kernel_unloaded(tmp_path: Path) -> None:
+    """The default (centre-mode) plan offers its few segments to the certificate in the
+    Python passes (hdplan.mujoco.between.COMPILED_SEGMENTS): it neither compiles the
+    compiled certificate on a first run nor loads it from numba's cache."""
+    code = (
+        "import contextlib, io, sys\nfrom hdplan.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n    rc = main(['plan'])\n"
+        "assert rc == 0, rc\n"
+        "from hdplan.mujoco import certkernel\n"
+        "assert 'hdplan.mujoco.between' in sys.modules  # its segments were checked\n"
+        "assert not certkernel.classify_cells.overloads, 'loaded'\n"
+    )
+    _modules(code, tmp_path)

@@ -173,13 +173,22 @@ def _steps(scene: Scene, a: RealArray, b: RealArray) -> RealArray:
     return circular_steps((b - a)[None], scene.periodic)[0]
 
 
+#: Segments from which :func:`certified_segments` loads the compiled certificate when
+#: it is not loaded yet: below it, the Python passes (~30-90 us a box against ~4 us)
+#: cost less than loading it from numba's cache (0.1-0.3 s), let alone compiling it.
+COMPILED_SEGMENTS = 5000
+
+
 def certified_segments(scene: Scene, ends: list[tuple[RealArray, RealArray]]) -> BoolArray:
     """Which segments a certificate proves collision free, (k,) bool.
 
     A segment from a to b lies in the box centred at its midpoint with half-widths
     |b - a| / 2; :class:`hdplan.mujoco.certify.Certifier` (depth 0) certifies such boxes in
     batches, one batch per pattern of half-widths. All False where the scene cannot be
-    certified (a plane on a moving body, flexes).
+    certified (a plane on a moving body, flexes). Fewer than :data:`COMPILED_SEGMENTS`
+    segments take the Python passes (the same answers) unless the compiled certificate
+    is loaded already: a centre-mode plan then neither compiles it on a first run nor
+    loads it from numba's cache.
     """
     from hdplan.errors import SceneError
 
@@ -194,9 +203,10 @@ def certified_segments(scene: Scene, ends: list[tuple[RealArray, RealArray]]) ->
     mids = np.stack([a for a, _ in ends]) + deltas / 2
     halves = np.abs(deltas) / 2
     _, inverse = np.unique(halves, axis=0, return_inverse=True)
+    compiled = len(ends) >= COMPILED_SEGMENTS or certifier.kernel_loaded()
     for g in np.unique(inverse):
         idx = np.flatnonzero(inverse == g)
-        _, obs = certifier.classify(mids[idx], halves[idx[0]], depth=0)
+        _, obs = certifier.classify(mids[idx], halves[idx[0]], depth=0, compiled=compiled)
         out[idx] = ~obs
     return out
 

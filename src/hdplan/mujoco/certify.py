@@ -242,6 +242,7 @@ class Certifier:
         *,
         depth: int = 0,
         deadline: float | None = None,
+        compiled: bool | None = None,
     ) -> tuple[BoolArray, BoolArray]:
         """Centre and certified classification of cells given by their centres.
 
@@ -252,6 +253,8 @@ class Certifier:
             children, recursively, K levels down (module doc, "Refinement").
           deadline: A ``time.perf_counter()`` value: stop when it passes (looked at
             every :data:`WORK_PER_CALL` certificates or so, and after each batch).
+          compiled: False: the Python passes for this call (same answers); None: as
+            :attr:`compiled` says.
 
         Returns:
           (centre_obs, certified_obs): (n,) bool each; certified_obs >= centre_obs.
@@ -270,12 +273,13 @@ class Certifier:
         if type(depth) is not int or depth != self._depth_ok:
             depth = check_certify_depth(depth, m)
             self._depth_ok = depth
-        if self.compiled and (depth == 0 or worst_work(m, depth) <= WORK_PER_CALL):
+        use = self.compiled and compiled is not False
+        if use and (depth == 0 or worst_work(m, depth) <= WORK_PER_CALL):
             return self._classify_compiled(q, hw, depth, deadline)
-        centre, cert = self._classify_flat(q, hw, deadline)
+        centre, cert = self._classify_flat(q, hw, deadline, use)
         if depth == 0:
             return centre, cert
-        return centre, self._refine(q, hw, centre, cert, depth, deadline)
+        return centre, self._refine(q, hw, centre, cert, depth, deadline, use)
 
     def _refine(
         self,
@@ -285,6 +289,7 @@ class Certifier:
         cert: BoolArray,
         depth: int,
         deadline: float | None,
+        compiled: bool,
     ) -> BoolArray:
         """Certified classification after refinement (module doc, "Refinement")."""
         m = q.shape[1]
@@ -300,7 +305,7 @@ class Certifier:
             kids = (pieces[:, None, :] + signs[None] * h).reshape(-1, m)
             kid_owner = np.repeat(owner, len(signs))
             self.extra_checks += len(kids)
-            k_centre, k_cert = self._classify_flat(kids, h, deadline)
+            k_centre, k_cert = self._classify_flat(kids, h, deadline, compiled)
             live = np.unique(kid_owner)
             dead = np.unique(kid_owner[k_centre])  # a collision in the cell: Obs
             keep = k_cert & ~k_centre & ~np.isin(kid_owner, dead)
@@ -310,10 +315,10 @@ class Certifier:
         return out
 
     def _classify_flat(
-        self, q: RealArray, hw: RealArray, deadline: float | None = None
+        self, q: RealArray, hw: RealArray, deadline: float | None, compiled: bool
     ) -> tuple[BoolArray, BoolArray]:
         n = len(q)
-        if self.compiled:
+        if compiled:
             return self._classify_compiled(q, hw, 0, deadline)
         self.checks += n
         self.computed += n
@@ -328,6 +333,12 @@ class Certifier:
         return centre, cert
 
     # -- the compiled certificate (hdplan.mujoco.certkernel) ---------------------------
+
+    @staticmethod
+    def kernel_loaded() -> bool:
+        """Whether this process has the compiled certificate loaded already (else a first
+        call reads it from numba's disk cache, 0.1-0.3 s, or compiles it, 7-15 s)."""
+        return bool(certkernel.classify_cells.signatures)
 
     def _classify_compiled(
         self, q: RealArray, hw: RealArray, depth: int, deadline: float | None
