@@ -36,3 +36,88 @@ def test_array_world_builds_its_compiled_checker_once_from_its_cells() -> None:
     assert checker.ints[ENABLED] == ARRAY
     assert list(checker.ints[QADR:]) == [20, 5, 1]  # C-order strides of (3, 4, 5)
     assert np.array_equal(checker.occ.reshape(occ.shape), occ.astype(np.uint8))
+
+
+def test_metric_lengths_are_shortest_paths_on_the_empty_grid() -> None:
+    """Kills ``grid.x_metric_lengths__mutmut_7``, ``_20``, ``_34`` and ``_40`` (the
+    offsets dropped, the shift along the wrong axis, the weights sqrt(k) started at 0 or
+    one too many): for whole offsets, the lengths are those of Dijkstra's shortest paths
+    from the origin on an empty 5 x 5 x 5 grid with 26 neighbours (a move changing k
+    coordinates by one costs sqrt(k)); for real offsets, the hand-worked rule, whatever
+    the signs and the order of the axes."""
+    import heapq
+    import itertools
+    import math
+
+    from hdplan.grid import metric_lengths
+
+    n = 5
+    steps = [s for s in itertools.product((-1, 0, 1), repeat=3) if any(s)]
+    best = {(0, 0, 0): 0.0}
+    heap = [(0.0, (0, 0, 0))]
+    while heap:
+        d, c = heapq.heappop(heap)
+        if d > best[c]:
+            continue
+        for s in steps:
+            nb = tuple(x + y for x, y in zip(c, s, strict=True))
+            if all(0 <= x < n for x in nb):
+                nd = d + math.sqrt(sum(map(abs, s)))
+                if nd < best.get(nb, math.inf) - 1e-12:
+                    best[nb] = nd
+                    heapq.heappush(heap, (nd, nb))
+    cells = sorted(best)
+    got = metric_lengths(np.array(cells, dtype=np.int64))
+    assert got.dtype == np.float64 and got.shape == (len(cells),)
+    assert np.allclose(got, [best[c] for c in cells], rtol=0, atol=1e-9)
+    # real offsets: (2.5, -0.5, 0) in any order and sign: 2 * 1 + 0.5 * sqrt(2)
+    want = 2.0 + 0.5 * math.sqrt(2.0)
+    rows = [(2.5, -0.5, 0.0), (0.0, 0.5, -2.5), (-0.5, 0.0, 2.5)]
+    assert np.allclose(metric_lengths(rows), want, rtol=0, atol=1e-12)
+    assert metric_lengths([[1.5]]).tolist() == [1.5]  # one axis: |d|
+
+
+def test_astar_goes_the_short_way_round_a_circular_axis() -> None:
+    """Kills ``astar.x_search_astar__mutmut_91`` (h without the circular axes): a ring
+    corridor of 8 cells (column 1, axis 0 circular), from row 1 to row 6. The shortest
+    way is across the seam, 1 -> 0 -> 7 -> 6 (3 steps, not 5 the other way); with h
+    taken on the unwrapped line, (2, 1) looks nearer and A* goes the long way. (No
+    kernel applies to circular axes: this is the Python loop.)"""
+    import hdplan
+
+    occ = np.ones((8, 3), dtype=bool)
+    occ[:, 1] = False
+    r = hdplan.plan(occ, (1, 1), (6, 1), planner="astar", periodic=(True, False))
+    assert r.status is hdplan.Status.SUCCESS
+    assert r.path == ((1, 1), (0, 1), (7, 1), (6, 1))
+    assert r.P == pytest.approx(3.0, abs=1e-12)
+
+
+def test_the_planners_module_functions_plan_as_the_registry_does() -> None:
+    """Kills ``bf.x_plan_bf__mutmut_4`` and ``class1.x_plan_class1__mutmut_1`` (the
+    sensor or the problem not passed on): ``plan_bf`` and ``plan_class1`` give what
+    :func:`hdplan.plan` gives for the same problem, field for field but the clocks and
+    the checks (``hdplan.plan`` may check the start and goal cells first: at most 2 more)."""
+    import dataclasses
+
+    import hdplan
+    from hdplan.planners.base import Problem
+    from hdplan.planners.bf import plan_bf
+    from hdplan.planners.class1 import plan_class1
+    from hdplan.sensing import Sensor
+
+    occ = np.zeros((12, 12), dtype=bool)
+    occ[2:10, 6] = True  # a wall between start and goal
+    start, goal = (6, 1), (6, 10)
+
+    def fields(r: object) -> dict[str, object]:
+        d = dataclasses.asdict(r)  # type: ignore[call-overload]
+        for clock in ("wall_time", "startup_time", "checks"):
+            d.pop(clock)
+        return d
+
+    for fn, name in ((plan_bf, "bf"), (plan_class1, "class1")):
+        got = fn(Problem(shape=occ.shape, start=start, goal=goal), Sensor(ArrayWorld(occ)))
+        want = hdplan.plan(occ, start, goal, planner=name)
+        assert got.success and fields(got) == fields(want), name
+        assert got.checks <= want.checks <= got.checks + 2, name

@@ -101,8 +101,9 @@ def _run_mutant(name: str, tests: list[str]) -> int:
 
     run = subprocess.run(cmd, env=env, preexec_fn=limit, capture_output=True, check=False)
     # pytest: 0 passed (survived), 1 failed (killed); killed by the CPU limit: timeout
-    # (2: a collection error, the mutant broke an import: killed)
-    return {-24: -24, 152: -24, 2: 1}.get(run.returncode, run.returncode)
+    # (2: a collection error, 4: conftest.py failed to import; either way the mutant
+    # broke an import: killed)
+    return {-24: -24, 152: -24, 2: 1, 4: 1}.get(run.returncode, run.returncode)
 
 
 def _run_all(todo: list[str], path: Path, tests_of: Callable[[str], list[str]]) -> None:
@@ -152,8 +153,9 @@ def report(seed: int, n: int) -> str:
     lines = [
         f"Sample: {len(names)} of {len(results)} mutants (seed {seed}).",
         "",
-        "| module | mutants | killed | timeout | survived | no tests | other | killed % |",
-        "|---|---|---|---|---|---|---|---|",
+        "| module | mutants | killed | timeout | crashed | survived | no tests | other "
+        "| killed % |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for module in sorted(counts):
         c = counts[module]
@@ -166,13 +168,14 @@ def report(seed: int, n: int) -> str:
 
 
 def _row(module: str, c: collections.Counter[str]) -> str:
+    # a timeout or a crash of the tests' process (segfault) detects the mutant too
     n = sum(c.values())
-    killed, timeout = c["killed"], c["timeout"]
-    other = n - killed - timeout - c["survived"] - c["no tests"]
-    score = 100.0 * (killed + timeout) / n if n else 0.0
+    killed, timeout, crashed = c["killed"], c["timeout"], c["segfault"]
+    other = n - killed - timeout - crashed - c["survived"] - c["no tests"]
+    score = 100.0 * (killed + timeout + crashed) / n if n else 0.0
     return (
-        f"| {module} | {n} | {killed} | {timeout} | {c['survived']} | {c['no tests']} "
-        f"| {other} | {score:.1f} |"
+        f"| {module} | {n} | {killed} | {timeout} | {crashed} | {c['survived']} "
+        f"| {c['no tests']} | {other} | {score:.1f} |"
     )
 
 
