@@ -8,7 +8,9 @@ Each figure is a whole process, timed from outside: wall time, and CPU time (use
 system, from ``os.wait4``), which a loaded machine disturbs far less than the wall
 time. The commands run in turn (CLI, baseline, CLI, baseline, ...) after one warm-up
 each, so the kernels are in numba's disk cache and the ratio is taken pair by pair;
-the medians are printed, with the load average before and after. A third reference,
+the medians are printed, with the load average before and after. The children may
+write Python's bytecode (``PYTHONDONTWRITEBYTECODE`` is dropped), as an install has
+it. A third reference,
 ``numba floor``, is the least a process that loads one cached numba kernel costs
 (``import mujoco, numpy, numba`` and one call of a trivial ``cache=True`` function),
 for reading the CLI's ratio against what numba itself takes.
@@ -65,6 +67,9 @@ def main() -> int:
     args = p.parse_args()
     cwd = tempfile.mkdtemp(prefix="hdplan-bench-startup-")  # outputs, if any, land here
     env = {**os.environ, "HDPLAN_CACHE": os.environ.get("HDPLAN_CACHE", cwd + "/cache")}
+    # As an installed package runs: Python's bytecode cached (pip compiles it at
+    # install; without it each run compiles hdplan's sources again, ~0.2 s here).
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     cli = [sys.executable, "-m", "hdplan", *args.command]
     runs = {
         "cli": cli,
