@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import dataclasses
 import sys
 import time
 from collections.abc import Callable, Iterator
@@ -90,11 +89,8 @@ def line(name: str, r: hdplan.PlanResult) -> str:
 
 
 def same(a: Run, b: Run) -> bool:
-    """The same result field by field but the wall time, and the same cells sensed."""
-    fa, fb = dataclasses.asdict(a[0]), dataclasses.asdict(b[0])
-    fa.pop("wall_time")
-    fb.pop("wall_time")
-    return fa == fb and a[1] == b[1]
+    """The same result field by field but the clocks, and the same cells sensed."""
+    return a[0].outcome() == b[0].outcome() and a[1] == b[1]
 
 
 def dstar_pair(title: str, run: Callable[[], Run], k: int, python: bool = True) -> Run:

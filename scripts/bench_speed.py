@@ -34,7 +34,6 @@ first call of a fresh process pays only the cache load, printed separately.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import math
 import os
 import time
@@ -66,13 +65,9 @@ def say(line: str) -> None:
 
 
 def same(a: PlanResult, b: PlanResult) -> bool:
-    """Every field but the clocks (wall time, and the kernel loading that the first
-    plan of a process pays)."""
-    da, db = dataclasses.asdict(a), dataclasses.asdict(b)
-    for clock in ("wall_time", "startup_time"):
-        da.pop(clock)
-        db.pop(clock)
-    return da == db
+    """Every field but the clocks (wall time, the kernel loading that the first plan of
+    a process pays, the learned path's time)."""
+    return a.outcome() == b.outcome()
 
 
 def hdi_run(

@@ -8,7 +8,6 @@ any test module imports mujoco, so that in-process rendering tests can run.
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import os
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -108,11 +107,8 @@ def fresh_contacts(
 
 def result_fields(r: Any) -> dict[str, Any]:
     """Every field of a PlanResult but its times (wall, startup: compiling or loading
-    kernels, refine): what identical runs share."""
-    d = dataclasses.asdict(r)
-    for t in ("wall_time", "startup_time", "refine_time"):
-        d.pop(t, None)
-    return d
+    kernels, refine): what identical runs share (:meth:`hdplan.PlanResult.outcome`)."""
+    return dict(r.outcome())
 
 
 def identity_problem(

@@ -45,31 +45,17 @@ def test_metric_lengths_are_shortest_paths_on_the_empty_grid() -> None:
     from the origin on an empty 5 x 5 x 5 grid with 26 neighbours (a move changing k
     coordinates by one costs sqrt(k)); for real offsets, the hand-worked rule, whatever
     the signs and the order of the axes."""
-    import heapq
-    import itertools
     import math
 
     from hdplan.grid import metric_lengths
+    from reference import shortest_lengths
 
     n = 5
-    steps = [s for s in itertools.product((-1, 0, 1), repeat=3) if any(s)]
-    best = {(0, 0, 0): 0.0}
-    heap = [(0.0, (0, 0, 0))]
-    while heap:
-        d, c = heapq.heappop(heap)
-        if d > best[c]:
-            continue
-        for s in steps:
-            nb = tuple(x + y for x, y in zip(c, s, strict=True))
-            if all(0 <= x < n for x in nb):
-                nd = d + math.sqrt(sum(map(abs, s)))
-                if nd < best.get(nb, math.inf) - 1e-12:
-                    best[nb] = nd
-                    heapq.heappush(heap, (nd, nb))
-    cells = sorted(best)
-    got = metric_lengths(np.array(cells, dtype=np.int64))
-    assert got.dtype == np.float64 and got.shape == (len(cells),)
-    assert np.allclose(got, [best[c] for c in cells], rtol=0, atol=1e-9)
+    best = shortest_lengths(np.zeros((n, n, n), dtype=bool), (0, 0, 0), corner_cutting=True)
+    cells = np.argwhere(np.ones((n, n, n), dtype=bool))
+    got = metric_lengths(cells)
+    assert got.dtype == np.float64 and got.shape == (n**3,)
+    assert np.allclose(got, best[tuple(cells.T)], rtol=0, atol=1e-9)
     # real offsets: (2.5, -0.5, 0) in any order and sign: 2 * 1 + 0.5 * sqrt(2)
     want = 2.0 + 0.5 * math.sqrt(2.0)
     rows = [(2.5, -0.5, 0.0), (0.0, 0.5, -2.5), (-0.5, 0.0, 2.5)]
@@ -98,8 +84,6 @@ def test_the_planners_module_functions_plan_as_the_registry_does() -> None:
     sensor or the problem not passed on): ``plan_bf`` and ``plan_class1`` give what
     :func:`hdplan.plan` gives for the same problem, field for field but the clocks and
     the checks (``hdplan.plan`` may check the start and goal cells first: at most 2 more)."""
-    import dataclasses
-
     import hdplan
     from hdplan.planners.base import Problem
     from hdplan.planners.bf import plan_bf
@@ -110,10 +94,9 @@ def test_the_planners_module_functions_plan_as_the_registry_does() -> None:
     occ[2:10, 6] = True  # a wall between start and goal
     start, goal = (6, 1), (6, 10)
 
-    def fields(r: object) -> dict[str, object]:
-        d = dataclasses.asdict(r)  # type: ignore[call-overload]
-        for clock in ("wall_time", "startup_time", "checks"):
-            d.pop(clock)
+    def fields(r: hdplan.PlanResult) -> dict[str, object]:
+        d = r.outcome()
+        del d["checks"]
         return d
 
     for fn, name in ((plan_bf, "bf"), (plan_class1, "class1")):

@@ -32,12 +32,8 @@ def _grid(rows: str) -> np.ndarray:
 
 
 def _same_run(a: hdplan.PlanResult, b: hdplan.PlanResult) -> None:
-    """The two runs are the same search: status, path, motion, N, S, S_lb, S_route, P."""
-    assert a.status is b.status
-    assert a.path == b.path and a.motion == b.motion and a.visited == b.visited
-    assert (a.N, a.expansions, a.hits) == (b.N, b.expansions, b.hits)
-    for name in ("S", "S_lb", "S_route", "P"):
-        assert getattr(a, name) == pytest.approx(getattr(b, name), abs=1e-9), name
+    """The two runs are the same search, field for field but the clocks."""
+    assert a.outcome() == b.outcome()
 
 
 # -- BF ------------------------------------------------------------------------------

@@ -224,6 +224,15 @@ class PlanResult(HasStatus):
             + (f" startup={self.startup_time:.3f}s" if self.startup_time >= 0.0005 else "")
         )
 
+    def outcome(self) -> dict[str, Any]:
+        """Every field but the clocks (``wall_time``, ``startup_time``, ``refine_time``):
+        what two runs of the same search share, bit for bit (the identity tests and
+        benchmarks compare the compiled and Python paths by it)."""
+        out = dataclasses.asdict(self)
+        for clock in ("wall_time", "startup_time", "refine_time"):
+            del out[clock]
+        return out
+
     def metrics(self) -> dict[str, Any]:
         """The paper's measures as a flat row: status, N, S, S_lb, S_route, P, checks, hits."""
         return {
