@@ -169,9 +169,28 @@ def _pair_threshold(part, rel, i1, i2, p, margin):  # type: ignore[no-untyped-de
 
 
 @numba.njit(cache=True, nogil=True)
-def certify_one(k, q, chords, part, pts):  # type: ignore[no-untyped-def]  # pragma: no cover
+def certify_one(k, q, chords, part, pts, top):  # type: ignore[no-untyped-def]  # pragma: no cover
     """FREE, FAILS or COLLIDES for the cell of centre q (m,) with the chords
-    2 sin(δ_i / 2) (m,); part (m, G + 1) and pts (k, 3) are scratch."""
+    2 sin(δ_i / 2) (m,); part (m, G + 1) and pts (k, 3) are scratch.
+
+    ``top``: a cell asked for (pass 1 first: its centre's answer is wanted), else a
+    refinement's child, inside a cell whose centre passed: pass 1 then runs only when
+    passes 2 and 3 fail, to tell COLLIDES from FAILS. The answer is the same: a
+    child that passes 2 and 3 is Free everywhere in it (the bound), its centre
+    included, but for the pairs no planning joint moves apart, which are the same at
+    every point of the cell and so passed at the parent's centre."""
+    r = _certify_passes(k, q, chords, part, pts, top)
+    if r == FAILS and not top:
+        ints = k.ints
+        call_model_data(ints[COLLISION], ints[MODEL], ints[DATA])
+        if load_int32(ints[DATA] + ints[NCON]) > 0:
+            return COLLIDES
+    return r
+
+
+@numba.njit(cache=True, nogil=True)
+def _certify_passes(k, q, chords, part, pts, top):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """:func:`certify_one`'s passes: pass 1 only if ``top`` (COLLIDES), then 2 and 3."""
     ints = k.ints
     fk, fc, model, data = ints[KINEMATICS], ints[COLLISION], ints[MODEL], ints[DATA]
     ncon = data + ints[NCON]
@@ -182,9 +201,10 @@ def certify_one(k, q, chords, part, pts):  # type: ignore[no-untyped-def]  # pra
         qpos[k.qadr[a]] = q[a]
     # Pass 1: the centre check (as Scene.in_collision: kinematics, then the contacts).
     call_model_data(fk, model, data)
-    call_model_data(fc, model, data)
-    if load_int32(ncon) > 0:
-        return COLLIDES
+    if top:
+        call_model_data(fc, model, data)
+        if load_int32(ncon) > 0:
+            return COLLIDES
     # The bound's terms D_{g,j}(c) (CellBound.contributions, operation by operation).
     m, ng = k.moved.shape
     xpos, xmat, anchor, axis = k.geom_xpos, k.geom_xmat, k.xanchor, k.xaxis
@@ -263,7 +283,7 @@ def classify_cells(k, q, chords, half, signs, depth, centre, cert, counts):  # t
     kid = np.zeros(m)
     nsign = signs.shape[0]
     for i in range(n):
-        r = certify_one(k, q[i], chords[0], part, pts)
+        r = certify_one(k, q[i], chords[0], part, pts, True)
         counts[1] += 1
         centre[i] = r == COLLIDES
         cert[i] = r != FREE
@@ -280,7 +300,7 @@ def classify_cells(k, q, chords, half, signs, depth, centre, cert, counts):  # t
                 for s in range(nsign):
                     for a in range(m):
                         kid[a] = pieces[p, a] + signs[s, a] * half[level, a]
-                    rk = certify_one(k, kid, chords[level], part, pts)
+                    rk = certify_one(k, kid, chords[level], part, pts, False)
                     counts[1] += 1
                     if rk == COLLIDES or (rk == FAILS and level == depth):
                         stop = True  # Obs: a collision in the cell, or a leaf that fails
