@@ -61,25 +61,18 @@ def load() -> str:
 def _interleaved(
     ck: native.CompiledChecker, cells: np.ndarray, reps: int
 ) -> dict[str, list[float]]:
-    """Times [s] of check_cells on one thread ("one": its threshold set above n, so it
-    never starts threads) and of check_on_threads on two ("two"), call by call in turn
-    (both see the same load)."""
+    """Times [s] of check_cells (the kernels' loop, one thread: "one") and of
+    check_on_threads on two ("two"), call by call in turn (both see the same load)."""
     n = len(cells)
     out = np.zeros(n, dtype=np.bool_)
     times: dict[str, list[float]] = {"one": [], "two": []}
-    saved = ck.ints[native.MIN_CELLS]
-    try:
-        for _ in range(reps):
-            ck.ints[native.MIN_CELLS] = np.iinfo(np.int64).max
-            t0 = time.perf_counter()
-            native.check_cells(ck.ints, ck.floats, ck.qpos, ck.occ, cells, n, out)
-            times["one"].append(time.perf_counter() - t0)
-            ck.ints[native.MIN_CELLS] = saved
-            t0 = time.perf_counter()
-            native.check_on_threads(ck.ints, ck.floats, cells, n, out, 2)
-            times["two"].append(time.perf_counter() - t0)
-    finally:
-        ck.ints[native.MIN_CELLS] = saved
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        native.check_cells(ck.ints, ck.floats, ck.qpos, ck.occ, cells, n, out)
+        times["one"].append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        native.check_on_threads(ck.ints, ck.floats, cells, n, out, 2)
+        times["two"].append(time.perf_counter() - t0)
     return times
 
 
@@ -141,7 +134,7 @@ def hdi_rows(name: str, spec: str, lev: int, repeat: int, threads: list[int]) ->
     def checks() -> None:
         for lo in range(0, len(cells), 728):
             part = cells[lo : lo + 728]
-            native.check_cells(ck.ints, ck.floats, ck.qpos, ck.occ, part, len(part), out[lo:])
+            out[lo : lo + len(part)] = native.check_batch(ck, part)  # as the world checks
 
     print("    threads   checks alone[s]  /1 thread  /loop   HD-I[s]  /1 thread  /loop")
     base_c = base_h = 0.0
@@ -177,7 +170,8 @@ def main(argv: list[str] | None = None) -> None:
     wall[1:7, 4] = True
     plan(wall, (4, 0), (4, 7), planner="hdi")  # load the compiled kernels first
     print(f"numba cache load / compile on first call: {time.perf_counter() - t0:.2f} s")
-    print(f"threading layer: {numba.threading_layer()}, numba threads {numba.get_num_threads()}")
+    threads = numba.get_num_threads()  # starts numba's threading layer (no kernel does)
+    print(f"threading layer: {numba.threading_layer()}, numba threads {threads}")
     if not args.no_threshold:
         bench_threshold(args.sizes)
     hdi_rows("arm6 (all joints)", "arm6", args.level, args.repeat, args.threads)

@@ -111,3 +111,20 @@ def test_a_centre_plan_leaves_the_certificate_kernel_unloaded(tmp_path: Path) ->
         "assert not certkernel.classify_cells.overloads, 'loaded'\n"
     )
     _modules(code, tmp_path)
+
+
+def test_a_three_joint_plan_leaves_the_threaded_check_unloaded(tmp_path: Path) -> None:
+    """No kernel links the threaded check (hdplan.mujoco.native, "Threads"): the default
+    plan (3 joints, 26 neighbours, one thread) neither compiles it on a first run nor
+    loads it, nor starts numba's threading layer; the kernels' check is loaded."""
+    code = (
+        "import contextlib, io, sys\nfrom hdplan.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n    rc = main(['plan'])\n"
+        "assert rc == 0, rc\n"
+        "from hdplan.mujoco import native\n"
+        "assert native.check_cells.overloads, 'the kernels check no cell'\n"
+        "assert not native.check_on_threads.overloads, 'loaded'\n"
+        "from numba.np.ufunc import parallel\n"
+        "assert not parallel._is_initialized, 'the threading layer was started'\n"
+    )
+    _modules(code, tmp_path)

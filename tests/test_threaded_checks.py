@@ -53,25 +53,35 @@ def _python_mujoco(scene: Scene, q: np.ndarray) -> list[bool]:
 
 
 def _check(checker: native.CompiledChecker, cells: np.ndarray) -> list[bool]:
-    out = np.full(len(cells), 7, dtype=np.int64)
+    out = native.check_batch(checker, cells)
+    assert out.dtype == np.bool_ and out.shape == (len(cells),)
+    return out.tolist()
+
+
+def _loop(checker: native.CompiledChecker, cells: np.ndarray) -> list[bool]:
+    """check_cells, as the kernels call it: the first MjData, one cell after another."""
+    out = np.zeros(len(cells), dtype=np.bool_)
     native.check_cells(
         checker.ints, checker.floats, checker.qpos, checker.occ, cells, len(cells), out
     )
-    assert set(out.tolist()) <= {0, 1}
-    return (out != 0).tolist()
+    return out.tolist()
 
 
 @pytest.mark.parametrize(("path", "kw"), SCENES, ids=lambda x: str(x))
 def test_threaded_checks_match_one_thread_and_python_mujoco(path: str, kw: dict[str, Any]) -> None:
     """Seeded random cells (l = 7) in batches below and above the threshold: the
-    checker on two threads (check_cells, and check_on_threads itself), the checker
-    on one, and plain MuJoCo give the same answer for every cell."""
+    checker on two threads (check_batch, and check_on_threads itself), the kernels'
+    loop on its first MjData (check_cells), the checker on one thread, and plain
+    MuJoCo give the same answer for every cell; a checker with threads sends the
+    kernels' batches of the threshold or more back to Python (MAX_CELLS)."""
     scene = Scene.from_file(MODELS / path, **kw)
     grid = scene.grid(7)
     two = native.make_checker(scene, grid, threads=2)
     one = native.make_checker(scene, grid, threads=1)
     assert two is not None and one is not None
     assert two.ints[native.THREADS] == 2 and one.ints[native.THREADS] == 1
+    assert two.ints[native.MAX_CELLS] == THREADS_MIN_CELLS - 1
+    assert one.ints[native.MAX_CELLS] == np.iinfo(np.int64).max
     rng = np.random.default_rng(28 + scene.ndim)
     seen = 0
     for n in SIZES:
@@ -79,6 +89,7 @@ def test_threaded_checks_match_one_thread_and_python_mujoco(path: str, kw: dict[
         want = _python_mujoco(scene, cell_centres(grid.ranges[:, 0], grid.cell_size, cells))
         assert _check(two, cells) == want, n
         assert _check(one, cells) == want, n
+        assert _loop(two, cells) == want, n
         direct = np.zeros(n, dtype=np.bool_)
         native.check_on_threads(two.ints, two.floats, cells, n, direct, 2)
         assert direct.tolist() == want, n
@@ -136,13 +147,16 @@ def test_numba_num_threads_sets_the_checkers_threads(threads: int) -> None:
     assert out.stdout.split() == [str(threads), str(threads), str(threads + 1), "1"]
 
 
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="numba has one thread here")
 def test_six_joint_hdi_on_threads_matches_one_thread_and_python(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     """HD-I on arm6 with all six joints, no corner cutting (l = 5; l = 6 from the goal,
-    stopped by an expansion limit): the kernel checking each 728-cell neighbourhood on
-    two threads, on one thread, and the world asked through Python give the same
-    result, sensed cells in order and check counts."""
+    stopped by an expansion limit): the kernel sending each 728-cell neighbourhood
+    back to the world, which checks it on the checker's threads (its second MjData
+    is written), on one thread (numba.set_num_threads(1)), and the world asked
+    through Python alone give the same result, sensed cells in order and check
+    counts."""
     for lev, reverse, limit in [(5, False, None), (6, True, 40)]:
         target = load_target("arm6", resolution=lev, joints="all")
         assert target.scene is not None
@@ -151,15 +165,23 @@ def test_six_joint_hdi_on_threads_matches_one_thread_and_python(
         runs = []
         for threads in (2, 1, 0):
             world = target.scene.world(lev)
+            saved = numba.get_num_threads()
             with monkeypatch.context() as m:
                 if threads:
-                    checker = native.make_checker(target.scene, world.grid, threads=threads)
-                    assert checker is not None
-                    m.setattr(world, "compiled_checker", lambda checker=checker: checker)
+                    checker = world.compiled_checker()
+                    assert checker is not None and isinstance(checker.owner[2], mujoco.MjData)
+                    hold = checker.owner[2].qpos.copy()
+                    numba.set_num_threads(min(threads, saved))
                 else:
                     m.setattr(world, "compiled_checker", lambda: None)
                 sensor = Sensor(world)
-                result = hdi.HDI.run(problem, sensor)
+                try:
+                    result = hdi.HDI.run(problem, sensor)
+                finally:
+                    numba.set_num_threads(saved)
+            if threads:  # the second MjData: written on two threads, not on one
+                written = not np.array_equal(checker.owner[2].qpos, hold)
+                assert written == (threads == 2 and saved > 1), (lev, threads)
             runs.append((result_fields(result), sensor.sensed, sensor.checks, world.checks))
         assert runs[0] == runs[1] == runs[2], lev
         assert runs[0][2] > 4 * 728  # several neighbourhoods went to the threads

@@ -27,18 +27,25 @@ disagreement) means no checker, and the planners ask the world through Python as
 before.
 
 Threads: a checker holds one MjData per thread (:func:`check_threads`: numba's
-``NUMBA_NUM_THREADS``; one where that is 1), and :func:`check_cells` checks a batch
-of at least :data:`hdplan.batching.THREADS_MIN_CELLS` cells (HD-I's 3^m - 1
+``NUMBA_NUM_THREADS``; one where that is 1, or where the grid's neighbourhood, the most
+a kernel checks at once, is below :data:`hdplan.batching.THREADS_MIN_CELLS`), and
+:func:`check_batch` checks a batch of at least that many cells (HD-I's 3^m - 1
 neighbours in 5-D and up) on all of them at once (:func:`check_on_threads`: a numba
 ``prange`` over the threads, thread t taking cells t, t + T, t + 2T, ... on its own
-MjData, no GIL); fewer cells, or one thread, stay in the plain loop on the first
-MjData. Each answer depends on its cell alone (the planning joints are written,
-every other joint stays at the hold pose, nothing of the previous check is read), so
-the answers, and the order the caller stores and counts them in, are those of the
-one-thread loop. numba's threading layer runs the threads (omp where an OpenMP
-runtime loads, else workqueue: that one is not safe for two Python threads checking
-at once; tbb where installed); ``numba.set_num_threads`` lowers their number for the
-next batch.
+MjData, no GIL); fewer cells, or one thread, stay in the plain loop on the first MjData
+(:func:`check_cells`). The kernels call :func:`check_cells` only, and a checker with
+threads sends them back to Python with a batch that large (``ints[MAX_CELLS]``): the
+world then checks it through :func:`check_batch`
+(:meth:`hdplan.MujocoWorld.is_obs_unchecked`). One return to Python per 6-D expansion
+costs little beside 728 checks, and no kernel links the threaded loop: a first run of a
+2-D or 3-D scene does not compile it (0.85 s of 10 s), and a warm one does not start
+numba's threading layer. Each answer depends on its cell alone (the planning joints are
+written, every other joint stays at the hold pose, nothing of the previous check is
+read), so the answers, and the order the caller stores and counts them in, are those of
+the one-thread loop. numba's threading layer runs the threads (omp where an OpenMP
+runtime loads, else workqueue: that one is not safe for two Python threads checking at
+once; tbb where installed); ``numba.set_num_threads`` lowers their number for the next
+batch.
 """
 
 from __future__ import annotations
@@ -58,20 +65,11 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
-# numba.get_num_threads() as compiled code calls it, minus its ctypes fallback (a
-# dynamic global, which numba's disk cache refuses): the threading layer's own count.
-from numba.np.ufunc.parallel import _iget_num_threads, _launch_threads
-
 from hdplan.batching import THREADS_MIN_CELLS
 from hdplan.jointgrid import JointGrid, cell_centres
 from hdplan.kernels import cache as kernel_cache
 
 kernel_cache.install()  # numba's cache keyed on every kernel source (hdplan.kernels.cache)
-# Every kernel that calls check_cells links check_on_threads, and the threading layer's
-# symbols it calls are defined only once the layer is loaded: a kernel loaded from
-# numba's disk cache before that would crash on its first call (numba reloads the
-# layer for a cached parallel function, not for its callers). 15-40 ms, once.
-_launch_threads()
 
 if TYPE_CHECKING:
     import mujoco
@@ -98,7 +96,8 @@ class CompiledChecker:
     Attributes:
       ints: int64: ENABLED (1), the addresses of mj_kinematics, mj_collision, the
         model and the data, ncon's byte offset in the data, MAX_CELLS (more cells
-        than this at once go back to Python: none for MuJoCo's checker), THREADS
+        than this at once go back to Python, to :func:`check_batch`: a batch for the
+        threads; none for a one-thread checker), THREADS
         (MjDatas, one per thread), MIN_CELLS (the smallest batch checked on several
         threads), the planning joints' qpos addresses, then per thread the
         addresses of its MjData and of that one's qpos.
@@ -261,7 +260,8 @@ def make_checker(
     per_thread = [a for d in datas for a in (d._address, d.qpos.ctypes.data)]
     ints = np.asarray(
         [MUJOCO, _address(lib.mj_kinematics), _address(lib.mj_collision), model._address,
-         data._address, off, np.iinfo(np.int64).max, len(datas), THREADS_MIN_CELLS,
+         data._address, off, THREADS_MIN_CELLS - 1 if len(datas) > 1 else np.iinfo(np.int64).max,
+         len(datas), THREADS_MIN_CELLS,
          *scene.qpos_adr.tolist(), *per_thread], dtype=np.int64,
     )  # fmt: skip
     lows, size = grid.ranges[:, 0], grid.cell_size
@@ -380,12 +380,31 @@ def check_on_threads(ints, floats, cells, n, out, threads):  # type: ignore[no-u
             out[i] = load_int32(data + off) > 0
 
 
+def check_batch(checker: CompiledChecker, cells: npt.ArrayLike) -> npt.NDArray[np.bool_]:
+    """Whether the arm collides at the centre of each cell, (n, m) int in the grid: a
+    batch of ``ints[MIN_CELLS]`` cells or more, on a checker with threads, on
+    min(its threads, ``numba.get_num_threads()``) of them (:func:`check_on_threads`),
+    else :func:`check_cells`. The same answers either way (each depends on its cell
+    alone); the threaded loop is compiled, or loaded, on its first batch."""
+    c = np.ascontiguousarray(cells, dtype=np.int64)
+    n = len(c)
+    out = np.zeros(n, dtype=np.bool_)
+    ints = checker.ints
+    if n >= ints[MIN_CELLS] and ints[THREADS] > 1:
+        threads = min(int(ints[THREADS]), numba.get_num_threads())
+        if threads > 1:
+            check_on_threads(ints, checker.floats, c, n, out, threads)
+            return out
+    check_cells(ints, checker.floats, checker.qpos, checker.occ, c, n, out)
+    return out
+
+
 @numba.njit(cache=True, nogil=True)
 def check_cells(ints, floats, qpos, occ, cells, n, out):  # type: ignore[no-untyped-def]  # pragma: no cover
     """out[i] = whether the arm collides at the centre of cells[i] (i < n; out bool or int):
     :meth:`hdplan.Scene.in_collision` at :func:`hdplan.jointgrid.cell_centres`; for an
-    ARRAY checker, whether cells[i] is Obs in ``occ``. A MuJoCo checker checks
-    ints[MIN_CELLS] cells or more on its threads (:func:`check_on_threads`)."""
+    ARRAY checker, whether cells[i] is Obs in ``occ``. A MuJoCo checker checks them
+    on its first MjData, one cell after another (:func:`check_batch` threads a batch)."""
     m = cells.shape[1]
     if ints[ENABLED] == ARRAY:
         for i in range(n):
@@ -394,11 +413,6 @@ def check_cells(ints, floats, qpos, occ, cells, n, out):  # type: ignore[no-unty
                 key += cells[i, a] * ints[QADR + a]
             out[i] = occ[key] != 0
         return
-    if n >= ints[MIN_CELLS] and ints[THREADS] > 1:
-        threads = min(ints[THREADS], _iget_num_threads())  # numba.set_num_threads's
-        if threads > 1:
-            check_on_threads(ints, floats, cells, n, out, threads)
-            return
     fk, fc, model, data = ints[KINEMATICS], ints[COLLISION], ints[MODEL], ints[DATA]
     ncon = data + ints[NCON]
     for i in range(n):

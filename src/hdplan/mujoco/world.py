@@ -33,7 +33,7 @@ from hdplan.files import atomic_output, default_cache_dir, regular_file_or_none
 from hdplan.grid import Cell
 from hdplan.jointgrid import JointGrid, cell_centres
 from hdplan.mujoco.cellmode import RULE, check_cells, check_certify_depth
-from hdplan.mujoco.native import CompiledChecker, make_checker
+from hdplan.mujoco.native import MAX_CELLS, CompiledChecker, check_batch, make_checker
 
 if TYPE_CHECKING:
     from hdplan.mujoco.certify import Certifier
@@ -212,6 +212,10 @@ class MujocoWorld:
         if self._grid is not None:
             return np.asarray(self._grid[tuple(cells.T)], dtype=bool)
         self.classified += n
+        checker = self._checker
+        if isinstance(checker, CompiledChecker) and n > checker.ints[MAX_CELLS]:
+            # a kernel's batch for the threads (hdplan.mujoco.native, "Threads")
+            return check_batch(checker, cells)
         q = cell_centres(self._lows, self._size, cells)
         if self.cells == "centre":
             return self.scene.in_collision_unchecked(q)
