@@ -98,14 +98,20 @@ def test_importing_loads_and_compiles_no_kernel(tmp_path: Path) -> None:
     _modules(_LOADED_KERNELS, tmp_path)
 
 
-def test_a_centre_plan_leaves_the_certificate_kernel_unloaded(tmp_path: Path) -> None:
+@pytest.mark.parametrize("planner", ["hdi", "astar"])
+def test_a_centre_plan_leaves_the_certificate_kernel_unloaded(planner: str, tmp_path: Path) -> None:
     """The default (centre-mode) plan offers its few segments to the certificate in the
     Python passes (hdplan.mujoco.between.COMPILED_SEGMENTS): it neither compiles the
-    compiled certificate on a first run nor loads it from numba's cache."""
+    compiled certificate on a first run nor loads it from numba's cache. A*'s path has
+    segments that collide: the warning's depth at which start and goal certify takes
+    the Python passes too."""
     code = (
         "import contextlib, io, sys\nfrom hdplan.cli import main\n"
-        "with contextlib.redirect_stdout(io.StringIO()):\n    rc = main(['plan'])\n"
+        "err = io.StringIO()\n"
+        "with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):\n"
+        f"    rc = main(['plan', '--planner', {planner!r}])\n"
         "assert rc == 0, rc\n"
+        f"assert ('segments between cells collide' in err.getvalue()) == {planner == 'astar'}\n"
         "from hdplan.mujoco import certkernel\n"
         "assert 'hdplan.mujoco.between' in sys.modules  # its segments were checked\n"
         "assert not certkernel.classify_cells.overloads, 'loaded'\n"

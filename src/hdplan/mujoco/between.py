@@ -284,7 +284,10 @@ def between_warning(target: SceneTarget, found: BetweenCells) -> str:
         return f"{found.describe()}; certified cells would avoid it, but: {e}"
     half = target.grid.cell_size / 2
     ends = (target.start, target.goal)
-    need = [certifier.depth_needed(target.grid.centre(c), half) for c in ends]
+    # Two cells: the Python passes, unless the compiled certificate is loaded already
+    # (a centre run's first run would otherwise compile it for this line, 10 s).
+    compiled = certifier.kernel_loaded()
+    need = [certifier.depth_needed(target.grid.centre(c), half, compiled=compiled) for c in ends]
     default = default_certify_depth(target.scene.ndim)
     if all(k is not None for k in need):
         k = max(k for k in need if k is not None)

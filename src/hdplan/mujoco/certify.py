@@ -575,19 +575,25 @@ class Certifier:
         return out
 
     def depth_needed(
-        self, q_rad: npt.ArrayLike, half_width_rad: npt.ArrayLike, *, most: int | None = None
+        self,
+        q_rad: npt.ArrayLike,
+        half_width_rad: npt.ArrayLike,
+        *,
+        most: int | None = None,
+        compiled: bool | None = None,
     ) -> int | None:
         """The least refinement depth at which one cell certifies, or None up to ``most``.
 
         Args:
           most: The deepest tried (default: as deep as 2^14 leaves a cell, at most 6).
+          compiled: As :meth:`classify` takes it.
         """
         q = np.asarray(q_rad, dtype=np.float64).reshape(1, -1)
         hw = np.asarray(half_width_rad, dtype=np.float64)
         m = q.shape[1]
         top = min(6, 14 // m) if most is None else most
         for k in range(top + 1):
-            centre, cert = self.classify(q, hw, depth=k)
+            centre, cert = self.classify(q, hw, depth=k, compiled=compiled)
             if centre[0]:
                 return None
             if not cert[0]:
