@@ -9,7 +9,7 @@ an edit of one of those would leave the others' cached machine code stale: after
 ``git pull`` that changed only ``mujoco/native.py``, the searches would still run
 the old checks, silently. Here every hdplan kernel's cache entry is stamped with one
 hash of all the sources that are compiled into kernels (:data:`KERNEL_SOURCES`), so
-a change to any of them recompiles them all (10-15 s of CPU a planner, once) and
+a change to any of them recompiles them all (7-10 s a planner, once) and
 nothing stale is ever loaded.
 
 Every module that defines cached kernels calls :func:`install` before them (it is
@@ -213,11 +213,12 @@ class _AttachBlas:
 
 # -- startup: compiling the kernels or loading them, apart from planning ---------------
 
-#: What compiling one planner's kernels takes on a first run: CPU seconds numba spent
-#: compiling, with an empty numba cache (``hdplan plan --planner P``, each in a fresh
-#: cache, on the shared 2-core machine: HD-I 10.3 s, A* 10.9 s). On a loaded machine
-#: the wall time stretches with the load (python scripts/bench_startup.py --cold).
-FIRST_COMPILE_S = "10-15"
+#: What compiling one planner's kernels takes on a first run: seconds numba spent
+#: compiling, with an empty numba cache (``python scripts/bench_startup.py --cold -n 1
+#: -- plan --planner P``, each in a fresh cache, on the 2-core machine at load 1:
+#: HD-I 8.9-9.3 s, A* 8.3 s, BF 8.6 s, D* Lite 6.5 s). On a loaded machine the wall
+#: time stretches with the load.
+FIRST_COMPILE_S = "7-10"
 
 
 class StartupClock:
