@@ -13,7 +13,9 @@ write Python's bytecode (``PYTHONDONTWRITEBYTECODE`` is dropped), as an install 
 it. A third reference,
 ``numba floor``, is the least a process that loads one cached numba kernel costs
 (``import mujoco, numpy, numba`` and one call of a trivial ``cache=True`` function),
-for reading the CLI's ratio against what numba itself takes.
+for reading the CLI's ratio against what numba itself takes; ``numba floor, hdplan's
+set-up`` is the same after :func:`hdplan.kernels.cache.install` (which spares numba's
+first load the import of ``scipy.linalg``), the least hdplan's own use of numba costs.
 
 ``--cold`` then runs the command once with an empty ``NUMBA_CACHE_DIR`` (every kernel
 it uses compiled): its wall and CPU time, and the seconds numba spent compiling.
@@ -41,6 +43,10 @@ def one(x):
     return x + 1
 one(1)
 """
+# The same, with numba set up as hdplan sets it up (hdplan.kernels.cache.install: its
+# cache locators, and SciPy's BLAS table loaded without scipy.linalg, 0.15-0.4 s).
+SET_UP = "from hdplan.kernels import cache\ncache.install()\n"
+HDPLAN_FLOOR = FLOOR.replace("numba\n", "numba\n" + SET_UP, 1)
 
 
 def timed(argv: Sequence[str], env: dict[str, str], cwd: str) -> tuple[float, float, int]:
@@ -75,8 +81,10 @@ def main() -> int:
         "cli": cli,
         "baseline": [sys.executable, "-c", BASELINE],
         "numba floor": [sys.executable, str(Path(cwd) / "numba_floor.py")],
+        "numba floor, hdplan's set-up": [sys.executable, str(Path(cwd) / "hdplan_floor.py")],
     }
     (Path(cwd) / "numba_floor.py").write_text(FLOOR)  # a file: numba caches its kernel
+    (Path(cwd) / "hdplan_floor.py").write_text(HDPLAN_FLOOR)
     print(f"hdplan {' '.join(args.command)} vs python -c {BASELINE!r}; load {load()}")
     for argv in runs.values():  # warm-up: kernels compiled or loaded once, files cached
         timed(argv, env, cwd)
@@ -95,7 +103,7 @@ def main() -> int:
         cpu = statistics.median(r[1] for r in rows)
         rw = statistics.median(a[0] / b[0] for a, b in zip(rows, base, strict=True))
         rc = statistics.median(a[1] / b[1] for a, b in zip(rows, base, strict=True))
-        print(f"  {name:12s} wall {wall:6.3f} s  cpu {cpu:6.3f} s   "
+        print(f"  {name:28s} wall {wall:6.3f} s  cpu {cpu:6.3f} s   "
               f"ratio to baseline: wall {rw:5.2f}x  cpu {rc:5.2f}x")  # fmt: skip
     if args.cold:
         with tempfile.TemporaryDirectory(prefix="hdplan-numba-") as numba_dir:
