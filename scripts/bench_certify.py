@@ -21,6 +21,9 @@ per check, certified (compiled and the Python passes, at the default refinement 
 and at depth 0) against centre, in one process, each the fastest of ``--repeats``
 runs taken in turns. "per check" divides by the planner's checks (the cells it
 sensed); "per certificate" by those plus refinement's children (``extra_checks``).
+Then where the certificates go: the cells HD-I sensed at the default depth, each
+classified alone, by what decides it (Free at depth 0, a colliding centre, Free or
+Obs after refinement), with the certificates the compiled passes computed for each.
 
     nice -n 10 python scripts/bench_certify.py                 # l = 5..8, ~10 min on 2 cores
     python scripts/bench_certify.py --resolutions 5,6 --cells 500
@@ -125,6 +128,43 @@ def hdi_run(cells: str, depth: int | None, compiled: bool) -> dict[str, Any]:
             "result": (r.status.value, len(r.path), r.checks)}  # fmt: skip
 
 
+def hdi_breakdown(depth: int) -> None:
+    """The cells lazy HD-I senses at ``depth``, by what decides each, and the
+    certificates the compiled certificate computes for them (module doc)."""
+    target = load_target(default_scene(), resolution=DEFAULT_RESOLUTION, cells="certified",
+                         certify_depth=depth)  # fmt: skip
+    certifier = target.world.scene.certifier()
+    asked: list[np.ndarray] = []
+    classify = certifier.classify
+
+    def spy(q: Any, hw: Any, **kw: Any) -> Any:
+        asked.append(np.array(q))
+        return classify(q, hw, **kw)
+
+    certifier.classify = spy  # type: ignore[method-assign]
+    plan(target.world, target.start, target.goal, planner="hdi")
+    certifier.classify = classify  # type: ignore[method-assign]
+    hw = target.grid.cell_size / 2
+    kinds: dict[str, list[int]] = {}
+    for q in np.concatenate(asked):
+        centre, cert0 = certifier.classify(q[None], hw, depth=0)
+        before = certifier.computed
+        _, cert = certifier.classify(q[None], hw, depth=depth)
+        after = "Free after refinement" if not cert[0] else "Obs after refinement"
+        kind = "centre collides" if centre[0] else "Free at depth 0" if not cert0[0] else after
+        kinds.setdefault(kind, []).append(certifier.computed - before)
+    total = sum(sum(v) for v in kinds.values())
+    print(
+        f"  the {sum(len(v) for v in kinds.values()):,} cells sensed at K={depth}, "
+        f"{total:,} certificates computed:"
+    )
+    for kind, spent in sorted(kinds.items()):
+        print(
+            f"    {kind:<22} {len(spent):>6,} cells  {sum(spent):>7,} certificates "
+            f"({sum(spent) / len(spent):5.1f} a cell)"
+        )
+
+
 def lazy_hdi(repeats: int) -> None:
     """Per-check cost of lazy HD-I, certified against centre (module doc)."""
     k = default_certify_depth(3)
@@ -171,6 +211,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--hdi-only", action="store_true", help="only the lazy HD-I figure")
     args = p.parse_args(argv)
     lazy_hdi(args.repeats)
+    hdi_breakdown(default_certify_depth(3))
     if args.hdi_only:
         return 0
     before = load_before(args.before)
