@@ -272,6 +272,50 @@ def test_centre_path_through_the_plate_is_reported(
     assert fresh_contacts(PLATE, doc["source"]["joints"], a * (1 - t) + b * t).any()
 
 
+def test_segment_sample_counts_match_one_segment_at_a_time() -> None:
+    """The between-cells check's samples per segment, from one bound call per pattern of
+    half-widths, are those of the bound called segment by segment: a centre A* path of
+    the default scene and of arm6 (six joints) at l = 6, and 200 seeded random short
+    segments each."""
+    import math
+
+    import mujoco
+
+    from hdplan.mujoco import between
+    from hdplan.mujoco.bound import CellBound
+
+    rng = np.random.default_rng(24)
+    for name, kw in [(None, {}), ("arm6", {"joints": "all"})]:
+        target = load_target(name, resolution=6, **kw)
+        scene = target.scene
+        assert scene is not None
+        path = plan(target.world, target.start, target.goal, planner="astar").path
+        w = between.waypoints(target, path, reached=True)
+        ends = [(w[i], w[i + 1]) for i in range(len(w) - 1)]
+        lo, hi = target.grid.ranges[:, 0], target.grid.ranges[:, 1]
+        for _ in range(200):
+            a = rng.uniform(lo, hi)
+            ends.append((a, a + rng.normal(0.0, 0.05, len(a))))
+        model = scene.collision_model
+        data = mujoco.MjData(model)
+        data.qpos[:] = scene.hold_qpos
+        bound = CellBound(model, scene.joint_ids)
+        want = []
+        for a, b in ends:
+            delta = between._steps(scene, a, b)
+            data.qpos[scene.qpos_adr] = a + delta / 2
+            mujoco.mj_kinematics(model, data)
+            part = bound.contributions(
+                data.geom_xpos[None], data.geom_xmat[None], data.xanchor[None],
+                data.xaxis[None], np.abs(delta) / 2,
+            )  # fmt: skip
+            k = math.ceil(float(part.sum(axis=1).max()) * 2 / between.DEFAULT_SPACING_M)
+            want.append(min(between.MAX_SAMPLES, max(between.MIN_SAMPLES, k)))
+        _, counts = between._sample_counts(scene, ends, between.DEFAULT_SPACING_M)
+        assert counts.tolist() == want, name
+        assert len(set(want)) > 3  # the counts vary
+
+
 def test_render_and_view_mark_the_colliding_frames() -> None:
     import math
 

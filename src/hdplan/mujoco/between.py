@@ -227,27 +227,46 @@ def _sample_segments(
     return hit, deepest, pairs, n, proved
 
 
-def _dense_segments(
+def _sample_counts(
     scene: Scene, ends: list[tuple[RealArray, RealArray]], spacing_m: float
-) -> tuple[npt.NDArray[np.bool_], float, set[tuple[str, str]], int]:
-    """Sample each segment; (colliding per segment, deepest [m], geom pairs, samples)."""
+) -> tuple[list[RealArray], npt.NDArray[np.intp]]:
+    """Each segment's step b - a and its number of samples: its bound's largest travel
+    over ``spacing_m``, within [MIN_SAMPLES, MAX_SAMPLES]."""
     m = scene.collision_model
     d = mujoco.MjData(m)
     d.qpos[:] = scene.hold_qpos
     bound = CellBound(m, scene.joint_ids)
-    counts = np.empty(len(ends), dtype=np.intp)
-    deltas = []
-    for i, (a, b) in enumerate(ends):
-        delta = _steps(scene, a, b)
-        deltas.append(delta)
+    n = len(ends)
+    deltas = [_steps(scene, a, b) for a, b in ends]
+    # The midpoints' frames, for the bound; then the bound once per pattern of
+    # half-widths (a path's steps share a few), elementwise as for one segment.
+    frames = (np.empty((n, m.ngeom, 3)), np.empty((n, m.ngeom, 9)),
+              np.empty((n, m.njnt, 3)), np.empty((n, m.njnt, 3)))  # fmt: skip
+    for i, ((a, _), delta) in enumerate(zip(ends, deltas, strict=True)):
         d.qpos[scene.qpos_adr] = a + delta / 2
-        mujoco.mj_kinematics(m, d)  # the midpoint's frames, for the bound
-        part = bound.contributions(
-            d.geom_xpos[None], d.geom_xmat[None], d.xanchor[None], d.xaxis[None],
-            np.abs(delta) / 2,
-        )  # fmt: skip
-        travel = float(part.sum(axis=1).max()) * 2 if part.size else 0.0
-        counts[i] = min(MAX_SAMPLES, max(MIN_SAMPLES, math.ceil(travel / spacing_m)))
+        mujoco.mj_kinematics(m, d)
+        for out, now in zip(frames, (d.geom_xpos, d.geom_xmat, d.xanchor, d.xaxis), strict=True):
+            out[i] = now
+    halves = np.abs(np.asarray(deltas, dtype=np.float64).reshape(n, -1)) / 2
+    travel = np.zeros(n)
+    _, pattern = np.unique(halves, axis=0, return_inverse=True)
+    for g in np.unique(pattern):
+        idx = np.flatnonzero(pattern.reshape(-1) == g)
+        xpos, xmat, anchor, axis = (f[idx] for f in frames)
+        part = bound.contributions(xpos, xmat, anchor, axis, halves[idx[0]])
+        if part.size:
+            travel[idx] = part.sum(axis=1).max(axis=1) * 2
+    counts = np.empty(n, dtype=np.intp)
+    for i in range(n):
+        counts[i] = min(MAX_SAMPLES, max(MIN_SAMPLES, math.ceil(float(travel[i]) / spacing_m)))
+    return deltas, counts
+
+
+def _dense_segments(
+    scene: Scene, ends: list[tuple[RealArray, RealArray]], spacing_m: float
+) -> tuple[npt.NDArray[np.bool_], float, set[tuple[str, str]], int]:
+    """Sample each segment; (colliding per segment, deepest [m], geom pairs, samples)."""
+    deltas, counts = _sample_counts(scene, ends, spacing_m)
     rows = [a[None] for a, _ in ends]  # each segment's start, then its samples to its end
     for (a, _), delta, k in zip(ends, deltas, counts, strict=True):
         t = np.arange(1, k + 1, dtype=np.float64)[:, None] / k
