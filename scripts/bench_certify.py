@@ -131,22 +131,15 @@ def hdi_run(cells: str, depth: int | None, compiled: bool) -> dict[str, Any]:
 def hdi_breakdown(depth: int) -> None:
     """The cells lazy HD-I senses at ``depth``, by what decides each, and the
     certificates the compiled certificate computes for them (module doc)."""
+    from bench_refinement_rules import sensed_cells  # this folder's (sys.path[0])
+
     target = load_target(default_scene(), resolution=DEFAULT_RESOLUTION, cells="certified",
                          certify_depth=depth)  # fmt: skip
     certifier = target.world.scene.certifier()
-    asked: list[np.ndarray] = []
-    classify = certifier.classify
-
-    def spy(q: Any, hw: Any, **kw: Any) -> Any:
-        asked.append(np.array(q))
-        return classify(q, hw, **kw)
-
-    certifier.classify = spy  # type: ignore[method-assign]
-    plan(target.world, target.start, target.goal, planner="hdi")
-    certifier.classify = classify  # type: ignore[method-assign]
+    cells = sensed_cells(target)
     hw = target.grid.cell_size / 2
     kinds: dict[str, list[int]] = {}
-    for q in np.concatenate(asked):
+    for q in cells:
         centre, cert0 = certifier.classify(q[None], hw, depth=0)
         before = certifier.computed
         _, cert = certifier.classify(q[None], hw, depth=depth)
