@@ -202,13 +202,18 @@ def certified_segments(scene: Scene, ends: list[tuple[RealArray, RealArray]]) ->
     deltas = np.stack([_steps(scene, a, b) for a, b in ends])
     mids = np.stack([a for a, _ in ends]) + deltas / 2
     halves = np.abs(deltas) / 2
-    _, inverse = np.unique(halves, axis=0, return_inverse=True)
     compiled = len(ends) >= COMPILED_SEGMENTS or certifier.kernel_loaded()
-    for g in np.unique(inverse):
-        idx = np.flatnonzero(inverse == g)
+    for idx in _same_half_widths(halves):
         _, obs = certifier.classify(mids[idx], halves[idx[0]], depth=0, compiled=compiled)
         out[idx] = ~obs
     return out
+
+
+def _same_half_widths(halves: RealArray) -> list[npt.NDArray[np.intp]]:
+    """The rows of (k, m) ``halves`` grouped by value: each group's row indices."""
+    _, inverse = np.unique(halves, axis=0, return_inverse=True)
+    inverse = inverse.reshape(-1)  # flat, whatever shape this NumPy gives it
+    return [np.flatnonzero(inverse == g) for g in np.unique(inverse)]
 
 
 def _sample_segments(
@@ -249,9 +254,7 @@ def _sample_counts(
             out[i] = now
     halves = np.abs(np.asarray(deltas, dtype=np.float64).reshape(n, -1)) / 2
     travel = np.zeros(n)
-    _, pattern = np.unique(halves, axis=0, return_inverse=True)
-    for g in np.unique(pattern):
-        idx = np.flatnonzero(pattern.reshape(-1) == g)
+    for idx in _same_half_widths(halves):
         xpos, xmat, anchor, axis = (f[idx] for f in frames)
         part = bound.contributions(xpos, xmat, anchor, axis, halves[idx[0]])
         if part.size:
