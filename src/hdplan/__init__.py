@@ -12,7 +12,7 @@ from __future__ import annotations
 import importlib
 import os
 import re
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 # Numba refuses NUMBA_NUM_THREADS <= 0 with a ValueError at import, which would make
 # ``import hdplan`` fail. Such a value is set aside before Numba is imported (Numba
@@ -22,13 +22,17 @@ _threads = os.environ.get("NUMBA_NUM_THREADS", "")
 if _threads.strip() and not re.fullmatch(r"\s*\+?0*[1-9][0-9]*\s*", _threads):
     _REFUSED_ENV["NUMBA_NUM_THREADS"] = os.environ.pop("NUMBA_NUM_THREADS")
 
-from hdplan import maps  # noqa: E402 (after the environment check above)
-from hdplan.api import plan  # noqa: E402
-from hdplan.jointgrid import JointGrid  # noqa: E402
-from hdplan.planners import PLANNERS  # noqa: E402
-from hdplan.result import PlanResult, Status  # noqa: E402
-from hdplan.sensing import Sensor  # noqa: E402
-from hdplan.world import ArrayWorld, World  # noqa: E402
+if TYPE_CHECKING:
+    from hdplan import maps
+    from hdplan.api import plan
+    from hdplan.jointgrid import JointGrid
+    from hdplan.mujoco.scene import Scene
+    from hdplan.mujoco.world import MujocoWorld
+    from hdplan.planners import PLANNERS
+    from hdplan.result import PlanResult, Status
+    from hdplan.sensing import Sensor
+    from hdplan.sweeps import sweep
+    from hdplan.world import ArrayWorld, World
 
 __all__ = [
     "PLANNERS",
@@ -47,14 +51,34 @@ __all__ = [
 
 __version__ = "0.1.0"
 
+# Every public name loads on first use, so that ``import hdplan`` (and the ``hdplan``
+# command, which may hand its work to a warm worker, :mod:`hdplan.worker`) costs
+# nothing before it is needed; the names that import MuJoCo stay behind the rendering
+# back end's choice.
 _LAZY = {
-    "Scene": "hdplan.mujoco.scene",
+    "ArrayWorld": "hdplan.world",
+    "JointGrid": "hdplan.jointgrid",
     "MujocoWorld": "hdplan.mujoco.world",
+    "PLANNERS": "hdplan.planners",
+    "PlanResult": "hdplan.result",
+    "Scene": "hdplan.mujoco.scene",
+    "Sensor": "hdplan.sensing",
+    "Status": "hdplan.result",
+    "World": "hdplan.world",
+    "plan": "hdplan.api",
     "sweep": "hdplan.sweeps",  # imports Dask only when a sweep runs
 }
 
 
 def __getattr__(name: str) -> Any:
     if name in _LAZY:
-        return getattr(importlib.import_module(_LAZY[name]), name)
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
+    if name == "maps":
+        return importlib.import_module("hdplan.maps")
     raise AttributeError(f"module 'hdplan' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

@@ -14,15 +14,18 @@ applies, else None (the planner's Python loop then runs).
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from hdplan.kernels import grid as _grid_kernels
 from hdplan.kernels import lazy as _lazy_kernels
-from hdplan.kernels.grid import GridSearch
 from hdplan.planners.base import Problem, Trace, cells_of
 from hdplan.result import FlatCells
 from hdplan.sensing import Sensor
+
+if TYPE_CHECKING:  # (kernels.grid imports the planners: a module imported first of all)
+    from hdplan.kernels.grid import GridSearch
 
 
 def compiled_search(planner: str, problem: Problem, sensor: Sensor) -> Trace | None:
