@@ -24,6 +24,10 @@ from hdplan.targets import benchmarks_dir
 with contextlib.suppress(RenderError):
     hdplan.render.select_backend()
 
+# No test's command is served by a warm worker the user may have started (tests of the
+# worker start their own, in their own folder: tests/test_worker.py).
+os.environ["HDPLAN_WORKER"] = "0"
+
 import mujoco
 
 REPO = Path(__file__).resolve().parents[1]

@@ -1,4 +1,5 @@
-"""The ``hdplan`` command: plan, compare, sample, sweep, render, view, simulate, scenes.
+"""The ``hdplan`` command run in this process (:func:`hdplan.cli.main` is its front door,
+which may hand the command to a warm worker first, :mod:`hdplan.worker`).
 
 Every bad input ends with a one- or two-line message on stderr and exit status 2,
 without a traceback (``--debug`` shows one). The parser is :mod:`hdplan.cli.parser`;
@@ -88,7 +89,3 @@ def _check_environment() -> None:
                 f"NUMBA_NUM_THREADS={threads!r} must be a whole number of threads >= 1; "
                 "set it so, or unset it"
             )
-
-
-if __name__ == "__main__":
-    sys.exit(main())

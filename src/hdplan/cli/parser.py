@@ -30,6 +30,7 @@ from hdplan.cli.scenes import cmd_sample, cmd_scenes
 from hdplan.cli.simulate import cmd_simulate
 from hdplan.cli.sweep import add_sweep_parser
 from hdplan.cli.view import cmd_view
+from hdplan.cli.worker import add_worker_parser
 from hdplan.planners import PLANNERS
 from hdplan.targets import DEFAULT_RESOLUTION
 
@@ -189,6 +190,8 @@ def build_parser() -> argparse.ArgumentParser:
     scenes.add_argument("--hold", help="keyframe holding the other joints (default start)")
     scenes.add_argument("--wrap", type=name_list, help="joints of range 360 deg: continuous")
     scenes.set_defaults(run=cmd_scenes)
+
+    add_worker_parser(sub)
 
     for sp in (plan, cmp_, sample, sweep, render, view, simulate, scenes):
         sp.add_argument(

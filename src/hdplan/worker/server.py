@@ -1,0 +1,489 @@
+"""The warm worker: load once, then fork a copy of this process for each command.
+
+Started by ``hdplan worker start`` (:mod:`hdplan.cli.worker`) as
+``python -m hdplan.worker.server``. It imports the command line, runs the commands of
+:data:`WARM_UP` once (numba's kernels loaded, the default scene's model cached), then
+listens on its socket (:mod:`hdplan.worker.place`). For each run request it forks: the
+child takes the client's standard streams, working folder, environment, umask and
+arguments, runs :func:`hdplan.cli.command.main` and exits with its status; the worker
+passes signals from the client to the child, sends the child's wait status back, and
+stops the child when the client goes away (SIGTERM, as a closed terminal would).
+
+The worker forks only while it has a single thread (numba's threading layer not
+started, no thread of its own): its main loop is one ``selectors`` loop.
+"""
+
+from __future__ import annotations
+
+import argparse
+import atexit
+import contextlib
+import io
+import json
+import os
+import selectors
+import signal
+import socket
+import stat
+import struct
+import sys
+import threading
+import time
+import traceback
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from hdplan.worker import place, wire
+from hdplan.worker.client import FORWARDED
+
+#: What the worker runs once before it listens (their output is discarded): the default
+#: plan loads the kernels of HD-I, the centre checker and the between-cells check.
+WARM_UP: tuple[tuple[str, ...], ...] = (("plan",),)
+DEFAULT_IDLE_S = 30 * 60.0
+REQUEST_TIMEOUT_S = 10.0  # for reading a request once connected
+
+
+@dataclass
+class _Job:
+    pid: int
+    conn: socket.socket
+    argv: list[str]
+
+
+@dataclass
+class _State:
+    key: str
+    path: Path
+    idle_timeout: float
+    started: float = field(default_factory=time.time)
+    served: int = 0
+    last: float = field(default_factory=time.monotonic)
+    stopping: bool = False
+    jobs: dict[int, _Job] = field(default_factory=dict)
+    inode: int = -1  # the socket file's, to remove it only while it is this worker's
+
+    def describe(self) -> dict[str, Any]:
+        import hdplan
+
+        return {
+            "pid": os.getpid(),
+            "key": self.key,
+            "socket": str(self.path),
+            "started": self.started,
+            "idle_timeout_s": self.idle_timeout,
+            "served": self.served,
+            "running": [job.argv for job in self.jobs.values()],
+            "python": sys.executable,
+            "hdplan": hdplan.__version__,
+        }
+
+
+def warm_up() -> None:
+    """Load what the commands use: the command line and the :data:`WARM_UP` runs."""
+    from hdplan.cli import command
+
+    for argv in WARM_UP:
+        sink = io.StringIO()
+        with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
+            command.main(list(argv))
+
+
+def single_threaded() -> str | None:
+    """Why forking this process would be unsafe now, or None."""
+    if threading.active_count() != 1:
+        return f"{threading.active_count()} Python threads are running"
+    parallel = sys.modules.get("numba.np.ufunc.parallel")
+    if parallel is not None and getattr(parallel, "_is_initialized", False):
+        return "numba's threading layer has started"
+    return None
+
+
+def bind(path: Path) -> socket.socket:
+    """The listening socket at path (mode 0600). A socket already there is taken over
+    only when no worker answers on it (one that was killed); any other file is refused."""
+    with contextlib.suppress(FileNotFoundError):
+        st = os.lstat(path)
+        if not stat.S_ISSOCK(st.st_mode):
+            raise place.PlaceError(f"{path} exists and is not a worker's socket; remove it")
+        probe = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        try:
+            probe.connect(os.fsdecode(path))
+        except ConnectionRefusedError:
+            os.unlink(path)  # a killed worker's socket: nobody listens on it
+        else:
+            raise place.PlaceError(f"a worker already listens on {path}")
+        finally:
+            probe.close()
+    sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    old = os.umask(0o177)
+    try:
+        sock.bind(os.fsdecode(path))
+    finally:
+        os.umask(old)
+    sock.listen(64)
+    return sock
+
+
+def retire(listener: socket.socket, state: _State) -> None:
+    """Close the listening socket and remove its file (if still this worker's)."""
+    listener.close()
+    with contextlib.suppress(OSError):
+        if os.lstat(state.path).st_ino == state.inode:  # not a later worker's
+            os.unlink(state.path)
+
+
+def peer_uid(conn: socket.socket) -> int:
+    creds = conn.getsockopt(socket.SOL_SOCKET, socket.SO_PEERCRED, struct.calcsize("3i"))
+    return int(struct.unpack("3i", creds)[1])
+
+
+def serve(listener: socket.socket, state: _State) -> None:
+    """The main loop, until stopped, idle for state.idle_timeout, or signalled."""
+    wake_r, wake_w = os.pipe()
+    os.set_blocking(wake_r, False)
+    os.set_blocking(wake_w, False)
+    old_wakeup = signal.set_wakeup_fd(wake_w)
+
+    def stop(signum: int, frame: object) -> None:
+        state.stopping = True
+
+    handlers = {s: signal.signal(s, stop) for s in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP)}
+    handlers[signal.SIGCHLD] = signal.signal(signal.SIGCHLD, lambda s, f: None)
+    selector = selectors.DefaultSelector()
+    selector.register(listener, selectors.EVENT_READ, "listen")
+    selector.register(wake_r, selectors.EVENT_READ, "wake")
+    context = _Context(listener, selector, (wake_r, wake_w))
+    try:
+        while True:
+            _reap(state, selector)
+            if state.stopping:
+                # No new command: the socket goes at once (a client then runs its command
+                # in its own process); the running ones end first.
+                with contextlib.suppress(KeyError, ValueError):
+                    selector.unregister(listener)
+                retire(listener, state)
+                if not state.jobs:
+                    return
+            timeout = None
+            if not state.jobs:
+                timeout = state.idle_timeout - (time.monotonic() - state.last)
+                if timeout <= 0:
+                    return
+            for key, _ in selector.select(timeout):
+                if key.data == "listen":
+                    _accept(listener, state, selector, context)
+                elif key.data == "wake":
+                    with contextlib.suppress(BlockingIOError):
+                        while os.read(wake_r, 512):
+                            pass
+                else:
+                    _from_client(key.data, state, selector)
+    finally:
+        selector.close()
+        signal.set_wakeup_fd(old_wakeup)
+        for s, h in handlers.items():
+            signal.signal(s, h)
+        os.close(wake_r)
+        os.close(wake_w)
+
+
+@dataclass
+class _Context:
+    """What a forked child closes: the worker's own descriptors."""
+
+    listener: socket.socket
+    selector: selectors.BaseSelector
+    pipe: tuple[int, int]
+
+
+def _reap(state: _State, selector: selectors.BaseSelector) -> None:
+    while state.jobs:
+        try:
+            pid, status = os.waitpid(-1, os.WNOHANG)
+        except ChildProcessError:
+            return
+        if pid == 0:
+            return
+        job = state.jobs.pop(pid, None)
+        if job is None:
+            continue
+        with contextlib.suppress(KeyError, ValueError):
+            selector.unregister(job.conn)
+        with contextlib.suppress(OSError):
+            wire.send(job.conn, {"status": status})
+        job.conn.close()
+        state.last = time.monotonic()
+
+
+def _from_client(job: _Job, state: _State, selector: selectors.BaseSelector) -> None:
+    """A running command's client sent a signal to pass on, or went away."""
+    if job.pid not in state.jobs:
+        return
+    try:
+        message, _ = wire.receive(job.conn)
+    except (OSError, wire.WireError):
+        selector.unregister(job.conn)
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(job.pid, signal.SIGTERM)  # nobody waits for it: end it
+        return
+    signum = message.get("signal")
+    if isinstance(signum, int) and signum in FORWARDED:
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(job.pid, signum)
+
+
+def _accept(
+    listener: socket.socket, state: _State, selector: selectors.BaseSelector, context: _Context
+) -> None:
+    try:
+        conn, _ = listener.accept()
+    except OSError:
+        return
+    fds: list[int] = []
+    try:
+        conn.settimeout(REQUEST_TIMEOUT_S)
+        if peer_uid(conn) != os.getuid():
+            wire.send(conn, {"refused": "another user's process"})
+            conn.close()
+            return
+        request, fds = wire.receive(conn, with_fds=True)
+        conn.settimeout(None)
+    except (OSError, wire.WireError):
+        for fd in fds:
+            os.close(fd)
+        conn.close()
+        return
+    state.last = time.monotonic()
+    op = request.get("op")
+    if op == "ping":
+        with contextlib.suppress(OSError):
+            wire.send(conn, {"worker": state.describe()})
+        conn.close()
+    elif op == "stop":
+        state.stopping = True
+        with contextlib.suppress(OSError):
+            wire.send(conn, {"stopping": True, "running": len(state.jobs)})
+        conn.close()
+    elif op == "run" and not state.stopping:
+        _fork(conn, request, fds, state, selector, context)
+    else:
+        with contextlib.suppress(OSError):
+            wire.send(conn, {"refused": "stopping" if state.stopping else f"unknown op {op!r}"})
+        conn.close()
+    for fd in fds:
+        with contextlib.suppress(OSError):
+            os.close(fd)
+
+
+def _fork(
+    conn: socket.socket,
+    request: dict[str, Any],
+    fds: list[int],
+    state: _State,
+    selector: selectors.BaseSelector,
+    context: _Context,
+) -> None:
+    why = single_threaded() or _bad_request(request, fds)
+    if why is not None:
+        with contextlib.suppress(OSError):
+            wire.send(conn, {"refused": why})
+        conn.close()
+        return
+    sys.stdout.flush()
+    sys.stderr.flush()
+    pid = os.fork()
+    if pid == 0:  # the command's process: never returns
+        code = 1
+        try:
+            _close_worker(context, state, conn)
+            code = _child(request, fds)
+        finally:
+            os._exit(code)
+    state.jobs[pid] = _Job(pid, conn, list(request["argv"]))
+    state.served += 1
+    try:
+        wire.send(conn, {"pid": pid})
+    except OSError:
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(pid, signal.SIGTERM)
+    selector.register(conn, selectors.EVENT_READ, state.jobs[pid])
+
+
+def _bad_request(request: dict[str, Any], fds: list[int]) -> str | None:
+    ok = (
+        isinstance(request.get("argv"), list)
+        and all(isinstance(a, str) for a in request["argv"])
+        and isinstance(request.get("cwd"), str)
+        and isinstance(request.get("env"), dict)
+        and all(isinstance(k, str) and isinstance(v, str) for k, v in request["env"].items())
+        and isinstance(request.get("umask"), int)
+        and isinstance(request.get("streams"), list)
+        and len(request["streams"]) == len(fds)
+        and all(s in (0, 1, 2) for s in request["streams"])
+    )
+    if not ok:
+        return "a malformed request"
+    if place.worker_key(request["env"]) != state_key():
+        return "another environment"  # the client's variables name another worker
+    return None
+
+
+_KEY: list[str] = []
+
+
+def state_key() -> str:
+    return _KEY[0]
+
+
+def _close_worker(context: _Context, state: _State, conn: socket.socket) -> None:
+    """In the child: let go of the worker's socket, loop and other clients."""
+    signal.set_wakeup_fd(-1)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    for s in (signal.SIGTERM, signal.SIGHUP, signal.SIGCHLD, signal.SIGQUIT):
+        signal.signal(s, signal.SIG_DFL)
+    context.selector.close()
+    context.listener.close()
+    for fd in context.pipe:
+        os.close(fd)
+    for job in state.jobs.values():
+        job.conn.close()
+    conn.close()
+
+
+def _child(request: dict[str, Any], fds: list[int]) -> int:
+    """Run the request's command as its own process would (in the forked child)."""
+    for target in (0, 1, 2):
+        if target in request["streams"]:
+            fd = fds[request["streams"].index(target)]
+            os.dup2(fd, target)
+        else:
+            with contextlib.suppress(OSError):
+                os.close(target)
+    for fd in fds:
+        if fd > 2:
+            os.close(fd)
+    _reopen_streams()
+    os.environ.clear()
+    os.environ.update(request["env"])
+    os.umask(request["umask"])
+    sys.argv = [request.get("argv0") or "hdplan", *request["argv"]]
+    try:
+        os.chdir(request["cwd"])
+    except OSError as e:
+        sys.stderr.write(f"hdplan: error: cannot enter the working folder {request['cwd']}: "
+                         f"{e.strerror}\n")  # fmt: skip
+        return 2
+    code: int = 1
+    try:
+        from hdplan.cli import command
+
+        code = command.main(request["argv"])
+    except SystemExit as e:
+        code = _exit_code(e.code)
+    except BaseException:
+        traceback.print_exc()
+        code = 1
+    finally:
+        with contextlib.suppress(Exception):
+            atexit._run_exitfuncs()
+        for stream in (sys.stdout, sys.stderr):
+            with contextlib.suppress(Exception):
+                stream.flush()
+    return code
+
+
+def _exit_code(value: object) -> int:
+    if value is None:
+        return 0
+    if isinstance(value, int):
+        return value & 0xFF
+    sys.stderr.write(f"{value}\n")
+    return 1
+
+
+def _reopen_streams() -> None:
+    """sys.stdin, stdout and stderr on descriptors 0, 1 and 2 (now the client's), with
+    the buffering Python gives a process whose streams they are."""
+    encoding, errors = sys.stdout.encoding, sys.stdout.errors
+    for fd, name in ((0, "stdin"), (1, "stdout"), (2, "stderr")):
+        try:
+            os.fstat(fd)
+        except OSError:
+            setattr(sys, name, None)
+            continue
+        tty = os.isatty(fd)
+        raw = io.FileIO(fd, "r" if fd == 0 else "w", closefd=False)
+        buffered = io.BufferedReader(raw) if fd == 0 else io.BufferedWriter(raw)
+        stream = io.TextIOWrapper(
+            buffered,
+            encoding=encoding,
+            errors="backslashreplace" if fd == 2 else errors,
+            line_buffering=tty or fd == 2,
+        )
+        setattr(sys, name, stream)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m hdplan.worker.server")
+    p.add_argument("--idle-timeout", type=float, default=DEFAULT_IDLE_S)
+    p.add_argument("--ready-fd", type=int, default=None)
+    p.add_argument("--no-warm-up", action="store_true")
+    args = p.parse_args(argv)
+    ready = os.fdopen(args.ready_fd, "w") if args.ready_fd is not None else None
+
+    def say(message: dict[str, Any]) -> None:
+        if ready is not None:
+            ready.write(json.dumps(message) + "\n")
+            ready.flush()
+
+    try:
+        # The key of the environment the worker was started in, before the back end's
+        # choice below sets MUJOCO_GL in it.
+        key = place.worker_key()
+        _KEY.append(key)
+        folder = place.check_dir(place.worker_dir(), create=True)
+        path = place.socket_path(folder, key)
+        choose_backend()
+        if not args.no_warm_up:
+            warm_up()
+        why = single_threaded()
+        if why is not None:
+            raise place.PlaceError(f"cannot fork safely after the warm-up: {why}")
+        listener = bind(path)
+        state = _State(key=key, path=path, idle_timeout=args.idle_timeout)
+        state.inode = os.lstat(path).st_ino
+        say({"ready": key, "pid": os.getpid(), "socket": str(path)})
+    except Exception as e:  # said to the starter, which prints it in one line
+        say({"error": f"{type(e).__name__}: {e}" if not isinstance(e, place.PlaceError)
+             else str(e)})  # fmt: skip
+        return 1
+    finally:
+        if ready is not None:
+            ready.close()
+    try:
+        serve(listener, state)
+    finally:
+        retire(listener, state)
+        log = place.log_path(path.parent, key)  # made by hdplan worker start
+        with contextlib.suppress(OSError):
+            if stat.S_ISREG(os.lstat(log).st_mode):
+                os.unlink(log)
+    return 0
+
+
+def choose_backend() -> None:
+    """The OpenGL back end a command would choose for itself (MUJOCO_GL, else the first
+    that works: :func:`hdplan.render.backend.select_backend`), before MuJoCo is imported
+    here once for every command. With none that works, MuJoCo loads without one and a
+    command that renders says so."""
+    from hdplan.errors import RenderError
+    from hdplan.render.backend import select_backend
+
+    with contextlib.suppress(RenderError):
+        select_backend()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
