@@ -8,7 +8,10 @@ Each figure is a whole process, timed from outside: wall time, and CPU time (use
 system, from ``os.wait4``), which a loaded machine disturbs far less than the wall
 time. The commands run in turn (CLI, baseline, CLI, baseline, ...) after one warm-up
 each, so the kernels are in numba's disk cache and the ratio is taken pair by pair;
-the medians are printed, with the load average before and after. The children may
+the medians are printed, with the load average before and after. ``cli, warm worker``
+is the same command served by a worker this script starts (``hdplan worker start``,
+:mod:`hdplan.worker`) and stops; its CPU time is the client's alone (the forked
+command's CPU is the worker's). The children may
 write Python's bytecode (``PYTHONDONTWRITEBYTECODE`` is dropped), as an install has
 it. A third reference,
 ``numba floor``, is the least a process that loads one cached numba kernel costs
@@ -77,8 +80,34 @@ def main() -> int:
     # install; without it each run compiles hdplan's sources again, ~0.2 s here).
     env.pop("PYTHONDONTWRITEBYTECODE", None)
     cli = [sys.executable, "-m", "hdplan", *args.command]
+    # The CLI in its own process (a user's worker, if any, is not used), and served by
+    # a warm worker started here (hdplan worker start; docs/guide.md, "A warm worker").
+    worker_env = {**env, "HDPLAN_WORKER_DIR": cwd + "/worker"}
+    env["HDPLAN_WORKER"] = "0"
+    started = subprocess.run(
+        [sys.executable, "-m", "hdplan", "worker", "start", "--idle-timeout", "10"],
+        env=worker_env, cwd=cwd, capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    if started.returncode != 0:
+        print(f"the worker did not start: {started.stderr.strip()}", file=sys.stderr)
+        return 1
+    try:
+        return _measure(args, cli, env, worker_env, cwd)
+    finally:
+        subprocess.run([sys.executable, "-m", "hdplan", "worker", "stop"], env=worker_env,
+                       cwd=cwd, capture_output=True, check=False)  # fmt: skip
+
+
+def _measure(
+    args: argparse.Namespace,
+    cli: list[str],
+    env: dict[str, str],
+    worker_env: dict[str, str],
+    cwd: str,
+) -> int:
     runs = {
         "cli": cli,
+        "cli, warm worker": cli,
         "baseline": [sys.executable, "-c", BASELINE],
         "numba floor": [sys.executable, str(Path(cwd) / "numba_floor.py")],
         "numba floor, hdplan's set-up": [sys.executable, str(Path(cwd) / "hdplan_floor.py")],
@@ -86,12 +115,13 @@ def main() -> int:
     (Path(cwd) / "numba_floor.py").write_text(FLOOR)  # a file: numba caches its kernel
     (Path(cwd) / "hdplan_floor.py").write_text(HDPLAN_FLOOR)
     print(f"hdplan {' '.join(args.command)} vs python -c {BASELINE!r}; load {load()}")
-    for argv in runs.values():  # warm-up: kernels compiled or loaded once, files cached
-        timed(argv, env, cwd)
+    envs = {name: worker_env if "worker" in name else env for name in runs}
+    for name, argv in runs.items():  # warm-up: kernels compiled or loaded once, files cached
+        timed(argv, envs[name], cwd)
     got: dict[str, list[tuple[float, float]]] = {k: [] for k in runs}
     for _ in range(args.pairs):
         for name, argv in runs.items():
-            wall, cpu, rc = timed(argv, env, cwd)
+            wall, cpu, rc = timed(argv, envs[name], cwd)
             if rc not in (0, 1):  # 1: no path, still a full run
                 print(f"{name} failed (exit {rc}): {' '.join(argv)}", file=sys.stderr)
                 return 1
