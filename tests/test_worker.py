@@ -317,7 +317,8 @@ def test_an_idle_worker_stops_by_itself(tmp_path: Path) -> None:
         started = _hdplan(["worker", "start", "--idle-timeout", "0.02"], env, tmp_path)  # 1.2 s
         assert started.returncode == 0, started.stderr
         _wait(lambda: not list(folder.glob("*.sock")), "the idle worker to stop")
-        assert list(folder.iterdir()) == []  # its socket and log removed
+        left = sorted(p.name for p in folder.iterdir())
+        assert [n.rsplit(".", 1)[1] for n in left] == ["lock"]  # socket and log removed
         done = _hdplan(["plan", "--planner", "nope"], env, tmp_path)
         assert done.returncode == 2  # in its own process, as before
     finally:
@@ -369,4 +370,46 @@ def test_stop_takes_no_new_command_and_lets_the_running_one_end(tmp_path: Path) 
         proc.communicate(timeout=DEADLINE_S)
         assert proc.returncode == 130
     finally:
+        shutil.rmtree(base, ignore_errors=True)
+
+
+def test_auto_starts_a_worker_for_the_commands_after(tmp_path: Path) -> None:
+    base = _short_dir()
+    try:
+        env = {**_env(base / "w", tmp_path / "cache"), place.SWITCH: "auto"}
+        first = _hdplan(["plan", "--planner", "nope"], env, tmp_path)  # its own process
+        assert first.returncode == 2 and "unknown planner" in first.stderr
+        state = _wait(lambda: _status(env, tmp_path), "the worker the first command started")
+        assert state["served"] == 0
+        again = _hdplan(["plan", "--planner", "nope"], env, tmp_path)
+        assert again.returncode == 2 and again.stderr == first.stderr
+        after = _status(env, tmp_path)
+        assert after is not None and after["served"] == 1 and after["pid"] == state["pid"]
+    finally:
+        _hdplan(["worker", "stop", "--all"], {**os.environ, place.DIR_VAR: str(base / "w")},
+                tmp_path)  # fmt: skip
+        shutil.rmtree(base, ignore_errors=True)
+
+
+def test_concurrent_starts_start_one_worker(tmp_path: Path) -> None:
+    base = _short_dir()
+    try:
+        env = _env(base / "w", tmp_path / "cache")
+        procs = [
+            subprocess.Popen(
+                [sys.executable, "-m", "hdplan", "worker", "start"],
+                env=env,
+                cwd=tmp_path,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
+                text=True,
+            )
+            for _ in range(3)
+        ]
+        outs = [p.communicate(timeout=600)[0] for p in procs]
+        assert [p.returncode for p in procs] == [0, 0, 0], outs
+        assert sum(o.startswith("hdplan worker: ready") for o in outs) == 1
+        assert sum("already running" in o for o in outs) == 2
+    finally:
+        _hdplan(["worker", "stop", "--all"], env, tmp_path)
         shutil.rmtree(base, ignore_errors=True)

@@ -16,6 +16,7 @@ import select
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -103,10 +104,27 @@ def cmd_start(args: argparse.Namespace) -> int:
         path = place.socket_path(folder, key)
     except place.PlaceError as e:
         raise InvalidOption(str(e)) from None
-    running = ping()
-    if running is not None:
-        print(f"hdplan worker: already running (pid {running['pid']}, {path})")
-        return 0
+    with _start_lock(folder, key):  # one start at a time; the others find it running
+        running = ping()
+        if running is not None:
+            print(f"hdplan worker: already running (pid {running['pid']}, {path})")
+            return 0
+        return _start(args, folder, key)
+
+
+@contextlib.contextmanager
+def _start_lock(folder: Path, key: str) -> Iterator[None]:
+    import fcntl
+
+    fd = os.open(place.lock_path(folder, key), os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o600)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)  # released when this process ends, however it ends
+        yield
+    finally:
+        os.close(fd)
+
+
+def _start(args: argparse.Namespace, folder: Path, key: str) -> int:
     print("hdplan worker: starting (loading the libraries and kernels; a first run after "
           "install compiles them)", file=sys.stderr, flush=True)  # fmt: skip
     read_fd, write_fd = os.pipe()

@@ -6,6 +6,7 @@ Runs before anything heavy is imported: the standard library and
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import socket
@@ -63,9 +64,25 @@ def served(argv: Sequence[str] | None = None) -> int | None:
         return None
     sock = connect()
     if sock is None:
+        if place.auto_start():
+            start_in_background()
         return None
     with sock:
         return _run(sock, argv, cwd)
+
+
+def start_in_background() -> None:
+    """``hdplan worker start`` in its own session, its output discarded (for
+    ``HDPLAN_WORKER=auto``): it waits while another start of the same worker runs,
+    then finds that one running and exits."""
+    import subprocess
+
+    with contextlib.suppress(OSError):
+        subprocess.Popen(
+            [sys.executable, "-m", "hdplan", "worker", "start"],
+            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+            start_new_session=True,
+        )  # fmt: skip
 
 
 def _run(sock: socket.socket, argv: list[str], cwd: str) -> int | None:

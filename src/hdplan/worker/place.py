@@ -19,7 +19,9 @@ import sys
 from collections.abc import Mapping
 from pathlib import Path
 
-#: ``HDPLAN_WORKER=0`` (or off, no, false): run every command in its own process.
+#: ``HDPLAN_WORKER=0`` (or off, no, false): run every command in its own process;
+#: ``HDPLAN_WORKER=auto``: a command that finds no worker starts one in the background
+#: for the commands after it (and runs in its own process meanwhile).
 SWITCH = "HDPLAN_WORKER"
 #: The folder of the workers' sockets (default: ``$XDG_RUNTIME_DIR/hdplan``, else
 #: ``$TMPDIR/hdplan-worker-<uid>``); it must be the user's own, mode 0700.
@@ -44,6 +46,10 @@ class PlaceError(Exception):
 def switched_off(env: Mapping[str, str] | None = None) -> bool:
     value = (os.environ if env is None else env).get(SWITCH, "").strip().lower()
     return value in ("0", "off", "no", "false")
+
+
+def auto_start(env: Mapping[str, str] | None = None) -> bool:
+    return (os.environ if env is None else env).get(SWITCH, "").strip().lower() == "auto"
 
 
 def key_environment(env: Mapping[str, str]) -> dict[str, str]:
@@ -166,6 +172,11 @@ def socket_path(folder: Path, key: str) -> Path:
             f"({_SOCKET_PATH_MAX} bytes); set {DIR_VAR} to a shorter folder"
         )
     return path
+
+
+def lock_path(folder: Path, key: str) -> Path:
+    """Held (``flock``) by the one ``hdplan worker start`` that starts this worker."""
+    return folder / f"{key}.lock"
 
 
 def log_path(folder: Path, key: str) -> Path:
