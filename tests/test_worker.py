@@ -413,3 +413,40 @@ def test_concurrent_starts_start_one_worker(tmp_path: Path) -> None:
     finally:
         _hdplan(["worker", "stop", "--all"], env, tmp_path)
         shutil.rmtree(base, ignore_errors=True)
+
+
+def _worker_processes(folder: Path) -> list[int]:
+    """The worker and its forked commands: processes started as the worker of folder."""
+    mark = f"{place.DIR_VAR}={folder}".encode()
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            cmdline = (entry / "cmdline").read_bytes()
+            environ = (entry / "environ").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if b"hdplan.worker.server" in cmdline and mark in environ:
+            found.append(int(entry.name))
+    return found
+
+
+@pytest.mark.skipif(not Path("/proc/self/environ").exists(), reason="reads /proc")
+def test_a_killed_worker_takes_its_commands_with_it(tmp_path: Path) -> None:
+    base = _short_dir()
+    try:
+        folder = base / "w"
+        w = {"env": _env(folder, tmp_path / "cache"), "cwd": tmp_path}
+        assert _hdplan(["worker", "start"], w["env"], tmp_path).returncode == 0
+        proc = _start_long(w, tmp_path)
+        state = _status(w["env"], tmp_path)
+        assert state is not None
+        assert len(_worker_processes(folder)) == 2  # the worker and the command
+        os.kill(int(state["pid"]), signal.SIGKILL)
+        _, err = proc.communicate(timeout=DEADLINE_S)
+        assert proc.returncode == 70
+        assert "the worker stopped before the command ended" in err
+        _wait(lambda: not _worker_processes(folder), "the command to end with its worker")
+    finally:
+        shutil.rmtree(base, ignore_errors=True)

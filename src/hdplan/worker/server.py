@@ -293,11 +293,13 @@ def _fork(
         return
     sys.stdout.flush()
     sys.stderr.flush()
+    parent = os.getpid()
     pid = os.fork()
     if pid == 0:  # the command's process: never returns
         code = 1
         try:
             _close_worker(context, state, conn)
+            _end_with_parent(parent)
             code = _child(request, fds)
         finally:
             os._exit(code)
@@ -335,6 +337,18 @@ _KEY: list[str] = []
 
 def state_key() -> str:
     return _KEY[0]
+
+
+def _end_with_parent(parent: int) -> None:
+    """In the child (Linux): SIGTERM when the worker dies, so that no command outlives
+    the worker that answers for it (its client then says the worker stopped)."""
+    import ctypes
+
+    with contextlib.suppress(OSError, AttributeError):
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGTERM))  # PR_SET_PDEATHSIG
+    if os.getppid() != parent:  # it died before prctl took hold
+        os.kill(os.getpid(), signal.SIGTERM)
 
 
 def _close_worker(context: _Context, state: _State, conn: socket.socket) -> None:
