@@ -7,8 +7,13 @@ imports resolved against the module's package. ``from pkg import name`` depends 
 not count, because neither runs a module's code in the order a cycle would need:
 
 - imports under ``if TYPE_CHECKING:``, which never run (annotations only);
-- the implicit import of a package's ``__init__`` before its submodule (Python has
-  already started importing the package when a sibling imports a sibling).
+- the implicit import of a package's ``__init__`` before its submodule, from inside
+  that package (Python has already started importing the package when a sibling
+  imports a sibling).
+
+From outside, importing ``a.b.c`` runs ``a.b``'s ``__init__`` first, and that counts:
+``hdplan.kernels.grid`` importing ``hdplan.planners.base`` ran the planners' package,
+which imported ``kernels.grid`` back (a fresh ``import hdplan.kernels.grid`` failed).
 """
 
 from __future__ import annotations
@@ -66,6 +71,20 @@ def _imported(
         yield sub if sub in modules else prefix
 
 
+def _packages_entered(
+    module: str, is_package: bool, name: str, modules: Mapping[str, tuple[Path, bool]]
+) -> Iterator[str]:
+    """The packages whose ``__init__`` importing name runs first, seen from module: name's
+    enclosing packages that module is not inside (nor is)."""
+    own = module if is_package else module.rpartition(".")[0]
+    parent = name.rpartition(".")[0]
+    while parent:
+        inside = own == parent or own.startswith(parent + ".")
+        if not inside and modules.get(parent, (None, False))[1]:
+            yield parent
+        parent = parent.rpartition(".")[0]
+
+
 def import_graph(root: Path, package: str) -> dict[str, set[str]]:
     """module -> the package's modules it imports (at run time)."""
     modules = module_files(root, package)
@@ -82,6 +101,7 @@ def import_graph(root: Path, package: str) -> dict[str, set[str]]:
                     name = name.rpartition(".")[0]
                 if name and name != module:
                     deps.add(name)
+                deps.update(_packages_entered(module, is_package, name, modules))
         graph[module] = deps
     return graph
 
@@ -179,11 +199,31 @@ def test_reader_finds_cycles_through_relative_and_function_local_imports(
         },
     )
     graph = import_graph(tmp_path, "pkg")
-    assert graph["pkg.a"] == {"pkg.sub.b"}
-    assert graph["pkg.sub.b"] == {"pkg.c"}
+    assert graph["pkg.a"] == {"pkg.sub", "pkg.sub.b"}  # entering pkg.sub runs its __init__
+    assert graph["pkg.sub.b"] == {"pkg.c"}  # (pkg's own __init__ is already running)
     assert graph["pkg.c"] == {"pkg.a"}
     assert graph["pkg.d"] == set()  # type-only
     assert cycles(graph) == [["pkg.a", "pkg.sub.b", "pkg.c", "pkg.a"]]
+
+
+def test_reader_finds_a_cycle_through_another_packages_init(tmp_path: Path) -> None:
+    """The shape of the cycle hdplan had: a kernel module imports the planners' base
+    module, whose package's __init__ imports a planner, which imports the kernel."""
+    _write_package(
+        tmp_path,
+        {
+            "q/__init__.py": "",
+            "q/kernels/__init__.py": "",
+            "q/kernels/grid.py": "from q.planners.base import Budget\n",
+            "q/planners/__init__.py": "from q.planners import astar\n",
+            "q/planners/base.py": "",
+            "q/planners/astar.py": "from q.kernels import grid\nfrom q.planners.base import B\n",
+        },
+    )
+    graph = import_graph(tmp_path, "q")
+    assert graph["q.kernels.grid"] == {"q.planners", "q.planners.base"}
+    assert graph["q.planners.astar"] == {"q.kernels", "q.kernels.grid", "q.planners.base"}
+    assert cycles(graph) == [["q.kernels.grid", "q.planners", "q.planners.astar", "q.kernels.grid"]]
 
 
 @pytest.mark.parametrize(

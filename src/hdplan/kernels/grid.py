@@ -37,7 +37,7 @@ from hdplan.grid import LENGTH_TOL, neighbour_offsets_array, offset_costs
 from hdplan.kernels import cache as kernel_cache
 from hdplan.kernels import heap as H
 from hdplan.kernels import metric
-from hdplan.planners.base import Budget, Problem
+from hdplan.problem import Budget, Problem
 from hdplan.result import Status
 
 kernel_cache.install()  # numba's cache keyed on every kernel source (hdplan.kernels.cache)

@@ -36,7 +36,7 @@ from hdplan.kernels import grid as G
 from hdplan.kernels import heap as H
 from hdplan.kernels import metric
 from hdplan.mujoco.native import ENABLED, MAX_CELLS, NO_CHECKER, check_cells
-from hdplan.planners.base import Budget, Problem, Trace, cells_of
+from hdplan.problem import Budget, Problem, Trace, cells_of
 from hdplan.result import Status
 from hdplan.sensing import Sensor
 
