@@ -17,7 +17,7 @@ SRC = kernel_cache.PACKAGE  # src/hdplan
 # Modules the kernels' modules import only for Python-side code (types, the planners'
 # API), never compiled in.
 PYTHON_SIDE = {
-    "hdplan.planners.base",
+    "hdplan.problem",
     "hdplan.sensing",
     "hdplan.mujoco.collision",
     "hdplan.planners",
