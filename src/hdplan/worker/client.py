@@ -33,7 +33,24 @@ def suits(argv: Sequence[str]) -> bool:
     words = [a for a in argv if not a.startswith("-")]
     if words[:1] == ["worker"]:
         return False
-    return not any(a == "--gl" or a.startswith("--gl=") for a in argv)
+    if any(a == "--gl" or a.startswith("--gl=") for a in argv):
+        return False
+    return not _terminal_stops_background_writes()
+
+
+def _terminal_stops_background_writes() -> bool:
+    """Whether stdout or stderr is a terminal set to stop a background process that
+    writes to it (``stty tostop``): the worker's command runs outside the terminal's
+    foreground process group, so it would stop at its first line."""
+    import termios
+
+    for fd in (1, 2):
+        try:
+            if os.isatty(fd) and termios.tcgetattr(fd)[3] & termios.TOSTOP:
+                return True
+        except (OSError, termios.error):
+            continue
+    return False
 
 
 def connect(env: dict[str, str] | None = None) -> socket.socket | None:

@@ -294,15 +294,20 @@ def _fork(
     sys.stdout.flush()
     sys.stderr.flush()
     parent = os.getpid()
+    # The signals a client passes on stay blocked from the fork until the child has its
+    # own handlers (a Ctrl-C in between would meet the worker's handler and be lost).
+    held = {*FORWARDED, signal.SIGTERM, signal.SIGHUP}
+    signal.pthread_sigmask(signal.SIG_BLOCK, held)
     pid = os.fork()
     if pid == 0:  # the command's process: never returns
         code = 1
         try:
             _close_worker(context, state, conn)
             _end_with_parent(parent)
-            code = _child(request, fds)
+            code = _child(request, fds, held)
         finally:
             os._exit(code)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
     state.jobs[pid] = _Job(pid, conn, list(request["argv"]))
     state.served += 1
     try:
@@ -366,8 +371,9 @@ def _close_worker(context: _Context, state: _State, conn: socket.socket) -> None
     conn.close()
 
 
-def _child(request: dict[str, Any], fds: list[int]) -> int:
-    """Run the request's command as its own process would (in the forked child)."""
+def _child(request: dict[str, Any], fds: list[int], held: set[signal.Signals]) -> int:
+    """Run the request's command as its own process would (in the forked child), the
+    held signals unblocked once it can answer them as the command does."""
     for target in (0, 1, 2):
         if target in request["streams"]:
             fd = fds[request["streams"].index(target)]
@@ -393,7 +399,11 @@ def _child(request: dict[str, Any], fds: list[int]) -> int:
     try:
         from hdplan.cli import command
 
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
         code = command.main(request["argv"])
+    except KeyboardInterrupt:  # before the command's own handler was reached
+        sys.stderr.write("hdplan: interrupted\n")
+        code = 130
     except SystemExit as e:
         code = _exit_code(e.code)
     except BaseException:
