@@ -46,7 +46,9 @@ def add_worker_parser(sub: Any) -> argparse.ArgumentParser:
         "--all", action="store_true", help="stop every worker of yours (other environments too)"
     )
     stop.set_defaults(run=cmd_stop)
-    status = actions.add_parser("status", help="say whether a worker serves this environment")
+    status = actions.add_parser(
+        "status", help="say whether a worker serves this environment (exit 1 if none)"
+    )
     status.add_argument("--json", action="store_true", help="print the worker's state as JSON")
     status.set_defaults(run=cmd_status)
     for sp in (start, stop, status):
