@@ -134,8 +134,18 @@ def _command_section(name: str, parser: argparse.ArgumentParser) -> list[str]:
         title = group.title or "options"
         lines += [f"**{title}**", "", "| option | meaning |", "|---|---|"]
         for a in actions:
+            if isinstance(a, argparse._SubParsersAction):  # hdplan worker start|stop|...
+                helps = {c.dest: c.help or "" for c in a._choices_actions}
+                for sub in a.choices:
+                    anchor = f"hdplan-{name}-{sub}".replace(" ", "-")
+                    lines.append(f"| [`{sub}`](#{anchor}) | {_escape(helps.get(sub, ''))} |")
+                continue
             lines.append(f"| {_code(_name(a))} | {_help(a)} |")
         lines.append("")
+    for a in parser._actions:
+        if isinstance(a, argparse._SubParsersAction):
+            for sub, sp in a.choices.items():
+                lines += _command_section(f"{name} {sub}", sp)
     return lines
 
 

@@ -30,14 +30,20 @@ START_TIMEOUT_S = 600.0  # a first run compiles the kernels (7-10 s here) before
 
 def add_worker_parser(sub: Any) -> argparse.ArgumentParser:
     worker = sub.add_parser(
-        "worker", help="start, stop or show the warm worker that serves later commands"
+        "worker",
+        help="start, stop or show the warm worker that serves later commands",
+        description="A warm worker loads the libraries and kernels once; every later "
+        "hdplan command run from a shell with the same Python, hdplan files and "
+        "environment is forked from it and answers at once (the user guide's 'A warm "
+        "worker'). HDPLAN_WORKER=0 runs a command in its own process; HDPLAN_WORKER=auto "
+        "starts a worker when none runs.",
     )
     actions = worker.add_subparsers(dest="action", metavar="ACTION", required=True)
     start = actions.add_parser(
         "start", help="start a worker for this Python, hdplan and environment (or say it runs)"
     )
     start.add_argument(
-        "--idle-timeout", type=float_arg, default=30.0,
+        "--idle-timeout", type=float_arg, default=30.0, metavar="MIN",
         help="stop after this many minutes without a command (default 30)",
     )  # fmt: skip
     start.set_defaults(run=cmd_start)
