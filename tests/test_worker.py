@@ -266,8 +266,14 @@ def test_an_open_or_foreign_folder_is_refused_and_commands_run_in_their_own_proc
         env = _env(folder, tmp_path / "cache")
         started = _hdplan(["worker", "start"], env, tmp_path)
         assert started.returncode == 2
-        assert started.stderr.count("\n") == 1 and "chmod 700" in started.stderr
+        assert started.stderr.count("\n") == 1 and "only you may open" in started.stderr
+        assert "chmod" not in started.stderr  # not the workers' folder to close
         assert list(folder.iterdir()) == []
+        ours = base / "hdplan-open"
+        ours.mkdir()
+        os.chmod(ours, 0o755)
+        started = _hdplan(["worker", "start"], _env(ours, tmp_path / "cache"), tmp_path)
+        assert started.returncode == 2 and f"chmod 700 {ours}" in started.stderr
         done = _hdplan(["plan", "--planner", "nope"], env, tmp_path)  # in its own process
         assert done.returncode == 2 and "unknown planner" in done.stderr
         link = base / "link"
@@ -449,4 +455,118 @@ def test_a_killed_worker_takes_its_commands_with_it(tmp_path: Path) -> None:
         assert "the worker stopped before the command ended" in err
         _wait(lambda: not _worker_processes(folder), "the command to end with its worker")
     finally:
+        shutil.rmtree(base, ignore_errors=True)
+
+
+def test_closed_streams_stay_closed_and_a_killed_client_still_ends_its_command(
+    worker: dict[str, Any], tmp_path: Path
+) -> None:
+    # With stdout and stderr closed the client's socket must not become the command's
+    # stream (the worker would then never see the client go).
+    own = _hdplan_closed(["plan", "--planner", "nope"], {**worker["env"], place.SWITCH: "0"},
+                         tmp_path)  # fmt: skip
+    served = _hdplan_closed(["plan", "--planner", "nope"], worker["env"], tmp_path)
+    assert served == own == 2
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "hdplan", *_LONG, f"--cache-dir={tmp_path / 'c'}"],
+        env=worker["env"], cwd=tmp_path, stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        preexec_fn=lambda: (os.close(0), os.close(1)),
+    )  # fmt: skip
+    _wait(lambda: _running(worker), "the worker to run the command")
+    proc.kill()
+    proc.wait(timeout=DEADLINE_S)
+    _wait(lambda: _idle(worker), "the worker to end the orphaned command")
+
+
+def _hdplan_closed(args: list[str], env: dict[str, str], cwd: Path) -> int:
+    """The exit status of hdplan run with stdin, stdout and stderr closed."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "hdplan", *args], env=env, cwd=cwd,
+        preexec_fn=lambda: (os.close(0), os.close(1), os.close(2)),
+    )  # fmt: skip
+    return proc.wait(timeout=DEADLINE_S)
+
+
+def test_a_signal_the_caller_ignores_stays_ignored(worker: dict[str, Any], tmp_path: Path) -> None:
+    def ignore() -> None:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGHUP, signal.SIG_IGN)
+
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "hdplan", *_LONG, f"--cache-dir={tmp_path / 'c'}"],
+        env=worker["env"], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        text=True, preexec_fn=ignore,
+    )  # fmt: skip
+    _wait(lambda: _running(worker), "the worker to run the command")
+    proc.send_signal(signal.SIGINT)
+    proc.send_signal(signal.SIGHUP)
+    with pytest.raises(subprocess.TimeoutExpired):
+        proc.wait(timeout=2.0)  # still running (a kill ends it below)
+    assert _running(worker)
+    proc.send_signal(signal.SIGTERM)
+    proc.communicate(timeout=DEADLINE_S)
+    assert proc.returncode == -signal.SIGTERM
+    _wait(lambda: _idle(worker), "the command to end")
+
+
+def test_a_failed_write_of_the_output_ends_as_in_its_own_process(
+    worker: dict[str, Any], tmp_path: Path
+) -> None:
+    full = Path("/dev/full")
+    if not full.exists():
+        pytest.skip("no /dev/full here")
+    for env in ({}, {"PYTHONUNBUFFERED": "1"}):
+        runs = []
+        for switch in ("0", "1"):
+            with full.open("w") as out:
+                done = subprocess.run(
+                    [sys.executable, "-m", "hdplan", "scenes"],
+                    env={**worker["env"], **env, place.SWITCH: switch}, cwd=tmp_path,
+                    stdout=out, stderr=subprocess.PIPE, text=True, timeout=600, check=False,
+                )  # fmt: skip
+            runs.append((done.returncode, done.stderr))
+        assert runs[0][0] == runs[1][0] != 0, (env, runs)
+        assert runs[0][1] == runs[1][1], (env, runs)
+
+
+def test_a_silent_connection_does_not_hold_up_other_commands(worker: dict[str, Any]) -> None:
+    (sock_path,) = worker["folder"].glob("*.sock")
+    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as silent:
+        silent.connect(str(sock_path))
+        silent.sendall(b"\0\0")  # half a length, then nothing
+        t0 = time.monotonic()
+        before = _served(worker)
+        done = _hdplan(["plan", "--planner", "nope"], worker["env"], worker["cwd"])
+        assert done.returncode == 2
+        assert _served(worker) == before + 1
+        # The worker waits on no one: far below its 10 s allowance for a request.
+        assert time.monotonic() - t0 < 8.0
+
+
+def test_an_idle_timeout_that_is_not_a_number_of_minutes_is_refused(tmp_path: Path) -> None:
+    base = _short_dir()
+    try:
+        env = _env(base / "w", tmp_path / "cache")
+        for value in ("inf", "nan", "0", "-1", "1e12"):
+            done = _hdplan(["worker", "start", f"--idle-timeout={value}"], env, tmp_path)
+            assert done.returncode == 2, value
+            assert "--idle-timeout" in done.stderr and done.stderr.count("\n") == 1
+        assert not (base / "w").exists()  # refused before anything was made
+    finally:
+        shutil.rmtree(base, ignore_errors=True)
+
+
+def test_a_relative_workers_folder_is_found_from_another_folder(tmp_path: Path) -> None:
+    base = _short_dir()
+    try:
+        env = {**_env(Path("w"), tmp_path / "cache")}
+        assert env[place.DIR_VAR] == "w"
+        started = _hdplan(["worker", "start", "--idle-timeout", "5"], env, base)
+        assert started.returncode == 0, started.stderr
+        assert list((base / "w").glob("*.sock"))
+        assert _status({**env, place.DIR_VAR: str(base / "w")}, tmp_path) is not None
+    finally:
+        _hdplan(["worker", "stop", "--all"], {**os.environ, place.DIR_VAR: str(base / "w")},
+                tmp_path)  # fmt: skip
         shutil.rmtree(base, ignore_errors=True)

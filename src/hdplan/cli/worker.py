@@ -25,6 +25,7 @@ from hdplan.errors import InvalidOption
 from hdplan.worker import place, wire
 from hdplan.worker.client import connect
 
+MAX_IDLE_MIN = 7 * 24 * 60.0  # a week
 START_TIMEOUT_S = 600.0  # a first run compiles the kernels (7-10 s here) before it listens
 
 
@@ -99,19 +100,21 @@ def ping(sock_path: Path | None = None) -> dict[str, Any] | None:
 
 def cmd_start(args: argparse.Namespace) -> int:
     """``hdplan worker start``."""
-    if args.idle_timeout <= 0:
-        raise InvalidOption("--idle-timeout must be > 0 minutes")
+    if not 0 < args.idle_timeout <= MAX_IDLE_MIN:  # (nan and inf too)
+        raise InvalidOption(
+            f"--idle-timeout must be > 0 and <= {MAX_IDLE_MIN:g} minutes, got {args.idle_timeout:g}"
+        )
     if place.switched_off():
         raise InvalidOption(
             f"{place.SWITCH}={os.environ[place.SWITCH]!r} turns the worker off; unset it to "
             "start one"
         )
-    folder = _folder(create=True)
     key = place.worker_key()
     try:
-        path = place.socket_path(folder, key)
+        path = place.socket_path(place.worker_dir(), key)  # before the folder is made
     except place.PlaceError as e:
         raise InvalidOption(str(e)) from None
+    folder = _folder(create=True)
     with _start_lock(folder, key):  # one start at a time; the others find it running
         running = ping()
         if running is not None:
@@ -144,6 +147,7 @@ def _start(args: argparse.Namespace, folder: Path, key: str) -> int:
              "--idle-timeout", repr(args.idle_timeout * 60.0), "--ready-fd", str(write_fd)],
             cwd=folder, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=err,
             pass_fds=(write_fd,), start_new_session=True,
+            env={**os.environ, place.DIR_VAR: str(folder)},  # absolute: it runs in folder
         )  # fmt: skip
     os.close(write_fd)
     message = _read_ready(read_fd, proc)

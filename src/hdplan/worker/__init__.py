@@ -15,6 +15,7 @@ Who can reach it: the socket lives in a folder only its user can open (0700, che
 at each use, never taken over when another user owns it or others may write it); the
 worker also checks the connecting process's user (``SO_PEERCRED``). A Unix socket is
 not reachable from another machine. The worker stops after an idle time (30 min by
-default), at ``hdplan worker stop``, or when its files change; ``HDPLAN_WORKER=0``
-runs every command in its own process.
+default) or at ``hdplan worker stop``; once hdplan's files change, it serves no command
+(their key is another) and waits out its idle time (``hdplan worker stop --all`` stops
+it). ``HDPLAN_WORKER=0`` runs every command in its own process.
 """

@@ -66,7 +66,19 @@ def connect(env: dict[str, str] | None = None) -> socket.socket | None:
     except OSError:  # none listening (never started, stopped, or killed)
         sock.close()
         return None
-    return sock
+    return _above_streams(sock)
+
+
+def _above_streams(sock: socket.socket) -> socket.socket:
+    """sock on a descriptor above 2: with stdin, stdout or stderr closed, a new socket
+    takes that number, and would be passed to the command as that stream."""
+    if sock.fileno() > 2:
+        return sock
+    import fcntl
+
+    fd = fcntl.fcntl(sock.fileno(), fcntl.F_DUPFD_CLOEXEC, 3)
+    sock.close()
+    return socket.socket(fileno=fd)
 
 
 def served(argv: Sequence[str] | None = None) -> int | None:
@@ -79,13 +91,22 @@ def served(argv: Sequence[str] | None = None) -> int | None:
         cwd = os.getcwd()
     except OSError:  # the working folder was removed: let the command say so itself
         return None
+    streams = [fd for fd in (0, 1, 2) if _is_open(fd)]  # before any descriptor is made
     sock = connect()
     if sock is None:
         if place.auto_start():
             start_in_background()
         return None
-    with sock:
-        return _run(sock, argv, cwd)
+    try:
+        here = os.open(".", os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
+    except OSError:
+        sock.close()
+        return None
+    try:
+        with sock:
+            return _run(sock, argv, cwd, streams, here)
+    finally:
+        os.close(here)
 
 
 def start_in_background() -> None:
@@ -94,24 +115,32 @@ def start_in_background() -> None:
     then finds that one running and exits."""
     import subprocess
 
+    flags = subprocess._args_from_interpreter_flags()  # type: ignore[attr-defined]
     with contextlib.suppress(OSError):
         subprocess.Popen(
-            [sys.executable, "-m", "hdplan", "worker", "start"],
+            [sys.executable, *flags, "-m", "hdplan", "worker", "start"],
             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
             start_new_session=True,
         )  # fmt: skip
 
 
-def _run(sock: socket.socket, argv: list[str], cwd: str) -> int | None:
-    streams = [fd for fd in (0, 1, 2) if _is_open(fd)]
+def _run(
+    sock: socket.socket, argv: list[str], cwd: str, streams: list[int], here: int
+) -> int | None:
+    # Signals this process ignores (nohup, a script's '&') stay ignored in the command.
+    ignored = [int(s) for s in FORWARDED if signal.getsignal(s) is signal.SIG_IGN]
     request = {
         "op": "run",
         "argv0": sys.argv[0] if sys.argv else "hdplan",
         "argv": argv,
-        "cwd": cwd,
+        "cwd": cwd,  # the descriptor after the streams is the folder itself (fchdir)
         "env": dict(os.environ),
         "umask": _umask(),
         "streams": streams,
+        "ignored": ignored,
+        # python -u (no sys.flags field): stdout written through, as here.
+        "unbuffered": bool(getattr(sys.stdout, "write_through", False)),
+        "path0": sys.path[0] if sys.path else "",
     }
     pending: list[int] = []
     started = False
@@ -125,11 +154,11 @@ def _run(sock: socket.socket, argv: list[str], cwd: str) -> int | None:
         except OSError:
             pass  # the worker is gone; the read below says so
 
-    old = {s: signal.signal(s, forward) for s in FORWARDED}
+    old = {s: signal.signal(s, forward) for s in FORWARDED if int(s) not in ignored}
     try:
         try:
             sock.settimeout(ANSWER_TIMEOUT_S)
-            wire.send(sock, request, streams)
+            wire.send(sock, request, [*streams, here])
             answer, _ = wire.receive(sock)
             sock.settimeout(None)
         except (OSError, wire.WireError):  # (a timeout too: the worker ends what it forks)
@@ -152,7 +181,9 @@ def _run(sock: socket.socket, argv: list[str], cwd: str) -> int | None:
         return EXIT_WORKER_LOST
     code = os.waitstatus_to_exitcode(int(answer["status"]))
     if code < 0:  # the command's process was killed: end the same way
-        sys.stdout.flush()
+        if sys.stdout is not None:
+            with contextlib.suppress(OSError, ValueError):
+                sys.stdout.flush()
         signal.signal(-code, signal.SIG_DFL)
         os.kill(os.getpid(), -code)
         return 128 - code

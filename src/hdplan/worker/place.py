@@ -97,6 +97,7 @@ def worker_key(env: Mapping[str, str] | None = None) -> str:
         sys.version,
         repr(sys.flags),
         repr(sorted(sys._xoptions.items())),
+        repr(sys.warnoptions),  # -W
         *_package_files(root),
         *_library_places(),
         *(f"{k}={v}" for k, v in sorted(key_environment(env).items())),
@@ -109,12 +110,12 @@ def worker_dir(env: Mapping[str, str] | None = None) -> Path:
     env = os.environ if env is None else env
     named = env.get(DIR_VAR, "").strip()
     if named:
-        return Path(named)
+        return Path(os.path.abspath(named))  # the worker runs in another folder
     runtime = env.get("XDG_RUNTIME_DIR", "").strip()
     if runtime and _private_dir(Path(runtime)):
-        return Path(runtime) / "hdplan"
+        return Path(os.path.abspath(runtime)) / "hdplan"
     tmp = env.get("TMPDIR", "").strip() or "/tmp"
-    return Path(tmp) / f"hdplan-worker-{os.getuid()}"
+    return Path(os.path.abspath(tmp)) / f"hdplan-worker-{os.getuid()}"
 
 
 def _private_dir(path: Path) -> bool:
@@ -154,10 +155,16 @@ def check_dir(path: Path, *, create: bool) -> Path:
             f"{DIR_VAR} to a folder of yours"
         )
     if st.st_mode & 0o077:
+        # chmod is advised only for a folder of hdplan's naming: another one (/tmp, a
+        # shared folder) is not the workers' to close.
+        fix = (
+            f"run 'chmod 700 {path}' or set {DIR_VAR} to another folder"
+            if path.name.startswith("hdplan")
+            else f"set {DIR_VAR} to a folder of yours that only you may open (mode 0700)"
+        )
         raise PlaceError(
             f"the workers' folder {path} is open to other users (mode "
-            f"{stat.S_IMODE(st.st_mode):04o}); run 'chmod 700 {path}' or set {DIR_VAR} "
-            "to another folder"
+            f"{stat.S_IMODE(st.st_mode):04o}); {fix}"
         )
     return path
 

@@ -42,7 +42,8 @@ from hdplan.worker.client import FORWARDED
 #: plan loads the kernels of HD-I, the centre checker and the between-cells check.
 WARM_UP: tuple[tuple[str, ...], ...] = (("plan",),)
 DEFAULT_IDLE_S = 30 * 60.0
-REQUEST_TIMEOUT_S = 10.0  # for reading a request once connected
+REQUEST_TIMEOUT_S = 10.0  # for a request to arrive once connected
+MAX_WAIT_S = 3600.0  # the longest select() (an idle timeout may be longer)
 
 
 @dataclass
@@ -50,6 +51,16 @@ class _Job:
     pid: int
     conn: socket.socket
     argv: list[str]
+    reader: wire.Reader = field(default_factory=wire.Reader)  # the client's signals
+
+
+@dataclass
+class _Pending:
+    """A connection whose request is still arriving (read as it comes, never waited on)."""
+
+    conn: socket.socket
+    reader: wire.Reader
+    deadline: float
 
 
 @dataclass
@@ -62,6 +73,7 @@ class _State:
     last: float = field(default_factory=time.monotonic)
     stopping: bool = False
     jobs: dict[int, _Job] = field(default_factory=dict)
+    pending: dict[socket.socket, _Pending] = field(default_factory=dict)
     inode: int = -1  # the socket file's, to remove it only while it is this worker's
 
     def describe(self) -> dict[str, Any]:
@@ -108,6 +120,7 @@ def bind(path: Path) -> socket.socket:
         if not stat.S_ISSOCK(st.st_mode):
             raise place.PlaceError(f"{path} exists and is not a worker's socket; remove it")
         probe = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        probe.settimeout(5.0)  # a live worker with a full backlog: busy, not dead
         try:
             probe.connect(os.fsdecode(path))
         except ConnectionRefusedError:
@@ -166,18 +179,26 @@ def serve(listener: socket.socket, state: _State) -> None:
                 retire(listener, state)
                 if not state.jobs:
                     return
-            timeout = None
-            if not state.jobs:
-                timeout = state.idle_timeout - (time.monotonic() - state.last)
-                if timeout <= 0:
+            now = time.monotonic()
+            for pending in [p for p in state.pending.values() if p.deadline <= now]:
+                _drop(pending, state, selector)  # connected, and silent for too long
+            timeout = MAX_WAIT_S
+            if not state.jobs and not state.pending:
+                idle = state.idle_timeout - (now - state.last)
+                if idle <= 0:
                     return
-            for key, _ in selector.select(timeout):
+                timeout = min(timeout, idle)
+            if state.pending:
+                timeout = min(timeout, *(p.deadline - now for p in state.pending.values()))
+            for key, _ in selector.select(max(timeout, 0.0)):
                 if key.data == "listen":
-                    _accept(listener, state, selector, context)
+                    _accept(listener, state, selector)
                 elif key.data == "wake":
                     with contextlib.suppress(BlockingIOError):
                         while os.read(wake_r, 512):
                             pass
+                elif isinstance(key.data, _Pending):
+                    _read_request(key.data, state, selector, context)
                 else:
                     _from_client(key.data, state, selector)
     finally:
@@ -212,6 +233,7 @@ def _reap(state: _State, selector: selectors.BaseSelector) -> None:
         with contextlib.suppress(KeyError, ValueError):
             selector.unregister(job.conn)
         with contextlib.suppress(OSError):
+            job.conn.settimeout(1.0)  # a few bytes into an empty buffer: at once
             wire.send(job.conn, {"status": status})
         job.conn.close()
         state.last = time.monotonic()
@@ -222,37 +244,66 @@ def _from_client(job: _Job, state: _State, selector: selectors.BaseSelector) -> 
     if job.pid not in state.jobs:
         return
     try:
-        message, _ = wire.receive(job.conn)
-    except (OSError, wire.WireError):
+        message = job.reader.feed(job.conn)
+    except wire.WireError:
         selector.unregister(job.conn)
         with contextlib.suppress(ProcessLookupError):
             os.kill(job.pid, signal.SIGTERM)  # nobody waits for it: end it
         return
+    if message is None:
+        return
+    job.reader = wire.Reader()
     signum = message.get("signal")
     if isinstance(signum, int) and signum in FORWARDED:
         with contextlib.suppress(ProcessLookupError):
             os.kill(job.pid, signum)
 
 
-def _accept(
-    listener: socket.socket, state: _State, selector: selectors.BaseSelector, context: _Context
-) -> None:
+def _accept(listener: socket.socket, state: _State, selector: selectors.BaseSelector) -> None:
     try:
         conn, _ = listener.accept()
     except OSError:
         return
-    fds: list[int] = []
     try:
-        conn.settimeout(REQUEST_TIMEOUT_S)
         if peer_uid(conn) != os.getuid():
+            conn.settimeout(1.0)
             wire.send(conn, {"refused": "another user's process"})
             conn.close()
             return
-        request, fds = wire.receive(conn, with_fds=True)
-        conn.settimeout(None)
-    except (OSError, wire.WireError):
-        for fd in fds:
-            os.close(fd)
+        conn.setblocking(False)
+    except OSError:
+        conn.close()
+        return
+    pending = _Pending(conn, wire.Reader(with_fds=True), time.monotonic() + REQUEST_TIMEOUT_S)
+    state.pending[conn] = pending
+    selector.register(conn, selectors.EVENT_READ, pending)
+
+
+def _drop(pending: _Pending, state: _State, selector: selectors.BaseSelector) -> None:
+    state.pending.pop(pending.conn, None)
+    with contextlib.suppress(KeyError, ValueError):
+        selector.unregister(pending.conn)
+    pending.reader.close()
+    pending.conn.close()
+
+
+def _read_request(
+    pending: _Pending, state: _State, selector: selectors.BaseSelector, context: _Context
+) -> None:
+    try:
+        request = pending.reader.feed(pending.conn)
+    except wire.WireError:
+        _drop(pending, state, selector)
+        return
+    if request is None:
+        return
+    conn, fds = pending.conn, pending.reader.fds
+    state.pending.pop(conn, None)
+    selector.unregister(conn)
+    try:
+        conn.settimeout(REQUEST_TIMEOUT_S)  # for the answers below
+    except OSError:
+        pending.reader.close()
         conn.close()
         return
     state.last = time.monotonic()
@@ -272,9 +323,7 @@ def _accept(
         with contextlib.suppress(OSError):
             wire.send(conn, {"refused": "stopping" if state.stopping else f"unknown op {op!r}"})
         conn.close()
-    for fd in fds:
-        with contextlib.suppress(OSError):
-            os.close(fd)
+    pending.reader.close()  # the worker's copies (the child has its own)
 
 
 def _fork(
@@ -312,6 +361,7 @@ def _fork(
     state.served += 1
     try:
         wire.send(conn, {"pid": pid})
+        conn.setblocking(False)
     except OSError:
         with contextlib.suppress(ProcessLookupError):
             os.kill(pid, signal.SIGTERM)
@@ -319,20 +369,26 @@ def _fork(
 
 
 def _bad_request(request: dict[str, Any], fds: list[int]) -> str | None:
+    env, streams, ignored = request.get("env"), request.get("streams"), request.get("ignored")
     ok = (
         isinstance(request.get("argv"), list)
         and all(isinstance(a, str) for a in request["argv"])
         and isinstance(request.get("cwd"), str)
-        and isinstance(request.get("env"), dict)
-        and all(isinstance(k, str) and isinstance(v, str) for k, v in request["env"].items())
+        and isinstance(env, dict)
+        and all(isinstance(k, str) and isinstance(v, str) for k, v in env.items())
         and isinstance(request.get("umask"), int)
-        and isinstance(request.get("streams"), list)
-        and len(request["streams"]) == len(fds)
-        and all(s in (0, 1, 2) for s in request["streams"])
+        and isinstance(streams, list)
+        and all(s in (0, 1, 2) for s in streams)
+        and len(set(streams)) == len(streams)
+        and len(fds) == len(streams) + 1  # the streams, then the working folder
+        and isinstance(ignored, list)
+        and all(isinstance(s, int) and s in {int(f) for f in FORWARDED} for s in ignored)
+        and isinstance(request.get("unbuffered"), bool)
+        and isinstance(request.get("path0"), str)
     )
     if not ok:
         return "a malformed request"
-    if place.worker_key(request["env"]) != state_key():
+    if place.worker_key(env) != state_key():
         return "another environment"  # the client's variables name another worker
     return None
 
@@ -368,33 +424,42 @@ def _close_worker(context: _Context, state: _State, conn: socket.socket) -> None
         os.close(fd)
     for job in state.jobs.values():
         job.conn.close()
+    for pending in state.pending.values():
+        pending.reader.close()
+        pending.conn.close()
     conn.close()
 
 
 def _child(request: dict[str, Any], fds: list[int], held: set[signal.Signals]) -> int:
     """Run the request's command as its own process would (in the forked child), the
     held signals unblocked once it can answer them as the command does."""
+    *stream_fds, here = fds
     for target in (0, 1, 2):
         if target in request["streams"]:
-            fd = fds[request["streams"].index(target)]
-            os.dup2(fd, target)
+            os.dup2(stream_fds[request["streams"].index(target)], target)
         else:
             with contextlib.suppress(OSError):
                 os.close(target)
-    for fd in fds:
+    for fd in stream_fds:
         if fd > 2:
             os.close(fd)
-    _reopen_streams()
+    _reopen_streams(unbuffered=request["unbuffered"])
     os.environ.clear()
     os.environ.update(request["env"])
     os.umask(request["umask"])
     sys.argv = [request.get("argv0") or "hdplan", *request["argv"]]
+    if sys.path:
+        sys.path[0] = request["path0"]  # the script's folder, or -m's working folder
     try:
-        os.chdir(request["cwd"])
+        os.fchdir(here)  # the client's folder itself, whatever its path is now
     except OSError as e:
         sys.stderr.write(f"hdplan: error: cannot enter the working folder {request['cwd']}: "
                          f"{e.strerror}\n")  # fmt: skip
         return 2
+    finally:
+        os.close(here)
+    for signum in request["ignored"]:  # as the client had them (nohup, a script's '&')
+        signal.signal(signum, signal.SIG_IGN)
     code: int = 1
     try:
         from hdplan.cli import command
@@ -409,13 +474,36 @@ def _child(request: dict[str, Any], fds: list[int], held: set[signal.Signals]) -
     except BaseException:
         traceback.print_exc()
         code = 1
-    finally:
+    return _finish(code)
+
+
+def _finish(code: int) -> int:
+    """What Python does as a process ends: wait for its threads, run the exit functions,
+    flush stdout (a failure is printed as an ignored exception, and the status becomes
+    120) and stderr."""
+    shutdown = getattr(threading, "_shutdown", None)
+    if shutdown is not None:
         with contextlib.suppress(Exception):
-            atexit._run_exitfuncs()
-        for stream in (sys.stdout, sys.stderr):
-            with contextlib.suppress(Exception):
-                stream.flush()
-    return code
+            shutdown()
+    with contextlib.suppress(Exception):
+        atexit._run_exitfuncs()
+    failed = False
+    out, err = sys.stdout, sys.stderr
+    if out is not None and not out.closed:
+        try:
+            out.flush()
+        except Exception as e:
+            failed = True
+            if err is not None:
+                with contextlib.suppress(Exception):
+                    err.write(f"Exception ignored in: {out!r}\n")
+                    err.write("".join(traceback.format_exception_only(type(e), e)))
+    if err is not None and not err.closed:
+        try:
+            err.flush()
+        except Exception:
+            failed = True
+    return 120 if failed else code
 
 
 def _exit_code(value: object) -> int:
@@ -427,24 +515,32 @@ def _exit_code(value: object) -> int:
     return 1
 
 
-def _reopen_streams() -> None:
-    """sys.stdin, stdout and stderr on descriptors 0, 1 and 2 (now the client's), with
-    the buffering Python gives a process whose streams they are."""
-    encoding, errors = sys.stdout.encoding, sys.stdout.errors
+def _reopen_streams(*, unbuffered: bool) -> None:
+    """sys.stdin, stdout and stderr on descriptors 0, 1 and 2 (now the client's), made as
+    Python makes a process's own (``create_stdio``): named ``<stdout>``..., newlines
+    untranslated, line-buffered on a terminal and for stderr, written through with
+    ``-u`` or PYTHONUNBUFFERED."""
+    encoding, errors = sys.__stdout__.encoding, sys.__stdout__.errors  # type: ignore[union-attr]
     for fd, name in ((0, "stdin"), (1, "stdout"), (2, "stderr")):
         try:
             os.fstat(fd)
         except OSError:
             setattr(sys, name, None)
             continue
-        tty = os.isatty(fd)
         raw = io.FileIO(fd, "r" if fd == 0 else "w", closefd=False)
-        buffered = io.BufferedReader(raw) if fd == 0 else io.BufferedWriter(raw)
+        raw.name = f"<{name}>"
+        buffer: Any = raw
+        if fd == 0:
+            buffer = io.BufferedReader(raw)
+        elif not unbuffered:
+            buffer = io.BufferedWriter(raw)
         stream = io.TextIOWrapper(
-            buffered,
+            buffer,
             encoding=encoding,
             errors="backslashreplace" if fd == 2 else errors,
-            line_buffering=tty or fd == 2,
+            newline="\n",
+            line_buffering=not unbuffered and (raw.isatty() or fd == 2),
+            write_through=unbuffered,
         )
         setattr(sys, name, stream)
 
