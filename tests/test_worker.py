@@ -225,7 +225,7 @@ def test_another_users_process_is_refused(worker: dict[str, Any]) -> None:
             "s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)\n"
             f"s.connect({str(sock_path)!r})\n"
             "wire.send(s, {'op': 'ping'})\n"
-            "print(wire.receive(s)[0])\n"
+            "print(wire.receive(s))\n"
         )
         done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                               timeout=DEADLINE_S, check=False)  # fmt: skip
@@ -337,7 +337,7 @@ def test_a_malformed_request_is_refused(worker: dict[str, Any]) -> None:
     with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as s:
         s.connect(str(sock_path))
         wire.send(s, {"op": "run", "argv": "plan"})
-        answer, _ = wire.receive(s)
+        answer = wire.receive(s)
     assert "refused" in answer
     with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as s:
         s.connect(str(sock_path))
@@ -570,3 +570,41 @@ def test_a_relative_workers_folder_is_found_from_another_folder(tmp_path: Path) 
         _hdplan(["worker", "stop", "--all"], {**os.environ, place.DIR_VAR: str(base / "w")},
                 tmp_path)  # fmt: skip
         shutil.rmtree(base, ignore_errors=True)
+
+
+def test_two_signals_in_one_read_both_reach_the_command(
+    worker: dict[str, Any], tmp_path: Path
+) -> None:
+    """A client's messages may reach the worker together (a Ctrl-C and a kill): each is
+    passed on, none taken for a broken connection (which would SIGTERM the command)."""
+    (sock_path,) = worker["folder"].glob("*.sock")
+    request = {
+        "op": "run", "argv0": "hdplan", "argv": [*_LONG, f"--cache-dir={tmp_path / 'c'}"],
+        "cwd": str(tmp_path), "env": worker["env"], "umask": 0o022, "streams": [1, 2],
+        "ignored": [], "unbuffered": False, "path0": "",
+    }  # fmt: skip
+    with (
+        open(os.devnull, "w") as null,
+        socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as s,
+    ):
+        here = os.open(tmp_path, os.O_RDONLY | os.O_DIRECTORY)
+        try:
+            s.connect(str(sock_path))
+            wire.send(s, request, [null.fileno(), null.fileno(), here])
+        finally:
+            os.close(here)
+        answers = wire.Reader()
+        assert "pid" in wire.receive(s, answers)
+        _wait(lambda: _running(worker), "the worker to run the command")
+        # Both in one write: SIGUSR1's default action ends the command by that signal.
+        s.sendall(_frame({"signal": int(signal.SIGINT)}) + _frame({"signal": int(signal.SIGUSR1)}))
+        status = int(wire.receive(s, answers)["status"])
+    # SIGINT makes the command wind up (exit 130) unless SIGUSR1 ends it first; a read
+    # taken for a broken connection would have ended it by SIGTERM instead.
+    assert os.waitstatus_to_exitcode(status) in (130, -signal.SIGUSR1), status
+    _wait(lambda: _idle(worker), "the command to end")
+
+
+def _frame(message: dict[str, Any]) -> bytes:
+    data = json.dumps(message).encode("ascii")
+    return len(data).to_bytes(4, "big") + data

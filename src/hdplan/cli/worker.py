@@ -91,7 +91,7 @@ def ping(sock_path: Path | None = None) -> dict[str, Any] | None:
         try:
             sock.settimeout(10.0)
             wire.send(sock, {"op": "ping"})
-            answer, _ = wire.receive(sock)
+            answer = wire.receive(sock)
         except (OSError, wire.WireError):
             return None
     worker = answer.get("worker")
@@ -213,7 +213,7 @@ def _stop_at(sock_path: Path) -> dict[str, Any] | None:
             sock.settimeout(10.0)
             sock.connect(os.fsdecode(sock_path))
             wire.send(sock, {"op": "stop"})
-            answer, _ = wire.receive(sock)
+            answer = wire.receive(sock)
         except (OSError, wire.WireError):
             return None
     return answer

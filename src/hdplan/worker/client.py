@@ -144,6 +144,7 @@ def _run(
     }
     pending: list[int] = []
     started = False
+    answers = wire.Reader()  # the pid, then the status (both may come in one read)
 
     def forward(signum: int, frame: FrameType | None) -> None:
         if not started:
@@ -159,7 +160,7 @@ def _run(
         try:
             sock.settimeout(ANSWER_TIMEOUT_S)
             wire.send(sock, request, [*streams, here])
-            answer, _ = wire.receive(sock)
+            answer = wire.receive(sock, answers)
             sock.settimeout(None)
         except (OSError, wire.WireError):  # (a timeout too: the worker ends what it forks)
             answer = {}
@@ -169,7 +170,7 @@ def _run(
         for signum in pending:
             forward(signum, None)
         try:
-            answer, _ = wire.receive(sock)
+            answer = wire.receive(sock, answers)
         except (OSError, wire.WireError):
             answer = {}
     finally:

@@ -244,19 +244,17 @@ def _from_client(job: _Job, state: _State, selector: selectors.BaseSelector) -> 
     if job.pid not in state.jobs:
         return
     try:
-        message = job.reader.feed(job.conn)
+        job.reader.feed(job.conn)
     except wire.WireError:
         selector.unregister(job.conn)
         with contextlib.suppress(ProcessLookupError):
             os.kill(job.pid, signal.SIGTERM)  # nobody waits for it: end it
         return
-    if message is None:
-        return
-    job.reader = wire.Reader()
-    signum = message.get("signal")
-    if isinstance(signum, int) and signum in FORWARDED:
-        with contextlib.suppress(ProcessLookupError):
-            os.kill(job.pid, signum)
+    while job.reader.messages:  # (a Ctrl-C and a kill may come in one read)
+        signum = job.reader.messages.pop(0).get("signal")
+        if isinstance(signum, int) and signum in FORWARDED:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(job.pid, signum)
 
 
 def _accept(listener: socket.socket, state: _State, selector: selectors.BaseSelector) -> None:
@@ -291,12 +289,13 @@ def _read_request(
     pending: _Pending, state: _State, selector: selectors.BaseSelector, context: _Context
 ) -> None:
     try:
-        request = pending.reader.feed(pending.conn)
+        pending.reader.feed(pending.conn)
     except wire.WireError:
         _drop(pending, state, selector)
         return
-    if request is None:
+    if not pending.reader.messages:
         return
+    request = pending.reader.messages[0]  # one request a connection
     conn, fds = pending.conn, pending.reader.fds
     state.pending.pop(conn, None)
     selector.unregister(conn)

@@ -35,40 +35,13 @@ def send(sock: socket.socket, message: dict[str, Any], fds: list[int] | None = N
         sock.sendall(payload)
 
 
-def receive(sock: socket.socket, *, with_fds: bool = False) -> tuple[dict[str, Any], list[int]]:
-    """One message and the descriptors that came with it (their owner is the caller)."""
-    fds: list[int] = []
-    head = b""
-    while len(head) < _LENGTH.size:
-        if with_fds and not fds:
-            chunk, got, _, _ = socket.recv_fds(sock, _LENGTH.size - len(head), MAX_FDS)
-            fds.extend(got)
-        else:
-            chunk = sock.recv(_LENGTH.size - len(head))
-        if not chunk:
-            _close(fds)
-            raise WireError("connection closed")
-        head += chunk
-    (size,) = _LENGTH.unpack(head)
-    if size > MAX_MESSAGE:
-        _close(fds)
-        raise WireError(f"message of {size} bytes")
-    data = bytearray()
-    while len(data) < size:
-        chunk = sock.recv(min(size - len(data), 1 << 16))
-        if not chunk:
-            _close(fds)
-            raise WireError("connection closed")
-        data += chunk
-    try:
-        message = json.loads(data)
-    except ValueError:
-        _close(fds)
-        raise WireError("not JSON") from None
-    if not isinstance(message, dict):
-        _close(fds)
-        raise WireError("not a JSON object")
-    return message, fds
+def receive(sock: socket.socket, reader: Reader | None = None) -> dict[str, Any]:
+    """The next message on a blocking socket. reader: the connection's own, when more
+    than one message is read from it (what arrived after one message is kept there)."""
+    reader = Reader() if reader is None else reader
+    while not reader.messages:
+        reader.feed(sock)
+    return reader.messages.pop(0)
 
 
 def _close(fds: list[int]) -> None:
@@ -79,17 +52,20 @@ def _close(fds: list[int]) -> None:
 
 
 class Reader:
-    """One message read from a non-blocking socket as it arrives (the worker's loop
-    never waits on one client): :meth:`feed` on each readable event."""
+    """The messages of one connection, read as they arrive: :meth:`feed` once per
+    readable event (the worker's loop never waits on one client), then take
+    :attr:`messages` in order; several may come in one read."""
 
     def __init__(self, *, with_fds: bool = False) -> None:
         self.with_fds = with_fds
         self.data = bytearray()
         self.fds: list[int] = []
+        self.messages: list[dict[str, Any]] = []
 
-    def feed(self, sock: socket.socket) -> dict[str, Any] | None:
-        """The message once complete, None while it is not; WireError if the other side
-        closed or sent too much or not JSON (the descriptors received are closed then)."""
+    def feed(self, sock: socket.socket) -> None:
+        """Read what has arrived (one recv) and add the messages it completes; WireError
+        if the other side closed or sent too much or not JSON (the descriptors received
+        are closed then)."""
         try:
             if self.with_fds:
                 chunk, got, _, _ = socket.recv_fds(sock, 1 << 16, MAX_FDS)
@@ -97,7 +73,7 @@ class Reader:
             else:
                 chunk = sock.recv(1 << 16)
         except (BlockingIOError, InterruptedError):
-            return None
+            return
         except OSError as e:
             self.close()
             raise WireError(str(e)) from None
@@ -105,23 +81,25 @@ class Reader:
             self.close()
             raise WireError("connection closed")
         self.data += chunk
-        if len(self.data) < _LENGTH.size:
-            return None
-        (size,) = _LENGTH.unpack(self.data[: _LENGTH.size])
-        if size > MAX_MESSAGE or len(self.data) > _LENGTH.size + size:
-            self.close()
-            raise WireError("message too long")
-        if len(self.data) < _LENGTH.size + size:
-            return None
-        try:
-            message = json.loads(self.data[_LENGTH.size :])
-        except ValueError:
-            self.close()
-            raise WireError("not JSON") from None
-        if not isinstance(message, dict):
-            self.close()
-            raise WireError("not a JSON object")
-        return message
+        while len(self.data) >= _LENGTH.size:
+            (size,) = _LENGTH.unpack(self.data[: _LENGTH.size])
+            if size > MAX_MESSAGE:
+                self.close()
+                raise WireError(f"message of {size} bytes")
+            end = _LENGTH.size + size
+            if len(self.data) < end:
+                return
+            body = bytes(self.data[_LENGTH.size : end])
+            del self.data[:end]
+            try:
+                message = json.loads(body)
+            except ValueError:
+                self.close()
+                raise WireError("not JSON") from None
+            if not isinstance(message, dict):
+                self.close()
+                raise WireError("not a JSON object")
+            self.messages.append(message)
 
     def close(self) -> None:
         _close(self.fds)
