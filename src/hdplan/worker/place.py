@@ -86,12 +86,11 @@ def _library_places() -> list[str]:
     return rows
 
 
-def worker_key(env: Mapping[str, str] | None = None) -> str:
-    """The key of the worker that may serve a command run with env (this process's
-    environment by default)."""
-    env = os.environ if env is None else env
+def installation() -> list[str]:
+    """What names a worker beside the environment: the interpreter, its version, flags,
+    -X and -W options, hdplan's files and the libraries' places."""
     root = Path(__file__).resolve().parents[1]
-    parts = [
+    return [
         "hdplan-worker 1",
         sys.executable,
         sys.version,
@@ -100,6 +99,16 @@ def worker_key(env: Mapping[str, str] | None = None) -> str:
         repr(sys.warnoptions),  # -W
         *_package_files(root),
         *_library_places(),
+    ]
+
+
+def worker_key(env: Mapping[str, str] | None = None, installed: list[str] | None = None) -> str:
+    """The key of the worker that may serve a command run with env (this process's
+    environment by default); installed: :func:`installation`, when already known (the
+    worker reads it once, at its start)."""
+    env = os.environ if env is None else env
+    parts = [
+        *(installation() if installed is None else installed),
         *(f"{k}={v}" for k, v in sorted(key_environment(env).items())),
     ]
     return hashlib.sha256("\n".join(parts).encode("utf-8", "surrogateescape")).hexdigest()[:24]

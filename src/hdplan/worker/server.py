@@ -66,6 +66,7 @@ class _Pending:
 @dataclass
 class _State:
     key: str
+    installed: list[str]  # place.installation() at the start: what the key was made of
     path: Path
     idle_timeout: float
     started: float = field(default_factory=time.time)
@@ -333,7 +334,7 @@ def _fork(
     selector: selectors.BaseSelector,
     context: _Context,
 ) -> None:
-    why = single_threaded() or _bad_request(request, fds)
+    why = single_threaded() or _bad_request(request, fds, state.key, state.installed)
     if why is not None:
         with contextlib.suppress(OSError):
             wire.send(conn, {"refused": why})
@@ -367,7 +368,9 @@ def _fork(
     selector.register(conn, selectors.EVENT_READ, state.jobs[pid])
 
 
-def _bad_request(request: dict[str, Any], fds: list[int]) -> str | None:
+def _bad_request(
+    request: dict[str, Any], fds: list[int], key: str, installed: list[str]
+) -> str | None:
     env, streams, ignored = request.get("env"), request.get("streams"), request.get("ignored")
     ok = (
         isinstance(request.get("argv"), list)
@@ -387,16 +390,9 @@ def _bad_request(request: dict[str, Any], fds: list[int]) -> str | None:
     )
     if not ok:
         return "a malformed request"
-    if place.worker_key(env) != state_key():
+    if place.worker_key(env, installed) != key:
         return "another environment"  # the client's variables name another worker
     return None
-
-
-_KEY: list[str] = []
-
-
-def state_key() -> str:
-    return _KEY[0]
 
 
 def _end_with_parent(parent: int) -> None:
@@ -560,8 +556,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         # The key of the environment the worker was started in, before the back end's
         # choice below sets MUJOCO_GL in it.
-        key = place.worker_key()
-        _KEY.append(key)
+        installed = place.installation()
+        key = place.worker_key(installed=installed)
         folder = place.check_dir(place.worker_dir(), create=True)
         path = place.socket_path(folder, key)
         choose_backend()
@@ -571,7 +567,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if why is not None:
             raise place.PlaceError(f"cannot fork safely after the warm-up: {why}")
         listener = bind(path)
-        state = _State(key=key, path=path, idle_timeout=args.idle_timeout)
+        state = _State(key=key, installed=installed, path=path, idle_timeout=args.idle_timeout)
         state.inode = os.lstat(path).st_ino
         say({"ready": key, "pid": os.getpid(), "socket": str(path)})
     except Exception as e:  # said to the starter, which prints it in one line
