@@ -13,6 +13,7 @@ import contextlib
 import json
 import os
 import select
+import socket
 import subprocess
 import sys
 import time
@@ -72,29 +73,34 @@ def _folder(*, create: bool) -> Path:
         raise InvalidOption(str(e)) from None
 
 
-def ping(sock_path: Path | None = None) -> dict[str, Any] | None:
-    """The worker's state (this environment's, or the one at sock_path), or None."""
-    import socket
-
-    if sock_path is None:
-        sock = connect()
-    else:
-        sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-        try:
-            sock.connect(os.fsdecode(sock_path))
-        except OSError:
-            sock.close()
-            sock = None
+def _ask(sock: socket.socket | None, message: dict[str, Any]) -> dict[str, Any] | None:
+    """The answer of the worker connected on sock to message, or None (none answered)."""
     if sock is None:
         return None
     with sock:
         try:
             sock.settimeout(10.0)
-            wire.send(sock, {"op": "ping"})
-            answer = wire.receive(sock)
+            wire.send(sock, message)
+            return wire.receive(sock)
         except (OSError, wire.WireError):
             return None
-    worker = answer.get("worker")
+
+
+def _connect_to(sock_path: Path) -> socket.socket | None:
+    sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    try:
+        sock.settimeout(10.0)
+        sock.connect(os.fsdecode(sock_path))
+    except OSError:
+        sock.close()
+        return None
+    return sock
+
+
+def ping(sock_path: Path | None = None) -> dict[str, Any] | None:
+    """The worker's state (this environment's, or the one at sock_path), or None."""
+    sock = connect() if sock_path is None else _connect_to(sock_path)
+    worker = (_ask(sock, {"op": "ping"}) or {}).get("worker")
     return worker if isinstance(worker, dict) else None
 
 
@@ -205,18 +211,7 @@ def _last_line(path: Path) -> str:
 
 def _stop_at(sock_path: Path) -> dict[str, Any] | None:
     """Tell the worker at sock_path to stop; its answer, or None if none answered."""
-    import socket
-
-    sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-    with sock:
-        try:
-            sock.settimeout(10.0)
-            sock.connect(os.fsdecode(sock_path))
-            wire.send(sock, {"op": "stop"})
-            answer = wire.receive(sock)
-        except (OSError, wire.WireError):
-            return None
-    return answer
+    return _ask(_connect_to(sock_path), {"op": "stop"})
 
 
 def cmd_stop(args: argparse.Namespace) -> int:
