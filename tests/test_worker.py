@@ -64,6 +64,14 @@ def _short_dir() -> Path:
     return Path(tempfile.mkdtemp(prefix="hdw-"))
 
 
+@pytest.fixture
+def base() -> Iterator[Path]:
+    """A short folder of the test's own (for the workers' folders), removed after it."""
+    folder = _short_dir()
+    yield folder
+    shutil.rmtree(folder, ignore_errors=True)
+
+
 @pytest.fixture(scope="module")
 def worker(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]]:
     """One worker for the module's tests (its folder, environment, working folder)."""
@@ -256,79 +264,67 @@ def test_the_key_follows_what_the_libraries_read_when_they_load() -> None:
 
 
 def test_an_open_or_foreign_folder_is_refused_and_commands_run_in_their_own_process(
-    tmp_path: Path,
+    tmp_path: Path, base: Path
 ) -> None:
-    base = _short_dir()
-    try:
-        folder = base / "open"
-        folder.mkdir(mode=0o755)
-        os.chmod(folder, 0o755)
-        env = _env(folder, tmp_path / "cache")
-        started = _hdplan(["worker", "start"], env, tmp_path)
-        assert started.returncode == 2
-        assert started.stderr.count("\n") == 1 and "only you may open" in started.stderr
-        assert "chmod" not in started.stderr  # not the workers' folder to close
-        assert list(folder.iterdir()) == []
-        ours = base / "hdplan-open"
-        ours.mkdir()
-        os.chmod(ours, 0o755)
-        started = _hdplan(["worker", "start"], _env(ours, tmp_path / "cache"), tmp_path)
-        assert started.returncode == 2 and f"chmod 700 {ours}" in started.stderr
-        done = _hdplan(["plan", "--planner", "nope"], env, tmp_path)  # in its own process
-        assert done.returncode == 2 and "unknown planner" in done.stderr
-        link = base / "link"
-        link.symlink_to(folder)
-        started = _hdplan(["worker", "start"], _env(link, tmp_path / "cache"), tmp_path)
-        assert started.returncode == 2 and "link" in started.stderr
-    finally:
-        shutil.rmtree(base, ignore_errors=True)
+    folder = base / "open"
+    folder.mkdir(mode=0o755)
+    os.chmod(folder, 0o755)
+    env = _env(folder, tmp_path / "cache")
+    started = _hdplan(["worker", "start"], env, tmp_path)
+    assert started.returncode == 2
+    assert started.stderr.count("\n") == 1 and "only you may open" in started.stderr
+    assert "chmod" not in started.stderr  # not the workers' folder to close
+    assert list(folder.iterdir()) == []
+    ours = base / "hdplan-open"
+    ours.mkdir()
+    os.chmod(ours, 0o755)
+    started = _hdplan(["worker", "start"], _env(ours, tmp_path / "cache"), tmp_path)
+    assert started.returncode == 2 and f"chmod 700 {ours}" in started.stderr
+    done = _hdplan(["plan", "--planner", "nope"], env, tmp_path)  # in its own process
+    assert done.returncode == 2 and "unknown planner" in done.stderr
+    link = base / "link"
+    link.symlink_to(folder)
+    started = _hdplan(["worker", "start"], _env(link, tmp_path / "cache"), tmp_path)
+    assert started.returncode == 2 and "link" in started.stderr
 
 
-def test_a_file_in_the_sockets_place_is_left_alone(tmp_path: Path) -> None:
-    base = _short_dir()
-    try:
-        folder = base / "w"
-        folder.mkdir(mode=0o700)
-        env = _env(folder, tmp_path / "cache")
-        key = subprocess.run(
-            [sys.executable, "-c", "from hdplan.worker import place; print(place.worker_key())"],
-            env=env, capture_output=True, text=True, check=True,
-        ).stdout.strip()  # fmt: skip
-        mine = place.socket_path(folder, key)
-        mine.write_text("a user's file")
-        started = _hdplan(["worker", "start"], env, tmp_path)
-        assert started.returncode == 2 and "is not a worker's socket" in started.stderr
-        assert mine.read_text() == "a user's file"
-        # A socket nobody listens on (a killed worker's) is taken over.
-        mine.unlink()
-        dead = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-        dead.bind(str(mine))
-        dead.close()
-        started = _hdplan(["worker", "start", "--idle-timeout", "5"], env, tmp_path)
-        assert started.returncode == 0, started.stderr
-        assert _status(env, tmp_path) is not None
-        stopped = _hdplan(["worker", "stop"], env, tmp_path)
-        assert "stopped" in stopped.stdout
-        assert not mine.exists()
-        assert _status(env, tmp_path) is None
-    finally:
-        shutil.rmtree(base, ignore_errors=True)
+def test_a_file_in_the_sockets_place_is_left_alone(tmp_path: Path, base: Path) -> None:
+    folder = base / "w"
+    folder.mkdir(mode=0o700)
+    env = _env(folder, tmp_path / "cache")
+    key = subprocess.run(
+        [sys.executable, "-c", "from hdplan.worker import place; print(place.worker_key())"],
+        env=env, capture_output=True, text=True, check=True,
+    ).stdout.strip()  # fmt: skip
+    mine = place.socket_path(folder, key)
+    mine.write_text("a user's file")
+    started = _hdplan(["worker", "start"], env, tmp_path)
+    assert started.returncode == 2 and "is not a worker's socket" in started.stderr
+    assert mine.read_text() == "a user's file"
+    # A socket nobody listens on (a killed worker's) is taken over.
+    mine.unlink()
+    dead = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    dead.bind(str(mine))
+    dead.close()
+    started = _hdplan(["worker", "start", "--idle-timeout", "5"], env, tmp_path)
+    assert started.returncode == 0, started.stderr
+    assert _status(env, tmp_path) is not None
+    stopped = _hdplan(["worker", "stop"], env, tmp_path)
+    assert "stopped" in stopped.stdout
+    assert not mine.exists()
+    assert _status(env, tmp_path) is None
 
 
-def test_an_idle_worker_stops_by_itself(tmp_path: Path) -> None:
-    base = _short_dir()
-    try:
-        folder = base / "w"
-        env = _env(folder, tmp_path / "cache")
-        started = _hdplan(["worker", "start", "--idle-timeout", "0.02"], env, tmp_path)  # 1.2 s
-        assert started.returncode == 0, started.stderr
-        _wait(lambda: not list(folder.glob("*.sock")), "the idle worker to stop")
-        left = sorted(p.name for p in folder.iterdir())
-        assert [n.rsplit(".", 1)[1] for n in left] == ["lock"]  # socket and log removed
-        done = _hdplan(["plan", "--planner", "nope"], env, tmp_path)
-        assert done.returncode == 2  # in its own process, as before
-    finally:
-        shutil.rmtree(base, ignore_errors=True)
+def test_an_idle_worker_stops_by_itself(tmp_path: Path, base: Path) -> None:
+    folder = base / "w"
+    env = _env(folder, tmp_path / "cache")
+    started = _hdplan(["worker", "start", "--idle-timeout", "0.02"], env, tmp_path)  # 1.2 s
+    assert started.returncode == 0, started.stderr
+    _wait(lambda: not list(folder.glob("*.sock")), "the idle worker to stop")
+    left = sorted(p.name for p in folder.iterdir())
+    assert [n.rsplit(".", 1)[1] for n in left] == ["lock"]  # socket and log removed
+    done = _hdplan(["plan", "--planner", "nope"], env, tmp_path)
+    assert done.returncode == 2  # in its own process, as before
 
 
 def test_a_malformed_request_is_refused(worker: dict[str, Any]) -> None:
@@ -357,30 +353,23 @@ def test_the_client_imports_nothing_heavy() -> None:
     assert done.stdout.strip() == "[]"
 
 
-def test_stop_takes_no_new_command_and_lets_the_running_one_end(tmp_path: Path) -> None:
-    base = _short_dir()
-    try:
-        w = {"env": _env(base / "w", tmp_path / "cache"), "cwd": tmp_path}
-        assert (
-            _hdplan(["worker", "start", "--idle-timeout", "5"], w["env"], tmp_path).returncode == 0
-        )
-        proc = _start_long(w, tmp_path)
-        (sock_path,) = (base / "w").glob("*.sock")
-        stopped = _hdplan(["worker", "stop"], w["env"], tmp_path)
-        assert "stopped" in stopped.stdout
-        assert not sock_path.exists()  # gone at once, while its command runs
-        assert proc.poll() is None
-        done = _hdplan(["plan", "--planner", "nope"], w["env"], tmp_path)  # its own process
-        assert done.returncode == 2 and "unknown planner" in done.stderr
-        proc.send_signal(signal.SIGINT)
-        proc.communicate(timeout=DEADLINE_S)
-        assert proc.returncode == 130
-    finally:
-        shutil.rmtree(base, ignore_errors=True)
+def test_stop_takes_no_new_command_and_lets_the_running_one_end(tmp_path: Path, base: Path) -> None:
+    w = {"env": _env(base / "w", tmp_path / "cache"), "cwd": tmp_path}
+    assert _hdplan(["worker", "start", "--idle-timeout", "5"], w["env"], tmp_path).returncode == 0
+    proc = _start_long(w, tmp_path)
+    (sock_path,) = (base / "w").glob("*.sock")
+    stopped = _hdplan(["worker", "stop"], w["env"], tmp_path)
+    assert "stopped" in stopped.stdout
+    assert not sock_path.exists()  # gone at once, while its command runs
+    assert proc.poll() is None
+    done = _hdplan(["plan", "--planner", "nope"], w["env"], tmp_path)  # its own process
+    assert done.returncode == 2 and "unknown planner" in done.stderr
+    proc.send_signal(signal.SIGINT)
+    proc.communicate(timeout=DEADLINE_S)
+    assert proc.returncode == 130
 
 
-def test_auto_starts_a_worker_for_the_commands_after(tmp_path: Path) -> None:
-    base = _short_dir()
+def test_auto_starts_a_worker_for_the_commands_after(tmp_path: Path, base: Path) -> None:
     try:
         env = {**_env(base / "w", tmp_path / "cache"), place.SWITCH: "auto"}
         first = _hdplan(["plan", "--planner", "nope"], env, tmp_path)  # its own process
@@ -394,11 +383,9 @@ def test_auto_starts_a_worker_for_the_commands_after(tmp_path: Path) -> None:
     finally:
         _hdplan(["worker", "stop", "--all"], {**os.environ, place.DIR_VAR: str(base / "w")},
                 tmp_path)  # fmt: skip
-        shutil.rmtree(base, ignore_errors=True)
 
 
-def test_concurrent_starts_start_one_worker(tmp_path: Path) -> None:
-    base = _short_dir()
+def test_concurrent_starts_start_one_worker(tmp_path: Path, base: Path) -> None:
     try:
         env = _env(base / "w", tmp_path / "cache")
         procs = [
@@ -418,7 +405,6 @@ def test_concurrent_starts_start_one_worker(tmp_path: Path) -> None:
         assert sum("already running" in o for o in outs) == 2
     finally:
         _hdplan(["worker", "stop", "--all"], env, tmp_path)
-        shutil.rmtree(base, ignore_errors=True)
 
 
 def _worker_processes(folder: Path) -> list[int]:
@@ -439,23 +425,19 @@ def _worker_processes(folder: Path) -> list[int]:
 
 
 @pytest.mark.skipif(not Path("/proc/self/environ").exists(), reason="reads /proc")
-def test_a_killed_worker_takes_its_commands_with_it(tmp_path: Path) -> None:
-    base = _short_dir()
-    try:
-        folder = base / "w"
-        w = {"env": _env(folder, tmp_path / "cache"), "cwd": tmp_path}
-        assert _hdplan(["worker", "start"], w["env"], tmp_path).returncode == 0
-        proc = _start_long(w, tmp_path)
-        state = _status(w["env"], tmp_path)
-        assert state is not None
-        assert len(_worker_processes(folder)) == 2  # the worker and the command
-        os.kill(int(state["pid"]), signal.SIGKILL)
-        _, err = proc.communicate(timeout=DEADLINE_S)
-        assert proc.returncode == 70
-        assert "the worker stopped before the command ended" in err
-        _wait(lambda: not _worker_processes(folder), "the command to end with its worker")
-    finally:
-        shutil.rmtree(base, ignore_errors=True)
+def test_a_killed_worker_takes_its_commands_with_it(tmp_path: Path, base: Path) -> None:
+    folder = base / "w"
+    w = {"env": _env(folder, tmp_path / "cache"), "cwd": tmp_path}
+    assert _hdplan(["worker", "start"], w["env"], tmp_path).returncode == 0
+    proc = _start_long(w, tmp_path)
+    state = _status(w["env"], tmp_path)
+    assert state is not None
+    assert len(_worker_processes(folder)) == 2  # the worker and the command
+    os.kill(int(state["pid"]), signal.SIGKILL)
+    _, err = proc.communicate(timeout=DEADLINE_S)
+    assert proc.returncode == 70
+    assert "the worker stopped before the command ended" in err
+    _wait(lambda: not _worker_processes(folder), "the command to end with its worker")
 
 
 def test_closed_streams_stay_closed_and_a_killed_client_still_ends_its_command(
@@ -544,21 +526,18 @@ def test_a_silent_connection_does_not_hold_up_other_commands(worker: dict[str, A
         assert time.monotonic() - t0 < 8.0
 
 
-def test_an_idle_timeout_that_is_not_a_number_of_minutes_is_refused(tmp_path: Path) -> None:
-    base = _short_dir()
-    try:
-        env = _env(base / "w", tmp_path / "cache")
-        for value in ("inf", "nan", "0", "-1", "1e12"):
-            done = _hdplan(["worker", "start", f"--idle-timeout={value}"], env, tmp_path)
-            assert done.returncode == 2, value
-            assert "--idle-timeout" in done.stderr and done.stderr.count("\n") == 1
-        assert not (base / "w").exists()  # refused before anything was made
-    finally:
-        shutil.rmtree(base, ignore_errors=True)
+def test_an_idle_timeout_that_is_not_a_number_of_minutes_is_refused(
+    tmp_path: Path, base: Path
+) -> None:
+    env = _env(base / "w", tmp_path / "cache")
+    for value in ("inf", "nan", "0", "-1", "1e12"):
+        done = _hdplan(["worker", "start", f"--idle-timeout={value}"], env, tmp_path)
+        assert done.returncode == 2, value
+        assert "--idle-timeout" in done.stderr and done.stderr.count("\n") == 1
+    assert not (base / "w").exists()  # refused before anything was made
 
 
-def test_a_relative_workers_folder_is_found_from_another_folder(tmp_path: Path) -> None:
-    base = _short_dir()
+def test_a_relative_workers_folder_is_found_from_another_folder(tmp_path: Path, base: Path) -> None:
     try:
         env = {**_env(Path("w"), tmp_path / "cache")}
         assert env[place.DIR_VAR] == "w"
@@ -569,7 +548,6 @@ def test_a_relative_workers_folder_is_found_from_another_folder(tmp_path: Path) 
     finally:
         _hdplan(["worker", "stop", "--all"], {**os.environ, place.DIR_VAR: str(base / "w")},
                 tmp_path)  # fmt: skip
-        shutil.rmtree(base, ignore_errors=True)
 
 
 def test_two_signals_in_one_read_both_reach_the_command(
